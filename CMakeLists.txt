@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(camhead VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 23)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAMHEAD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CAMHEAD_BENCH "Build the benchmarks (Google Benchmark)" OFF)
+option(CAMHEAD_WERROR "Treat warnings on our code as errors" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+if(CAMHEAD_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Warnings for our own targets only (never for third-party headers, which come
+# in as SYSTEM includes).
+add_library(camhead_warnings INTERFACE)
+target_compile_options(camhead_warnings INTERFACE
+    -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+    -Wimplicit-fallthrough -Wmissing-declarations
+    $<$<BOOL:${CAMHEAD_WERROR}>:-Werror>)
+
+# Where the shared test data lives (never copied into the repo).
+set(CAMHEAD_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Shared test data")
+
+find_package(PkgConfig REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+enable_testing()
+
+add_subdirectory(hal)
+add_subdirectory(fpga-bitstreams)
+add_subdirectory(bsp)
+add_subdirectory(drivers)
+add_subdirectory(firmware)
+add_subdirectory(tools)
+add_subdirectory(tests)

@@ -1,0 +1,14 @@
+# camhead_hal: the HAL interfaces and the backend-independent checks.
+add_library(camhead_hal
+    src/result.cpp
+    src/clock.cpp
+    src/mmio.cpp
+    src/i2c.cpp
+    src/spi.cpp
+    src/gpio.cpp
+    src/dma.cpp)
+target_include_directories(camhead_hal PUBLIC include)
+target_link_libraries(camhead_hal PRIVATE camhead_warnings)
+
+add_subdirectory(linux)
+add_subdirectory(emu)
