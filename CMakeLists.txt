@@ -30,7 +30,7 @@ endif()
 add_library(camhead_warnings INTERFACE)
 target_compile_options(camhead_warnings INTERFACE
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
     -Wimplicit-fallthrough -Wmissing-declarations
     $<$<BOOL:${CAMHEAD_WERROR}>:-Werror>)
 

@@ -1,1 +1,7 @@
-# drivers
+# camhead_drivers: userspace drivers; they see only HAL interfaces and generated registers.
+add_library(camhead_drivers
+    fpga/sysid/sysid.cpp
+    chips/pca9548/pca9548.cpp
+    sensors/imx219/imx219.cpp)
+target_include_directories(camhead_drivers PUBLIC include)
+target_link_libraries(camhead_drivers PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

@@ -1,1 +1,4 @@
-# firmware
+add_subdirectory(board)
+add_subdirectory(platform)
+add_subdirectory(pipeline)
+add_subdirectory(app)

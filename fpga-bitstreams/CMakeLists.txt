@@ -1,1 +1,44 @@
-# register maps
+# camhead_regs: register maps and design manifests, generated from the JSON
+# sources of every PL design (the single source of truth) by
+# tools/regmap/regmap_gen.py, plus the hand-written look-ups of regmap.hpp.
+
+# One folder per PL design compiled into this build.
+set(CAMHEAD_PL_DESIGNS panohead)
+
+set(regmap_generator ${CMAKE_SOURCE_DIR}/tools/regmap/regmap_gen.py)
+set(regmap_out ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(regmap_sources)
+set(regmap_design_dirs)
+set(regmap_outputs ${regmap_out}/src/regmap_tables.cpp)
+foreach(design IN LISTS CAMHEAD_PL_DESIGNS)
+    set(design_dir ${CMAKE_CURRENT_SOURCE_DIR}/${design})
+    # CONFIGURE_DEPENDS: adding an IP file reconfigures, so its header is an output.
+    file(GLOB ip_sources CONFIGURE_DEPENDS ${design_dir}/ip/*.json)
+    list(APPEND regmap_design_dirs ${design_dir})
+    list(APPEND regmap_sources ${design_dir}/design.json ${ip_sources})
+    list(APPEND regmap_outputs
+        ${regmap_out}/include/camhead/regs/${design}.hpp
+        ${regmap_out}/include/camhead/regs/${design}_manifest.hpp
+        ${regmap_out}/docs/${design}.md)
+    foreach(ip_source IN LISTS ip_sources)
+        get_filename_component(ip ${ip_source} NAME_WE)
+        list(APPEND regmap_outputs ${regmap_out}/include/camhead/regs/${design}/${ip}.hpp)
+    endforeach()
+endforeach()
+
+add_custom_command(
+    OUTPUT ${regmap_outputs}
+    COMMAND ${Python3_EXECUTABLE} ${regmap_generator} --out ${regmap_out} ${regmap_design_dirs}
+    DEPENDS ${regmap_generator} ${regmap_sources}
+    COMMENT "Generating register maps for ${CAMHEAD_PL_DESIGNS}"
+    VERBATIM)
+add_custom_target(camhead_regs_generated DEPENDS ${regmap_outputs})
+
+add_library(camhead_regs
+    src/regmap.cpp
+    ${regmap_outputs})
+add_dependencies(camhead_regs camhead_regs_generated)
+target_include_directories(camhead_regs PUBLIC
+    ${CMAKE_CURRENT_SOURCE_DIR}/include
+    ${regmap_out}/include)
+target_link_libraries(camhead_regs PRIVATE camhead_warnings)

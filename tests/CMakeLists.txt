@@ -22,3 +22,8 @@ add_subdirectory(hal_linux)
 add_subdirectory(hal_emu)
 add_subdirectory(regs)
 add_subdirectory(board)
+
+# Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
+if(CAMHEAD_BENCH)
+    add_subdirectory(bench)
+endif()

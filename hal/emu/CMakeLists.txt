@@ -1,1 +1,14 @@
-# emulated backends
+# camhead_hal_emu: emulated backends and device models, deterministic in virtual time.
+add_library(camhead_hal_emu
+    src/virtual_clock.cpp
+    src/mmio_model.cpp
+    src/register_file.cpp
+    src/i2c_model.cpp
+    src/pca9548.cpp
+    src/spi_model.cpp
+    src/gpio_sim.cpp
+    src/memory.cpp
+    src/event.cpp
+    src/imx219_model.cpp)
+target_include_directories(camhead_hal_emu PUBLIC include)
+target_link_libraries(camhead_hal_emu PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

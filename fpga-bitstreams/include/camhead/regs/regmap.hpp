@@ -28,6 +28,9 @@ struct Field {
     std::uint8_t width;
     std::string_view description;
     std::span<const EnumValue> enums;
+    // The field's own class; the register's unless the source says otherwise
+    // (a self-clearing strobe is wo in an rw register, a status bit ro).
+    Access access;
 
     constexpr std::uint32_t mask() const
     {

@@ -1,0 +1,102 @@
+// A camera board described as data (bsp/<board>/board.json), loaded and validated.
+#pragma once
+
+#include "camhead/hal/result.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace camhead::board {
+
+struct I2cBusDesc {
+    std::string name;    // board-local name, "cam-i2c"
+    std::string device;  // Linux: "/dev/i2c-1"; emulated: unused
+    std::uint32_t clockHz = 400'000;
+};
+
+struct MuxDesc {
+    std::string name; // "mux70"
+    std::string part; // "pca9548a"
+    std::string bus;  // I2cBusDesc::name
+    std::uint8_t address = 0x70;
+    std::string resetGpio; // optional line name (active low)
+};
+
+struct SpiDesc {
+    std::string name;   // "cmv-spi"
+    std::string device; // "/dev/spidev1.0"
+    std::uint8_t mode = 0;
+    std::uint32_t speedHz = 10'000'000;
+    std::uint8_t bitsPerWord = 8;
+};
+
+struct GpioLineDesc {
+    std::string chip; // gpiochip label, "zynqmp_gpio" or "gpiochip0"
+    std::string line; // gpio-line-names entry
+    bool activeLow = false;
+};
+
+enum class SensorBus : std::uint8_t { i2c, spi };
+
+struct SensorSlot {
+    int slot = 0;          // camera index in the rig
+    std::string part;      // "imx219", "cmv12000"
+    SensorBus busKind = SensorBus::i2c;
+    std::string bus;       // I2C bus or SPI device name
+    std::string mux;       // empty: directly on the bus
+    int muxChannel = -1;
+    std::uint8_t address = 0; // I2C only
+    std::string resetGpio; // line name
+    std::string powerGpio; // line name, optional
+    std::string receiver;  // IP instance receiving its pixels, "camrx3"
+};
+
+struct IpWindowDesc {
+    std::string instance;          // "camrx0", an instance of the design
+    std::string uio;               // UIO device name, or
+    std::optional<std::uint64_t> phys; // physical address through /dev/mem
+};
+
+struct MemoryDesc {
+    std::string udmabuf;        // real boards: u-dma-buf device name
+    std::uint64_t emuBase = 0;  // emulated boards: DDR window for DMA buffers
+    std::uint64_t emuSize = 0;
+};
+
+struct Board {
+    std::filesystem::path file; // where it was loaded from
+    std::string name;
+    std::string description;
+    bool emulated = false;
+    std::string design;            // expected PL design
+    std::filesystem::path rig;     // rig calibration, resolved against the board folder
+    std::string bitstream;         // firmware file name for fpga_manager (real boards)
+    std::vector<I2cBusDesc> i2cBuses;
+    std::vector<MuxDesc> muxes;
+    std::vector<SpiDesc> spiDevices;
+    std::vector<GpioLineDesc> gpioLines;
+    std::vector<SensorSlot> sensors;
+    std::vector<IpWindowDesc> ipWindows; // empty on emulated boards: every instance is modelled
+    MemoryDesc memory;
+
+    const I2cBusDesc* findI2cBus(const std::string& name) const;
+    const MuxDesc* findMux(const std::string& name) const;
+    const GpioLineDesc* findGpio(const std::string& line) const;
+};
+
+// Load and validate. Errors name the file, the JSON path and what is wrong:
+// "bsp/x/board.json: $.sensors[2].address: 0x90 is not a 7-bit I2C address".
+Result<Board> loadBoardFile(const std::filesystem::path& file);
+Result<Board> parseBoard(const std::string& text, const std::filesystem::path& file);
+
+// NAME (a folder under bspDir) or a PATH to a board.json or its folder.
+Result<Board> loadBoard(const std::string& nameOrPath, const std::filesystem::path& bspDir);
+
+// The bsp/ folder of this source tree or installation: $CAMHEAD_BSP_DIR, else
+// the compiled-in default.
+std::filesystem::path defaultBspDir();
+
+} // namespace camhead::board

@@ -1,0 +1,462 @@
+// Board file loader: JSON to Board, with path-precise validation errors.
+#include "camhead/board/board.hpp"
+
+#include "camhead/regs/regmap.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#ifndef CAMHEAD_DEFAULT_BSP_DIR
+#define CAMHEAD_DEFAULT_BSP_DIR "bsp"
+#endif
+
+namespace camhead::board {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Reads fields out of JSON objects, keeping the first error (with its JSON
+// path) so a long sequence of reads is checked once at the end.
+class Reader {
+public:
+    explicit Reader(fs::path file) : file_(std::move(file)) {}
+
+    bool failed() const { return error_.has_value(); }
+    Error error() const { return *error_; }
+
+    void problem(const std::string& path, const std::string& what)
+    {
+        if (!error_)
+            error_.emplace(Errc::parse, file_.string() + ": " + path + ": " + what);
+    }
+
+    const json* member(const json& object, const std::string& path, const char* key,
+                       bool required)
+    {
+        if (!object.is_object()) {
+            problem(path, "expected an object");
+            return nullptr;
+        }
+        auto it = object.find(key);
+        if (it == object.end()) {
+            if (required)
+                problem(path + "." + key, "missing");
+            return nullptr;
+        }
+        return &*it;
+    }
+
+    std::string string(const json& object, const std::string& path, const char* key,
+                       bool required, std::string fallback = {})
+    {
+        const json* value = member(object, path, key, required);
+        if (!value)
+            return fallback;
+        if (!value->is_string()) {
+            problem(path + "." + key, "expected a string, got " + value->dump());
+            return fallback;
+        }
+        return value->get<std::string>();
+    }
+
+    // Unsigned integer, as a JSON number or a "0x.." / decimal string.
+    std::uint64_t integer(const json& object, const std::string& path, const char* key,
+                          bool required, std::uint64_t fallback, std::uint64_t max)
+    {
+        const json* value = member(object, path, key, required);
+        if (!value)
+            return fallback;
+        std::uint64_t result = 0;
+        const std::string where = path + "." + key;
+        if (value->is_number_unsigned()) {
+            result = value->get<std::uint64_t>();
+        } else if (value->is_string()) {
+            const auto text = value->get<std::string>();
+            std::size_t used = 0;
+            try {
+                result = std::stoull(text, &used, 0);
+            } catch (const std::exception&) {
+                used = 0;
+            }
+            if (used == 0 || used != text.size()) {
+                problem(where, "\"" + text + "\" is not a number");
+                return fallback;
+            }
+        } else {
+            problem(where, "expected a non-negative integer, got " + value->dump());
+            return fallback;
+        }
+        if (result > max) {
+            problem(where, hex(result) + " is above the maximum " + hex(max));
+            return fallback;
+        }
+        return result;
+    }
+
+    bool boolean(const json& object, const std::string& path, const char* key, bool fallback)
+    {
+        const json* value = member(object, path, key, false);
+        if (!value)
+            return fallback;
+        if (!value->is_boolean()) {
+            problem(path + "." + key, "expected true or false, got " + value->dump());
+            return fallback;
+        }
+        return value->get<bool>();
+    }
+
+    const json* array(const json& object, const std::string& path, const char* key)
+    {
+        const json* value = member(object, path, key, false);
+        if (value && !value->is_array()) {
+            problem(path + "." + key, "expected an array");
+            return nullptr;
+        }
+        return value;
+    }
+
+private:
+    fs::path file_;
+    std::optional<Error> error_;
+};
+
+std::string indexed(const std::string& path, const char* key, std::size_t i)
+{
+    return path + "." + key + "[" + std::to_string(i) + "]";
+}
+
+void readI2c(Reader& r, const json& root, Board& board)
+{
+    const json* list = r.array(root, "$", "i2c");
+    for (std::size_t i = 0; list && i < list->size(); ++i) {
+        const auto path = indexed("$", "i2c", i);
+        const json& item = (*list)[i];
+        I2cBusDesc bus;
+        bus.name = r.string(item, path, "name", true);
+        bus.device = r.string(item, path, "device", !board.emulated);
+        bus.clockHz = static_cast<std::uint32_t>(
+            r.integer(item, path, "clock_hz", false, 400'000, 3'400'000));
+        if (!r.failed() && bus.clockHz != 100'000 && bus.clockHz != 400'000 &&
+            bus.clockHz != 1'000'000)
+            r.problem(path + ".clock_hz", std::to_string(bus.clockHz) +
+                                              " Hz is not 100000, 400000 or 1000000");
+        board.i2cBuses.push_back(bus);
+    }
+}
+
+void readMuxes(Reader& r, const json& root, Board& board)
+{
+    const json* list = r.array(root, "$", "i2c_muxes");
+    for (std::size_t i = 0; list && i < list->size(); ++i) {
+        const auto path = indexed("$", "i2c_muxes", i);
+        const json& item = (*list)[i];
+        MuxDesc mux;
+        mux.name = r.string(item, path, "name", true);
+        mux.part = r.string(item, path, "part", true);
+        mux.bus = r.string(item, path, "bus", true);
+        mux.address = static_cast<std::uint8_t>(r.integer(item, path, "address", true, 0, 0x7f));
+        mux.resetGpio = r.string(item, path, "reset_gpio", false);
+        if (!r.failed() && mux.part != "pca9548a")
+            r.problem(path + ".part", "unknown mux part \"" + mux.part + "\" (known: pca9548a)");
+        if (!r.failed() && !board.findI2cBus(mux.bus))
+            r.problem(path + ".bus", "no I2C bus named \"" + mux.bus + "\"");
+        board.muxes.push_back(mux);
+    }
+}
+
+void readSpi(Reader& r, const json& root, Board& board)
+{
+    const json* list = r.array(root, "$", "spi");
+    for (std::size_t i = 0; list && i < list->size(); ++i) {
+        const auto path = indexed("$", "spi", i);
+        const json& item = (*list)[i];
+        SpiDesc spi;
+        spi.name = r.string(item, path, "name", true);
+        spi.device = r.string(item, path, "device", !board.emulated);
+        spi.mode = static_cast<std::uint8_t>(r.integer(item, path, "mode", false, 0, 3));
+        spi.speedHz = static_cast<std::uint32_t>(
+            r.integer(item, path, "speed_hz", false, 10'000'000, 100'000'000));
+        spi.bitsPerWord =
+            static_cast<std::uint8_t>(r.integer(item, path, "bits_per_word", false, 8, 32));
+        board.spiDevices.push_back(spi);
+    }
+}
+
+void readGpio(Reader& r, const json& root, Board& board)
+{
+    const json* list = r.array(root, "$", "gpio");
+    std::set<std::string> names;
+    for (std::size_t i = 0; list && i < list->size(); ++i) {
+        const auto path = indexed("$", "gpio", i);
+        const json& item = (*list)[i];
+        GpioLineDesc line;
+        line.chip = r.string(item, path, "chip", true);
+        line.line = r.string(item, path, "line", true);
+        line.activeLow = r.boolean(item, path, "active_low", false);
+        if (!r.failed() && !names.insert(line.line).second)
+            r.problem(path + ".line", "line \"" + line.line + "\" is declared twice");
+        board.gpioLines.push_back(line);
+    }
+}
+
+void checkGpioRef(Reader& r, const Board& board, const std::string& path, const std::string& name)
+{
+    if (!r.failed() && !name.empty() && !board.findGpio(name))
+        r.problem(path, "no GPIO line named \"" + name + "\" in $.gpio");
+}
+
+void readSensors(Reader& r, const json& root, Board& board, const regs::Design& design)
+{
+    const json* list = r.array(root, "$", "sensors");
+    std::set<int> slots;
+    std::set<std::string> placements;
+    std::set<std::string> receivers;
+    for (std::size_t i = 0; list && i < list->size(); ++i) {
+        const auto path = indexed("$", "sensors", i);
+        const json& item = (*list)[i];
+        SensorSlot s;
+        s.slot = static_cast<int>(r.integer(item, path, "slot", true, 0, 63));
+        s.part = r.string(item, path, "part", true);
+        s.bus = r.string(item, path, "bus", true);
+        s.mux = r.string(item, path, "mux", false);
+        s.muxChannel =
+            s.mux.empty() ? -1 : static_cast<int>(r.integer(item, path, "channel", true, 0, 7));
+        s.resetGpio = r.string(item, path, "reset_gpio", false);
+        s.powerGpio = r.string(item, path, "power_gpio", false);
+        s.receiver = r.string(item, path, "receiver", true);
+        if (r.failed())
+            break;
+        if (s.part == "imx219") {
+            s.busKind = SensorBus::i2c;
+            s.address = static_cast<std::uint8_t>(r.integer(item, path, "address", true, 0, 0x7f));
+            const auto* bus = board.findI2cBus(s.bus);
+            if (!bus)
+                r.problem(path + ".bus", "no I2C bus named \"" + s.bus + "\"");
+        } else if (s.part == "cmv12000") {
+            s.busKind = SensorBus::spi;
+            bool found = false;
+            for (const auto& spi : board.spiDevices)
+                found = found || spi.name == s.bus;
+            if (!found)
+                r.problem(path + ".bus", "no SPI device named \"" + s.bus + "\"");
+        } else {
+            r.problem(path + ".part", "unknown sensor part \"" + s.part +
+                                          "\" (known: imx219, cmv12000)");
+        }
+        if (!r.failed() && !s.mux.empty()) {
+            const auto* mux = board.findMux(s.mux);
+            if (!mux)
+                r.problem(path + ".mux", "no I2C mux named \"" + s.mux + "\"");
+            else if (mux->bus != s.bus)
+                r.problem(path + ".mux", "mux \"" + s.mux + "\" is on bus \"" + mux->bus +
+                                             "\", not \"" + s.bus + "\"");
+        }
+        checkGpioRef(r, board, path + ".reset_gpio", s.resetGpio);
+        checkGpioRef(r, board, path + ".power_gpio", s.powerGpio);
+        if (!r.failed() && !slots.insert(s.slot).second)
+            r.problem(path + ".slot", "camera slot " + std::to_string(s.slot) + " is used twice");
+        const std::string placement =
+            s.bus + "/" + s.mux + "/" + std::to_string(s.muxChannel) + "/" + hex(s.address, 2);
+        if (!r.failed() && s.busKind == SensorBus::i2c && !placements.insert(placement).second)
+            r.problem(path + ".address",
+                      "address " + hex(s.address, 2) + " on bus \"" + s.bus + "\"" +
+                          (s.mux.empty() ? "" : " channel " + std::to_string(s.muxChannel) +
+                                                    " of \"" + s.mux + "\"") +
+                          " is taken by another sensor");
+        if (!r.failed()) {
+            const auto* instance = design.findInstance(s.receiver);
+            if (!instance || instance->ip->name != "camrx")
+                r.problem(path + ".receiver", "\"" + s.receiver + "\" is not a camrx instance of design " +
+                                                  std::string(design.name));
+            else if (!receivers.insert(s.receiver).second)
+                r.problem(path + ".receiver", "receiver \"" + s.receiver + "\" is used twice");
+        }
+        board.sensors.push_back(s);
+    }
+    if (!r.failed()) {
+        const auto cameras = design.capability("cameras").value_or(0);
+        if (board.sensors.size() > cameras)
+            r.problem("$.sensors", std::to_string(board.sensors.size()) +
+                                       " sensors but design " + std::string(design.name) +
+                                       " receives at most " + std::to_string(cameras));
+    }
+}
+
+void readIpWindows(Reader& r, const json& root, Board& board, const regs::Design& design)
+{
+    const json* ip = r.member(root, "$", "ip", !board.emulated);
+    if (!ip)
+        return;
+    if (!ip->is_object()) {
+        r.problem("$.ip", "expected an object mapping instance names to windows");
+        return;
+    }
+    for (const auto& [instance, desc] : ip->items()) {
+        const std::string path = "$.ip." + instance;
+        if (!design.findInstance(instance)) {
+            r.problem(path, "design " + std::string(design.name) + " has no instance \"" +
+                                instance + "\"");
+            return;
+        }
+        IpWindowDesc window;
+        window.instance = instance;
+        window.uio = r.string(desc, path, "uio", false);
+        if (r.member(desc, path, "phys", false))
+            window.phys = r.integer(desc, path, "phys", true, 0, ~0ull);
+        if (!r.failed() && window.uio.empty() == !window.phys.has_value())
+            r.problem(path, "give exactly one of \"uio\" or \"phys\"");
+        board.ipWindows.push_back(window);
+    }
+    if (r.failed() || board.emulated)
+        return;
+    for (const auto& instance : design.instances) {
+        bool mapped = false;
+        for (const auto& w : board.ipWindows)
+            mapped = mapped || w.instance == instance.name;
+        if (!mapped) {
+            r.problem("$.ip", "instance \"" + std::string(instance.name) + "\" of design " +
+                                  std::string(design.name) + " has no window (uio or phys)");
+            return;
+        }
+    }
+}
+
+void readMemory(Reader& r, const json& root, Board& board)
+{
+    const json* memory = r.member(root, "$", "memory", true);
+    if (!memory)
+        return;
+    if (board.emulated) {
+        board.memory.emuBase = r.integer(*memory, "$.memory", "emu_base", true, 0, ~0ull);
+        board.memory.emuSize = r.integer(*memory, "$.memory", "emu_size", true, 0, 1ull << 34);
+        if (!r.failed() && board.memory.emuSize < (1u << 20))
+            r.problem("$.memory.emu_size", "emulated DDR must be at least 1 MiB");
+    } else {
+        board.memory.udmabuf = r.string(*memory, "$.memory", "udmabuf", true);
+    }
+}
+
+} // namespace
+
+const I2cBusDesc* Board::findI2cBus(const std::string& busName) const
+{
+    for (const auto& bus : i2cBuses)
+        if (bus.name == busName)
+            return &bus;
+    return nullptr;
+}
+
+const MuxDesc* Board::findMux(const std::string& muxName) const
+{
+    for (const auto& mux : muxes)
+        if (mux.name == muxName)
+            return &mux;
+    return nullptr;
+}
+
+const GpioLineDesc* Board::findGpio(const std::string& lineName) const
+{
+    for (const auto& line : gpioLines)
+        if (line.line == lineName)
+            return &line;
+    return nullptr;
+}
+
+Result<Board> parseBoard(const std::string& text, const fs::path& file)
+{
+    json root;
+    try {
+        root = json::parse(text);
+    } catch (const json::parse_error& e) {
+        // what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+        std::string what = e.what();
+        if (auto bracket = what.find("] "); bracket != std::string::npos)
+            what.erase(0, bracket + 2);
+        return fail(Errc::parse, file.string() + ": not valid JSON: " + what);
+    }
+    Reader r(file);
+    Board board;
+    board.file = file;
+    const std::string schema = r.string(root, "$", "schema", true);
+    if (!r.failed() && schema != "camhead-board/1")
+        r.problem("$.schema", "\"" + schema + "\" is not camhead-board/1");
+    board.name = r.string(root, "$", "name", true);
+    board.description = r.string(root, "$", "description", false);
+    board.emulated = r.boolean(root, "$", "emulated", false);
+    board.design = r.string(root, "$", "design", true);
+    const std::string rig = r.string(root, "$", "rig", true);
+    board.bitstream = r.string(root, "$", "bitstream", !board.emulated && !r.failed());
+    if (r.failed())
+        return fail(r.error());
+
+    const regs::Design* design = regs::findDesign(board.design);
+    if (!design) {
+        std::string known;
+        for (const auto* d : regs::designs())
+            known += (known.empty() ? "" : ", ") + std::string(d->name);
+        r.problem("$.design", "unknown PL design \"" + board.design + "\" (known: " + known + ")");
+        return fail(r.error());
+    }
+    board.rig = file.parent_path() / rig;
+    if (!fs::exists(board.rig))
+        r.problem("$.rig", "rig file " + board.rig.string() + " does not exist");
+
+    readI2c(r, root, board);
+    readMuxes(r, root, board);
+    readSpi(r, root, board);
+    readGpio(r, root, board);
+    for (std::size_t i = 0; i < board.muxes.size(); ++i)
+        checkGpioRef(r, board, indexed("$", "i2c_muxes", i) + ".reset_gpio",
+                     board.muxes[i].resetGpio);
+    readSensors(r, root, board, *design);
+    readIpWindows(r, root, board, *design);
+    readMemory(r, root, board);
+    if (r.failed())
+        return fail(r.error());
+    return board;
+}
+
+Result<Board> loadBoardFile(const fs::path& file)
+{
+    std::ifstream in(file);
+    if (!in)
+        return fail(Errc::not_found, file.string() + ": cannot open board file");
+    std::stringstream text;
+    text << in.rdbuf();
+    return parseBoard(text.str(), file);
+}
+
+Result<Board> loadBoard(const std::string& nameOrPath, const fs::path& bspDir)
+{
+    fs::path path(nameOrPath);
+    if (nameOrPath.find('/') == std::string::npos && !fs::exists(path))
+        path = bspDir / nameOrPath;
+    if (fs::is_directory(path))
+        path /= "board.json";
+    if (!fs::exists(path)) {
+        std::string known;
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(bspDir, ec))
+            if (fs::exists(entry.path() / "board.json"))
+                known += (known.empty() ? "" : ", ") + entry.path().filename().string();
+        return fail(Errc::not_found, "no board \"" + nameOrPath + "\" (looked for " +
+                                         path.string() + "; boards in " + bspDir.string() +
+                                         ": " + (known.empty() ? "none" : known) + ")");
+    }
+    return loadBoardFile(path);
+}
+
+fs::path defaultBspDir()
+{
+    if (const char* env = std::getenv("CAMHEAD_BSP_DIR"); env && *env)
+        return env;
+    return CAMHEAD_DEFAULT_BSP_DIR;
+}
+
+} // namespace camhead::board

@@ -1,0 +1,39 @@
+// Bring-up of a camera head: design identity, power/reset sequencing, sensor probing.
+#pragma once
+
+#include "camhead/drivers/sysid.hpp"
+#include "camhead/hal/clock.hpp"
+#include "camhead/platform/platform.hpp"
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace camhead::pipeline {
+
+struct SensorProbe {
+    int slot = 0;
+    std::string part;
+    std::string where; // "cam-i2c/cam-mux.ch3@0x10"
+    std::optional<std::uint16_t> chipId;
+    std::optional<Error> error; // set when the sensor did not come up
+};
+
+struct BringupReport {
+    drivers::DesignIdentity identity;
+    std::vector<SensorProbe> sensors;
+    hal::Nanos elapsed{0}; // on the platform's clock (virtual on emu-* boards)
+    // Power, reset and mux-reset lines stay requested (and driven) as long
+    // as the report lives: the head stays powered while it streams.
+    std::vector<std::unique_ptr<hal::GpioLine>> lines;
+
+    std::size_t sensorsUp() const;
+};
+
+// Refuses (error) a missing or mismatched design; a sensor that does not
+// answer is recorded in the report and the rest of the head still comes up
+// (degraded mode).
+Result<BringupReport> bringUp(platform::Platform& platform);
+
+} // namespace camhead::pipeline

@@ -1,0 +1,118 @@
+// Bring-up sequence shared by camheadd and camhead-diag --bringup.
+#include "camhead/pipeline/bringup.hpp"
+
+#include "camhead/drivers/imx219.hpp"
+#include "camhead/drivers/pca9548.hpp"
+
+#include <map>
+#include <memory>
+
+namespace camhead::pipeline {
+
+using namespace std::chrono_literals;
+
+std::size_t BringupReport::sensorsUp() const
+{
+    std::size_t up = 0;
+    for (const auto& s : sensors)
+        up += s.error ? 0 : 1;
+    return up;
+}
+
+namespace {
+
+Result<std::unique_ptr<hal::GpioLine>> requestOutput(platform::Platform& platform,
+                                                     const std::string& lineName, int initial)
+{
+    const auto* desc = platform.board().findGpio(lineName);
+    if (!desc)
+        return fail(Errc::not_found, "no GPIO line " + lineName + " on board " +
+                                         platform.board().name);
+    return platform.gpio().request({desc->chip, desc->line, hal::GpioDirection::output,
+                                    desc->activeLow, initial, "camheadd"});
+}
+
+} // namespace
+
+Result<BringupReport> bringUp(platform::Platform& platform)
+{
+    BringupReport report;
+    const auto start = platform.clock().now();
+    const auto& board = platform.board();
+
+    auto sysidWindow = platform.window("sysid");
+    if (!sysidWindow)
+        return fail(sysidWindow.error());
+    auto identity = drivers::SysidDriver(**sysidWindow).check(platform.design());
+    if (!identity)
+        return fail(identity.error());
+    report.identity = *identity;
+
+    // Muxes out of reset first: every sensor is reached through one.
+    std::map<std::string, std::unique_ptr<drivers::Pca9548>> muxes;
+    for (const auto& mux : board.muxes) {
+        if (!mux.resetGpio.empty()) {
+            // Logical values: 1 asserts the (active-low) reset, 0 releases it.
+            auto line = requestOutput(platform, mux.resetGpio, 1);
+            if (!line)
+                return fail(line.error());
+            if (auto s = (*line)->set(0); !s)
+                return fail(s.error());
+            report.lines.push_back(std::move(*line));
+        }
+        auto bus = platform.i2c(mux.bus);
+        if (!bus)
+            return fail(bus.error());
+        muxes[mux.name] = std::make_unique<drivers::Pca9548>(**bus, mux.address);
+    }
+    platform.clock().sleepFor(1us); // reset recovery of the switch (t_REC, 0 ns min)
+
+    for (const auto& slot : board.sensors) {
+        SensorProbe probe;
+        probe.slot = slot.slot;
+        probe.part = slot.part;
+        probe.where = slot.bus + (slot.mux.empty() ? "" : "/" + slot.mux + ".ch" +
+                                                              std::to_string(slot.muxChannel)) +
+                      "@" + hex(slot.address, 2);
+        auto attempt = [&]() -> Result<std::uint16_t> {
+            if (slot.part != "imx219")
+                return fail(Errc::unsupported, "no driver for part " + slot.part + " yet");
+            drivers::Imx219Wiring wiring;
+            auto bus = platform.i2c(slot.bus);
+            if (!bus)
+                return fail(bus.error());
+            wiring.bus = *bus;
+            wiring.address = slot.address;
+            if (!slot.mux.empty()) {
+                wiring.mux = muxes.at(slot.mux).get();
+                wiring.muxChannel = static_cast<unsigned>(slot.muxChannel);
+            }
+            for (auto [name, target] : {std::pair{&slot.powerGpio, &wiring.power},
+                                        std::pair{&slot.resetGpio, &wiring.xclr}}) {
+                if (name->empty())
+                    continue;
+                auto line = requestOutput(platform, *name, 0);
+                if (!line)
+                    return fail(line.error());
+                *target = line->get();
+                report.lines.push_back(std::move(*line));
+            }
+            drivers::Imx219 sensor(wiring, platform.clock());
+            if (auto s = sensor.powerUp(); !s)
+                return fail(s.error());
+            return sensor.identify();
+        };
+        auto id = attempt();
+        if (id)
+            probe.chipId = *id;
+        else
+            probe.error = id.error();
+        report.sensors.push_back(std::move(probe));
+    }
+    for (auto& [name, mux] : muxes)
+        (void)mux->disableAll();
+    report.elapsed = platform.clock().now() - start;
+    return report;
+}
+
+} // namespace camhead::pipeline

@@ -1,0 +1,60 @@
+// The emulated camera head: every model of an emu-* board, wired as the board says.
+#pragma once
+
+#include "camhead/hal/emu/event.hpp"
+#include "camhead/hal/emu/gpio_sim.hpp"
+#include "camhead/hal/emu/i2c_model.hpp"
+#include "camhead/hal/emu/imx219_model.hpp"
+#include "camhead/hal/emu/memory.hpp"
+#include "camhead/hal/emu/pca9548.hpp"
+#include "camhead/hal/emu/register_file.hpp"
+#include "camhead/hal/emu/spi_model.hpp"
+#include "camhead/platform/platform.hpp"
+
+#include <map>
+
+namespace camhead::platform {
+
+class EmuHead final : public Platform {
+public:
+    // Builds the models; fails when the board asks for something not modelled
+    // (an unknown part, a duplicate address).
+    static Result<std::unique_ptr<EmuHead>> create(const board::Board& board);
+
+    bool emulated() const override { return true; }
+    Result<hal::MmioWindow*> window(const std::string& instance) override;
+    Result<hal::EventSource*> irq(const std::string& instance) override;
+    Result<hal::I2cBus*> i2c(const std::string& bus) override;
+    Result<hal::SpiDevice*> spi(const std::string& device) override;
+    hal::GpioProvider& gpio() override { return gpio_; }
+    hal::DmaAllocator& dma() override { return *dma_; }
+    hal::Clock& clock() override { return clock_; }
+
+    // Emulation-only access for tests and inventories.
+    hal::emu::VirtualClock& virtualClock() { return clock_; }
+    hal::emu::GpioSim& gpioSim() { return gpio_; }
+    hal::emu::EmuI2cBus* emuI2c(const std::string& bus);
+    hal::emu::RegisterFileModel* ipModel(const std::string& instance);
+    hal::emu::Imx219Model* sensorModel(int slot);
+    hal::emu::EmuMemory& memory() { return *memory_; }
+
+private:
+    EmuHead(board::Board board, const regs::Design& design);
+    Status build();
+    Status buildIpCores();
+    Status buildI2c();
+    Status buildSensors();
+
+    hal::emu::VirtualClock clock_;
+    hal::emu::GpioSim gpio_;
+    std::unique_ptr<hal::emu::EmuMemory> memory_;
+    std::unique_ptr<hal::emu::EmuDmaAllocator> dma_;
+    std::map<std::string, std::unique_ptr<hal::emu::RegisterFileModel>> ipModels_;
+    std::map<std::string, std::unique_ptr<hal::emu::EmuMmioWindow>> windows_;
+    std::map<std::string, std::unique_ptr<hal::emu::EmuEvent>> irqs_;
+    std::map<std::string, std::unique_ptr<hal::emu::EmuI2cBus>> i2cBuses_;
+    std::map<std::string, std::shared_ptr<hal::emu::Pca9548Model>> muxes_;
+    std::map<int, std::shared_ptr<hal::emu::Imx219Model>> sensors_;
+};
+
+} // namespace camhead::platform

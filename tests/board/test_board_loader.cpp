@@ -1,0 +1,167 @@
+// Board files: the shipped boards load; every malformed one names file, path and problem.
+#include "camhead/board/board.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+using namespace camhead;
+using namespace camhead::board;
+using nlohmann::json;
+
+namespace {
+
+const std::filesystem::path bspDir = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp";
+
+json emuRing8()
+{
+    std::ifstream in(bspDir / "emu-ring8" / "board.json");
+    return json::parse(in);
+}
+
+// Parse a variant of emu-ring8 as if it lived next to it (so the rig resolves).
+Result<Board> parseVariant(const json& doc)
+{
+    return parseBoard(doc.dump(), bspDir / "emu-ring8" / "variant.json");
+}
+
+std::string errorOf(const json& doc)
+{
+    auto board = parseVariant(doc);
+    REQUIRE_FALSE(board);
+    CHECK(board.error().code() == Errc::parse);
+    return board.error().message();
+}
+
+const std::string prefix = (bspDir / "emu-ring8" / "variant.json").string() + ": ";
+
+} // namespace
+
+TEST_CASE("emu-ring8 loads with eight IMX219 behind one switch", "[board]")
+{
+    auto board = loadBoard("emu-ring8", bspDir);
+    REQUIRE(board);
+    CHECK(board->emulated);
+    CHECK(board->design == "panohead");
+    REQUIRE(board->sensors.size() == 8);
+    CHECK(board->sensors[5].muxChannel == 5);
+    CHECK(board->sensors[5].address == 0x10);
+    CHECK(board->sensors[5].receiver == "camrx5");
+    CHECK(board->muxes.at(0).address == 0x70);
+    CHECK(std::filesystem::exists(board->rig));
+}
+
+TEST_CASE("zcu104-ring8 maps every IP instance through UIO", "[board]")
+{
+    auto board = loadBoard("zcu104-ring8", bspDir);
+    REQUIRE(board);
+    CHECK_FALSE(board->emulated);
+    CHECK(board->ipWindows.size() == 13);
+    CHECK(board->i2cBuses.at(0).device == "/dev/i2c-3");
+    CHECK(board->memory.udmabuf == "udmabuf-camhead");
+}
+
+TEST_CASE("an unknown board lists the boards there are", "[board]")
+{
+    auto board = loadBoard("emu-ring9", bspDir);
+    REQUIRE_FALSE(board);
+    CHECK(board.error().code() == Errc::not_found);
+    CHECK(board.error().message().find("no board \"emu-ring9\"") == 0);
+    CHECK(board.error().message().find("emu-ring8") != std::string::npos);
+    CHECK(board.error().message().find("zcu104-ring8") != std::string::npos);
+}
+
+TEST_CASE("text that is not JSON is reported with its line and column", "[board]")
+{
+    auto board = parseBoard("{\"schema\": ", "x.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message().find("x.json: not valid JSON: parse error at line 1, column 12") == 0);
+}
+
+TEST_CASE("a sensor address above 0x7f names the JSON path", "[board]")
+{
+    auto doc = emuRing8();
+    doc["sensors"][2]["address"] = "0x90";
+    CHECK(errorOf(doc) == prefix + "$.sensors[2].address: 0x90 is above the maximum 0x7f");
+}
+
+TEST_CASE("two sensors at one address on one mux channel are refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["sensors"][3]["channel"] = 2;
+    CHECK(errorOf(doc) == prefix + "$.sensors[3].address: address 0x10 on bus \"cam-i2c\" "
+                                   "channel 2 of \"cam-mux\" is taken by another sensor");
+}
+
+TEST_CASE("an unknown PL design lists the known ones", "[board]")
+{
+    auto doc = emuRing8();
+    doc["design"] = "gigaeye";
+    CHECK(errorOf(doc) == prefix + "$.design: unknown PL design \"gigaeye\" (known: panohead)");
+}
+
+TEST_CASE("a reference to an undeclared GPIO line is refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["sensors"][0]["reset_gpio"] = "CAM0_RESET";
+    CHECK(errorOf(doc) == prefix + "$.sensors[0].reset_gpio: no GPIO line named \"CAM0_RESET\" "
+                                   "in $.gpio");
+}
+
+TEST_CASE("a sensor on a mux of another bus is refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["i2c"].push_back({{"name", "aux-i2c"}});
+    doc["sensors"][1]["bus"] = "aux-i2c";
+    CHECK(errorOf(doc) ==
+          prefix + "$.sensors[1].mux: mux \"cam-mux\" is on bus \"cam-i2c\", not \"aux-i2c\"");
+}
+
+TEST_CASE("missing required fields and wrong types are named", "[board]")
+{
+    auto doc = emuRing8();
+    doc.erase("design");
+    CHECK(errorOf(doc) == prefix + "$.design: missing");
+    doc = emuRing8();
+    doc["i2c"][0]["clock_hz"] = 250000;
+    CHECK(errorOf(doc) == prefix + "$.i2c[0].clock_hz: 250000 Hz is not 100000, 400000 or 1000000");
+    doc = emuRing8();
+    doc["emulated"] = "yes";
+    CHECK(errorOf(doc) == prefix + "$.emulated: expected true or false, got \"yes\"");
+}
+
+TEST_CASE("a receiver that is not a camrx instance is refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["sensors"][4]["receiver"] = "stitcher";
+    CHECK(errorOf(doc) ==
+          prefix + "$.sensors[4].receiver: \"stitcher\" is not a camrx instance of design panohead");
+    doc = emuRing8();
+    doc["sensors"][4]["receiver"] = "camrx3";
+    CHECK(errorOf(doc) == prefix + "$.sensors[4].receiver: receiver \"camrx3\" is used twice");
+}
+
+TEST_CASE("a real board must map every instance of its design", "[board]")
+{
+    std::ifstream in(bspDir / "zcu104-ring8" / "board.json");
+    auto doc = json::parse(in);
+    doc["ip"].erase("sysmon");
+    auto board = parseBoard(doc.dump(), bspDir / "zcu104-ring8" / "variant.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message().find("$.ip: instance \"sysmon\" of design panohead has no "
+                                       "window (uio or phys)") != std::string::npos);
+    doc["ip"]["sysmon"] = {{"uio", "x"}, {"phys", "0x43cc0000"}};
+    board = parseBoard(doc.dump(), bspDir / "zcu104-ring8" / "variant.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message().find("$.ip.sysmon: give exactly one of \"uio\" or \"phys\"") !=
+          std::string::npos);
+}
+
+TEST_CASE("a missing rig file is refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["rig"] = "nowhere.json";
+    CHECK(errorOf(doc).find("$.rig: rig file ") != std::string::npos);
+}
