@@ -86,10 +86,11 @@ void printEmulatedBuses(platform::EmuHead& head)
                     desc.name.c_str(), desc.clockHz / 1000,
                     static_cast<unsigned long long>(bus->transferCount()),
                     static_cast<unsigned long long>(bus->bitCount()), millis(bus->busyTime()));
-        std::vector<std::pair<std::string, std::uint8_t>> devices;
+        std::vector<hal::emu::I2cSegment::Entry> devices;
         bus->root().listDevices(devices);
-        for (const auto& [segment, address] : devices)
-            std::printf("  %-16s 0x%02x\n", segment.c_str(), address);
+        for (const auto& device : devices)
+            std::printf("  %-16s 0x%02x  %s\n", device.segment.c_str(), device.address,
+                        device.model.c_str());
     }
     std::printf("\nGPIO lines:\n");
     for (const auto& line : head.gpioSim().lines())
@@ -138,10 +139,10 @@ int main(int argc, char** argv)
     std::printf("\nSensors:\n");
     for (const auto& s : report->sensors) {
         if (s.error)
-            std::printf("  slot %d %-8s %-22s DOWN: %s\n", s.slot, s.part.c_str(), s.where.c_str(),
+            std::printf("  slot %d %-8s %-26s DOWN: %s\n", s.slot, s.part.c_str(), s.where.c_str(),
                         s.error->describe().c_str());
         else
-            std::printf("  slot %d %-8s %-22s chip id 0x%04x\n", s.slot, s.part.c_str(),
+            std::printf("  slot %d %-8s %-26s chip id 0x%04x\n", s.slot, s.part.c_str(),
                         s.where.c_str(), *s.chipId);
     }
     if (auto* head = dynamic_cast<platform::EmuHead*>(platform->get()))

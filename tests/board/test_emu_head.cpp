@@ -43,9 +43,10 @@ TEST_CASE("bring-up identifies the design and all eight sensors", "[emu][head][b
     CHECK(report->sensorsUp() == 8);
     CHECK(report->sensors[3].where == "cam-i2c/cam-mux.ch3@0x10");
     CHECK(*report->sensors[3].chipId == 0x0219);
-    // Eight power-up sequences of 6.7 ms each dominate; the bus adds a little.
-    CHECK(report->elapsed > 8 * 6700us);
-    CHECK(report->elapsed < 8 * 6700us + 10ms);
+    // All sensors power up together: one 0.5 ms settle plus one 6.2 ms
+    // start-up, then the I2C traffic (mux selects and chip-id reads at 400 kHz).
+    CHECK(report->elapsed > 6700us);
+    CHECK(report->elapsed < 6700us + 3ms);
 }
 
 TEST_CASE("bring-up refuses a bitstream of another design, naming both ids", "[emu][head][bringup]")

@@ -3,15 +3,6 @@
 
 namespace camhead::drivers {
 
-using namespace std::chrono_literals;
-
-namespace {
-// Supplies settle before XCLR may rise (regulator ramp, generous).
-constexpr hal::Nanos supplySettle = 500us;
-// After XCLR rises the sensor needs 6.2 ms before the first I2C access.
-constexpr hal::Nanos xclrStartup = 6200us;
-} // namespace
-
 Status Imx219::route()
 {
     if (!wiring_.bus)
@@ -21,19 +12,30 @@ Status Imx219::route()
     return ok();
 }
 
-Status Imx219::powerUp()
+Status Imx219::enableSupplies()
 {
     if (wiring_.xclr)
         if (auto s = wiring_.xclr->set(0); !s)
             return s;
-    if (wiring_.power) {
-        if (auto s = wiring_.power->set(1); !s)
-            return s;
-        clock_.sleepFor(supplySettle);
-    }
+    if (wiring_.power)
+        return wiring_.power->set(1);
+    return ok();
+}
+
+Status Imx219::releaseReset()
+{
     if (wiring_.xclr)
-        if (auto s = wiring_.xclr->set(1); !s)
-            return s;
+        return wiring_.xclr->set(1);
+    return ok();
+}
+
+Status Imx219::powerUp()
+{
+    if (auto s = enableSupplies(); !s)
+        return s;
+    clock_.sleepFor(supplySettle);
+    if (auto s = releaseReset(); !s)
+        return s;
     clock_.sleepFor(xclrStartup);
     return ok();
 }

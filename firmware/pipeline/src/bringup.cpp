@@ -67,14 +67,21 @@ Result<BringupReport> bringUp(platform::Platform& platform)
     }
     platform.clock().sleepFor(1us); // reset recovery of the switch (t_REC, 0 ns min)
 
-    for (const auto& slot : board.sensors) {
+    // Power every sensor at once and wait the start-up time once, not per sensor.
+    struct Pending {
         SensorProbe probe;
-        probe.slot = slot.slot;
-        probe.part = slot.part;
-        probe.where = slot.bus + (slot.mux.empty() ? "" : "/" + slot.mux + ".ch" +
-                                                              std::to_string(slot.muxChannel)) +
-                      "@" + hex(slot.address, 2);
-        auto attempt = [&]() -> Result<std::uint16_t> {
+        std::unique_ptr<drivers::Imx219> driver;
+    };
+    std::vector<Pending> pending;
+    for (const auto& slot : board.sensors) {
+        Pending p;
+        p.probe.slot = slot.slot;
+        p.probe.part = slot.part;
+        p.probe.where = slot.bus +
+                        (slot.mux.empty() ? "" : "/" + slot.mux + ".ch" +
+                                                     std::to_string(slot.muxChannel)) +
+                        "@" + hex(slot.address, 2);
+        auto wire = [&]() -> Status {
             if (slot.part != "imx219")
                 return fail(Errc::unsupported, "no driver for part " + slot.part + " yet");
             drivers::Imx219Wiring wiring;
@@ -97,17 +104,32 @@ Result<BringupReport> bringUp(platform::Platform& platform)
                 *target = line->get();
                 report.lines.push_back(std::move(*line));
             }
-            drivers::Imx219 sensor(wiring, platform.clock());
-            if (auto s = sensor.powerUp(); !s)
-                return fail(s.error());
-            return sensor.identify();
+            p.driver = std::make_unique<drivers::Imx219>(wiring, platform.clock());
+            return p.driver->enableSupplies();
         };
-        auto id = attempt();
-        if (id)
-            probe.chipId = *id;
-        else
-            probe.error = id.error();
-        report.sensors.push_back(std::move(probe));
+        if (auto s = wire(); !s) {
+            p.probe.error = s.error();
+            p.driver.reset();
+        }
+        pending.push_back(std::move(p));
+    }
+    platform.clock().sleepFor(drivers::Imx219::supplySettle);
+    for (auto& p : pending)
+        if (p.driver)
+            if (auto s = p.driver->releaseReset(); !s) {
+                p.probe.error = s.error();
+                p.driver.reset();
+            }
+    platform.clock().sleepFor(drivers::Imx219::xclrStartup);
+    for (auto& p : pending) {
+        if (p.driver) {
+            auto id = p.driver->identify();
+            if (id)
+                p.probe.chipId = *id;
+            else
+                p.probe.error = id.error();
+        }
+        report.sensors.push_back(std::move(p.probe));
     }
     for (auto& [name, mux] : muxes)
         (void)mux->disableAll();

@@ -57,10 +57,10 @@ void I2cSegment::collectResponders(std::uint8_t address, std::vector<Responder>&
     }
 }
 
-void I2cSegment::listDevices(std::vector<std::pair<std::string, std::uint8_t>>& out) const
+void I2cSegment::listDevices(std::vector<Entry>& out) const
 {
     for (const auto& [address, slot] : slots_) {
-        out.emplace_back(name_, address);
+        out.push_back({name_, address, slot.model->modelName()});
         if (slot.mux)
             for (std::size_t ch = 0; ch < slot.mux->channelCount(); ++ch)
                 slot.mux->channel(ch).listDevices(out);

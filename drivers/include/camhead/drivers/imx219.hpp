@@ -25,8 +25,18 @@ public:
 
     Imx219(const Imx219Wiring& wiring, hal::Clock& clock) : wiring_(wiring), clock_(clock) {}
 
+    // Supplies settle before XCLR may rise (regulator ramp, generous).
+    static constexpr hal::Nanos supplySettle{std::chrono::microseconds(500)};
+    // After XCLR rises the sensor needs 6.2 ms before the first I2C access.
+    static constexpr hal::Nanos xclrStartup{std::chrono::microseconds(6200)};
+
     // Datasheet order: supplies on, settle, XCLR released, 6.2 ms start-up.
     Status powerUp();
+    // The same sequence in phases, so a head powers many sensors in parallel:
+    // enableSupplies() on all, wait supplySettle, releaseReset() on all, wait
+    // xclrStartup, then talk to them.
+    Status enableSupplies();
+    Status releaseReset();
     // XCLR low, then supplies off.
     Status powerDown();
     // Reads CHIP_ID; mismatch names the value found.

@@ -67,8 +67,13 @@ public:
     };
     // Every device answering `address` right now (through enabled channels).
     void collectResponders(std::uint8_t address, std::vector<Responder>& out) const;
-    // Every address present on this segment and below, for inventory.
-    void listDevices(std::vector<std::pair<std::string, std::uint8_t>>& out) const;
+    struct Entry {
+        std::string segment;
+        std::uint8_t address;
+        std::string model;
+    };
+    // Every device on this segment and below, for inventories.
+    void listDevices(std::vector<Entry>& out) const;
     bool addressUsedHereOrAbove(std::uint8_t address) const;
 
 private:
