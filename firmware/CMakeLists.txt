@@ -1,3 +1,4 @@
+add_subdirectory(image)
 add_subdirectory(board)
 add_subdirectory(platform)
 add_subdirectory(pipeline)

@@ -1,6 +1,9 @@
 // IMX219-like sensor model: register pointer, reset and power behaviour.
 #include "camhead/hal/emu/imx219_model.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace camhead::hal::emu {
 
 Imx219Model::Imx219Model(std::string name, VirtualClock& clock)
@@ -12,9 +15,144 @@ Imx219Model::Imx219Model(std::string name, VirtualClock& clock)
 void Imx219Model::resetRegisters()
 {
     registers_.fill(0);
-    registers_[regChipId] = chipId >> 8;
-    registers_[regChipId + 1] = chipId & 0xff;
+    auto set16 = [this](std::uint16_t address, std::uint16_t value) {
+        registers_[address] = static_cast<std::uint8_t>(value >> 8);
+        registers_[address + 1] = static_cast<std::uint8_t>(value);
+    };
+    set16(regChipId, chipId);
+    // Power-on defaults: full 3280x2464 readout, no binning, 30 fps timing.
+    set16(regFrameLength, 3526);
+    set16(regLineLength, 3448);
+    set16(regCoarseIntegration, 0x03e8);
+    set16(regXOutputSize, 3280);
+    set16(regYOutputSize, 2464);
+    set16(regDigitalGain, 0x0100);
     pointer_ = 0;
+}
+
+std::uint32_t Imx219Model::reg16(std::uint16_t address) const
+{
+    return std::uint32_t(registers_[address]) << 8 | registers_[std::uint16_t(address + 1)];
+}
+
+double Imx219Model::exposureUs() const
+{
+    return reg16(regCoarseIntegration) * double(reg16(regLineLength)) / pixelRateHz * 1e6;
+}
+
+double Imx219Model::analogGain() const
+{
+    return 256.0 / (256.0 - registers_[regAnalogGain]);
+}
+
+double Imx219Model::digitalGain() const { return reg16(regDigitalGain) / 256.0; }
+
+Nanos Imx219Model::frameTime() const
+{
+    const double seconds = reg16(regFrameLength) * double(reg16(regLineLength)) / pixelRateHz;
+    return Nanos(static_cast<std::int64_t>(seconds * 1e9));
+}
+
+Status Imx219Model::checkStreamingConfig() const
+{
+    const std::string who = modelName() + ": ";
+    if (!ready())
+        return fail(Errc::refused, who + "frame requested while " +
+                                       (!powered_ ? "unpowered" : "held in reset or starting"));
+    if (!streaming())
+        return fail(Errc::refused, who + "frame requested in standby (MODE_SELECT is 0)");
+    if (!optics_)
+        return fail(Errc::refused, who + "no calibrated optics attached");
+    const auto width = reg16(regXOutputSize), height = reg16(regYOutputSize);
+    if (int(width) != optics_->width() || int(height) != optics_->height())
+        return fail(Errc::refused, who + "output " + std::to_string(width) + "x" +
+                                       std::to_string(height) + " is not the calibrated " +
+                                       std::to_string(optics_->width()) + "x" +
+                                       std::to_string(optics_->height()) + " mode");
+    const unsigned expectBinning = width * 2 <= 3280 ? 1u : 0u;
+    if (registers_[regBinningH] != expectBinning || registers_[regBinningV] != expectBinning)
+        return fail(Errc::refused, who + "binning " + std::to_string(registers_[regBinningH]) +
+                                       "/" + std::to_string(registers_[regBinningV]) +
+                                       " does not match the " + std::to_string(width) +
+                                       "-pixel output (the model renders full or 2x2 modes)");
+    if (registers_[regAnalogGain] > 232)
+        return fail(Errc::refused, who + "ANALOG_GAIN code " +
+                                       std::to_string(registers_[regAnalogGain]) +
+                                       " is above the part's 232");
+    const auto digital = reg16(regDigitalGain);
+    if (digital < 0x0100 || digital > 0x0fff)
+        return fail(Errc::refused, who + "DIGITAL_GAIN " + hex(digital, 4) +
+                                       " is outside 0x0100..0x0fff");
+    if (reg16(regCoarseIntegration) + 4 > reg16(regFrameLength))
+        return fail(Errc::refused, who + "COARSE_INTEGRATION_TIME " +
+                                       std::to_string(reg16(regCoarseIntegration)) +
+                                       " exceeds FRAME_LENGTH_LINES - 4");
+    return ok();
+}
+
+void Imx219Model::buildRayTable()
+{
+    const int w = optics_->width(), h = optics_->height();
+    rays_.assign(std::size_t(w) * h, Direction{});
+    vignetting_.assign(rays_.size(), 0.0f);
+    sees_.assign(rays_.size(), 0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y) * w + x;
+            const double px = x + 0.5, py = y + 0.5;
+            sees_[i] = optics_->pixelRay(px, py, rays_[i]) ? 1 : 0;
+            vignetting_[i] = static_cast<float>(optics_->vignetting(px, py));
+        }
+    rayTableFor_ = optics_.get();
+}
+
+Result<RawFrame> Imx219Model::captureFrame()
+{
+    if (auto status = checkStreamingConfig(); !status)
+        return fail(status.error());
+    if (rayTableFor_ != optics_.get())
+        buildRayTable();
+    RawFrame frame;
+    frame.width = optics_->width();
+    frame.height = optics_->height();
+    frame.bayer = bayer_;
+    frame.sequence = sequence_++;
+    frame.exposureUs = exposureUs();
+    frame.gain = analogGain() * digitalGain();
+    frame.pixels.resize(rays_.size());
+
+    const double white = double((1u << physics_.adcBits) - 1);
+    const double black = physics_.blackLevel;
+    const double exposureScale = frame.exposureUs / referenceExposureUs;
+    const unsigned pattern = reg16(regTestPattern);
+    std::mt19937_64 rng(physics_.seed * 0x9e3779b97f4a7c15ull + frame.sequence);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    for (int y = 0; y < frame.height; ++y) {
+        for (int x = 0; x < frame.width; ++x) {
+            const std::size_t i = std::size_t(y) * frame.width + x;
+            const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : -1; // 0 R, 1/2 G, 3 B
+            double fraction = 0; // of the white level, before noise
+            if (pattern == 2) {  // colour bars: eight vertical bars
+                fraction = ((x * 8 / frame.width) + (channel < 0 ? 0 : channel)) % 2 ? 0.9 : 0.1;
+            } else if (sees_[i] && scene_) {
+                const Radiance r = scene_->sample(rays_[i]);
+                const float value = channel < 0 ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
+                                    : channel == 0 ? r.r
+                                    : channel == 3 ? r.b
+                                                   : r.g;
+                fraction = value * vignetting_[i] * exposureScale;
+            }
+            double electrons = fraction * physics_.fullWellElectrons;
+            if (physics_.noise) {
+                electrons += std::sqrt(std::max(electrons, 0.0)) * unit(rng);
+                electrons += physics_.readNoiseElectrons * unit(rng);
+            }
+            const double dn =
+                black + electrons / physics_.fullWellElectrons * frame.gain * (white - black);
+            frame.pixels[i] = static_cast<std::uint16_t>(std::clamp(std::lround(dn), 0l, long(white)));
+        }
+    }
+    return frame;
 }
 
 bool Imx219Model::ready() const { return powered_ && xclrHigh_ && clock_.now() >= readyAt_; }

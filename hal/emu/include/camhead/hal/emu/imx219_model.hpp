@@ -2,19 +2,53 @@
 #pragma once
 
 #include "camhead/hal/emu/i2c_model.hpp"
+#include "camhead/hal/emu/optics.hpp"
 #include "camhead/hal/emu/virtual_clock.hpp"
 
 #include <array>
+#include <memory>
 #include <optional>
+#include <random>
+#include <vector>
 
 namespace camhead::hal::emu {
+
+// One RAW10 frame as the sensor sends it (Bayer RGGB or mono).
+struct RawFrame {
+    int width = 0;
+    int height = 0;
+    bool bayer = true;
+    std::uint64_t sequence = 0;
+    double exposureUs = 0;
+    double gain = 1; // analog x digital
+    std::vector<std::uint16_t> pixels;
+};
 
 // Public IMX219 register facts: 16-bit register addresses, big-endian values,
 // auto-increment; CHIP_ID 0x0219 at 0x0000; MODE_SELECT 0x0100 (0 standby,
 // 1 streaming); SOFTWARE_RESET 0x0103. The sensor answers only while powered
 // and out of reset (XCLR high) for at least xclrDelay.
+//
+// Physics side: the sensor renders the scene through its calibrated optics.
+// Exposure = COARSE_INTEGRATION_TIME lines x LINE_LENGTH_PCK / 182.4 MHz;
+// analog gain = 256 / (256 - ANALOG_GAIN), code 0..232; digital gain =
+// DIGITAL_GAIN / 256, 0x0100..0x0fff. Scene radiance 1.0 exposed 10 ms at
+// unity gain reaches the white level.
 class Imx219Model final : public I2cDeviceModel {
 public:
+    static constexpr std::uint16_t regAnalogGain = 0x0157;
+    static constexpr std::uint16_t regDigitalGain = 0x0158;
+    static constexpr std::uint16_t regCoarseIntegration = 0x015a;
+    static constexpr std::uint16_t regFrameLength = 0x0160;
+    static constexpr std::uint16_t regLineLength = 0x0162;
+    static constexpr std::uint16_t regXOutputSize = 0x016c;
+    static constexpr std::uint16_t regYOutputSize = 0x016e;
+    static constexpr std::uint16_t regBinningH = 0x0174;
+    static constexpr std::uint16_t regBinningV = 0x0175;
+    static constexpr std::uint16_t regTestPattern = 0x0600;
+    static constexpr double pixelRateHz = 182.4e6;
+    static constexpr double referenceExposureUs = 10'000;
+
     static constexpr std::uint16_t regChipId = 0x0000;
     static constexpr std::uint16_t regModeSelect = 0x0100;
     static constexpr std::uint16_t regSoftwareReset = 0x0103;
@@ -35,10 +69,29 @@ public:
 
     bool streaming() const { return registers_[regModeSelect] & 1u; }
     std::uint8_t reg(std::uint16_t address) const { return registers_[address]; }
+    std::uint32_t reg16(std::uint16_t address) const;
+
+    void setOptics(std::shared_ptr<const SensorOptics> optics) { optics_ = std::move(optics); }
+    void setScene(std::shared_ptr<const RadianceMap> scene) { scene_ = std::move(scene); }
+    void setPhysics(const SensorPhysics& physics) { physics_ = physics; }
+    void setBayer(bool bayer) { bayer_ = bayer; }
+    bool powered() const { return powered_; }
+
+    double exposureUs() const;
+    double analogGain() const;
+    double digitalGain() const;
+    Nanos frameTime() const;
+
+    // Renders the next frame. Refused (Errc::refused, naming what is wrong)
+    // unless powered, out of reset, streaming and configured to a mode the
+    // calibration describes.
+    Result<RawFrame> captureFrame();
 
 private:
     void resetRegisters();
     bool ready() const;
+    Status checkStreamingConfig() const;
+    void buildRayTable();
 
     std::string name_;
     VirtualClock& clock_;
@@ -47,6 +100,17 @@ private:
     bool powered_ = false;
     bool xclrHigh_ = false;
     Nanos readyAt_{Nanos::max()};
+
+    std::shared_ptr<const SensorOptics> optics_;
+    std::shared_ptr<const RadianceMap> scene_;
+    SensorPhysics physics_;
+    bool bayer_ = true;
+    std::uint64_t sequence_ = 0;
+    // Per pixel: direction and vignetting, computed once per optics.
+    std::vector<Direction> rays_;
+    std::vector<float> vignetting_;
+    std::vector<std::uint8_t> sees_;
+    const SensorOptics* rayTableFor_ = nullptr;
 };
 
 } // namespace camhead::hal::emu

@@ -1,0 +1,61 @@
+// Images in memory and their files: PNG (libpng), JPEG (libjpeg-turbo), OpenEXR.
+#pragma once
+
+#include "camhead/hal/result.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace camhead::image {
+
+// Interleaved float samples, row-major, `channels` per pixel (1 or 3).
+struct ImageF {
+    int width = 0;
+    int height = 0;
+    int channels = 0;
+    std::vector<float> samples;
+
+    float& at(int x, int y, int c) { return samples[(std::size_t(y) * width + x) * channels + c]; }
+    float at(int x, int y, int c) const
+    {
+        return samples[(std::size_t(y) * width + x) * channels + c];
+    }
+};
+
+// Interleaved 8- or 16-bit samples (PNG's layouts).
+struct Image8 {
+    int width = 0;
+    int height = 0;
+    int channels = 0; // 1 (grey) or 3 (RGB)
+    std::vector<std::uint8_t> samples;
+};
+struct Image16 {
+    int width = 0;
+    int height = 0;
+    int channels = 0;
+    std::vector<std::uint16_t> samples;
+};
+
+// sRGB transfer function (IEC 61966-2-1), both directions, on [0, 1].
+float srgbToLinear(float encoded);
+float linearToSrgb(float linear);
+
+// Decode to linear light: 8-bit PNG/JPEG through the sRGB curve to [0, 1];
+// 16-bit PNG as plain code values / 65535 (raw data is already linear);
+// OpenEXR RGB as stored (radiance, may exceed 1). Grey stays 1 channel,
+// colour becomes 3 (alpha dropped). The format comes from the file's magic
+// bytes, not its name. Errors: not_found, parse (with the decoder's message).
+Result<ImageF> readLinear(const std::filesystem::path& file);
+
+Result<Image8> readPng8(const std::filesystem::path& file);
+Result<Image16> readPng16(const std::filesystem::path& file);
+
+// Written to FILE.tmp and renamed, so a failure never leaves half a file.
+Status writePng(const std::filesystem::path& file, const Image8& image);
+Status writePng(const std::filesystem::path& file, const Image16& image);
+
+// Linear [0, 1] to 8-bit sRGB, rounded, clipped.
+Image8 encodeSrgb8(const ImageF& linear);
+
+} // namespace camhead::image

@@ -1,0 +1,36 @@
+// OpenEXR reading (RGB radiance) through the RGBA interface.
+#include "image_internal.hpp"
+
+#include <ImfArray.h>
+#include <ImfRgbaFile.h>
+
+namespace camhead::image {
+
+Result<ImageF> readExr(const std::filesystem::path& file)
+{
+    // OpenEXR reports errors by exception; none leaves this function.
+    try {
+        Imf::RgbaInputFile in(file.c_str());
+        const Imath::Box2i window = in.dataWindow();
+        const int width = window.max.x - window.min.x + 1;
+        const int height = window.max.y - window.min.y + 1;
+        Imf::Array2D<Imf::Rgba> pixels(height, width);
+        in.setFrameBuffer(&pixels[0][0] - window.min.x - window.min.y * width, 1,
+                          static_cast<std::size_t>(width));
+        in.readPixels(window.min.y, window.max.y);
+        ImageF image{width, height, 3, {}};
+        image.samples.resize(std::size_t(width) * height * 3);
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x) {
+                const Imf::Rgba& p = pixels[y][x];
+                image.at(x, y, 0) = p.r;
+                image.at(x, y, 1) = p.g;
+                image.at(x, y, 2) = p.b;
+            }
+        return image;
+    } catch (const std::exception& e) {
+        return fail(Errc::parse, file.string() + ": OpenEXR read failed (" + e.what() + ")");
+    }
+}
+
+} // namespace camhead::image

@@ -1,0 +1,94 @@
+// PNG reading and writing with libpng's simplified API.
+#include "camhead/image/image.hpp"
+
+#include <png.h>
+
+#include <cstdio>
+
+namespace camhead::image {
+
+namespace {
+
+template <typename Sample>
+Result<std::vector<Sample>> readPngSamples(const std::filesystem::path& file, int& width,
+                                           int& height, int& channels)
+{
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&png, file.c_str()))
+        return fail(Errc::parse, file.string() + ": not a readable PNG (" + png.message + ")");
+    const bool colour = (png.format & PNG_FORMAT_FLAG_COLOR) != 0;
+    png.format = colour ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
+    if constexpr (sizeof(Sample) == 2)
+        png.format |= PNG_FORMAT_FLAG_LINEAR;
+    width = static_cast<int>(png.width);
+    height = static_cast<int>(png.height);
+    channels = colour ? 3 : 1;
+    std::vector<Sample> samples(std::size_t(width) * height * channels);
+    if (!png_image_finish_read(&png, nullptr, samples.data(), 0, nullptr)) {
+        std::string message = png.message;
+        png_image_free(&png);
+        return fail(Errc::parse, file.string() + ": PNG decode failed (" + message + ")");
+    }
+    return samples;
+}
+
+template <typename Image>
+Status writePngImage(const std::filesystem::path& file, const Image& image, bool sixteen)
+{
+    if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
+        image.samples.size() != std::size_t(image.width) * image.height * image.channels)
+        return fail(Errc::invalid_argument, file.string() + ": inconsistent image to write");
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    png.width = static_cast<png_uint_32>(image.width);
+    png.height = static_cast<png_uint_32>(image.height);
+    png.format = (image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY) |
+                 (sixteen ? PNG_FORMAT_FLAG_LINEAR : 0u);
+    const auto temp = std::filesystem::path(file.string() + ".tmp");
+    if (!png_image_write_to_file(&png, temp.c_str(), 0, image.samples.data(), 0, nullptr)) {
+        std::error_code ec;
+        std::filesystem::remove(temp, ec);
+        return fail(Errc::io, file.string() + ": cannot write PNG (" + png.message + ")");
+    }
+    std::error_code ec;
+    std::filesystem::rename(temp, file, ec);
+    if (ec)
+        return fail(Errc::io, file.string() + ": cannot rename " + temp.string() + ": " +
+                                  ec.message());
+    return ok();
+}
+
+} // namespace
+
+Result<Image8> readPng8(const std::filesystem::path& file)
+{
+    Image8 image;
+    auto samples = readPngSamples<std::uint8_t>(file, image.width, image.height, image.channels);
+    if (!samples)
+        return fail(samples.error());
+    image.samples = std::move(*samples);
+    return image;
+}
+
+Result<Image16> readPng16(const std::filesystem::path& file)
+{
+    Image16 image;
+    auto samples = readPngSamples<std::uint16_t>(file, image.width, image.height, image.channels);
+    if (!samples)
+        return fail(samples.error());
+    image.samples = std::move(*samples);
+    return image;
+}
+
+Status writePng(const std::filesystem::path& file, const Image8& image)
+{
+    return writePngImage(file, image, false);
+}
+
+Status writePng(const std::filesystem::path& file, const Image16& image)
+{
+    return writePngImage(file, image, true);
+}
+
+} // namespace camhead::image
