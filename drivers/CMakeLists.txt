@@ -2,6 +2,9 @@
 add_library(camhead_drivers
     fpga/sysid/sysid.cpp
     chips/pca9548/pca9548.cpp
-    sensors/imx219/imx219.cpp)
+    sensors/imx219/imx219.cpp
+    common/register_sequence.cpp
+    fpga/camrx/camrx.cpp
+    fpga/stitcher/stitcher.cpp)
 target_include_directories(camhead_drivers PUBLIC include)
 target_link_libraries(camhead_drivers PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

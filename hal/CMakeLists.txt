@@ -6,7 +6,8 @@ add_library(camhead_hal
     src/i2c.cpp
     src/spi.cpp
     src/gpio.cpp
-    src/dma.cpp)
+    src/dma.cpp
+    src/crc32.cpp)
 target_include_directories(camhead_hal PUBLIC include)
 target_link_libraries(camhead_hal PRIVATE camhead_warnings)
 

@@ -1,9 +1,13 @@
-// camheadd: the camera-head daemon. Today: load the board, bring the head up, print its inventory.
+// camheadd: the camera-head daemon: bring-up, inventory, streaming panoramas.
 #include "camhead/board/board.hpp"
+#include "camhead/calib/rig_import.hpp"
 #include "camhead/drivers/sysid.hpp"
+#include "camhead/image/image.hpp"
 #include "camhead/pipeline/bringup.hpp"
+#include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
 
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -15,15 +19,37 @@ namespace {
 struct Options {
     std::string board;
     std::string bspDir;
+    std::string scene;
+    int frames = 0;
+    std::string outputDir;
+    int snapshotEvery = 0;
+    pipeline::StreamConfig stream;
+    bool noise = true;
 };
 
 void usage(FILE* out)
 {
     std::fprintf(out,
-                 "usage: camheadd --board NAME|PATH [--bsp-dir DIR]\n"
+                 "usage: camheadd --board NAME|PATH [--bsp-dir DIR] [--scene FILE] [--frames N]\n"
+                 "                [--output png:DIR] [--snapshot-every N] [--size WxH]\n"
+                 "                [--blend nearest|feather|gaussian]\n"
+                 "                [--projection equirect|cpd|cylinder] [--ae fixed:US] [--no-noise]\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
-                 "  for emu-* boards), checks the PL design identity, powers and probes every\n"
-                 "  sensor, and prints the inventory of windows, buses and devices.\n");
+                 "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
+                 "  identity, powers and probes every sensor and prints the inventory. With\n"
+                 "  --frames N it then streams N panoramas through the stitcher and writes\n"
+                 "  the last one (and every --snapshot-every'th) as PNG into DIR.\n"
+                 "  Exit codes: 0 ok, 1 refused or failed, 2 usage, 3 some sensors down.\n");
+}
+
+bool parseInt(const char* text, int& out)
+{
+    char* end = nullptr;
+    const long v = std::strtol(text, &end, 10);
+    if (!*text || *end || v < 0 || v > 1'000'000)
+        return false;
+    out = int(v);
+    return true;
 }
 
 bool parse(int argc, char** argv, Options& options)
@@ -50,6 +76,72 @@ bool parse(int argc, char** argv, Options& options)
             if (!v)
                 return false;
             options.bspDir = v;
+        } else if (arg == "--scene") {
+            const char* v = value("--scene");
+            if (!v)
+                return false;
+            options.scene = v;
+        } else if (arg == "--frames" || arg == "--snapshot-every") {
+            const char* v = value(arg.c_str());
+            int& target = arg == "--frames" ? options.frames : options.snapshotEvery;
+            if (!v || !parseInt(v, target)) {
+                std::fprintf(stderr, "camheadd: %s needs a whole number, got '%s'\n", arg.c_str(),
+                             v ? v : "");
+                return false;
+            }
+        } else if (arg == "--output") {
+            const char* v = value("--output");
+            if (!v)
+                return false;
+            if (std::strncmp(v, "png:", 4) != 0 || !v[4]) {
+                std::fprintf(stderr, "camheadd: --output takes png:DIR, got '%s'\n", v);
+                return false;
+            }
+            options.outputDir = v + 4;
+        } else if (arg == "--size") {
+            const char* v = value("--size");
+            int w = 0, h = 0;
+            char x = 0;
+            if (!v || std::sscanf(v, "%d%c%d", &w, &x, &h) != 3 || x != 'x' || w < 16 || h < 8 ||
+                w > 4096 || h > 2048) {
+                std::fprintf(stderr, "camheadd: --size takes WxH within 16x8..4096x2048, got '%s'\n",
+                             v ? v : "");
+                return false;
+            }
+            options.stream.width = w;
+            options.stream.height = h;
+        } else if (arg == "--blend") {
+            const char* v = value("--blend");
+            auto mode = v ? lut::blendModeFromName(v) : std::nullopt;
+            if (!mode) {
+                std::fprintf(stderr, "camheadd: --blend takes nearest, feather or gaussian\n");
+                return false;
+            }
+            options.stream.blend = *mode;
+        } else if (arg == "--projection") {
+            const char* v = value("--projection");
+            const std::string p = v ? v : "";
+            if (p == "equirect")
+                options.stream.projection = lut::GridType::equirect;
+            else if (p == "cpd")
+                options.stream.projection = lut::GridType::cpd;
+            else if (p == "cylinder")
+                options.stream.projection = lut::GridType::cylinder;
+            else {
+                std::fprintf(stderr, "camheadd: --projection takes equirect, cpd or cylinder\n");
+                return false;
+            }
+        } else if (arg == "--ae") {
+            const char* v = value("--ae");
+            int us = 0;
+            if (!v || std::strncmp(v, "fixed:", 6) != 0 || !parseInt(v + 6, us) || us < 1) {
+                std::fprintf(stderr, "camheadd: --ae takes fixed:US (automatic exposure is not "
+                                     "built yet)\n");
+                return false;
+            }
+            options.stream.exposureUs = us;
+        } else if (arg == "--no-noise") {
+            options.noise = false;
         } else {
             std::fprintf(stderr, "camheadd: unknown argument '%s'\n", arg.c_str());
             return false;
@@ -99,6 +191,71 @@ void printEmulatedBuses(platform::EmuHead& head)
                     line.requested ? (" (" + line.consumer + ")").c_str() : "");
 }
 
+bool stream(platform::Platform& platform, pipeline::BringupReport& report, const Options& options)
+{
+    auto rig = calib::loadRig(platform.board().rig, calib::RigFormat::camhead);
+    if (!rig) {
+        std::fprintf(stderr, "camheadd: rig: %s\n", rig.error().describe().c_str());
+        return false;
+    }
+    pipeline::Streamer streamer(platform, report, std::move(*rig));
+    if (auto s = streamer.start(options.stream); !s) {
+        std::fprintf(stderr, "camheadd: streaming refused: %s\n", s.error().describe().c_str());
+        return false;
+    }
+    std::printf("\nStreaming %dx%d %s panoramas, blend %s, K=%d; LUT %zu bytes (%.2f B/px), "
+                "%llu uncovered pixels\n",
+                options.stream.width, options.stream.height,
+                options.stream.projection == lut::GridType::cpd        ? "constant-pixel-density"
+                : options.stream.projection == lut::GridType::cylinder ? "cylindrical"
+                                                                       : "equirectangular",
+                std::string(lut::blendModeName(options.stream.blend)).c_str(), options.stream.k,
+                streamer.lutBytes(),
+                double(streamer.lutBytes()) / (double(options.stream.width) * options.stream.height),
+                static_cast<unsigned long long>(streamer.lutStats().uncoveredPixels));
+    if (!options.outputDir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(options.outputDir, ec);
+        if (ec) {
+            std::fprintf(stderr, "camheadd: cannot create %s: %s\n", options.outputDir.c_str(),
+                         ec.message().c_str());
+            return false;
+        }
+    }
+    const auto wallStart = std::chrono::steady_clock::now();
+    const auto virtualStart = platform.clock().now();
+    image::Image8 panorama;
+    for (int i = 1; i <= options.frames; ++i) {
+        if (auto s = streamer.frame(panorama); !s) {
+            std::fprintf(stderr, "camheadd: frame %d: %s\n", i, s.error().describe().c_str());
+            return false;
+        }
+        const bool snapshot = (options.snapshotEvery && i % options.snapshotEvery == 0) || i == options.frames;
+        if (snapshot && !options.outputDir.empty()) {
+            char name[64];
+            std::snprintf(name, sizeof name, "panorama-%04d.png", i);
+            const auto path = std::filesystem::path(options.outputDir) / name;
+            if (auto s = image::writePng(path, panorama); !s) {
+                std::fprintf(stderr, "camheadd: %s\n", s.error().describe().c_str());
+                return false;
+            }
+            std::printf("camheadd: wrote %s\n", path.c_str());
+        }
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
+    const double virt = double((platform.clock().now() - virtualStart).count()) / 1e9;
+    std::printf("\nBring-up and start steps (%s time):\n", platform.emulated() ? "virtual" : "wall");
+    for (const auto& step : streamer.steps())
+        std::printf("  %-28s %10.3f ms\n", step.step.c_str(), millis(step.duration));
+    std::printf("\nCameras:\n  %-6s %-12s %-8s\n", "slot", "exposure us", "gain");
+    for (std::size_t c = 0; c < streamer.exposuresUs().size(); ++c)
+        std::printf("  %-6zu %-12.1f %-8.3f\n", c, streamer.exposuresUs()[c], streamer.gains()[c]);
+    std::printf("\ncamheadd: %llu frames in %.2f s wall (%.2f fps), %.3f s virtual (%.2f fps)\n",
+                static_cast<unsigned long long>(streamer.frames()), wall,
+                double(streamer.frames()) / wall, virt, virt > 0 ? double(streamer.frames()) / virt : 0.0);
+    return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -120,7 +277,22 @@ int main(int argc, char** argv)
                 desc.emulated ? "emulated" : "hardware", desc.design.c_str(),
                 desc.description.c_str());
 
-    auto platform = platform::openPlatform(desc);
+    platform::EmuOptions emu;
+    if (!options.scene.empty()) {
+        auto scene = image::readLinear(options.scene);
+        if (!scene) {
+            std::fprintf(stderr, "camheadd: scene: %s\n", scene.error().describe().c_str());
+            return 1;
+        }
+        if (scene->channels != 3) {
+            std::fprintf(stderr, "camheadd: scene %s is not an RGB image\n", options.scene.c_str());
+            return 1;
+        }
+        emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height,
+                                                            std::move(scene->samples));
+    }
+    emu.physics.noise = options.noise;
+    auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
         std::fprintf(stderr, "camheadd: %s\n", platform.error().describe().c_str());
         return 1;
@@ -150,5 +322,8 @@ int main(int argc, char** argv)
     std::printf("\ncamheadd: bring-up done: %zu of %zu sensors up in %.3f ms (%s time)\n",
                 report->sensorsUp(), report->sensors.size(), millis(report->elapsed),
                 (*platform)->emulated() ? "virtual" : "wall");
-    return report->sensorsUp() == report->sensors.size() ? 0 : 3;
+    const int bringupCode = report->sensorsUp() == report->sensors.size() ? 0 : 3;
+    if (options.frames == 0)
+        return bringupCode;
+    return stream(**platform, *report, options) ? bringupCode : 1;
 }

@@ -11,6 +11,7 @@ add_library(camhead_hal_emu
     src/event.cpp
     src/imx219_model.cpp
     src/scene.cpp
-    src/camrx_model.cpp)
+    src/camrx_model.cpp
+    src/stitcher_model.cpp)
 target_include_directories(camhead_hal_emu PUBLIC include)
 target_link_libraries(camhead_hal_emu PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

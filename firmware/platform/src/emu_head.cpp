@@ -1,21 +1,29 @@
 // Wiring of the emulated head from a board description.
 #include "camhead/platform/emu_head.hpp"
 
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/platform/calibrated_optics.hpp"
+#include "camhead/regs/panohead/sysid.hpp"
+
 namespace camhead::platform {
 
 using namespace hal::emu;
+using namespace std::chrono_literals;
+using hal::Nanos;
+namespace sysid = regs::panohead::sysid;
 
-EmuHead::EmuHead(board::Board board, const regs::Design& design)
-    : Platform(std::move(board), design)
+EmuHead::EmuHead(board::Board board, const regs::Design& design, EmuOptions options)
+    : Platform(std::move(board), design), options_(std::move(options))
 {
 }
 
-Result<std::unique_ptr<EmuHead>> EmuHead::create(const board::Board& board)
+Result<std::unique_ptr<EmuHead>> EmuHead::create(const board::Board& board,
+                                                 const EmuOptions& options)
 {
     const regs::Design* design = regs::findDesign(board.design);
     if (!design)
         return fail(Errc::not_found, board.name + ": unknown PL design " + board.design);
-    std::unique_ptr<EmuHead> head(new EmuHead(board, *design));
+    std::unique_ptr<EmuHead> head(new EmuHead(board, *design, options));
     if (auto status = head->build(); !status)
         return fail(Error(status.error()).context(board.name));
     return head;
@@ -35,14 +43,35 @@ Status EmuHead::build()
         return status;
     if (auto status = buildI2c(); !status)
         return status;
-    return buildSensors();
+    if (auto status = buildSensors(); !status)
+        return status;
+    return attachOptics();
 }
 
 Status EmuHead::buildIpCores()
 {
     for (const auto& instance : design().instances) {
         const std::string name(instance.name);
-        auto model = std::make_unique<RegisterFileModel>(name, *instance.ip);
+        std::unique_ptr<RegisterFileModel> model;
+        if (instance.ip->name == "camrx") {
+            auto rx = std::make_unique<CamrxModel>(name, *instance.ip, *memory_);
+            receivers_[name] = rx.get();
+            model = std::move(rx);
+        } else if (instance.ip->name == "stitcher") {
+            auto* irq = instance.irq >= 0
+                            ? (irqs_[name] = std::make_unique<EmuEvent>(name, clock_)).get()
+                            : nullptr;
+            auto st = std::make_unique<StitcherModel>(
+                name, *instance.ip, *memory_, design().capability("max_contributions").value_or(1),
+                [irq] {
+                    if (irq)
+                        irq->raise();
+                });
+            stitcher_ = st.get();
+            model = std::move(st);
+        } else {
+            model = std::make_unique<RegisterFileModel>(name, *instance.ip);
+        }
         // The bitstream the emulated board "loads" is the one its manifest names.
         if (instance.ip->name == "sysid") {
             if (auto s = model->hwSet("DESIGN_ID", design().id); !s)
@@ -51,7 +80,7 @@ Status EmuHead::buildIpCores()
                 return s;
         }
         windows_[name] = std::make_unique<EmuMmioWindow>(name, instance.size, instance.base, *model);
-        if (instance.irq >= 0)
+        if (instance.irq >= 0 && !irqs_.count(name))
             irqs_[name] = std::make_unique<EmuEvent>(name, clock_);
         ipModels_[name] = std::move(model);
     }
@@ -107,6 +136,91 @@ Status EmuHead::buildSensors()
         sensors_[slot.slot] = std::move(sensor);
     }
     return ok();
+}
+
+Status EmuHead::attachOptics()
+{
+    auto rig = calib::loadRig(board().rig, calib::RigFormat::camhead);
+    if (!rig)
+        return fail(rig.error());
+    for (const auto& slot : board().sensors) {
+        if (slot.slot >= int(rig->cameras.size()))
+            return fail(Errc::mismatch, "camera slot " + std::to_string(slot.slot) +
+                                            " has no camera in rig " + board().rig.string() +
+                                            " (" + std::to_string(rig->cameras.size()) +
+                                            " cameras)");
+        auto& sensor = *sensors_.at(slot.slot);
+        sensor.setOptics(std::make_shared<CalibratedOptics>(rig->cameras[std::size_t(slot.slot)]));
+        sensor.setScene(options_.scene);
+        auto physics = options_.physics;
+        physics.seed = options_.physics.seed * 1000 + std::uint64_t(slot.slot);
+        sensor.setPhysics(physics);
+        sensor.setBayer(options_.bayer);
+    }
+    scheduleFrame();
+    return ok();
+}
+
+void EmuHead::scheduleFrame()
+{
+    // The frame-sync generator: a trigger every FSYNC_PERIOD ticks while
+    // enabled; polled every millisecond while disabled.
+    auto* sys = ipModel("sysid");
+    const std::uint32_t ctrl = *sys->peek("FSYNC_CTRL");
+    const std::uint64_t hz = design().capability("axi_clock_hz").value_or(100'000'000);
+    Nanos period = 1ms;
+    if (sysid::FSYNC_CTRL::ENABLE::get(ctrl))
+        period = Nanos(std::int64_t(*sys->peek("FSYNC_PERIOD")) * 1'000'000'000 / std::int64_t(hz));
+    if (period <= Nanos::zero())
+        period = 1ms;
+    clock_.at(clock_.now() + period, [this] {
+        deliverFrame();
+        scheduleFrame();
+    });
+}
+
+void EmuHead::deliverFrame()
+{
+    auto* sys = ipModel("sysid");
+    if (!sysid::FSYNC_CTRL::ENABLE::get(*sys->peek("FSYNC_CTRL")))
+        return;
+    const std::uint64_t hz = design().capability("axi_clock_hz").value_or(100'000'000);
+    const Nanos period(std::int64_t(*sys->peek("FSYNC_PERIOD")) * 1'000'000'000 / std::int64_t(hz));
+    captureErrors_.clear();
+    for (const auto& slot : board().sensors) {
+        auto& sensor = *sensors_.at(slot.slot);
+        if (!sensor.streaming() || !sensor.powered())
+            continue;
+        auto fail = [&](const std::string& why) { captureErrors_[slot.slot] = why; };
+        if (sensor.frameTime() > period) {
+            fail(sensor.modelName() + ": frame time " +
+                 std::to_string(sensor.frameTime().count() / 1000) + " us exceeds the frame-sync period " +
+                 std::to_string(period.count() / 1000) + " us; trigger missed");
+            continue;
+        }
+        auto frame = sensor.captureFrame();
+        if (!frame) {
+            fail(frame.error().message());
+            continue;
+        }
+        auto* rx = receivers_.at(slot.receiver);
+        if (auto status = rx->receive(*frame); !status)
+            fail(status.error().message());
+    }
+    ++framesDelivered_;
+    (void)sys->hwSet("FSYNC_COUNT", *sys->peek("FSYNC_COUNT") + 1);
+    (void)sys->hwSet("IRQ_STATUS", *sys->peek("IRQ_STATUS") | sysid::IRQ_STATUS::FRAME_SYNC::mask);
+    const bool line = sysid::CTRL::IRQ_ENABLE::get(*sys->peek("CTRL")) &&
+                      (*sys->peek("IRQ_STATUS") & *sys->peek("IRQ_MASK")) != 0;
+    if (line)
+        if (auto it = irqs_.find("sysid"); it != irqs_.end())
+            it->second->raise();
+}
+
+CamrxModel* EmuHead::receiverModel(const std::string& instance)
+{
+    auto it = receivers_.find(instance);
+    return it == receivers_.end() ? nullptr : it->second;
 }
 
 Result<hal::MmioWindow*> EmuHead::window(const std::string& instance)

@@ -16,8 +16,13 @@ std::vector<std::string> Platform::windowNames() const
 
 Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board)
 {
+    return openPlatform(board, EmuOptions{});
+}
+
+Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board, const EmuOptions& emu)
+{
     if (board.emulated) {
-        auto head = EmuHead::create(board);
+        auto head = EmuHead::create(board, emu);
         if (!head)
             return fail(head.error());
         return std::unique_ptr<Platform>(std::move(*head));

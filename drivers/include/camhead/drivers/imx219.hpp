@@ -18,8 +18,22 @@ struct Imx219Wiring {
     hal::GpioLine* xclr = nullptr;  // XCLR (reset, low = held in reset); null: tied high
 };
 
+// A readout mode: output size, binning and line/frame timing. Registers
+// are computed from it, not copied per mode.
+struct Imx219Mode {
+    int width = 1640;
+    int height = 1232;
+    bool binning2x2 = true;
+    std::uint16_t lineLengthPck = 3448;  // pixel clocks per line
+    std::uint16_t frameLengthLines = 1763; // 30.0 fps at 182.4 MHz
+};
+
 class Imx219 {
 public:
+    static constexpr double pixelRateHz = 182.4e6;
+    static constexpr double maxAnalogGain = 256.0 / (256.0 - 232.0);
+    static constexpr double maxDigitalGain = 4095.0 / 256.0;
+
     static constexpr std::uint16_t regChipId = 0x0000;
     static constexpr std::uint16_t chipId = 0x0219;
 
@@ -42,11 +56,26 @@ public:
     // Reads CHIP_ID; mismatch names the value found.
     Result<std::uint16_t> identify();
 
+    // Writes the mode (standby first). The first failing register is named.
+    Status configure(const Imx219Mode& mode);
+    // Exposure clamped to 1 line .. FRAME_LENGTH_LINES - 4; returns what was set.
+    Result<double> setExposureUs(double microseconds);
+    // Total gain split analog first (up to 10.67x), then digital (up to 16x);
+    // clamped; returns the gain set.
+    Result<double> setGain(double gain);
+    Status setStreaming(bool on);
+    Status setTestPattern(std::uint16_t pattern);
+
+    const Imx219Mode& mode() const { return mode_; }
+    double lineTimeUs() const { return mode_.lineLengthPck / pixelRateHz * 1e6; }
+    double frameTimeUs() const { return lineTimeUs() * mode_.frameLengthLines; }
+
 private:
     Status route();
 
     Imx219Wiring wiring_;
     hal::Clock& clock_;
+    Imx219Mode mode_;
 };
 
 } // namespace camhead::drivers

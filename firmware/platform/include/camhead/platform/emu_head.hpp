@@ -1,6 +1,7 @@
 // The emulated camera head: every model of an emu-* board, wired as the board says.
 #pragma once
 
+#include "camhead/hal/emu/camrx_model.hpp"
 #include "camhead/hal/emu/event.hpp"
 #include "camhead/hal/emu/gpio_sim.hpp"
 #include "camhead/hal/emu/i2c_model.hpp"
@@ -9,17 +10,29 @@
 #include "camhead/hal/emu/pca9548.hpp"
 #include "camhead/hal/emu/register_file.hpp"
 #include "camhead/hal/emu/spi_model.hpp"
+#include "camhead/hal/emu/stitcher_model.hpp"
 #include "camhead/platform/platform.hpp"
 
 #include <map>
 
 namespace camhead::platform {
 
+// What the emulated sensors look at and how they behave.
+struct EmuOptions {
+    std::shared_ptr<const hal::emu::RadianceMap> scene; // null: darkness
+    hal::emu::SensorPhysics physics;
+    bool bayer = true;
+};
+
+// A sensor's frames go to its receiver at the sensor's frame period, in
+// virtual time, while it streams; each delivered frame set raises the sysid
+// interrupt (frame sync). Waiting on an event lets that time run.
 class EmuHead final : public Platform {
 public:
     // Builds the models; fails when the board asks for something not modelled
-    // (an unknown part, a duplicate address).
-    static Result<std::unique_ptr<EmuHead>> create(const board::Board& board);
+    // (an unknown part, a duplicate address) or the rig does not load.
+    static Result<std::unique_ptr<EmuHead>> create(const board::Board& board,
+                                                   const EmuOptions& options = {});
 
     bool emulated() const override { return true; }
     Result<hal::MmioWindow*> window(const std::string& instance) override;
@@ -37,10 +50,19 @@ public:
     hal::emu::RegisterFileModel* ipModel(const std::string& instance);
     hal::emu::Imx219Model* sensorModel(int slot);
     hal::emu::EmuMemory& memory() { return *memory_; }
+    hal::emu::CamrxModel* receiverModel(const std::string& instance);
+    hal::emu::StitcherModel* stitcherModel() { return stitcher_; }
+
+    // Frames delivered so far, and the last per-camera capture problems.
+    std::uint64_t framesDelivered() const { return framesDelivered_; }
+    const std::map<int, std::string>& captureErrors() const { return captureErrors_; }
 
 private:
-    EmuHead(board::Board board, const regs::Design& design);
+    EmuHead(board::Board board, const regs::Design& design, EmuOptions options);
     Status build();
+    Status attachOptics();
+    void scheduleFrame();
+    void deliverFrame();
     Status buildIpCores();
     Status buildI2c();
     Status buildSensors();
@@ -55,6 +77,12 @@ private:
     std::map<std::string, std::unique_ptr<hal::emu::EmuI2cBus>> i2cBuses_;
     std::map<std::string, std::shared_ptr<hal::emu::Pca9548Model>> muxes_;
     std::map<int, std::shared_ptr<hal::emu::Imx219Model>> sensors_;
+    std::map<std::string, hal::emu::CamrxModel*> receivers_;
+    hal::emu::StitcherModel* stitcher_ = nullptr;
+    EmuOptions options_;
+    std::uint64_t framesDelivered_ = 0;
+    std::map<int, std::string> captureErrors_;
+    bool frameScheduled_ = false;
 };
 
 } // namespace camhead::platform

@@ -51,7 +51,11 @@ private:
     const regs::Design& design_;
 };
 
-// Emulated boards get the emulated head, real boards the Linux backends.
+struct EmuOptions;
+
+// Emulated boards get the emulated head (with `emu` options), real boards the
+// Linux backends.
 Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board);
+Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board, const EmuOptions& emu);
 
 } // namespace camhead::platform

@@ -1,0 +1,190 @@
+// Stitcher driver on the generated stitcher register map and the LUT file contract.
+#include "camhead/drivers/stitcher.hpp"
+
+#include "camhead/regs/panohead/stitcher.hpp"
+#include "camhead/regs/regmap.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace camhead::drivers {
+
+namespace st = regs::panohead::stitcher;
+
+namespace {
+
+std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int size)
+{
+    std::uint64_t v = 0;
+    for (int i = 0; i < size; ++i)
+        v |= std::uint64_t(bytes[offset + std::size_t(i)]) << (8 * i);
+    return v;
+}
+
+std::uint32_t fixed16(double value)
+{
+    return static_cast<std::uint32_t>(std::clamp(std::lround(value * 65536.0), 0l, 0xffffffffl));
+}
+
+} // namespace
+
+Status StitcherDriver::loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK)
+{
+    // The fields the IP needs, at their offsets in lut-format.md.
+    if (lutFile.size() < 128 || le(lutFile, 0, 4) != 0x54554c43)
+        return fail(Errc::parse, "stitcher: not a camhead LUT (" + std::to_string(lutFile.size()) + " bytes)");
+    const std::size_t headerBytes = le(lutFile, 6, 2);
+    const auto width = int(le(lutFile, 8, 4)), height = int(le(lutFile, 12, 4));
+    const auto k = unsigned(le(lutFile, 16, 1));
+    const auto cameras = unsigned(le(lutFile, 17, 1));
+    const std::size_t entryBytes = le(lutFile, 24, 4);
+    const auto entriesCrc = std::uint32_t(le(lutFile, 28, 4));
+    if (headerBytes + entryBytes != lutFile.size())
+        return fail(Errc::parse, "stitcher: LUT header says " + std::to_string(headerBytes + entryBytes) +
+                                     " bytes, the file has " + std::to_string(lutFile.size()));
+    if (k < 1 || k > maxK)
+        return fail(Errc::refused, "stitcher: LUT has K=" + std::to_string(k) +
+                                       ", the design takes at most " + std::to_string(maxK));
+    if (cameras > 8)
+        return fail(Errc::refused, "stitcher: LUT names " + std::to_string(cameras) +
+                                       " cameras, the IP has 8 source ports");
+    auto buffer = dma_.allocate(lutFile.size(), "lut");
+    if (!buffer)
+        return fail(buffer.error());
+    std::memcpy((*buffer)->cpu(), lutFile.data(), lutFile.size());
+    if (auto s = (*buffer)->syncForDevice(0, lutFile.size()); !s)
+        return s;
+    const std::uint64_t bus = (*buffer)->busAddress();
+    const std::pair<std::uint32_t, std::uint32_t> writes[] = {
+        {st::LUT_ADDR_LO::offset, std::uint32_t(bus)},
+        {st::LUT_ADDR_HI::offset, std::uint32_t(bus >> 32)},
+        {st::LUT_SIZE::offset, std::uint32_t(lutFile.size())},
+        {st::LUT_CRC_EXPECTED::offset, entriesCrc},
+        {st::LUT_K::offset, st::LUT_K::K::make(k)},
+        {st::OUT_WIDTH::offset, std::uint32_t(width)},
+        {st::OUT_HEIGHT::offset, std::uint32_t(height)},
+    };
+    for (const auto& [offset, value] : writes)
+        if (auto s = window_.write32(offset, value); !s)
+            return s;
+    lut_ = std::move(*buffer);
+    width_ = width;
+    height_ = height;
+    cameras_ = cameras;
+    return ok();
+}
+
+Status StitcherDriver::configureSources(const StitcherSources& sources)
+{
+    const std::pair<std::uint32_t, std::uint32_t> writes[] = {
+        {st::CAM_SIZE::offset, st::CAM_SIZE::WIDTH::make(std::uint32_t(sources.width)) |
+                                   st::CAM_SIZE::HEIGHT::make(std::uint32_t(sources.height))},
+        {st::CAM_STRIDE::offset, sources.stride},
+        {st::SOURCE_LEVELS::offset, st::SOURCE_LEVELS::BLACK::make(sources.black) |
+                                        st::SOURCE_LEVELS::BITS::make(sources.bits)},
+    };
+    for (const auto& [offset, value] : writes)
+        if (auto s = window_.write32(offset, value); !s)
+            return s;
+    return ok();
+}
+
+Status StitcherDriver::configureOutput(const StitcherOutput& output)
+{
+    if (width_ == 0)
+        return fail(Errc::invalid_argument, "stitcher: load a LUT before configuring the output");
+    const std::uint32_t stride = output.stride ? output.stride : (std::uint32_t(width_) * 3 + 63) / 64 * 64;
+    const std::size_t bytes = std::size_t(stride) * std::size_t(height_);
+    for (std::size_t i = 0; i < 2; ++i) {
+        const auto* fb = output.framebuffers[i];
+        if (!fb || fb->size() < bytes || fb->busAddress() % 64)
+            return fail(Errc::invalid_argument, "stitcher: framebuffer " + std::to_string(i) +
+                                                    " must be a 64-byte aligned buffer of " +
+                                                    std::to_string(bytes) + " bytes");
+    }
+    const std::pair<std::uint32_t, std::uint32_t> writes[] = {
+        {st::OUT_ADDR::offset(0), std::uint32_t(output.framebuffers[0]->busAddress())},
+        {st::OUT_ADDR::offset(1), std::uint32_t(output.framebuffers[1]->busAddress())},
+        {st::OUT_STRIDE::offset, stride},
+        {st::OUT_INDEX::offset, st::OUT_INDEX::AUTO_FLIP::make(1)},
+        {st::OUT_FORMAT::offset, st::OUT_FORMAT::PIXEL::make(st::OUT_FORMAT::PIXEL::RGB888)},
+        {st::TONEMAP_CTRL::offset, st::TONEMAP_CTRL::OPERATOR::make(st::TONEMAP_CTRL::OPERATOR::CLIP) |
+                                       st::TONEMAP_CTRL::GAMMA_ENABLE::make(output.gamma ? 1 : 0)},
+        {st::TONEMAP_SCALE::offset, fixed16(output.tonemapScale)},
+        {st::TONEMAP_WHITE::offset, fixed16(output.tonemapWhite)},
+        {st::IRQ_ENABLE::offset, st::IRQ_ENABLE::DONE::make(1) | st::IRQ_ENABLE::ERROR::make(1)},
+    };
+    for (const auto& [offset, value] : writes)
+        if (auto s = window_.write32(offset, value); !s)
+            return s;
+    outStride_ = stride;
+    return ok();
+}
+
+Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos timeout)
+{
+    if (sources.size() < cameras_)
+        return fail(Errc::invalid_argument, "stitcher: " + std::to_string(sources.size()) +
+                                                " source frames for a LUT of " +
+                                                std::to_string(cameras_) + " cameras");
+    for (std::size_t c = 0; c < sources.size() && c < 8; ++c)
+        if (auto s = window_.write32(st::CAM_BASE::offset(std::uint32_t(c)), std::uint32_t(sources[c])); !s)
+            return s;
+    auto index = window_.read32(st::OUT_INDEX::offset);
+    if (!index)
+        return fail(index.error());
+    const unsigned target = st::OUT_INDEX::NEXT::get(*index);
+    if (auto s = window_.write32(st::IRQ_STATUS::offset, 0xffffffffu); !s)
+        return s;
+    if (irq_)
+        if (auto s = irq_->enable(); !s)
+            return s;
+    const std::uint32_t ctrl = st::CTRL::START::make(1) | st::CTRL::BILINEAR::make(1) |
+                               st::CTRL::TONEMAP_ENABLE::make(1);
+    if (auto s = window_.write32(st::CTRL::offset, ctrl); !s)
+        return s;
+    if (irq_)
+        if (auto waited = irq_->wait(timeout); !waited)
+            return fail(Error(waited.error()).context("stitcher: frame did not complete"));
+    auto status = window_.read32(st::STATUS::offset);
+    if (!status)
+        return fail(status.error());
+    if (st::STATUS::ERROR::get(*status)) {
+        auto code = window_.read32(st::ERR_CODE::offset);
+        const auto value = code ? st::ERR_CODE::CODE::get(*code) : 0xffu;
+        std::string name = "code " + std::to_string(value);
+        if (const auto* design = regs::findDesign("panohead"))
+            if (const auto* ip = design->findIpCore("stitcher"))
+                if (const auto* reg = ip->findRegister("ERR_CODE"))
+                    if (const auto* field = reg->findField("CODE"))
+                        if (const auto* e = field->findEnum(value))
+                            name = std::string(e->name);
+        return fail(value == st::ERR_CODE::CODE::LUT_CRC ? Errc::mismatch : Errc::io,
+                    "stitcher: frame stopped with ERR_CODE " + name);
+    }
+    if (!st::STATUS::DONE::get(*status))
+        return fail(Errc::timeout, "stitcher: STATUS " + hex(*status, 8) + " without DONE");
+    lastFramebuffer_ = target;
+    return ok();
+}
+
+Result<StitcherPerf> StitcherDriver::perf()
+{
+    StitcherPerf perf;
+    const std::pair<std::uint32_t, std::uint32_t*> reads[] = {
+        {st::PERF_CYCLES::offset, &perf.cycles},
+        {st::PERF_DDR_RD_BYTES::offset, &perf.ddrReadBytes},
+        {st::PERF_DDR_WR_BYTES::offset, &perf.ddrWriteBytes},
+        {st::PERF_FRAMES::offset, &perf.frames},
+    };
+    for (const auto& [offset, target] : reads) {
+        auto v = window_.read32(offset);
+        if (!v)
+            return fail(v.error());
+        *target = *v;
+    }
+    return perf;
+}
+
+} // namespace camhead::drivers

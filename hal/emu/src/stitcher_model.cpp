@@ -1,0 +1,301 @@
+// Stitcher golden model: LUT header and CRC checks, bilinear fetch, blend, tone map, write.
+#include "camhead/hal/emu/stitcher_model.hpp"
+
+#include "camhead/hal/crc32.hpp"
+#include "camhead/regs/panohead/stitcher.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+namespace camhead::hal::emu {
+
+namespace st = regs::panohead::stitcher;
+
+namespace {
+
+std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int size)
+{
+    std::uint64_t v = 0;
+    for (int i = 0; i < size; ++i)
+        v |= std::uint64_t(bytes[offset + std::size_t(i)]) << (8 * i);
+    return v;
+}
+
+// LUT file contract (fpga-bitstreams/panohead/lut-format.md).
+constexpr std::uint32_t lutMagic = 0x54554c43; // "CLUT"
+constexpr std::size_t lutFixedHeader = 128;
+
+} // namespace
+
+StitcherModel::StitcherModel(std::string instance, const regs::IpCore& ip, EmuMemory& memory,
+                             unsigned maxK, std::function<void()> raiseIrq)
+    : RegisterFileModel(std::move(instance), ip), memory_(memory), maxK_(maxK),
+      raiseIrq_(std::move(raiseIrq)), gammaTable_(4096)
+{
+    // The sRGB curve as the IP's ROM holds it: 12-bit linear in, 8-bit code out.
+    for (int i = 0; i < 4096; ++i) {
+        const double t = i / 4095.0;
+        const double e = t <= 0.0031308 ? 12.92 * t : 1.055 * std::pow(t, 1 / 2.4) - 0.055;
+        gammaTable_[std::size_t(i)] = static_cast<std::uint8_t>(std::lround(e * 255.0));
+    }
+}
+
+Status StitcherModel::onWrite(const regs::Register& reg, std::uint32_t, std::uint32_t after)
+{
+    if (reg.offset != st::CTRL::offset)
+        return ok();
+    if (st::CTRL::SOFT_RESET::get(after)) {
+        reset();
+        return ok();
+    }
+    if (st::CTRL::START::get(after))
+        runFrame();
+    return ok();
+}
+
+bool StitcherModel::stop(std::uint32_t code, std::string why)
+{
+    lastError_ = instanceName() + ": " + std::move(why);
+    (void)hwSet("ERR_CODE", code);
+    (void)hwSet("STATUS", st::STATUS::ERROR::make(1) |
+                              (*peek("STATUS") & st::STATUS::LUT_VALID::mask));
+    (void)hwSet("IRQ_STATUS", *peek("IRQ_STATUS") | st::IRQ_STATUS::ERROR::mask);
+    if (st::IRQ_ENABLE::ERROR::get(*peek("IRQ_ENABLE")) && raiseIrq_)
+        raiseIrq_();
+    return false;
+}
+
+void StitcherModel::runFrame()
+{
+    lastError_.clear();
+    const std::uint32_t ctrl = *peek("CTRL");
+    const std::uint64_t lutAddr = std::uint64_t(*peek("LUT_ADDR_HI")) << 32 | *peek("LUT_ADDR_LO");
+    const std::uint32_t lutSize = *peek("LUT_SIZE");
+    auto lut = memory_.map(lutAddr, lutSize);
+    if (!lut || lutSize < lutFixedHeader) {
+        stop(st::ERR_CODE::CODE::DDR_READ, "LUT of " + std::to_string(lutSize) + " bytes at " +
+                                               hex(lutAddr, 8) + " is not readable");
+        return;
+    }
+    const std::span<const std::uint8_t> bytes = *lut;
+    if (le(bytes, 0, 4) != lutMagic || le(bytes, 4, 2) != 1) {
+        stop(st::ERR_CODE::CODE::LUT_FORMAT, "no version-1 LUT header at " + hex(lutAddr, 8));
+        return;
+    }
+    const std::size_t headerBytes = le(bytes, 6, 2);
+    const std::uint32_t width = std::uint32_t(le(bytes, 8, 4));
+    const std::uint32_t height = std::uint32_t(le(bytes, 12, 4));
+    const unsigned k = unsigned(le(bytes, 16, 1));
+    const unsigned cameras = unsigned(le(bytes, 17, 1));
+    const std::size_t entryBytes = le(bytes, 24, 4);
+    if (headerBytes < lutFixedHeader || headerBytes + entryBytes != lutSize ||
+        entryBytes != std::size_t(width) * height * k * 8) {
+        stop(st::ERR_CODE::CODE::LUT_SIZE, "LUT_SIZE " + std::to_string(lutSize) +
+                                               " does not match its header (" +
+                                               std::to_string(headerBytes) + " + " +
+                                               std::to_string(entryBytes) + " bytes)");
+        return;
+    }
+    const auto entries = bytes.subspan(headerBytes, entryBytes);
+    const std::uint32_t computed = crc32(entries);
+    (void)hwSet("LUT_CRC_COMPUTED", computed);
+    if (computed != *peek("LUT_CRC_EXPECTED")) {
+        (void)hwSet("STATUS", 0);
+        stop(st::ERR_CODE::CODE::LUT_CRC, "LUT CRC " + hex(computed, 8) + " != expected " +
+                                              hex(*peek("LUT_CRC_EXPECTED"), 8));
+        return;
+    }
+    (void)hwSet("STATUS", st::STATUS::LUT_VALID::mask);
+    const unsigned regK = st::LUT_K::K::get(*peek("LUT_K"));
+    if (k != regK || k < 1 || k > maxK_) {
+        stop(st::ERR_CODE::CODE::LUT_FORMAT, "LUT has K=" + std::to_string(k) + ", LUT_K is " +
+                                                 std::to_string(regK) + " (design maximum " +
+                                                 std::to_string(maxK_) + ")");
+        return;
+    }
+    if (width != *peek("OUT_WIDTH") || height != *peek("OUT_HEIGHT")) {
+        stop(st::ERR_CODE::CODE::BAD_GEOMETRY,
+             "LUT is " + std::to_string(width) + "x" + std::to_string(height) +
+                 ", OUT_WIDTH/OUT_HEIGHT are " + std::to_string(*peek("OUT_WIDTH")) + "x" +
+                 std::to_string(*peek("OUT_HEIGHT")));
+        return;
+    }
+    if (st::CTRL::HDR_ENABLE::get(ctrl)) {
+        stop(st::ERR_CODE::CODE::LUT_FORMAT, "HDR merge is not modelled yet; refusing HDR_ENABLE");
+        return;
+    }
+    const auto format = st::OUT_FORMAT::PIXEL::get(*peek("OUT_FORMAT"));
+    const unsigned outBpp = format == st::OUT_FORMAT::PIXEL::RGB888     ? 3
+                            : format == st::OUT_FORMAT::PIXEL::XRGB8888 ? 4
+                            : format == st::OUT_FORMAT::PIXEL::MONO8    ? 1
+                                                                        : 0;
+    if (outBpp == 0) {
+        stop(st::ERR_CODE::CODE::BAD_GEOMETRY, "output format " + std::to_string(format) +
+                                                   " is not modelled (RGB888, XRGB8888, MONO8)");
+        return;
+    }
+    const std::uint32_t outStride = *peek("OUT_STRIDE");
+    const unsigned next = st::OUT_INDEX::NEXT::get(*peek("OUT_INDEX"));
+    const std::uint64_t outAddr = *peek("OUT_ADDR" + std::to_string(next));
+    auto out = memory_.map(outAddr, std::size_t(outStride) * height);
+    if (outStride < width * outBpp || outStride % 64 || outAddr % 64 || !out) {
+        stop(st::ERR_CODE::CODE::DDR_WRITE, "framebuffer " + std::to_string(next) + " at " +
+                                                hex(outAddr, 8) + " stride " +
+                                                std::to_string(outStride) + " cannot hold " +
+                                                std::to_string(width) + "x" +
+                                                std::to_string(height) + " pixels");
+        return;
+    }
+    std::uint64_t readBytes = lutSize;
+    if (!runPixels(entries, k, cameras, *out, outStride, readBytes))
+        return;
+
+    const std::uint32_t outIndex = *peek("OUT_INDEX");
+    if (st::OUT_INDEX::AUTO_FLIP::get(outIndex))
+        (void)hwSet("OUT_INDEX", st::OUT_INDEX::NEXT::set(outIndex, next ^ 1u));
+    // One output pixel per core clock plus the LUT header burst.
+    (void)hwSet("PERF_CYCLES", static_cast<std::uint32_t>(std::uint64_t(width) * height + headerBytes / 8));
+    (void)hwSet("PERF_DDR_RD_BYTES", static_cast<std::uint32_t>(std::min<std::uint64_t>(readBytes, 0xffffffffu)));
+    (void)hwSet("PERF_DDR_WR_BYTES", static_cast<std::uint32_t>(std::uint64_t(width) * height * outBpp));
+    (void)hwSet("PERF_FRAMES", *peek("PERF_FRAMES") + 1);
+    (void)hwSet("ERR_CODE", 0);
+    (void)hwSet("STATUS", st::STATUS::DONE::mask | st::STATUS::LUT_VALID::mask);
+    (void)hwSet("IRQ_STATUS", *peek("IRQ_STATUS") | st::IRQ_STATUS::DONE::mask);
+    if (st::IRQ_ENABLE::DONE::get(*peek("IRQ_ENABLE")) && raiseIrq_)
+        raiseIrq_();
+}
+
+bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k, unsigned cameras,
+                              std::span<std::uint8_t> out, std::uint32_t outStride,
+                              std::uint64_t& readBytes)
+{
+    const std::uint32_t ctrl = *peek("CTRL");
+    const bool bilinear = st::CTRL::BILINEAR::get(ctrl);
+    const std::uint32_t camSize = *peek("CAM_SIZE");
+    const int camW = int(st::CAM_SIZE::WIDTH::get(camSize));
+    const int camH = int(st::CAM_SIZE::HEIGHT::get(camSize));
+    const std::uint32_t camStride = *peek("CAM_STRIDE");
+    const std::uint32_t levels = *peek("SOURCE_LEVELS");
+    const std::int64_t black = st::SOURCE_LEVELS::BLACK::get(levels);
+    const std::int64_t fullScale = (std::int64_t(1) << st::SOURCE_LEVELS::BITS::get(levels)) - 1 - black;
+    const std::uint32_t tonemapCtrl = *peek("TONEMAP_CTRL");
+    const bool tonemap = st::CTRL::TONEMAP_ENABLE::get(ctrl);
+    const auto op = st::TONEMAP_CTRL::OPERATOR::get(tonemapCtrl);
+    const bool gamma = st::TONEMAP_CTRL::GAMMA_ENABLE::get(tonemapCtrl);
+    const std::uint64_t scale = *peek("TONEMAP_SCALE");
+    const std::uint64_t white = std::max<std::uint32_t>(*peek("TONEMAP_WHITE"), 1);
+    const auto pixel = st::OUT_FORMAT::PIXEL::get(*peek("OUT_FORMAT"));
+    const unsigned outBpp = pixel == st::OUT_FORMAT::PIXEL::RGB888 ? 3 : pixel == st::OUT_FORMAT::PIXEL::XRGB8888 ? 4 : 1;
+    if (tonemap && op == st::TONEMAP_CTRL::OPERATOR::LOG)
+        return stop(st::ERR_CODE::CODE::LUT_FORMAT, "the LOG tone-mapping operator is not modelled");
+    if (fullScale <= 0 || camW <= 0 || camH <= 0 || camStride < std::uint32_t(camW) * 6)
+        return stop(st::ERR_CODE::CODE::BAD_GEOMETRY, "source geometry " + std::to_string(camW) +
+                                                          "x" + std::to_string(camH) + " stride " +
+                                                          std::to_string(camStride) +
+                                                          " or levels are invalid");
+    std::vector<std::span<const std::uint8_t>> sources(cameras);
+    for (unsigned c = 0; c < cameras && c < 8; ++c) {
+        auto frame = memory_.map(*peek("CAM_BASE" + std::to_string(c)), std::size_t(camStride) * camH);
+        if (frame)
+            sources[c] = *frame;
+    }
+    const std::uint32_t width = *peek("OUT_WIDTH"), height = *peek("OUT_HEIGHT");
+
+    // Per channel value (u16.16 radiance) -> output code.
+    auto toCode = [&](std::uint64_t r) -> std::uint8_t {
+        r = r * scale >> 16;
+        std::uint64_t t; // u0.16 display value
+        if (!tonemap) {
+            t = std::min<std::uint64_t>(r, 65535);
+        } else if (op == st::TONEMAP_CTRL::OPERATOR::CLIP) {
+            t = std::min<std::uint64_t>((r << 16) / white, 65535);
+        } else { // REINHARD with white point: r (1 + r / W^2) / (1 + r)
+            const double x = double(r) / 65536.0, w = double(white) / 65536.0;
+            t = static_cast<std::uint64_t>(std::min(x * (1 + x / (w * w)) / (1 + x), 1.0) * 65535.0);
+        }
+        if (gamma)
+            return gammaTable_[t >> 4];
+        return static_cast<std::uint8_t>((t * 255 + 32767) / 65535);
+    };
+
+    std::atomic<bool> badIndex{false};
+    std::atomic<std::uint64_t> fetched{0};
+    auto rows = [&](std::uint32_t v0, std::uint32_t v1) {
+        std::uint64_t localFetched = 0;
+        for (std::uint32_t v = v0; v < v1; ++v) {
+            std::uint8_t* line = out.data() + std::size_t(v) * outStride;
+            for (std::uint32_t u = 0; u < width; ++u) {
+                std::array<std::uint64_t, 3> acc{};
+                const std::uint8_t* e = entries.data() + (std::size_t(v) * width + u) * k * 8;
+                for (unsigned slot = 0; slot < k; ++slot, e += 8) {
+                    const std::uint64_t word = le({e, 8}, 0, 8);
+                    const unsigned cam = unsigned(word >> 32) & 63u;
+                    if (cam == 63)
+                        continue;
+                    if (cam >= cameras || sources[cam].empty()) {
+                        badIndex = true;
+                        continue;
+                    }
+                    const std::uint32_t x = std::uint32_t(word & 0xffff), y = std::uint32_t(word >> 16) & 0xffff;
+                    const std::uint64_t weight = (word >> 39) & 0x7fff;
+                    const std::uint64_t gain = (word >> 54) & 0x3ff;
+                    int x0 = int(x >> 4), y0 = int(y >> 4);
+                    int fx = int(x & 15), fy = int(y & 15);
+                    if (!bilinear) {
+                        x0 = int((x + 8) >> 4);
+                        y0 = int((y + 8) >> 4);
+                        fx = fy = 0;
+                    }
+                    const int x1 = std::min(x0 + 1, camW - 1), y1 = std::min(y0 + 1, camH - 1);
+                    x0 = std::min(x0, camW - 1);
+                    y0 = std::min(y0, camH - 1);
+                    const auto& src = sources[cam];
+                    auto texel = [&](int tx, int ty, int ch) {
+                        const std::size_t at = std::size_t(ty) * camStride + std::size_t(tx) * 6 + std::size_t(ch) * 2;
+                        return std::int64_t(src[at] | src[at + 1] << 8);
+                    };
+                    localFetched += bilinear ? 24 : 6;
+                    for (int ch = 0; ch < 3; ++ch) {
+                        const std::int64_t s =
+                            (texel(x0, y0, ch) * (16 - fx) * (16 - fy) + texel(x1, y0, ch) * fx * (16 - fy) +
+                             texel(x0, y1, ch) * (16 - fx) * fy + texel(x1, y1, ch) * fx * fy + 128) >> 8;
+                        std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+                        r = (r * gain) >> 8;
+                        acc[std::size_t(ch)] += r * weight;
+                    }
+                }
+                std::uint8_t* px = line + std::size_t(u) * outBpp;
+                const std::uint8_t rgb[3] = {toCode(acc[0] >> 14), toCode(acc[1] >> 14), toCode(acc[2] >> 14)};
+                if (outBpp == 1) {
+                    px[0] = static_cast<std::uint8_t>((rgb[0] * 54 + rgb[1] * 183 + rgb[2] * 19 + 128) >> 8);
+                } else if (outBpp == 3) {
+                    px[0] = rgb[0];
+                    px[1] = rgb[1];
+                    px[2] = rgb[2];
+                } else { // XRGB8888 little-endian: B G R X
+                    px[0] = rgb[2];
+                    px[1] = rgb[1];
+                    px[2] = rgb[0];
+                    px[3] = 0xff;
+                }
+            }
+        }
+        fetched += localFetched;
+    };
+    const unsigned threads = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < threads; ++t)
+        pool.emplace_back(rows, height * t / threads, height * (t + 1) / threads);
+    for (auto& thread : pool)
+        thread.join();
+    readBytes += fetched;
+    if (badIndex)
+        return stop(st::ERR_CODE::CODE::CAM_INDEX, "a LUT entry names a camera without a source "
+                                                   "frame (index >= " + std::to_string(cameras) + ")");
+    return true;
+}
+
+} // namespace camhead::hal::emu
