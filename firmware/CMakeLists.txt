@@ -1,5 +1,8 @@
+add_subdirectory(calib)
+add_subdirectory(lut)
 add_subdirectory(image)
 add_subdirectory(board)
 add_subdirectory(platform)
 add_subdirectory(pipeline)
 add_subdirectory(app)
+add_subdirectory(update)

@@ -22,6 +22,11 @@ add_subdirectory(hal_linux)
 add_subdirectory(hal_emu)
 add_subdirectory(regs)
 add_subdirectory(board)
+add_subdirectory(e2e)
+add_subdirectory(calib)
+add_subdirectory(lut)
+add_subdirectory(bsp)
+add_subdirectory(flash)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
 if(CAMHEAD_BENCH)

@@ -1,1 +1,3 @@
 # tools
+add_subdirectory(lut)
+add_subdirectory(flash)

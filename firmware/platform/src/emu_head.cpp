@@ -5,6 +5,9 @@
 #include "camhead/platform/calibrated_optics.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
+#include <optional>
+#include <thread>
+
 namespace camhead::platform {
 
 using namespace hal::emu;
@@ -187,25 +190,43 @@ void EmuHead::deliverFrame()
     const std::uint64_t hz = design().capability("axi_clock_hz").value_or(100'000'000);
     const Nanos period(std::int64_t(*sys->peek("FSYNC_PERIOD")) * 1'000'000'000 / std::int64_t(hz));
     captureErrors_.clear();
-    for (const auto& slot : board().sensors) {
-        auto& sensor = *sensors_.at(slot.slot);
+    // Sensors render in parallel (each has its own seeded noise stream, so
+    // the frames do not depend on the thread count); receivers then take them
+    // in slot order.
+    const auto& slots = board().sensors;
+    std::vector<std::optional<Result<RawFrame>>> frames(slots.size());
+    auto render = [&](std::size_t i) {
+        auto& sensor = *sensors_.at(slots[i].slot);
         if (!sensor.streaming() || !sensor.powered())
-            continue;
-        auto fail = [&](const std::string& why) { captureErrors_[slot.slot] = why; };
+            return;
         if (sensor.frameTime() > period) {
-            fail(sensor.modelName() + ": frame time " +
-                 std::to_string(sensor.frameTime().count() / 1000) + " us exceeds the frame-sync period " +
-                 std::to_string(period.count() / 1000) + " us; trigger missed");
+            frames[i] = fail(Errc::timeout,
+                             sensor.modelName() + ": frame time " +
+                                 std::to_string(sensor.frameTime().count() / 1000) +
+                                 " us exceeds the frame-sync period " +
+                                 std::to_string(period.count() / 1000) + " us; trigger missed");
+            return;
+        }
+        frames[i] = sensor.captureFrame();
+    };
+    const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), slots.size()));
+    std::vector<std::thread> pool;
+    for (std::size_t t = 0; t < threads; ++t)
+        pool.emplace_back([&, t] {
+            for (std::size_t i = t; i < slots.size(); i += threads)
+                render(i);
+        });
+    for (auto& thread : pool)
+        thread.join();
+    for (std::size_t i = 0; i < slots.size(); ++i) {
+        if (!frames[i])
+            continue;
+        if (!*frames[i]) {
+            captureErrors_[slots[i].slot] = frames[i]->error().message();
             continue;
         }
-        auto frame = sensor.captureFrame();
-        if (!frame) {
-            fail(frame.error().message());
-            continue;
-        }
-        auto* rx = receivers_.at(slot.receiver);
-        if (auto status = rx->receive(*frame); !status)
-            fail(status.error().message());
+        if (auto status = receivers_.at(slots[i].receiver)->receive(**frames[i]); !status)
+            captureErrors_[slots[i].slot] = status.error().message();
     }
     ++framesDelivered_;
     (void)sys->hwSet("FSYNC_COUNT", *sys->peek("FSYNC_COUNT") + 1);

@@ -90,28 +90,36 @@ Status Imx219Model::checkStreamingConfig() const
     return ok();
 }
 
-void Imx219Model::buildRayTable()
+void Imx219Model::buildIrradianceTable()
 {
     const int w = optics_->width(), h = optics_->height();
-    rays_.assign(std::size_t(w) * h, Direction{});
-    vignetting_.assign(rays_.size(), 0.0f);
-    sees_.assign(rays_.size(), 0);
+    irradiance_.assign(std::size_t(w) * std::size_t(h), 0.0f);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const std::size_t i = std::size_t(y) * w + x;
             const double px = x + 0.5, py = y + 0.5;
-            sees_[i] = optics_->pixelRay(px, py, rays_[i]) ? 1 : 0;
-            vignetting_[i] = static_cast<float>(optics_->vignetting(px, py));
+            Direction ray;
+            if (!scene_ || !optics_->pixelRay(px, py, ray))
+                continue;
+            const Radiance r = scene_->sample(ray);
+            const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : -1; // 0 R, 1/2 G, 3 B
+            const float value = channel < 0    ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
+                                : channel == 0 ? r.r
+                                : channel == 3 ? r.b
+                                               : r.g;
+            irradiance_[std::size_t(y) * std::size_t(w) + std::size_t(x)] =
+                value * static_cast<float>(optics_->vignetting(px, py));
         }
-    rayTableFor_ = optics_.get();
+    tableOptics_ = optics_.get();
+    tableScene_ = scene_.get();
+    tableBayer_ = bayer_;
 }
 
 Result<RawFrame> Imx219Model::captureFrame()
 {
     if (auto status = checkStreamingConfig(); !status)
         return fail(status.error());
-    if (rayTableFor_ != optics_.get())
-        buildRayTable();
+    if (tableOptics_ != optics_.get() || tableScene_ != scene_.get() || tableBayer_ != bayer_)
+        buildIrradianceTable();
     RawFrame frame;
     frame.width = optics_->width();
     frame.height = optics_->height();
@@ -119,36 +127,32 @@ Result<RawFrame> Imx219Model::captureFrame()
     frame.sequence = sequence_++;
     frame.exposureUs = exposureUs();
     frame.gain = analogGain() * digitalGain();
-    frame.pixels.resize(rays_.size());
+    frame.pixels.resize(irradiance_.size());
 
     const double white = double((1u << physics_.adcBits) - 1);
     const double black = physics_.blackLevel;
-    const double exposureScale = frame.exposureUs / referenceExposureUs;
+    const double fullWell = physics_.fullWellElectrons;
+    // Electrons per unit of scene value at this exposure; DN per electron.
+    const double electronsPerUnit = frame.exposureUs / referenceExposureUs * fullWell;
+    const double dnPerElectron = frame.gain * (white - black) / fullWell;
+    const double readVariance = physics_.readNoiseElectrons * physics_.readNoiseElectrons;
     const unsigned pattern = reg16(regTestPattern);
     std::mt19937_64 rng(physics_.seed * 0x9e3779b97f4a7c15ull + frame.sequence);
     std::normal_distribution<double> unit(0.0, 1.0);
     for (int y = 0; y < frame.height; ++y) {
         for (int x = 0; x < frame.width; ++x) {
-            const std::size_t i = std::size_t(y) * frame.width + x;
-            const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : -1; // 0 R, 1/2 G, 3 B
-            double fraction = 0; // of the white level, before noise
-            if (pattern == 2) {  // colour bars: eight vertical bars
-                fraction = ((x * 8 / frame.width) + (channel < 0 ? 0 : channel)) % 2 ? 0.9 : 0.1;
-            } else if (sees_[i] && scene_) {
-                const Radiance r = scene_->sample(rays_[i]);
-                const float value = channel < 0 ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
-                                    : channel == 0 ? r.r
-                                    : channel == 3 ? r.b
-                                                   : r.g;
-                fraction = value * vignetting_[i] * exposureScale;
+            const std::size_t i = std::size_t(y) * std::size_t(frame.width) + std::size_t(x);
+            double electrons = 0;
+            if (pattern == 2) { // colour bars: eight vertical bars
+                const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : 0;
+                electrons = (((x * 8 / frame.width) + channel) % 2 ? 0.9 : 0.1) * fullWell;
+            } else {
+                electrons = irradiance_[i] * electronsPerUnit;
             }
-            double electrons = fraction * physics_.fullWellElectrons;
-            if (physics_.noise) {
-                electrons += std::sqrt(std::max(electrons, 0.0)) * unit(rng);
-                electrons += physics_.readNoiseElectrons * unit(rng);
-            }
-            const double dn =
-                black + electrons / physics_.fullWellElectrons * frame.gain * (white - black);
+            // Shot noise (Poisson, variance = mean) and read noise in one draw.
+            if (physics_.noise)
+                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * unit(rng);
+            const double dn = black + electrons * dnPerElectron;
             frame.pixels[i] = static_cast<std::uint16_t>(std::clamp(std::lround(dn), 0l, long(white)));
         }
     }

@@ -91,7 +91,7 @@ private:
     void resetRegisters();
     bool ready() const;
     Status checkStreamingConfig() const;
-    void buildRayTable();
+    void buildIrradianceTable();
 
     std::string name_;
     VirtualClock& clock_;
@@ -106,11 +106,12 @@ private:
     SensorPhysics physics_;
     bool bayer_ = true;
     std::uint64_t sequence_ = 0;
-    // Per pixel: direction and vignetting, computed once per optics.
-    std::vector<Direction> rays_;
-    std::vector<float> vignetting_;
-    std::vector<std::uint8_t> sees_;
-    const SensorOptics* rayTableFor_ = nullptr;
+    // Per pixel: the scene value its colour filter sees times its vignetting,
+    // computed once per optics and scene (both are static while streaming).
+    std::vector<float> irradiance_;
+    const SensorOptics* tableOptics_ = nullptr;
+    const RadianceMap* tableScene_ = nullptr;
+    bool tableBayer_ = true;
 };
 
 } // namespace camhead::hal::emu

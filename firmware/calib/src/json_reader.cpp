@@ -1,0 +1,101 @@
+// JsonReader: path-precise field reads for the rig parsers.
+#include "json_reader.hpp"
+
+#include <cmath>
+
+namespace camhead::calib {
+
+using nlohmann::json;
+
+void JsonReader::problem(const std::string& path, const std::string& what)
+{
+    if (!error_)
+        error_.emplace(Errc::parse, source_ + ": " + path + ": " + what);
+}
+
+const json* JsonReader::member(const json& object, const std::string& path, const char* key,
+                               bool required)
+{
+    if (!object.is_object()) {
+        problem(path, "expected an object");
+        return nullptr;
+    }
+    auto it = object.find(key);
+    if (it == object.end()) {
+        if (required)
+            problem(path + "." + key, "missing");
+        return nullptr;
+    }
+    return &*it;
+}
+
+std::string JsonReader::string(const json& object, const std::string& path, const char* key,
+                               bool required, std::string fallback)
+{
+    const json* value = member(object, path, key, required);
+    if (!value)
+        return fallback;
+    if (!value->is_string()) {
+        problem(path + "." + key, "expected a string, got " + value->dump());
+        return fallback;
+    }
+    return value->get<std::string>();
+}
+
+double JsonReader::number(const json& object, const std::string& path, const char* key,
+                          bool required, double fallback)
+{
+    const json* value = member(object, path, key, required);
+    if (!value)
+        return fallback;
+    if (!value->is_number()) {
+        problem(path + "." + key, "expected a number, got " + value->dump());
+        return fallback;
+    }
+    return value->get<double>();
+}
+
+std::vector<double> JsonReader::numbers(const json& object, const std::string& path,
+                                        const char* key, bool required, std::size_t minSize,
+                                        std::size_t maxSize)
+{
+    const json* value = member(object, path, key, required);
+    if (!value)
+        return {};
+    const std::string where = path + "." + key;
+    if (!value->is_array()) {
+        problem(where, "expected an array of numbers, got " + value->dump());
+        return {};
+    }
+    if (value->size() < minSize || value->size() > maxSize) {
+        problem(where, "expected " +
+                           (minSize == maxSize ? std::to_string(minSize)
+                                               : std::to_string(minSize) + " to " +
+                                                     std::to_string(maxSize)) +
+                           " numbers, got " + std::to_string(value->size()));
+        return {};
+    }
+    std::vector<double> result;
+    for (std::size_t i = 0; i < value->size(); ++i) {
+        const json& item = (*value)[i];
+        if (!item.is_number()) {
+            problem(where + "[" + std::to_string(i) + "]",
+                    "expected a number, got " + item.dump());
+            return {};
+        }
+        result.push_back(item.get<double>());
+    }
+    return result;
+}
+
+void JsonReader::onlyKeys(const json& object, const std::string& path,
+                          const std::set<std::string>& known)
+{
+    if (!object.is_object())
+        return;
+    for (const auto& [key, value] : object.items())
+        if (!known.contains(key))
+            problem(path + "." + key, "unknown key");
+}
+
+} // namespace camhead::calib

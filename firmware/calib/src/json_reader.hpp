@@ -1,0 +1,44 @@
+// Reads typed fields out of nlohmann::json objects, keeping the first error with its JSON path.
+#pragma once
+
+#include "camhead/hal/result.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace camhead::calib {
+
+// A long sequence of reads is checked once at the end: the first problem is
+// kept as "<source>: <path>: <what>", later reads return their fallback.
+class JsonReader {
+public:
+    explicit JsonReader(std::string source) : source_(std::move(source)) {}
+
+    bool failed() const { return error_.has_value(); }
+    Error error() const { return *error_; }
+    void problem(const std::string& path, const std::string& what);
+
+    const nlohmann::json* member(const nlohmann::json& object, const std::string& path,
+                                 const char* key, bool required);
+    std::string string(const nlohmann::json& object, const std::string& path, const char* key,
+                       bool required, std::string fallback = {});
+    double number(const nlohmann::json& object, const std::string& path, const char* key,
+                  bool required, double fallback = 0);
+    // A JSON array of numbers of a length between minSize and maxSize.
+    std::vector<double> numbers(const nlohmann::json& object, const std::string& path,
+                                const char* key, bool required, std::size_t minSize,
+                                std::size_t maxSize);
+    // Refuses keys outside `known`, so a misspelt key never goes unnoticed.
+    void onlyKeys(const nlohmann::json& object, const std::string& path,
+                  const std::set<std::string>& known);
+
+private:
+    std::string source_;
+    std::optional<Error> error_;
+};
+
+} // namespace camhead::calib

@@ -1,0 +1,149 @@
+// Rig validation and the calibration hash.
+#include "camhead/calib/rig.hpp"
+
+#include <Eigen/LU>
+
+#include <bit>
+#include <cmath>
+#include <numbers>
+#include <set>
+
+namespace camhead::calib {
+
+namespace {
+
+class Fnv1a {
+public:
+    void bytes(const void* data, std::size_t size)
+    {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (std::size_t i = 0; i < size; ++i) {
+            hash_ ^= p[i];
+            hash_ *= 0x100000001b3ULL;
+        }
+    }
+    void number(double value)
+    {
+        const auto bits = std::bit_cast<std::uint64_t>(value);
+        for (int i = 0; i < 8; ++i) {
+            const auto byte = static_cast<unsigned char>(bits >> (8 * i));
+            bytes(&byte, 1);
+        }
+    }
+    void integer(std::int64_t value) { number(static_cast<double>(value)); }
+    std::uint64_t value() const { return hash_; }
+
+private:
+    std::uint64_t hash_ = 0xcbf29ce484222325ULL;
+};
+
+std::string cameraLabel(const Camera& camera, std::size_t index)
+{
+    return "camera \"" + camera.id + "\" (cameras[" + std::to_string(index) + "])";
+}
+
+Status validateCamera(const Camera& c, const std::string& label)
+{
+    auto bad = [&](const std::string& field, const std::string& what) {
+        return fail(Errc::invalid_argument, label + ": " + field + ": " + what);
+    };
+    if (c.id.empty())
+        return bad("id", "empty");
+    auto finite = [](double v) { return std::isfinite(v); };
+    const std::pair<const char*, double> scalars[] = {
+        {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}};
+    for (const auto& [field, value] : scalars)
+        if (!finite(value))
+            return bad(field, "not a finite number");
+    for (std::size_t i = 0; i < c.distortion.size(); ++i)
+        if (!finite(c.distortion[i]))
+            return bad("distortion[" + std::to_string(i) + "]", "not a finite number");
+    for (std::size_t i = 0; i < c.vignetting.size(); ++i)
+        if (!finite(c.vignetting[i]))
+            return bad("vignetting[" + std::to_string(i) + "]", "not a finite number");
+    if (!c.rotation.allFinite())
+        return bad("rotation", "not finite");
+    if (!c.position.allFinite())
+        return bad("position", "not finite");
+    if (c.width <= 0 || c.height <= 0 || c.width > Rig::kMaxSensorSide ||
+        c.height > Rig::kMaxSensorSide)
+        return bad("resolution", std::to_string(c.width) + "x" + std::to_string(c.height) +
+                                     " is not between 1 and 65535 on each side");
+    if (c.fx <= 0)
+        return bad("fx", std::to_string(c.fx) + " is not a positive focal length");
+    if (c.fy <= 0)
+        return bad("fy", std::to_string(c.fy) + " is not a positive focal length");
+    if (c.cx < 0 || c.cx > c.width)
+        return bad("cx", std::to_string(c.cx) + " is off the sensor (0.." +
+                             std::to_string(c.width) + ")");
+    if (c.cy < 0 || c.cy > c.height)
+        return bad("cy", std::to_string(c.cy) + " is off the sensor (0.." +
+                             std::to_string(c.height) + ")");
+    const double error = (c.rotation.transpose() * c.rotation - Eigen::Matrix3d::Identity())
+                             .cwiseAbs()
+                             .maxCoeff();
+    if (error > Rig::kRotationTolerance)
+        return bad("rotation", "not orthonormal (max |R^T R - I| = " + std::to_string(error) +
+                                   ", tolerance 1e-6)");
+    if (c.rotation.determinant() < 0)
+        return bad("rotation", "is a reflection (determinant -1), not a rotation");
+    if (!finite(c.fovRadians))
+        return bad("fov", "not a finite number");
+    const double maxFov = c.model == LensModel::pinhole ? std::numbers::pi : 2 * std::numbers::pi;
+    if (c.fovRadians <= 0 || c.fovRadians >= maxFov)
+        return bad("fov", std::to_string(c.fovRadians * 180 / std::numbers::pi) +
+                              " degrees is outside (0, " +
+                              (c.model == LensModel::pinhole ? "180" : "360") + ") for a " +
+                              std::string(lensModelName(c.model)) + " lens");
+    return ok();
+}
+
+} // namespace
+
+Status Rig::validate() const
+{
+    if (cameras.empty())
+        return fail(Errc::invalid_argument, "rig \"" + name + "\": no cameras");
+    std::set<std::string> ids;
+    for (std::size_t i = 0; i < cameras.size(); ++i) {
+        const auto label = cameraLabel(cameras[i], i);
+        if (auto status = validateCamera(cameras[i], label); !status)
+            return status;
+        if (!ids.insert(cameras[i].id).second)
+            return fail(Errc::invalid_argument, label + ": id: used by an earlier camera");
+    }
+    return ok();
+}
+
+std::uint64_t Rig::calibrationHash() const
+{
+    Fnv1a hash;
+    hash.integer(static_cast<std::int64_t>(cameras.size()));
+    for (const auto& c : cameras) {
+        hash.bytes(c.id.data(), c.id.size());
+        hash.integer(static_cast<std::int64_t>(c.model));
+        hash.integer(c.width);
+        hash.integer(c.height);
+        for (double v : {c.fx, c.fy, c.cx, c.cy, c.fovRadians})
+            hash.number(v);
+        for (double v : c.distortion)
+            hash.number(v);
+        for (int i = 0; i < 9; ++i)
+            hash.number(c.rotation(i / 3, i % 3));
+        for (int i = 0; i < 3; ++i)
+            hash.number(c.position[i]);
+        for (double v : c.vignetting)
+            hash.number(v);
+    }
+    return hash.value();
+}
+
+const Camera* Rig::find(const std::string& id) const
+{
+    for (const auto& camera : cameras)
+        if (camera.id == id)
+            return &camera;
+    return nullptr;
+}
+
+} // namespace camhead::calib

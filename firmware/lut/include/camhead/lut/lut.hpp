@@ -1,0 +1,83 @@
+// A stitcher LUT in memory: header fields and K packed contributions per output pixel.
+#pragma once
+
+#include "camhead/lut/panorama_grid.hpp"
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace camhead::lut {
+
+enum class BlendMode : std::uint8_t { nearest = 0, feather = 1, gaussian = 2 };
+
+std::string_view blendModeName(BlendMode mode);
+std::optional<BlendMode> blendModeFromName(std::string_view name);
+
+// One contribution (camera, subpixel source position, weight, vignetting
+// gain) as the 64-bit little-endian word of lut-format.md:
+//   bits  0..15 x       u12.4 source pixels (pixel centres at integers)
+//   bits 16..31 y       u12.4
+//   bits 32..37 camera  index into the camera table, 63 = empty slot
+//   bit  38     range   adaptive Gaussian: apply the sigma_r range term to this pixel
+//   bits 39..53 weight  u1.14, the weights of a covered pixel sum to exactly 16384
+//   bits 54..63 gain    u2.8 vignetting correction gain
+struct Contribution {
+    static constexpr int kPositionFracBits = 4;
+    static constexpr int kWeightFracBits = 14;
+    static constexpr int kGainFracBits = 8;
+    static constexpr std::uint32_t kWeightOne = 1u << kWeightFracBits;
+    static constexpr std::uint8_t kEmptyCamera = 63;
+    static constexpr std::uint32_t kMaxPosition = 0xffff;
+    static constexpr std::uint32_t kMaxGain = 0x3ff;
+
+    std::uint16_t x = 0;
+    std::uint16_t y = 0;
+    std::uint8_t camera = kEmptyCamera;
+    bool rangeTerm = false;
+    std::uint16_t weight = 0;
+    std::uint16_t gain = 0;
+
+    bool empty() const { return camera == kEmptyCamera; }
+    double sourceX() const { return x / double(1 << kPositionFracBits); }
+    double sourceY() const { return y / double(1 << kPositionFracBits); }
+    double weightValue() const { return weight / double(kWeightOne); }
+    double gainValue() const { return gain / double(1 << kGainFracBits); }
+
+    std::uint64_t pack() const;
+    static Contribution unpack(std::uint64_t word);
+};
+
+// One source camera as the LUT's camera table records it.
+struct LutCamera {
+    std::string id; // at most kMaxIdBytes
+    std::uint16_t width = 0;
+    std::uint16_t height = 0;
+    std::uint32_t pixels = 0; // output pixels it contributes to (non-zero weight)
+
+    static constexpr std::size_t kMaxIdBytes = 19;
+};
+
+class Lut {
+public:
+    GridParams grid;
+    int k = 1;
+    BlendMode blend = BlendMode::gaussian;
+    double sigmaD = 0;              // source pixels, u16.16 in the file
+    double sigmaR = 0;              // fraction of full scale, u0.16
+    double confidenceThreshold = 0; // on omega . t, u0.16
+    std::uint64_t calibrationHash = 0;
+    std::vector<LutCamera> cameras;
+    // width * height * k words, row-major, strongest contribution first.
+    std::vector<std::uint64_t> entries;
+
+    std::size_t pixelCount() const { return std::size_t(grid.width) * std::size_t(grid.height); }
+    Contribution at(int u, int v, int slot) const
+    {
+        return Contribution::unpack(entries[(std::size_t(v) * std::size_t(grid.width) +
+                                             std::size_t(u)) * std::size_t(k) + std::size_t(slot)]);
+    }
+};
+
+} // namespace camhead::lut

@@ -1,0 +1,276 @@
+// Rig importers: camhead, OpenCV, Kalibr and Surround 360 files become the same rig model.
+#include "camhead/calib/rig_import.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <numbers>
+#include <set>
+
+using namespace camhead;
+using namespace camhead::calib;
+using nlohmann::json;
+
+namespace {
+
+const std::filesystem::path sourceDir(CAMHEAD_SOURCE_DIR);
+const std::filesystem::path fixtures = sourceDir / "tests" / "calib" / "fixtures";
+const std::filesystem::path rigs = sourceDir / "bsp" / "rigs";
+
+json ring8()
+{
+    std::ifstream in(rigs / "ring8-imx219.json");
+    return json::parse(in);
+}
+
+std::string camheadError(const json& doc)
+{
+    auto rig = parseCamheadRig(doc.dump(), "variant.json");
+    REQUIRE_FALSE(rig);
+    return rig.error().message();
+}
+
+bool near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double tolerance = 1e-9)
+{
+    return (a - b).norm() < tolerance;
+}
+
+} // namespace
+
+TEST_CASE("the ring8 rig loads eight fisheye cameras 45 degrees apart", "[calib][import]")
+{
+    auto rig = loadRig(rigs / "ring8-imx219.json", RigFormat::camhead);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 8);
+    CHECK(rig->cameras[0].model == LensModel::fisheye);
+    CHECK(near(rig->cameras[2].opticalAxis(), Eigen::Vector3d::UnitY()));
+    CHECK(rig->cameras[5].fovRadians == Approx(160 * std::numbers::pi / 180));
+}
+
+TEST_CASE("the hemisphere rig loads 49 cameras on 5 latitude rings", "[calib][import]")
+{
+    auto rig = loadRig(rigs / "hemisphere49-vga.json", RigFormat::camhead);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 49);
+    std::set<long> latitudes;
+    for (const auto& camera : rig->cameras)
+        latitudes.insert(std::lround(std::asin(camera.opticalAxis().z()) * 180 / std::numbers::pi * 10));
+    CHECK(latitudes.size() == 5);
+    CHECK(near(rig->cameras.back().opticalAxis(), Eigen::Vector3d::UnitZ()));
+}
+
+TEST_CASE("a camhead rig written and read back keeps its calibration", "[calib][import]")
+{
+    auto rig = loadRig(rigs / "hemisphere49-vga.json", RigFormat::camhead);
+    REQUIRE(rig);
+    auto again = parseCamheadRig(formatCamheadRig(*rig), "again.json");
+    REQUIRE(again);
+    REQUIRE(again->cameras.size() == rig->cameras.size());
+    CHECK((again->cameras[7].rotation - rig->cameras[7].rotation).norm() == 0);
+    CHECK(again->cameras[7].fovRadians == Approx(rig->cameras[7].fovRadians).epsilon(1e-14));
+}
+
+TEST_CASE("a camhead rig names the JSON path of a missing field", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][3].erase("fx");
+    CHECK(camheadError(doc) == "variant.json: $.cameras[3].fx: missing");
+}
+
+TEST_CASE("a camhead rig refuses an unknown key", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][1]["fov_degs"] = 100;
+    CHECK(camheadError(doc) == "variant.json: $.cameras[1].fov_degs: unknown key");
+}
+
+TEST_CASE("a camhead rig refuses an unknown lens model", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][0]["model"] = "orthographic";
+    CHECK(camheadError(doc).find("variant.json: $.cameras[0].model: unknown lens model \"orthographic\"") == 0);
+}
+
+TEST_CASE("a camhead rig refuses too many distortion coefficients for its model", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][2]["distortion"] = {0, 0, 0, 0, 0};
+    CHECK(camheadError(doc) == "variant.json: $.cameras[2].distortion: expected 0 to 4 numbers, got 5");
+}
+
+TEST_CASE("a camhead rig needs exactly one rotation", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][4]["rotation_matrix"] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    CHECK(camheadError(doc) ==
+          "variant.json: $.cameras[4]: needs exactly one of rotation_ypr_deg and rotation_matrix");
+}
+
+TEST_CASE("a camhead rig reports a validation failure with the file and camera", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][6]["fy"] = -700;
+    CHECK(camheadError(doc).find("variant.json: camera \"cam6\" (cameras[6]): fy: ") == 0);
+}
+
+TEST_CASE("a camhead rig of another schema is refused", "[calib][import]")
+{
+    json doc = ring8();
+    doc["schema"] = "camhead-rig/9";
+    CHECK(camheadError(doc) == "variant.json: $.schema: \"camhead-rig/9\" is not camhead-rig/1");
+}
+
+TEST_CASE("text that is not JSON is refused", "[calib][import]")
+{
+    auto rig = parseCamheadRig("{\"cameras\": [", "broken.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("broken.json: not valid JSON") == 0);
+}
+
+TEST_CASE("a missing rig file is reported as not found", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "nowhere.json", RigFormat::camhead);
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().code() == Errc::not_found);
+}
+
+TEST_CASE("an OpenCV YAML calibration gives its intrinsics and distortion", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "opencv_cam0.yml", RigFormat::opencv);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 1);
+    const auto& c = rig->cameras[0];
+    CHECK(c.id == "opencv_cam0");
+    CHECK(c.fx == 1100.5);
+    CHECK(c.cy == 616.75);
+    CHECK(c.distortion[3] == -0.002);
+    CHECK(c.width == 1640);
+    CHECK(near(c.opticalAxis(), Eigen::Vector3d::UnitX()));
+}
+
+TEST_CASE("an OpenCV list of files gives one camera each, with R and T as extrinsics", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "opencv_list.yml", RigFormat::opencv);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 2);
+    const auto& c = rig->cameras[1];
+    CHECK(c.id == "opencv_cam1");
+    CHECK(near(c.opticalAxis(), -Eigen::Vector3d::UnitY()));
+    CHECK(near(c.position, Eigen::Vector3d(0, -0.05, 0)));
+}
+
+TEST_CASE("an OpenCV JSON fisheye calibration reads as an equidistant fisheye", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "opencv_fisheye.json", RigFormat::opencv);
+    REQUIRE(rig);
+    const auto& c = rig->cameras.at(0);
+    CHECK(c.id == "fish0");
+    CHECK(c.model == LensModel::fisheye);
+    CHECK(c.distortion[2] == 0.0005);
+    CHECK(c.fovRadians == Approx(200 * std::numbers::pi / 180));
+}
+
+TEST_CASE("an OpenCV calibration without camera_matrix names the missing key", "[calib][import]")
+{
+    auto rig = parseOpencvCalibration("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n", "x.yml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "x.yml: $.camera_matrix: missing");
+}
+
+TEST_CASE("an OpenCV calibration with unmodelled rational coefficients is refused", "[calib][import]")
+{
+    const std::string text = "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+                             "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+                             "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
+                             "distortion_coefficients: !!opencv-matrix\n  rows: 1\n  cols: 8\n  dt: d\n"
+                             "  data: [0.1, 0, 0, 0, 0, 0.2, 0, 0]\n";
+    auto rig = parseOpencvCalibration(text, "x.yml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("x.yml: $.distortion_coefficients: coefficient 5 is not zero") == 0);
+}
+
+TEST_CASE("a Kalibr camchain chains T_cn_cnm1 from cam0, which looks along +x", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "kalibr_camchain.yaml", RigFormat::kalibr);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 2);
+    CHECK(rig->cameras[0].id == "cam0");
+    CHECK(rig->cameras[0].fx == 461.6);
+    CHECK(rig->cameras[0].distortion[2] == 0.00019);
+    CHECK(near(rig->cameras[0].opticalAxis(), Eigen::Vector3d::UnitX()));
+    const auto& c1 = rig->cameras[1];
+    CHECK(c1.model == LensModel::fisheye);
+    CHECK(near(c1.opticalAxis(), -Eigen::Vector3d::UnitY()));
+    CHECK(near(c1.position, Eigen::Vector3d(0, -0.1, 0)));
+}
+
+TEST_CASE("a Kalibr camchain with an unsupported distortion model names it", "[calib][import]")
+{
+    auto rig = parseKalibrCamchain("cam0:\n  camera_model: pinhole\n  intrinsics: [1, 1, 1, 1]\n"
+                                   "  distortion_model: fov\n  distortion_coeffs: [0.9]\n"
+                                   "  resolution: [2, 2]\n",
+                                   "chain.yaml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() ==
+          "chain.yaml: $.cam0.distortion_model: \"fov\" is not supported (known: radtan, equidistant)");
+}
+
+TEST_CASE("a Kalibr camera without its chained transform is refused", "[calib][import]")
+{
+    auto rig = parseKalibrCamchain(
+        "cam0:\n  camera_model: pinhole\n  intrinsics: [400, 400, 320, 240]\n"
+        "  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [640, 480]\n"
+        "cam1:\n  camera_model: pinhole\n  intrinsics: [400, 400, 320, 240]\n"
+        "  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [640, 480]\n",
+        "chain.yaml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "chain.yaml: $.cam1.T_cn_cnm1: missing");
+}
+
+TEST_CASE("a Surround 360 rig maps forward/up/right and the focal signs onto the camera", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "surround360_rig.json", RigFormat::surround360);
+    REQUIRE(rig);
+    REQUIRE(rig->cameras.size() == 2);
+    const auto& side = rig->cameras[0];
+    CHECK(side.model == LensModel::pinhole);
+    CHECK(near(side.position, Eigen::Vector3d(0.1, 0, 0)));
+    CHECK(side.fy == 1240);
+    // A point above the axis lands above the principal point (smaller y).
+    const auto above = side.project(Eigen::Vector3d(1, 0, 0.1).normalized());
+    REQUIRE(above);
+    CHECK(above->y() < side.cy);
+    const auto& top = rig->cameras[1];
+    CHECK(top.model == LensModel::ftheta);
+    CHECK(top.fovRadians == Approx(3.14159));
+    CHECK(near(top.opticalAxis(), Eigen::Vector3d::UnitZ()));
+}
+
+TEST_CASE("a Surround 360 camera with a mirrored axis is refused", "[calib][import]")
+{
+    std::ifstream in(fixtures / "surround360_rig.json");
+    json doc = json::parse(in);
+    doc["cameras"][0]["focal"] = {1240.0, 1240.0};
+    auto rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("rig.json: $.cameras[0].focal: the signs of focal") == 0);
+}
+
+TEST_CASE("a Surround 360 FTHETA camera needs its fov", "[calib][import]")
+{
+    std::ifstream in(fixtures / "surround360_rig.json");
+    json doc = json::parse(in);
+    doc["cameras"][1].erase("fov");
+    auto rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "rig.json: $.cameras[1].fov: missing");
+}
+
+TEST_CASE("format names map to formats and back", "[calib][import]")
+{
+    for (auto format : {RigFormat::camhead, RigFormat::opencv, RigFormat::kalibr, RigFormat::surround360})
+        CHECK(rigFormatFromName(rigFormatName(format)) == format);
+    CHECK_FALSE(rigFormatFromName("colmap"));
+}

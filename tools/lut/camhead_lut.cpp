@@ -1,0 +1,426 @@
+// camhead-lut: build, inspect and verify stitcher LUTs from a rig calibration.
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/lut/lut_builder.hpp"
+#include "camhead/lut/lut_file.hpp"
+#include "lut_images.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace camhead;
+using nlohmann::json;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+constexpr double kDegree = std::numbers::pi / 180;
+
+const char* const kUsage = R"(usage:
+  camhead-lut build --rig FILE [--format camhead|opencv|kalibr|surround360]
+                    --projection equirect|cpd|cylinder|rectilinear --width W --height H
+                    [--blend nearest|feather|gaussian] [--sigma-d N] [--sigma-r X]
+                    [--confidence X] [--max-cameras K]
+                    [--lon-range MIN,MAX] [--lat-range MIN,MAX]      (degrees; a zoomed region)
+                    [--view YAW,PITCH,ROLL,HFOV]                      (degrees; rectilinear)
+                    [--threads N] --out FILE.lut [--report FILE.json]
+                    [--coverage-png FILE] [--seams-png FILE]
+  camhead-lut info FILE.lut [--json]
+  camhead-lut verify FILE.lut --rig FILE [--format F]
+exit status: 0 ok, 1 failure (including a verify mismatch), 2 usage
+)";
+
+struct UsageError {
+    std::string message;
+};
+
+// --name value pairs after the command; positional arguments kept in order.
+class Arguments {
+public:
+    Arguments(int argc, char** argv, int first, const std::vector<std::string>& valued,
+              const std::vector<std::string>& flags)
+    {
+        for (int i = first; i < argc; ++i) {
+            const std::string arg = argv[i];
+            if (arg.rfind("--", 0) != 0) {
+                positional_.push_back(arg);
+                continue;
+            }
+            const std::string name = arg.substr(2);
+            if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
+                values_[name] = "1";
+            } else if (std::find(valued.begin(), valued.end(), name) != valued.end()) {
+                if (i + 1 >= argc)
+                    throw UsageError{arg + " needs a value"};
+                values_[name] = argv[++i];
+            } else {
+                throw UsageError{"unknown option " + arg};
+            }
+        }
+    }
+
+    std::optional<std::string> get(const std::string& name) const
+    {
+        auto it = values_.find(name);
+        return it == values_.end() ? std::nullopt : std::optional<std::string>(it->second);
+    }
+    std::string required(const std::string& name) const
+    {
+        auto value = get(name);
+        if (!value)
+            throw UsageError{"--" + name + " is required"};
+        return *value;
+    }
+    bool has(const std::string& name) const { return values_.contains(name); }
+    const std::vector<std::string>& positional() const { return positional_; }
+
+private:
+    std::map<std::string, std::string> values_;
+    std::vector<std::string> positional_;
+};
+
+double parseNumber(const std::string& option, const std::string& text)
+{
+    std::size_t used = 0;
+    double value = 0;
+    try {
+        value = std::stod(text, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (used == 0 || used != text.size() || !std::isfinite(value))
+        throw UsageError{"--" + option + ": \"" + text + "\" is not a number"};
+    return value;
+}
+
+int parseInteger(const std::string& option, const std::string& text, int min, int max)
+{
+    const double value = parseNumber(option, text);
+    if (value != std::floor(value) || value < min || value > max)
+        throw UsageError{"--" + option + ": " + text + " is not an integer from " +
+                         std::to_string(min) + " to " + std::to_string(max)};
+    return int(value);
+}
+
+std::vector<double> parseList(const std::string& option, const std::string& text, std::size_t count)
+{
+    std::vector<double> values;
+    std::stringstream stream(text);
+    std::string item;
+    while (std::getline(stream, item, ','))
+        values.push_back(parseNumber(option, item));
+    if (values.size() != count)
+        throw UsageError{"--" + option + ": expected " + std::to_string(count) +
+                         " comma-separated numbers, got \"" + text + "\""};
+    return values;
+}
+
+calib::RigFormat parseFormat(const Arguments& args)
+{
+    const auto name = args.get("format").value_or("camhead");
+    const auto format = calib::rigFormatFromName(name);
+    if (!format)
+        throw UsageError{"--format: \"" + name + "\" is not camhead, opencv, kalibr or surround360"};
+    return *format;
+}
+
+int failWith(const Error& error)
+{
+    std::cerr << "camhead-lut: " << error.describe() << "\n";
+    return kExitFailure;
+}
+
+Status writeJson(const std::string& file, const json& document)
+{
+    const std::string text = document.dump(2) + "\n";
+    return lut::writeFileAtomically(file, std::span<const std::uint8_t>(
+                                              reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
+
+Status writePng(const std::string& file, const tools::RgbImage& image)
+{
+    auto png = tools::encodePng(image);
+    if (!png)
+        return fail(png.error());
+    return lut::writeFileAtomically(file, *png);
+}
+
+lut::GridParams gridFromArguments(const Arguments& args)
+{
+    const auto projectionName = args.required("projection");
+    const auto type = lut::gridTypeFromName(projectionName);
+    if (!type)
+        throw UsageError{"--projection: \"" + projectionName +
+                         "\" is not equirect, cpd, cylinder or rectilinear"};
+    const int width = parseInteger("width", args.required("width"), 1, 65535);
+    const int height = parseInteger("height", args.required("height"), 1, 65535);
+    auto params = lut::PanoramaGrid::defaults(*type, width, height);
+    if (auto range = args.get("lon-range")) {
+        const auto v = parseList("lon-range", *range, 2);
+        params.lonMin = v[0] * kDegree;
+        params.lonMax = v[1] * kDegree;
+    }
+    if (auto range = args.get("lat-range")) {
+        const auto v = parseList("lat-range", *range, 2);
+        params.latMin = v[0] * kDegree;
+        params.latMax = v[1] * kDegree;
+    }
+    if (auto view = args.get("view")) {
+        if (*type != lut::GridType::rectilinear)
+            throw UsageError{"--view applies to --projection rectilinear only"};
+        const auto v = parseList("view", *view, 4);
+        params.yaw = v[0] * kDegree;
+        params.pitch = v[1] * kDegree;
+        params.roll = v[2] * kDegree;
+        params.hfov = v[3] * kDegree;
+    }
+    return params;
+}
+
+lut::BuildOptions optionsFromArguments(const Arguments& args)
+{
+    lut::BuildOptions options;
+    const auto blendName = args.get("blend").value_or("gaussian");
+    const auto blend = lut::blendModeFromName(blendName);
+    if (!blend)
+        throw UsageError{"--blend: \"" + blendName + "\" is not nearest, feather or gaussian"};
+    options.blend = *blend;
+    if (auto v = args.get("sigma-d"))
+        options.sigmaD = parseNumber("sigma-d", *v);
+    if (auto v = args.get("sigma-r"))
+        options.sigmaR = parseNumber("sigma-r", *v);
+    if (auto v = args.get("confidence"))
+        options.confidenceThreshold = parseNumber("confidence", *v);
+    if (auto v = args.get("max-cameras"))
+        options.k = parseInteger("max-cameras", *v, 1, options.maxK);
+    if (auto v = args.get("threads"))
+        options.threads = parseInteger("threads", *v, 1, 256);
+    return options;
+}
+
+json cameraCounts(const lut::Lut& table)
+{
+    json cameras = json::array();
+    for (const auto& camera : table.cameras)
+        cameras.push_back({{"id", camera.id}, {"pixels", camera.pixels}, {"width", camera.width},
+                           {"height", camera.height}});
+    return cameras;
+}
+
+int runBuild(int argc, char** argv)
+{
+    const Arguments args(argc, argv, 2,
+                         {"rig", "format", "projection", "width", "height", "blend", "sigma-d",
+                          "sigma-r", "confidence", "max-cameras", "lon-range", "lat-range", "view",
+                          "threads", "out", "report", "coverage-png", "seams-png"},
+                         {});
+    if (!args.positional().empty())
+        throw UsageError{"unexpected argument " + args.positional().front()};
+    const auto rigFile = args.required("rig");
+    const auto format = parseFormat(args);
+    const auto out = args.required("out");
+    const auto params = gridFromArguments(args);
+    auto options = optionsFromArguments(args);
+    options.recordOverlap = args.has("seams-png") || args.has("report");
+
+    auto rig = calib::loadRig(rigFile, format);
+    if (!rig)
+        return failWith(rig.error());
+    auto grid = lut::PanoramaGrid::create(params);
+    if (!grid)
+        return failWith(grid.error());
+    const auto start = std::chrono::steady_clock::now();
+    auto built = lut::buildLut(*rig, *grid, options);
+    const auto buildMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (!built)
+        return failWith(built.error());
+    auto bytes = lut::serializeLut(built->lut);
+    if (!bytes)
+        return failWith(bytes.error());
+    if (auto status = lut::writeFileAtomically(out, *bytes); !status)
+        return failWith(status.error());
+
+    const auto& table = built->lut;
+    const auto& stats = built->stats;
+    const double pixels = double(table.pixelCount());
+    std::uint64_t doubleCovered = 0;
+    for (auto count : stats.overlap)
+        doubleCovered += count >= 2;
+    const json report = {
+        {"rig", rig->name},
+        {"projection", lut::gridTypeName(params.type)},
+        {"blend", lut::blendModeName(options.blend)},
+        {"k", options.k},
+        {"width", params.width},
+        {"height", params.height},
+        {"cameras", cameraCounts(table)},
+        {"uncovered_pixels", stats.uncoveredPixels},
+        {"uncovered_fraction", double(stats.uncoveredPixels) / pixels},
+        {"seen_by_two_or_more_fraction", stats.overlap.empty() ? 0.0 : double(doubleCovered) / pixels},
+        {"bytes", bytes->size()},
+        {"bytes_per_pixel", double(bytes->size()) / pixels},
+        {"ddr_read_bytes_per_frame", bytes->size()},
+        {"position_error_px", {{"max", stats.positionErrorMax}, {"mean", stats.positionErrorMean}}},
+        {"contributions", stats.contributions},
+        {"calibration_hash", hex(table.calibrationHash, 16)},
+        {"build_ms", buildMs},
+    };
+    if (auto file = args.get("report"))
+        if (auto status = writeJson(*file, report); !status)
+            return failWith(status.error());
+    if (auto file = args.get("coverage-png"))
+        if (auto status = writePng(*file, tools::coverageImage(table)); !status)
+            return failWith(status.error());
+    if (auto file = args.get("seams-png"))
+        if (auto status = writePng(*file, tools::seamsImage(table, stats.overlap)); !status)
+            return failWith(status.error());
+    std::cout << out << ": " << params.width << "x" << params.height << " "
+              << lut::gridTypeName(params.type) << ", " << lut::blendModeName(options.blend)
+              << ", K=" << options.k << ", " << bytes->size() << " bytes ("
+              << double(bytes->size()) / pixels << " per pixel), uncovered "
+              << stats.uncoveredPixels << ", position error max " << stats.positionErrorMax
+              << " px mean " << stats.positionErrorMean << " px, built in " << buildMs << " ms\n";
+    return kExitOk;
+}
+
+json describeLut(const lut::Lut& table, std::size_t bytes)
+{
+    const auto& g = table.grid;
+    return {{"width", g.width},
+            {"height", g.height},
+            {"projection", lut::gridTypeName(g.type)},
+            {"grid_deg",
+             {{"lon_min", g.lonMin / kDegree}, {"lon_max", g.lonMax / kDegree},
+              {"lat_min", g.latMin / kDegree}, {"lat_max", g.latMax / kDegree},
+              {"yaw", g.yaw / kDegree}, {"pitch", g.pitch / kDegree}, {"roll", g.roll / kDegree},
+              {"hfov", g.hfov / kDegree}}},
+            {"k", table.k},
+            {"blend", lut::blendModeName(table.blend)},
+            {"sigma_d", table.sigmaD},
+            {"sigma_r", table.sigmaR},
+            {"confidence_threshold", table.confidenceThreshold},
+            {"calibration_hash", hex(table.calibrationHash, 16)},
+            {"header_bytes", lut::LutFormat::headerBytes(table.cameras.size())},
+            {"bytes", bytes},
+            {"bytes_per_pixel", double(bytes) / double(table.pixelCount())},
+            {"cameras", cameraCounts(table)}};
+}
+
+int runInfo(int argc, char** argv)
+{
+    const Arguments args(argc, argv, 2, {}, {"json"});
+    if (args.positional().size() != 1)
+        throw UsageError{"info takes one LUT file"};
+    const auto file = args.positional().front();
+    auto table = lut::readLutFile(file);
+    if (!table)
+        return failWith(table.error());
+    const auto bytes = std::filesystem::file_size(file);
+    const json info = describeLut(*table, bytes);
+    if (args.has("json")) {
+        std::cout << info.dump(2) << "\n";
+        return kExitOk;
+    }
+    std::cout << file << ": camhead LUT v" << lut::LutFormat::kVersion << ", " << info["width"]
+              << "x" << info["height"] << " " << lut::gridTypeName(table->grid.type) << "\n";
+    for (const auto& [key, value] : info.items())
+        if (key != "cameras")
+            std::cout << "  " << key << ": " << value.dump() << "\n";
+    std::cout << "  cameras (" << table->cameras.size() << "):\n";
+    for (const auto& camera : table->cameras)
+        std::cout << "    " << camera.id << "  " << camera.width << "x" << camera.height << "  "
+                  << camera.pixels << " pixels\n";
+    return kExitOk;
+}
+
+int runVerify(int argc, char** argv)
+{
+    const Arguments args(argc, argv, 2, {"rig", "format", "threads"}, {});
+    if (args.positional().size() != 1)
+        throw UsageError{"verify takes one LUT file"};
+    const auto file = args.positional().front();
+    const auto rigFile = args.required("rig");
+    const auto format = parseFormat(args);
+    auto table = lut::readLutFile(file);
+    if (!table)
+        return failWith(table.error());
+    auto rig = calib::loadRig(rigFile, format);
+    if (!rig)
+        return failWith(rig.error());
+    if (rig->calibrationHash() != table->calibrationHash) {
+        std::cerr << "camhead-lut: mismatch: " << file << " was built from calibration "
+                  << hex(table->calibrationHash, 16) << ", " << rigFile << " is "
+                  << hex(rig->calibrationHash(), 16) << "\n";
+        return kExitFailure;
+    }
+    auto grid = lut::PanoramaGrid::create(table->grid);
+    if (!grid)
+        return failWith(grid.error());
+    lut::BuildOptions options;
+    options.blend = table->blend;
+    options.k = table->k;
+    options.sigmaD = table->sigmaD;
+    options.sigmaR = table->sigmaR;
+    options.confidenceThreshold = table->confidenceThreshold;
+    if (auto v = args.get("threads"))
+        options.threads = parseInteger("threads", *v, 1, 256);
+    auto rebuilt = lut::buildLut(*rig, *grid, options);
+    if (!rebuilt)
+        return failWith(rebuilt.error());
+    for (std::size_t i = 0; i < table->entries.size(); ++i) {
+        if (table->entries[i] != rebuilt->lut.entries[i]) {
+            const std::size_t pixel = i / std::size_t(table->k);
+            std::cerr << "camhead-lut: mismatch: " << file << ": pixel ("
+                      << pixel % std::size_t(table->grid.width) << ", "
+                      << pixel / std::size_t(table->grid.width) << ") slot " << i % std::size_t(table->k)
+                      << " differs from the rebuild\n";
+            return kExitFailure;
+        }
+    }
+    for (std::size_t i = 0; i < table->cameras.size(); ++i)
+        if (table->cameras[i].id != rebuilt->lut.cameras[i].id ||
+            table->cameras[i].pixels != rebuilt->lut.cameras[i].pixels) {
+            std::cerr << "camhead-lut: mismatch: " << file << ": camera table entry " << i
+                      << " differs from the rebuild\n";
+            return kExitFailure;
+        }
+    std::cout << file << ": matches " << rigFile << " (" << table->entries.size()
+              << " contributions)\n";
+    return kExitOk;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    try {
+        if (argc < 2)
+            throw UsageError{"missing command"};
+        const std::string command = argv[1];
+        if (command == "build")
+            return runBuild(argc, argv);
+        if (command == "info")
+            return runInfo(argc, argv);
+        if (command == "verify")
+            return runVerify(argc, argv);
+        if (command == "--help" || command == "-h" || command == "help") {
+            std::cout << kUsage;
+            return kExitOk;
+        }
+        throw UsageError{"unknown command \"" + command + "\""};
+    } catch (const UsageError& error) {
+        std::cerr << "camhead-lut: " << error.message << "\n" << kUsage;
+        return kExitUsage;
+    }
+}
