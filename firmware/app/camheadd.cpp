@@ -244,9 +244,11 @@ bool stream(platform::Platform& platform, pipeline::BringupReport& report, const
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
     const double virt = double((platform.clock().now() - virtualStart).count()) / 1e9;
-    std::printf("\nBring-up and start steps (%s time):\n", platform.emulated() ? "virtual" : "wall");
+    std::printf("\nStart steps:                  %12s %12s\n",
+                platform.emulated() ? "virtual ms" : "clock ms", "wall ms");
     for (const auto& step : streamer.steps())
-        std::printf("  %-28s %10.3f ms\n", step.step.c_str(), millis(step.duration));
+        std::printf("  %-28s %12.3f %12.1f\n", step.step.c_str(), millis(step.duration),
+                    millis(step.wall));
     std::printf("\nCameras:\n  %-6s %-12s %-8s\n", "slot", "exposure us", "gain");
     for (std::size_t c = 0; c < streamer.exposuresUs().size(); ++c)
         std::printf("  %-6zu %-12.1f %-8.3f\n", c, streamer.exposuresUs()[c], streamer.gains()[c]);

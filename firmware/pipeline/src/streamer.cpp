@@ -4,6 +4,7 @@
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 
@@ -29,8 +30,10 @@ Streamer::~Streamer() { (void)stop(); }
 Status Streamer::time(const std::string& step, const std::function<Status()>& body)
 {
     const auto start = platform_.clock().now();
+    const auto wallStart = std::chrono::steady_clock::now();
     auto status = body();
-    steps_.push_back({step, platform_.clock().now() - start});
+    steps_.push_back({step, platform_.clock().now() - start,
+                      std::chrono::duration_cast<hal::Nanos>(std::chrono::steady_clock::now() - wallStart)});
     if (!status)
         return fail(Error(status.error()).context(step));
     return ok();

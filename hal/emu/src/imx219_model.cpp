@@ -137,8 +137,25 @@ Result<RawFrame> Imx219Model::captureFrame()
     const double dnPerElectron = frame.gain * (white - black) / fullWell;
     const double readVariance = physics_.readNoiseElectrons * physics_.readNoiseElectrons;
     const unsigned pattern = reg16(regTestPattern);
-    std::mt19937_64 rng(physics_.seed * 0x9e3779b97f4a7c15ull + frame.sequence);
-    std::normal_distribution<double> unit(0.0, 1.0);
+    // Noise: a fast xorshift64* stream per frame picks standard normal deviates
+    // from a fixed table; deterministic for a seed, and cheap enough for
+    // eight sensors at video rate.
+    static const std::vector<float> normals = [] {
+        std::vector<float> table(1 << 16);
+        std::mt19937_64 rng(0x5eed);
+        std::normal_distribution<float> unit(0.0f, 1.0f);
+        for (auto& v : table)
+            v = unit(rng);
+        return table;
+    }();
+    std::uint64_t state = (physics_.seed * 0x9e3779b97f4a7c15ull + frame.sequence) | 1u;
+    auto nextNormal = [&state]() {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        return normals[(state * 0x2545f4914f6cdd1dull) >> 48];
+    };
+    const double maxCode = white;
     for (int y = 0; y < frame.height; ++y) {
         for (int x = 0; x < frame.width; ++x) {
             const std::size_t i = std::size_t(y) * std::size_t(frame.width) + std::size_t(x);
@@ -151,9 +168,9 @@ Result<RawFrame> Imx219Model::captureFrame()
             }
             // Shot noise (Poisson, variance = mean) and read noise in one draw.
             if (physics_.noise)
-                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * unit(rng);
-            const double dn = black + electrons * dnPerElectron;
-            frame.pixels[i] = static_cast<std::uint16_t>(std::clamp(std::lround(dn), 0l, long(white)));
+                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
+            const double dn = std::clamp(black + electrons * dnPerElectron, 0.0, maxCode);
+            frame.pixels[i] = static_cast<std::uint16_t>(dn + 0.5);
         }
     }
     return frame;

@@ -28,7 +28,8 @@ struct StreamConfig {
 
 struct StepTiming {
     std::string step;
-    hal::Nanos duration{0}; // platform clock
+    hal::Nanos duration{0}; // platform clock (virtual on emulated boards: bus and sensor time)
+    hal::Nanos wall{0};     // host CPU time spent (LUT builds, model work)
 };
 
 // Owns what streaming needs; start() programs everything, frame() waits for
