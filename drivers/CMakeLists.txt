@@ -3,6 +3,7 @@ add_library(camhead_drivers
     fpga/sysid/sysid.cpp
     chips/pca9548/pca9548.cpp
     sensors/imx219/imx219.cpp
+    sensors/cmv12000/cmv12000.cpp
     common/register_sequence.cpp
     fpga/camrx/camrx.cpp
     fpga/stitcher/stitcher.cpp)

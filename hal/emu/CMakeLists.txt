@@ -9,9 +9,14 @@ add_library(camhead_hal_emu
     src/gpio_sim.cpp
     src/memory.cpp
     src/event.cpp
+    src/sensor_renderer.cpp
     src/imx219_model.cpp
+    src/cmv12000_model.cpp
     src/scene.cpp
     src/camrx_model.cpp
-    src/stitcher_model.cpp)
+    src/stitcher_model.cpp
+    src/vtc_model.cpp
+    src/scanout_model.cpp
+    src/sysmon_model.cpp)
 target_include_directories(camhead_hal_emu PUBLIC include)
 target_link_libraries(camhead_hal_emu PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

@@ -72,6 +72,18 @@ Status EmuHead::buildIpCores()
                 });
             stitcher_ = st.get();
             model = std::move(st);
+        } else if (instance.ip->name == "vtc") {
+            auto vtc = std::make_unique<VtcModel>(name, *instance.ip, clock_);
+            vtc_ = vtc.get();
+            model = std::move(vtc);
+        } else if (instance.ip->name == "scanout") {
+            auto scanout = std::make_unique<ScanoutModel>(name, *instance.ip, *memory_);
+            scanout_ = scanout.get();
+            model = std::move(scanout);
+        } else if (instance.ip->name == "sysmon") {
+            auto sysmon = std::make_unique<SysmonModel>(name, *instance.ip);
+            sysmon_ = sysmon.get();
+            model = std::move(sysmon);
         } else {
             model = std::make_unique<RegisterFileModel>(name, *instance.ip);
         }
@@ -87,6 +99,9 @@ Status EmuHead::buildIpCores()
             irqs_[name] = std::make_unique<EmuEvent>(name, clock_);
         ipModels_[name] = std::move(model);
     }
+    // The scan-out follows the timing controller's frame starts.
+    if (vtc_ && scanout_)
+        vtc_->onFrameStart([s = scanout_](int width, int height) { s->frameStart(width, height); });
     return ok();
 }
 

@@ -2,7 +2,6 @@
 #include "camhead/hal/emu/imx219_model.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 namespace camhead::hal::emu {
 
@@ -90,36 +89,11 @@ Status Imx219Model::checkStreamingConfig() const
     return ok();
 }
 
-void Imx219Model::buildIrradianceTable()
-{
-    const int w = optics_->width(), h = optics_->height();
-    irradiance_.assign(std::size_t(w) * std::size_t(h), 0.0f);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const double px = x + 0.5, py = y + 0.5;
-            Direction ray;
-            if (!scene_ || !optics_->pixelRay(px, py, ray))
-                continue;
-            const Radiance r = scene_->sample(ray);
-            const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : -1; // 0 R, 1/2 G, 3 B
-            const float value = channel < 0    ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
-                                : channel == 0 ? r.r
-                                : channel == 3 ? r.b
-                                               : r.g;
-            irradiance_[std::size_t(y) * std::size_t(w) + std::size_t(x)] =
-                value * static_cast<float>(optics_->vignetting(px, py));
-        }
-    tableOptics_ = optics_.get();
-    tableScene_ = scene_.get();
-    tableBayer_ = bayer_;
-}
-
 Result<RawFrame> Imx219Model::captureFrame()
 {
     if (auto status = checkStreamingConfig(); !status)
         return fail(status.error());
-    if (tableOptics_ != optics_.get() || tableScene_ != scene_.get() || tableBayer_ != bayer_)
-        buildIrradianceTable();
+    renderer_.prepare(*optics_, scene_.get(), bayer_);
     RawFrame frame;
     frame.width = optics_->width();
     frame.height = optics_->height();
@@ -127,52 +101,17 @@ Result<RawFrame> Imx219Model::captureFrame()
     frame.sequence = sequence_++;
     frame.exposureUs = exposureUs();
     frame.gain = analogGain() * digitalGain();
-    frame.pixels.resize(irradiance_.size());
-
-    const double white = double((1u << physics_.adcBits) - 1);
-    const double black = physics_.blackLevel;
-    const double fullWell = physics_.fullWellElectrons;
-    // Electrons per unit of scene value at this exposure; DN per electron.
-    const double electronsPerUnit = frame.exposureUs / referenceExposureUs * fullWell;
-    const double dnPerElectron = frame.gain * (white - black) / fullWell;
-    const double readVariance = physics_.readNoiseElectrons * physics_.readNoiseElectrons;
-    const unsigned pattern = reg16(regTestPattern);
-    // Noise: a fast xorshift64* stream per frame picks standard normal deviates
-    // from a fixed table; deterministic for a seed, and cheap enough for
-    // eight sensors at video rate.
-    static const std::vector<float> normals = [] {
-        std::vector<float> table(1 << 16);
-        std::mt19937_64 rng(0x5eed);
-        std::normal_distribution<float> unit(0.0f, 1.0f);
-        for (auto& v : table)
-            v = unit(rng);
-        return table;
-    }();
-    std::uint64_t state = (physics_.seed * 0x9e3779b97f4a7c15ull + frame.sequence) | 1u;
-    auto nextNormal = [&state]() {
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        return normals[(state * 0x2545f4914f6cdd1dull) >> 48];
+    frame.pixels.resize(std::size_t(frame.width) * std::size_t(frame.height));
+    const double relativeExposure = frame.exposureUs / referenceExposureUs;
+    const SensorRenderer::RowExposure exposure = [relativeExposure](int) { return relativeExposure; };
+    // Test pattern 2, colour bars: eight vertical bars alternating per CFA channel.
+    const SensorRenderer::Pattern colourBars = [this, &frame](int x, int y) {
+        const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : 0;
+        return (((x * 8 / frame.width) + channel) % 2) ? 0.9 : 0.1;
     };
-    const double maxCode = white;
-    for (int y = 0; y < frame.height; ++y) {
-        for (int x = 0; x < frame.width; ++x) {
-            const std::size_t i = std::size_t(y) * std::size_t(frame.width) + std::size_t(x);
-            double electrons = 0;
-            if (pattern == 2) { // colour bars: eight vertical bars
-                const int channel = bayer_ ? ((y & 1) << 1 | (x & 1)) : 0;
-                electrons = (((x * 8 / frame.width) + channel) % 2 ? 0.9 : 0.1) * fullWell;
-            } else {
-                electrons = irradiance_[i] * electronsPerUnit;
-            }
-            // Shot noise (Poisson, variance = mean) and read noise in one draw.
-            if (physics_.noise)
-                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
-            const double dn = std::clamp(black + electrons * dnPerElectron, 0.0, maxCode);
-            frame.pixels[i] = static_cast<std::uint16_t>(dn + 0.5);
-        }
-    }
+    const bool bars = reg16(regTestPattern) == 2;
+    renderer_.render(physics_, frame.sequence, exposure, frame.gain, bars ? &colourBars : nullptr,
+                     frame.pixels);
     return frame;
 }
 

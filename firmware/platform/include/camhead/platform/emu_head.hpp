@@ -9,8 +9,11 @@
 #include "camhead/hal/emu/memory.hpp"
 #include "camhead/hal/emu/pca9548.hpp"
 #include "camhead/hal/emu/register_file.hpp"
+#include "camhead/hal/emu/scanout_model.hpp"
 #include "camhead/hal/emu/spi_model.hpp"
 #include "camhead/hal/emu/stitcher_model.hpp"
+#include "camhead/hal/emu/sysmon_model.hpp"
+#include "camhead/hal/emu/vtc_model.hpp"
 #include "camhead/platform/platform.hpp"
 
 #include <map>
@@ -52,6 +55,11 @@ public:
     hal::emu::EmuMemory& memory() { return *memory_; }
     hal::emu::CamrxModel* receiverModel(const std::string& instance);
     hal::emu::StitcherModel* stitcherModel() { return stitcher_; }
+    // The HDMI output path (the timing controller drives the scan-out) and
+    // the system monitor; null when the design has no such instance.
+    hal::emu::VtcModel* vtcModel() { return vtc_; }
+    hal::emu::ScanoutModel* scanoutModel() { return scanout_; }
+    hal::emu::SysmonModel* sysmonModel() { return sysmon_; }
 
     // Frames delivered so far, and the last per-camera capture problems.
     std::uint64_t framesDelivered() const { return framesDelivered_; }
@@ -79,6 +87,9 @@ private:
     std::map<int, std::shared_ptr<hal::emu::Imx219Model>> sensors_;
     std::map<std::string, hal::emu::CamrxModel*> receivers_;
     hal::emu::StitcherModel* stitcher_ = nullptr;
+    hal::emu::VtcModel* vtc_ = nullptr;
+    hal::emu::ScanoutModel* scanout_ = nullptr;
+    hal::emu::SysmonModel* sysmon_ = nullptr;
     EmuOptions options_;
     std::uint64_t framesDelivered_ = 0;
     std::map<int, std::string> captureErrors_;

@@ -3,26 +3,13 @@
 
 #include "camhead/hal/emu/i2c_model.hpp"
 #include "camhead/hal/emu/optics.hpp"
+#include "camhead/hal/emu/sensor_renderer.hpp"
 #include "camhead/hal/emu/virtual_clock.hpp"
 
 #include <array>
 #include <memory>
-#include <optional>
-#include <random>
-#include <vector>
 
 namespace camhead::hal::emu {
-
-// One RAW10 frame as the sensor sends it (Bayer RGGB or mono).
-struct RawFrame {
-    int width = 0;
-    int height = 0;
-    bool bayer = true;
-    std::uint64_t sequence = 0;
-    double exposureUs = 0;
-    double gain = 1; // analog x digital
-    std::vector<std::uint16_t> pixels;
-};
 
 // Public IMX219 register facts: 16-bit register addresses, big-endian values,
 // auto-increment; CHIP_ID 0x0219 at 0x0000; MODE_SELECT 0x0100 (0 standby,
@@ -91,7 +78,6 @@ private:
     void resetRegisters();
     bool ready() const;
     Status checkStreamingConfig() const;
-    void buildIrradianceTable();
 
     std::string name_;
     VirtualClock& clock_;
@@ -106,12 +92,7 @@ private:
     SensorPhysics physics_;
     bool bayer_ = true;
     std::uint64_t sequence_ = 0;
-    // Per pixel: the scene value its colour filter sees times its vignetting,
-    // computed once per optics and scene (both are static while streaming).
-    std::vector<float> irradiance_;
-    const SensorOptics* tableOptics_ = nullptr;
-    const RadianceMap* tableScene_ = nullptr;
-    bool tableBayer_ = true;
+    SensorRenderer renderer_;
 };
 
 } // namespace camhead::hal::emu

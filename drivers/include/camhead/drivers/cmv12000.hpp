@@ -1,0 +1,99 @@
+// Driver of the CMOSIS CMV12000 (SPI control): power, probe, mode, exposure, gain, frames.
+#pragma once
+
+#include "camhead/hal/clock.hpp"
+#include "camhead/hal/gpio.hpp"
+#include "camhead/hal/spi.hpp"
+
+#include <cstdint>
+#include <initializer_list>
+#include <utility>
+
+namespace camhead::drivers {
+
+// Where a sensor sits: its SPI device and its pins.
+struct Cmv12000Wiring {
+    hal::SpiDevice* spi = nullptr;
+    hal::GpioLine* power = nullptr;        // supply enable, active high; null: always on
+    hal::GpioLine* reset = nullptr;        // SYS_RES_N (low = held in reset); null: tied high
+    hal::GpioLine* frameRequest = nullptr; // FRAME_REQ: a rising edge takes Number_frames frames
+};
+
+// A readout mode. Number_lines rows of the full 4096-column array.
+struct Cmv12000Mode {
+    int lines = 3072;
+    unsigned bits = 10;        // 12, 10 or 8 (Bit_mode)
+    bool dualExposure = false; // Exp_time2 exposes alternate pairs of rows
+};
+
+class Cmv12000 {
+public:
+    // Register numbers (7-bit addresses, 16-bit values).
+    static constexpr std::uint8_t regNumberLines = 1;
+    static constexpr std::uint8_t regExposureMode = 70; // Exp_ext[0], Exp_dual[1]
+    static constexpr std::uint8_t regExpTime = 71;      // 72 holds [23:16]
+    static constexpr std::uint8_t regExpTime2 = 73;     // 74 holds [23:16]
+    static constexpr std::uint8_t regNumberSlopes = 79;
+    static constexpr std::uint8_t regNumberFrames = 80;
+    static constexpr std::uint8_t regSetting1 = 82;
+    static constexpr std::uint8_t regSetting4 = 85;
+    static constexpr std::uint8_t regTrainingPattern = 89;
+    static constexpr std::uint8_t regPgaGain = 115;
+    static constexpr std::uint8_t regBitMode = 118;
+    static constexpr std::uint8_t regTemperature = 127;
+    static constexpr std::uint16_t trainingPatternReset = 0x055;
+    static constexpr double lvdsHz = 300e6;
+    static constexpr double maxGain = 4.0;
+    static constexpr std::uint32_t maxExpTime = 0xffffff;
+
+    // Supplies settle before SYS_RES_N may rise; the part answers SPI 10 us
+    // after it rises.
+    static constexpr hal::Nanos supplySettle{std::chrono::microseconds(1000)};
+    static constexpr hal::Nanos resetStartup{std::chrono::microseconds(10)};
+
+    Cmv12000(const Cmv12000Wiring& wiring, hal::Clock& clock) : wiring_(wiring), clock_(clock) {}
+
+    // Supplies on, settle, SYS_RES_N released, start-up.
+    Status powerUp();
+    // SYS_RES_N low, then supplies off.
+    Status powerDown();
+    // The part has no chip-id register: right after power-up Training_pattern
+    // must read its power-on 0x055; all ones means nothing drives MISO.
+    Status probe();
+
+    // Writes the mode and reads back the line-timing settings the exposure
+    // conversion needs. The first failing register is named.
+    Status configure(const Cmv12000Mode& mode);
+    // Exposure clamped to Exp_time 1 .. 2^24 - 1; returns what was set.
+    Result<double> setExposureUs(double microseconds);
+    Result<double> setExposure2Us(double microseconds);
+    // PGA gain 1x, 2x, 3x or 4x: clamped and rounded to the nearest; returns it.
+    Result<double> setGain(double gain);
+    // The 12-bit word every data channel sends between frames (link training).
+    Status setTrainingPattern(std::uint16_t pattern);
+    // Number_frames = frames, then a FRAME_REQ pulse.
+    Status requestFrames(std::uint16_t frames);
+    Result<std::uint16_t> temperatureCode();
+
+    Result<std::uint16_t> readRegister(std::uint8_t reg);
+    Status writeRegister(std::uint8_t reg, std::uint16_t value);
+    // Writes in order; stops at the first failure and names its register.
+    Status writeRegisters(std::initializer_list<std::pair<std::uint8_t, std::uint16_t>> writes);
+
+    const Cmv12000Mode& mode() const { return mode_; }
+    // Exposure of Exp_time = n in the configured mode.
+    double exposureUsFor(std::uint32_t expTime) const;
+
+private:
+    Status ready() const;
+    Result<double> setExposure(std::uint8_t reg, double microseconds);
+
+    Cmv12000Wiring wiring_;
+    hal::Clock& clock_;
+    Cmv12000Mode mode_;
+    bool configured_ = false;
+    std::uint16_t setting1_ = 0;
+    std::uint16_t setting4_ = 0;
+};
+
+} // namespace camhead::drivers

@@ -1,0 +1,86 @@
+// Shared sensor physics: irradiance table, table-driven seeded noise, quantisation.
+#include "camhead/hal/emu/sensor_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace camhead::hal::emu {
+
+void SensorRenderer::prepare(const SensorOptics& optics, const RadianceMap* scene, bool bayer)
+{
+    if (tableOptics_ == &optics && tableScene_ == scene && bayer_ == bayer &&
+        width_ == optics.width() && height_ == optics.height())
+        return;
+    bayer_ = bayer;
+    buildTable(optics, scene);
+}
+
+void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* scene)
+{
+    width_ = optics.width();
+    height_ = optics.height();
+    irradiance_.assign(std::size_t(width_) * std::size_t(height_), 0.0f);
+    for (int y = 0; y < height_; ++y)
+        for (int x = 0; x < width_; ++x) {
+            const double px = x + 0.5, py = y + 0.5;
+            Direction ray;
+            if (!scene || !optics.pixelRay(px, py, ray))
+                continue;
+            const Radiance r = scene->sample(ray);
+            const int c = channel(x, y);
+            const float value = c < 0    ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
+                                : c == 0 ? r.r
+                                : c == 3 ? r.b
+                                         : r.g;
+            irradiance_[std::size_t(y) * std::size_t(width_) + std::size_t(x)] =
+                value * static_cast<float>(optics.vignetting(px, py));
+        }
+    tableOptics_ = &optics;
+    tableScene_ = scene;
+}
+
+void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence,
+                            const RowExposure& exposure, double gain, const Pattern* pattern,
+                            std::span<std::uint16_t> out) const
+{
+    const double white = double((1u << physics.adcBits) - 1);
+    const double black = physics.blackLevel;
+    const double fullWell = physics.fullWellElectrons;
+    const double dnPerElectron = gain * (white - black) / fullWell;
+    const double readVariance = physics.readNoiseElectrons * physics.readNoiseElectrons;
+    // Noise: a fast xorshift64* stream per frame picks standard normal deviates
+    // from a fixed table; deterministic for a seed, and cheap enough for
+    // eight sensors at video rate.
+    static const std::vector<float> normals = [] {
+        std::vector<float> table(1 << 16);
+        std::mt19937_64 rng(0x5eed);
+        std::normal_distribution<float> unit(0.0f, 1.0f);
+        for (auto& v : table)
+            v = unit(rng);
+        return table;
+    }();
+    std::uint64_t state = (physics.seed * 0x9e3779b97f4a7c15ull + sequence) | 1u;
+    auto nextNormal = [&state]() {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        return normals[(state * 0x2545f4914f6cdd1dull) >> 48];
+    };
+    for (int y = 0; y < height_; ++y) {
+        // Electrons per unit of scene value for this row's exposure.
+        const double electronsPerUnit = exposure(y) * fullWell;
+        for (int x = 0; x < width_; ++x) {
+            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+            double electrons =
+                pattern ? (*pattern)(x, y) * fullWell : irradiance_[i] * electronsPerUnit;
+            // Shot noise (Poisson, variance = mean) and read noise in one draw.
+            if (physics.noise)
+                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
+            const double dn = std::clamp(black + electrons * dnPerElectron, 0.0, white);
+            out[i] = static_cast<std::uint16_t>(dn + 0.5);
+        }
+    }
+}
+
+} // namespace camhead::hal::emu

@@ -1,0 +1,1 @@
+camhead_add_test(test_drivers SOURCES test_cmv12000.cpp LIBS camhead_drivers camhead_hal_emu)
