@@ -1,0 +1,29 @@
+# Benchmarks (Google Benchmark), built only with -DCAMHEAD_BENCH=ON and run by
+# `tools/camhead bench`, never by ctest. Each executable is named bench_* and
+# registers pairs "<entry>/ours" + "<entry>/baseline" (see bench_pair.hpp);
+# tools/bench_report.py turns their JSON output into build/bench/results.json.
+find_package(benchmark REQUIRED)
+
+# camhead_add_bench(NAME SOURCES a.cpp LIBS lib1 lib2)
+function(camhead_add_bench name)
+    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+    add_executable(${name} ${ARG_SOURCES})
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${name} PRIVATE benchmark::benchmark camhead_warnings ${ARG_LIBS})
+endfunction()
+
+camhead_add_bench(bench_mmio SOURCES bench_mmio.cpp LIBS camhead_hal camhead_hal_emu camhead_hal_linux)
+
+# LUT build against OpenCV's warper maps + feather weights (libopencv-stitching-dev,
+# a benchmark-only dependency).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc stitching)
+camhead_add_bench(bench_lut SOURCES bench_lut.cpp LIBS camhead_lut camhead_calib ${OpenCV_LIBS})
+target_include_directories(bench_lut SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(bench_lut PRIVATE CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# Golden stitcher throughput against OpenCV remap + weighted accumulation, and
+# the machine's memory bandwidth in the same run.
+camhead_add_bench(bench_stitch SOURCES bench_stitch.cpp
+    LIBS camhead_hal_emu camhead_lut camhead_calib ${OpenCV_LIBS})
+target_include_directories(bench_stitch SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(bench_stitch PRIVATE CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
