@@ -33,7 +33,7 @@ TEST_CASE("an absent address is not acknowledged", "[emu][i2c]")
     REQUIRE_FALSE(status);
     CHECK(status.error().code() == Errc::nack);
     CHECK(status.error().message() == "i2c-0: address 0x42 (write) not acknowledged");
-    CHECK(*bus.probe(0x42) == false);
+    CHECK(bus.probe(0x42).value_or(true) == false);
 }
 
 TEST_CASE("two devices cannot share an address on one bus", "[emu][i2c]")
@@ -69,7 +69,7 @@ TEST_CASE("the mux routes a transfer only to enabled channels", "[emu][i2c]")
     auto cam3 = awakeSensor(clock, "cam3");
     REQUIRE(mux->channel(3).attach(0x10, cam3));
 
-    CHECK(*bus.probe(0x10) == false); // no channel enabled after reset
+    CHECK(bus.probe(0x10).value_or(true) == false); // no channel enabled after reset
 
     REQUIRE(bus.writeReg8(0x70, 0x00, 1u << 3)); // control byte selects ch3
     REQUIRE(mux->control() == 1u << 3);
@@ -184,10 +184,16 @@ TEST_CASE("the mux's RESET pin disconnects every channel", "[emu][i2c]")
     REQUIRE(bus.root().attachMux(0x70, mux));
     REQUIRE(mux->channel(5).attach(0x10, awakeSensor(clock, "cam5")));
     REQUIRE(bus.write(0x70, std::array<std::uint8_t, 1>{1u << 5}));
-    CHECK(*bus.probe(0x10));
+    auto present = bus.probe(0x10);
+    REQUIRE(present);
+    CHECK(*present);
     mux->setResetPin(0);
-    CHECK_FALSE(*bus.probe(0x10));
-    CHECK_FALSE(*bus.probe(0x70));
+    present = bus.probe(0x10);
+    REQUIRE(present);
+    CHECK_FALSE(*present);
+    present = bus.probe(0x70);
+    REQUIRE(present);
+    CHECK_FALSE(*present);
     mux->setResetPin(1);
     CHECK(mux->control() == 0);
 }

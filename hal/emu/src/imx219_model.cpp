@@ -121,6 +121,8 @@ bool Imx219Model::i2cAddressAck(I2cMessage::Direction) { return ready(); }
 
 Status Imx219Model::i2cWrite(std::span<const std::uint8_t> bytes)
 {
+    if (bytes.empty())
+        return ok(); // address-only write: a probe (i2cdetect's quick write)
     if (bytes.size() < 2)
         return fail(Errc::refused, "a write needs a 16-bit register address (got " +
                                        std::to_string(bytes.size()) + " bytes)");
