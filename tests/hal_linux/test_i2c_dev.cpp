@@ -97,7 +97,11 @@ TEST_CASE("a file that is not an i2c-dev node fails the functionality query", "[
     auto bus = I2cDevBus::open(dir / "i2c-0");
     REQUIRE_FALSE(bus);
     CHECK(bus.error().code() == Errc::io);
-    CHECK(bus.error().message() == "i2c-0: I2C_FUNCS: Inappropriate ioctl for device");
+    // ENOTTY from a kernel; qemu-user, which does not forward unknown ioctls,
+    // answers ENOSYS. Either way the message names the device and the ioctl.
+    const auto& message = bus.error().message();
+    CHECK((message == "i2c-0: I2C_FUNCS: Inappropriate ioctl for device" ||
+           message == "i2c-0: I2C_FUNCS: Function not implemented"));
 }
 
 TEST_CASE("a real i2c-dev bus opens and supports plain I2C transfers", "[hal_linux][i2c][hw]")

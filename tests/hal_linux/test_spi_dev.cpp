@@ -65,7 +65,10 @@ TEST_CASE("a file that is not a spidev node fails to take the mode", "[hal_linux
     auto spi = SpiDevDevice::open(dir / "spidev0.0");
     REQUIRE_FALSE(spi);
     CHECK(spi.error().code() == Errc::io);
-    CHECK(spi.error().message() == "spidev0.0: SPI_IOC_WR_MODE 0: Inappropriate ioctl for device");
+    // ENOTTY from a kernel, ENOSYS from qemu-user (it does not forward unknown ioctls).
+    const auto& message = spi.error().message();
+    CHECK((message == "spidev0.0: SPI_IOC_WR_MODE 0: Inappropriate ioctl for device" ||
+           message == "spidev0.0: SPI_IOC_WR_MODE 0: Function not implemented"));
 }
 
 TEST_CASE("a real spidev device takes a configuration and a transfer", "[hal_linux][spi][hw]")

@@ -1,3 +1,13 @@
 camhead_add_test(test_lut
-    SOURCES test_panorama_grid.cpp test_lut_builder.cpp test_lut_file.cpp
+    SOURCES test_panorama_grid.cpp test_lut_builder.cpp test_lut_file.cpp test_lut_reference.cpp
     LIBS camhead_lut camhead_calib)
+
+# camhead-lut end to end (tools/lut); in a cross build it runs through the
+# emulator (CMAKE_CROSSCOMPILING_EMULATOR is a list; empty natively).
+if(TARGET camhead-lut)
+    camhead_add_test(test_lut_cli SOURCES test_lut_cli.cpp LIBS)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " lut_emulator)
+    target_compile_definitions(test_lut_cli PRIVATE
+        CAMHEAD_LUT="$<TARGET_FILE:camhead-lut>" CAMHEAD_LUT_EMULATOR="${lut_emulator}")
+    add_dependencies(test_lut_cli camhead-lut)
+endif()

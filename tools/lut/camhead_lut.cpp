@@ -33,7 +33,8 @@ const char* const kUsage = R"(usage:
                     [--confidence X] [--max-cameras K]
                     [--lon-range MIN,MAX] [--lat-range MIN,MAX]      (degrees; a zoomed region)
                     [--view YAW,PITCH,ROLL,HFOV]                      (degrees; rectilinear)
-                    [--threads N] --out FILE.lut [--report FILE.json]
+                    [--threads N] [--max-design-cameras N]
+                    --out FILE.lut [--report FILE.json]
                     [--coverage-png FILE] [--seams-png FILE]
   camhead-lut info FILE.lut [--json]
   camhead-lut verify FILE.lut --rig FILE [--format F]
@@ -222,7 +223,8 @@ int runBuild(int argc, char** argv)
     const Arguments args(argc, argv, 2,
                          {"rig", "format", "projection", "width", "height", "blend", "sigma-d",
                           "sigma-r", "confidence", "max-cameras", "lon-range", "lat-range", "view",
-                          "threads", "out", "report", "coverage-png", "seams-png"},
+                          "threads", "out", "report", "coverage-png", "seams-png",
+                          "max-design-cameras"},
                          {});
     if (!args.positional().empty())
         throw UsageError{"unexpected argument " + args.positional().front()};
@@ -232,10 +234,20 @@ int runBuild(int argc, char** argv)
     const auto params = gridFromArguments(args);
     auto options = optionsFromArguments(args);
     options.recordOverlap = args.has("seams-png") || args.has("report");
+    // The cameras the target design has receivers for: a bigger rig still
+    // builds (the LUT may be meant for another design), with a warning.
+    std::optional<int> maxDesignCameras;
+    if (auto v = args.get("max-design-cameras"))
+        maxDesignCameras = parseInteger("max-design-cameras", *v, 1, 63);
 
     auto rig = calib::loadRig(rigFile, format);
     if (!rig)
         return failWith(rig.error());
+    if (maxDesignCameras && rig->cameras.size() > std::size_t(*maxDesignCameras))
+        std::cerr << "camhead-lut: warning: rig \"" << rig->name << "\" has " << rig->cameras.size()
+                  << " cameras, more than the " << *maxDesignCameras
+                  << " the design takes (--max-design-cameras); cameras from index "
+                  << *maxDesignCameras << " on have no receiver\n";
     auto grid = lut::PanoramaGrid::create(params);
     if (!grid)
         return failWith(grid.error());

@@ -14,7 +14,7 @@ constexpr int kNewtonIterations = 50;
 constexpr double kNewtonTolerance = 1e-15;
 
 // Coefficients of the polynomial on theta of the fisheye and f-theta models.
-std::array<double, 4> thetaCoefficients(const Camera& camera)
+[[gnu::always_inline]] inline std::array<double, 4> thetaCoefficients(const Camera& camera)
 {
     if (camera.model == LensModel::ftheta)
         return {camera.distortion[0], camera.distortion[1], 0.0, 0.0};
@@ -23,7 +23,7 @@ std::array<double, 4> thetaCoefficients(const Camera& camera)
 }
 
 // theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8) and its slope.
-double distortTheta(const std::array<double, 4>& k, double theta, double& slope)
+[[gnu::always_inline]] inline double distortTheta(const std::array<double, 4>& k, double theta, double& slope)
 {
     const double t2 = theta * theta;
     const double t4 = t2 * t2;
@@ -56,7 +56,8 @@ std::optional<LensModel> lensModelFromName(std::string_view name)
     return std::nullopt;
 }
 
-std::optional<Eigen::Vector2d> Camera::distort(const Eigen::Vector3d& ray) const
+// Inlined into the projections: the LUT builder projects millions of directions.
+[[gnu::always_inline]] inline std::optional<Eigen::Vector2d> Camera::distort(const Eigen::Vector3d& ray) const
 {
     if (model == LensModel::pinhole) {
         if (ray.z() <= 1e-9 * ray.norm())
@@ -96,7 +97,11 @@ std::optional<Eigen::Vector2d> Camera::projectCameraFrame(const Eigen::Vector3d&
 
 std::optional<Eigen::Vector2d> Camera::project(const Eigen::Vector3d& direction) const
 {
-    return projectCameraFrame(rotation.transpose() * direction);
+    const Eigen::Vector3d ray = rotation.transpose() * direction;
+    const auto normalized = distort(ray);
+    if (!normalized)
+        return std::nullopt;
+    return Eigen::Vector2d(fx * normalized->x() + cx, fy * normalized->y() + cy);
 }
 
 Eigen::Vector3d Camera::unprojectCameraFrame(const Eigen::Vector2d& pixel) const
@@ -147,12 +152,6 @@ Eigen::Vector3d Camera::unprojectCameraFrame(const Eigen::Vector2d& pixel) const
 Eigen::Vector3d Camera::unproject(const Eigen::Vector2d& pixel) const
 {
     return rotation * unprojectCameraFrame(pixel);
-}
-
-bool Camera::inSensor(const Eigen::Vector2d& pixel) const
-{
-    return pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() <= width - 1 &&
-           pixel.y() <= height - 1;
 }
 
 bool Camera::inFieldOfView(const Eigen::Vector3d& direction) const

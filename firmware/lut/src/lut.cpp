@@ -1,7 +1,38 @@
 // Contribution packing and the blend mode names.
 #include "camhead/lut/lut.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace camhead::lut {
+
+namespace {
+
+constexpr std::size_t kHugePage = std::size_t(2) << 20;
+constexpr std::size_t kHugeThreshold = std::size_t(4) << 20;
+
+} // namespace
+
+void* allocateTable(std::size_t bytes)
+{
+    if (bytes < kHugeThreshold)
+        return ::operator new(bytes);
+    const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+    void* block = ::operator new(rounded, std::align_val_t(kHugePage));
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    ::madvise(block, rounded, MADV_HUGEPAGE); // advice only: failure changes nothing
+#endif
+    return block;
+}
+
+void freeTable(void* block, std::size_t bytes) noexcept
+{
+    if (bytes < kHugeThreshold)
+        ::operator delete(block);
+    else
+        ::operator delete(block, std::align_val_t(kHugePage));
+}
 
 std::string_view blendModeName(BlendMode mode)
 {
@@ -19,13 +50,6 @@ std::optional<BlendMode> blendModeFromName(std::string_view name)
         if (blendModeName(mode) == name)
             return mode;
     return std::nullopt;
-}
-
-std::uint64_t Contribution::pack() const
-{
-    return std::uint64_t(x) | std::uint64_t(y) << 16 | std::uint64_t(camera & 0x3f) << 32 |
-           std::uint64_t(rangeTerm ? 1 : 0) << 38 | std::uint64_t(weight & 0x7fff) << 39 |
-           std::uint64_t(gain & 0x3ff) << 54;
 }
 
 Contribution Contribution::unpack(std::uint64_t word)

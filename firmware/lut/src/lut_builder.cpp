@@ -7,6 +7,8 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <thread>
 
 namespace camhead::lut {
@@ -17,6 +19,17 @@ constexpr int kMaxCandidates = 16; // cameras seeing one direction that we rank
 constexpr int kMaxK = 4;           // the format's ceiling
 constexpr double kSourceLimit = double(Contribution::kMaxPosition) / (1 << Contribution::kPositionFracBits);
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// A half-space omega . normal <= limit that holds every direction a camera
+// images inside its sensor: a cheap test that rejects, before any projection,
+// the directions of its field-of-view cone that fall off the sensor rectangle
+// (most of the cone of a fisheye whose circle is wider than its sensor).
+struct SensorPlane {
+    double nx = 0, ny = 0, nz = 0;
+    double limit = kInfinity;
+};
+
 // What the inner loop needs of a camera, precomputed.
 struct CameraTerms {
     const calib::Camera* camera = nullptr;
@@ -24,7 +37,139 @@ struct CameraTerms {
     double cosHalfFov = 0;
     double halfFov = 0;
     double focal = 0;
+    std::array<SensorPlane, 4> planes{}; // image right, left, down, up; limit infinite: no bound
 };
+
+// Whether the radial mapping of the lens is strictly increasing over the
+// field-of-view cone: then projection is one-to-one there and the sensor's
+// border bounds what the camera images (see sensorPlanes).
+bool monotonicOverCone(const calib::Camera& camera, double halfFov)
+{
+    constexpr int kSteps = 4096;
+    const auto& d = camera.distortion;
+    if (camera.model == calib::LensModel::pinhole) {
+        const double rMax = std::tan(std::min(halfFov, std::numbers::pi / 2 * 0.999));
+        for (int i = 0; i <= kSteps; ++i) {
+            const double r = rMax * i / kSteps, r2 = r * r;
+            if (!(1 + 3 * d[0] * r2 + 5 * d[1] * r2 * r2 + 7 * d[4] * r2 * r2 * r2 > 0))
+                return false;
+        }
+        return true;
+    }
+    const double k3 = camera.model == calib::LensModel::ftheta ? 0 : d[2];
+    const double k4 = camera.model == calib::LensModel::ftheta ? 0 : d[3];
+    for (int i = 0; i <= kSteps; ++i) {
+        const double t = halfFov * i / kSteps, t2 = t * t;
+        if (!(1 + 3 * d[0] * t2 + 5 * d[1] * t2 * t2 + 7 * k3 * t2 * t2 * t2 +
+                  9 * k4 * t2 * t2 * t2 * t2 > 0))
+            return false;
+    }
+    return true;
+}
+
+// The camera-frame functionals x, -x, y, -y of the unit ray, bounded over what
+// the camera images inside its sensor and its cone. That set's boundary lies
+// on the image of the sensor border or on the cone's rim, and a linear
+// function on the sphere peaks inside a region only at its own direction, so
+// the maximum is over those two curves (sampled finer than a pixel, plus a
+// margin of a few sample steps) unless the direction itself is imaged. Any
+// doubt (a lens that folds back, a poor round trip) leaves the plane off:
+// the planes only skip projections that would fail, they never change a LUT.
+std::array<SensorPlane, 4> sensorPlanes(const calib::Camera& camera, double halfFov)
+{
+    std::array<SensorPlane, 4> planes{};
+    if (!monotonicOverCone(camera, halfFov))
+        return planes;
+    const std::array<Eigen::Vector3d, 4> functionals{
+        Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+        -Eigen::Vector3d::UnitY()};
+    std::array<double, 4> best;
+    best.fill(-kInfinity);
+    double step = 0; // the widest angle between neighbouring samples
+    bool trusted = true;
+    auto take = [&](const Eigen::Vector3d& ray) {
+        for (std::size_t j = 0; j < 4; ++j)
+            best[j] = std::max(best[j], ray.dot(functionals[j]));
+    };
+    // The sensor border, every few pixels: the margin below covers what lies
+    // between two samples (a smooth lens bends the border far less than that).
+    constexpr double kBorderStep = 8; // pixels
+    const double w = camera.width - 1, h = camera.height - 1;
+    const std::array<std::array<double, 4>, 4> edges{{{0, 0, w, 0}, {w, 0, w, h}, {w, h, 0, h}, {0, h, 0, 0}}};
+    for (const auto& e : edges) {
+        const int n = std::max(4, int(std::ceil(std::max(std::abs(e[2] - e[0]), std::abs(e[3] - e[1])) / kBorderStep)));
+        Eigen::Vector3d previous = camera.unprojectCameraFrame(Eigen::Vector2d(e[0], e[1]));
+        for (int i = 0; i <= n; ++i) {
+            const double f = double(i) / n;
+            const Eigen::Vector2d pixel(e[0] + (e[2] - e[0]) * f, e[1] + (e[3] - e[1]) * f);
+            const Eigen::Vector3d ray = camera.unprojectCameraFrame(pixel);
+            const auto back = camera.projectCameraFrame(ray);
+            if (!ray.allFinite() || !back || (*back - pixel).norm() > 1e-3)
+                trusted = false;
+            step = std::max(step, (ray - previous).norm());
+            previous = ray;
+            take(ray);
+        }
+    }
+    // The cone's rim where it crosses the sensor.
+    constexpr int rimSamples = 1024;
+    const double rimStep = 2 * std::numbers::pi * std::sin(halfFov) / rimSamples;
+    for (int i = 0; i < rimSamples; ++i) {
+        const double psi = 2 * std::numbers::pi * i / rimSamples;
+        const Eigen::Vector3d ray(std::sin(halfFov) * std::cos(psi), std::sin(halfFov) * std::sin(psi),
+                                  std::cos(halfFov));
+        if (const auto pixel = camera.projectCameraFrame(ray); pixel && camera.inSensor(*pixel)) {
+            step = std::max(step, rimStep);
+            take(ray);
+        }
+    }
+    if (!trusted || !(step < 0.05))
+        return planes;
+    const Eigen::Matrix3d& r = camera.rotation;
+    for (std::size_t j = 0; j < 4; ++j) {
+        const Eigen::Vector3d normal = r * functionals[j];
+        planes[j] = {normal.x(), normal.y(), normal.z(), best[j] + 4 * step + 1e-9};
+        // The functional's own direction imaged: the bound is 1, no use.
+        if (const auto pixel = camera.projectCameraFrame(functionals[j]);
+            (pixel && camera.inSensor(*pixel) && functionals[j].z() > std::cos(halfFov)) ||
+            planes[j].limit >= 1)
+            planes[j].limit = kInfinity;
+    }
+    return planes;
+}
+
+
+// quantizeUnitySum for two weights, the first positive, inlined: the same
+// operations in the same order, so the same result.
+void quantizePair(double w0, double w1, std::array<std::uint32_t, kMaxK>& quantized)
+{
+    constexpr double unity = Contribution::kWeightOne;
+    const double a = std::max(w0, 0.0), b = std::max(w1, 0.0);
+    const double sum = 0.0 + a + b;
+    const double exact0 = a / sum * unity, exact1 = b / sum * unity;
+    const double floor0 = double(static_cast<std::uint32_t>(exact0));
+    const double floor1 = double(static_cast<std::uint32_t>(exact1));
+    quantized[0] = static_cast<std::uint32_t>(floor0);
+    quantized[1] = static_cast<std::uint32_t>(floor1);
+    double remainder0 = exact0 - floor0, remainder1 = exact1 - floor1;
+    for (std::uint32_t total = quantized[0] + quantized[1]; total < Contribution::kWeightOne; ++total) {
+        if (remainder1 > remainder0) {
+            ++quantized[1];
+            remainder1 = -1;
+        } else {
+            ++quantized[0];
+            remainder0 = -1;
+        }
+    }
+}
+
+// std::lround for the non-negative, moderate values stored here (positions
+// times 16, gains times 256), without the libm call: identical results.
+long roundHalfAway(double value)
+{
+    const long whole = static_cast<long>(value);
+    return value - double(whole) >= 0.5 ? whole + 1 : whole;
+}
 
 struct Candidate {
     int camera = 0;
@@ -82,6 +227,20 @@ public:
 
     void run(int threads)
     {
+        // The sensor planes take a few thousand unprojections per camera: share them out.
+        std::atomic<std::size_t> nextCamera{0};
+        auto planeWorker = [&] {
+            for (std::size_t i = nextCamera++; i < cameras_.size(); i = nextCamera++)
+                cameras_[i].planes = sensorPlanes(*cameras_[i].camera, cameras_[i].halfFov);
+        };
+        {
+            std::vector<std::thread> pool;
+            for (int i = 1; i < std::min<int>(threads, int(cameras_.size())); ++i)
+                pool.emplace_back(planeWorker);
+            planeWorker();
+            for (auto& thread : pool)
+                thread.join();
+        }
         std::atomic<int> nextRow{0};
         perThreadCounts_.assign(std::size_t(threads), std::vector<std::uint32_t>(cameras_.size(), 0));
         auto worker = [&](int index) {
@@ -138,25 +297,106 @@ private:
         return 0;
     }
 
+    // The cameras worth testing on row v, in camera order: those whose cone
+    // reaches the row, each marked when its sensor planes rule the whole row out
+    // (it still counts towards kMaxCandidates where its cone holds omega, as
+    // the unfiltered loop counted it). Non-separable grids keep every camera.
+    struct RowCamera {
+        int index = 0;
+        bool offSensor = false;
+        int planeCount = 0;                  // sensor planes that can cut on this row
+        std::array<SensorPlane, 4> planes{};
+    };
+
+    static bool insidePlanes(const RowCamera& entry, const Eigen::Vector3d& omega)
+    {
+        for (int j = 0; j < entry.planeCount; ++j) {
+            const auto& p = entry.planes[std::size_t(j)];
+            if (omega.x() * p.nx + omega.y() * p.ny + omega.z() * p.nz > p.limit)
+                return false;
+        }
+        return true;
+    }
+
+    int rowCameras(int v, std::array<RowCamera, 64>& out) const
+    {
+        int n = 0;
+        for (std::size_t i = 0; i < cameras_.size(); ++i) {
+            const auto& terms = cameras_[i];
+            RowCamera entry;
+            entry.index = int(i);
+            if (grid_.separable()) {
+                // omega = (c cos phi, c sin phi, s): over any longitude,
+                // omega . a lies within s a_z +- c |a_xy|.
+                const double c = rowCos_[std::size_t(v)], s = rowSin_[std::size_t(v)];
+                constexpr double kSlack = 1e-9; // far above the rounding of one dot product
+                const Eigen::Vector3d& a = terms.axis;
+                if (c * std::hypot(a.x(), a.y()) + s * a.z() + kSlack <= terms.cosHalfFov)
+                    continue; // the cone misses the row
+                for (const auto& p : terms.planes) {
+                    const double spread = c * std::hypot(p.nx, p.ny);
+                    if (s * p.nz - spread - kSlack > p.limit)
+                        entry.offSensor = true;
+                    else if (s * p.nz + spread + kSlack > p.limit) // can cut somewhere on the row
+                        entry.planes[std::size_t(entry.planeCount++)] = p;
+                }
+            } else {
+                for (const auto& p : terms.planes)
+                    if (p.limit < kInfinity)
+                        entry.planes[std::size_t(entry.planeCount++)] = p;
+            }
+            out[std::size_t(n++)] = entry;
+        }
+        return n;
+    }
+
     void buildRow(int v, std::vector<std::uint32_t>& counts)
     {
         RowStats& row = rows_[std::size_t(v)];
         std::array<Candidate, kMaxCandidates> candidates;
         const int k = options_.k;
-        for (int u = 0; u < grid_.width(); ++u) {
+        const int width = grid_.width();
+        const std::uint64_t empty = Contribution().pack();
+        std::uint64_t* rowSlots = result_.lut.entries.data() + std::size_t(v) * std::size_t(width) * std::size_t(k);
+        std::uint8_t* rowOverlap =
+            options_.recordOverlap ? result_.stats.overlap.data() + std::size_t(v) * std::size_t(width) : nullptr;
+
+        std::array<RowCamera, 64> active;
+        const int activeCount = rowCameras(v, active);
+        bool anyOnSensor = false;
+        for (int i = 0; i < activeCount; ++i)
+            anyOnSensor = anyOnSensor || !active[std::size_t(i)].offSensor;
+        if (!anyOnSensor) { // no camera can image this row: all of it uncovered
+            std::fill(rowSlots, rowSlots + std::size_t(width) * std::size_t(k), empty);
+            if (rowOverlap)
+                std::fill(rowOverlap, rowOverlap + width, std::uint8_t(0));
+            row.uncovered += std::uint32_t(width);
+            return;
+        }
+
+        // Gaussian and nearest weights depend on omega . t alone: rank the
+        // cameras whose cone holds omega first, then project only until K
+        // of them land on their sensors. Feather needs every position.
+        const bool weightBeforeProjection = options_.blend != BlendMode::feather;
+        const int wanted = options_.recordOverlap ? kMaxCandidates
+                           : options_.blend == BlendMode::nearest ? 1 : k;
+        for (int u = 0; u < width; ++u) {
             const Eigen::Vector3d omega = directionOf(u, v);
             int found = 0;
-            // Gaussian and nearest weights depend on omega . t alone: rank the
-            // cameras whose cone holds omega first, then project only until K
-            // of them land on their sensors. Feather needs every position.
-            const bool weightBeforeProjection = options_.blend != BlendMode::feather;
-            for (std::size_t i = 0; i < cameras_.size() && found < kMaxCandidates; ++i) {
-                const auto& terms = cameras_[i];
+            int inCone = 0; // cameras whose cone holds omega, on or off their sensor
+            for (int a = 0; a < activeCount; ++a) {
+                if ((weightBeforeProjection ? inCone : found) >= kMaxCandidates)
+                    break;
+                const auto& terms = cameras_[std::size_t(active[std::size_t(a)].index)];
                 const double confidence = omega.dot(terms.axis);
                 if (confidence <= terms.cosHalfFov)
                     continue;
+                ++inCone;
+                // Off the sensor for certain: its projection would fail.
+                if (active[std::size_t(a)].offSensor || !insidePlanes(active[std::size_t(a)], omega))
+                    continue;
                 Candidate& c = candidates[std::size_t(found)];
-                c.camera = int(i);
+                c.camera = active[std::size_t(a)].index;
                 c.confidence = confidence;
                 if (weightBeforeProjection) {
                     c.weight = rawWeight(terms, c);
@@ -170,14 +410,22 @@ private:
                 c.weight = rawWeight(terms, c);
                 ++found;
             }
-            auto strongerFirst = [](const Candidate& a, const Candidate& b) {
-                return a.weight != b.weight ? a.weight > b.weight : a.camera < b.camera;
-            };
-            // Strongest first; the camera index breaks ties so the order is deterministic.
-            std::sort(candidates.begin(), candidates.begin() + found, strongerFirst);
+            // Strongest first; the camera index breaks ties so the order is
+            // deterministic (a strict total order: any sort gives the same).
+            for (int i = 1; i < found; ++i) {
+                const Candidate moving = candidates[std::size_t(i)];
+                int j = i;
+                for (; j > 0; --j) {
+                    const Candidate& before = candidates[std::size_t(j - 1)];
+                    const bool stronger = moving.weight != before.weight ? moving.weight > before.weight
+                                                                         : moving.camera < before.camera;
+                    if (!stronger)
+                        break;
+                    candidates[std::size_t(j)] = before;
+                }
+                candidates[std::size_t(j)] = moving;
+            }
             if (weightBeforeProjection) {
-                const int wanted = options_.recordOverlap ? kMaxCandidates
-                                   : options_.blend == BlendMode::nearest ? 1 : k;
                 int seen = 0;
                 for (int j = 0; j < found && seen < wanted; ++j) {
                     const Candidate& c = candidates[std::size_t(j)];
@@ -191,11 +439,9 @@ private:
                 }
                 found = seen;
             }
-            const std::size_t pixel = std::size_t(v) * std::size_t(grid_.width()) + std::size_t(u);
-            if (options_.recordOverlap)
-                result_.stats.overlap[pixel] = static_cast<std::uint8_t>(std::min(found, 255));
-            std::uint64_t* slots = result_.lut.entries.data() + pixel * std::size_t(k);
-            const std::uint64_t empty = Contribution().pack();
+            if (rowOverlap)
+                rowOverlap[u] = static_cast<std::uint8_t>(std::min(found, 255));
+            std::uint64_t* slots = rowSlots + std::size_t(u) * std::size_t(k);
             std::fill(slots, slots + k, empty);
             if (found == 0) {
                 ++row.uncovered;
@@ -211,8 +457,8 @@ private:
                 switch (options_.blend) {
                 case BlendMode::nearest: weights[std::size_t(j)] = 1; break;
                 case BlendMode::feather: weights[std::size_t(j)] = c.weight; break;
-                case BlendMode::gaussian:
-                    weights[std::size_t(j)] = std::exp(c.weight - candidates[0].weight);
+                case BlendMode::gaussian: // exp(0) is exactly 1: no call for the strongest
+                    weights[std::size_t(j)] = j == 0 ? 1.0 : std::exp(c.weight - candidates[0].weight);
                     break;
                 }
             }
@@ -221,9 +467,14 @@ private:
                 weights[0] = 1;
             }
             std::array<std::uint32_t, kMaxK> quantized{};
-            quantizeUnitySum(std::span<const double>(weights.data(), std::size_t(kept)),
-                             Contribution::kWeightOne,
-                             std::span<std::uint32_t>(quantized.data(), std::size_t(kept)));
+            if (kept == 1) // what quantizeUnitySum gives one positive weight
+                quantized[0] = Contribution::kWeightOne;
+            else if (kept == 2)
+                quantizePair(weights[0], weights[1], quantized);
+            else
+                quantizeUnitySum(std::span<const double>(weights.data(), std::size_t(kept)),
+                                 Contribution::kWeightOne,
+                                 std::span<std::uint32_t>(quantized.data(), std::size_t(kept)));
             const bool rangeTerm =
                 options_.blend == BlendMode::gaussian && bestConfidence < confidenceThreshold_;
             int slot = 0;
@@ -234,12 +485,12 @@ private:
                 const auto& cam = *cameras_[std::size_t(c.camera)].camera;
                 Contribution out;
                 out.camera = static_cast<std::uint8_t>(c.camera);
-                out.x = static_cast<std::uint16_t>(std::lround(c.position.x() * 16));
-                out.y = static_cast<std::uint16_t>(std::lround(c.position.y() * 16));
+                out.x = static_cast<std::uint16_t>(roundHalfAway(c.position.x() * 16));
+                out.y = static_cast<std::uint16_t>(roundHalfAway(c.position.y() * 16));
                 out.weight = static_cast<std::uint16_t>(quantized[std::size_t(j)]);
                 out.rangeTerm = rangeTerm;
                 out.gain = static_cast<std::uint16_t>(std::min<long>(
-                    std::lround(cam.vignettingGain(c.position) * (1 << Contribution::kGainFracBits)),
+                    roundHalfAway(cam.vignettingGain(c.position) * (1 << Contribution::kGainFracBits)),
                     long(Contribution::kMaxGain)));
                 slots[slot++] = out.pack();
                 const double dx = out.sourceX() - c.position.x();
@@ -333,7 +584,8 @@ Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
     for (const auto& camera : rig.cameras)
         lut.cameras.push_back({camera.id, static_cast<std::uint16_t>(camera.width),
                                static_cast<std::uint16_t>(camera.height), 0});
-    lut.entries.assign(lut.pixelCount() * std::size_t(options.k), 0);
+    // Not zero-filled (EntryVector): buildRow writes every word, in parallel.
+    lut.entries.resize(lut.pixelCount() * std::size_t(options.k));
     if (options.recordOverlap)
         result.stats.overlap.assign(lut.pixelCount(), 0);
     const int cores = int(std::max(1u, std::thread::hardware_concurrency()));

@@ -17,12 +17,13 @@ void quantizeUnitySum(std::span<const double> weights, std::uint32_t unity,
     if (weights.empty() || !(sum > 0))
         return;
     constexpr std::size_t kMax = 16;
-    std::array<double, kMax> remainder{};
+    std::array<double, kMax> remainder; // the first n are written below
     const std::size_t n = std::min(weights.size(), kMax);
     std::uint32_t total = 0;
     for (std::size_t i = 0; i < n; ++i) {
         const double exact = std::max(weights[i], 0.0) / sum * unity;
-        const double floored = std::floor(exact);
+        // 0 <= exact <= unity: truncation is floor, without a libm call.
+        const double floored = double(static_cast<std::uint32_t>(exact));
         quantized[i] = static_cast<std::uint32_t>(floored);
         remainder[i] = exact - floored;
         total += quantized[i];

@@ -53,7 +53,10 @@ public:
     Eigen::Vector3d unprojectCameraFrame(const Eigen::Vector2d& pixel) const;
 
     // Inside the sensor with room for a bilinear sample: 0 <= x <= w-1, 0 <= y <= h-1.
-    bool inSensor(const Eigen::Vector2d& pixel) const;
+    bool inSensor(const Eigen::Vector2d& pixel) const
+    {
+        return pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() <= width - 1 && pixel.y() <= height - 1;
+    }
     // Inside the field-of-view cone: direction . t > cos(alpha / 2).
     bool inFieldOfView(const Eigen::Vector3d& direction) const;
 

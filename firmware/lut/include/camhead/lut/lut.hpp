@@ -4,11 +4,57 @@
 #include "camhead/lut/panorama_grid.hpp"
 
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace camhead::lut {
+
+// Storage for big tables: blocks from 4 MiB up are 2 MiB aligned and, on
+// Linux, advised onto transparent huge pages, so that first touching a
+// 134 MB LUT takes 64 page faults rather than 32768.
+void* allocateTable(std::size_t bytes);
+void freeTable(void* block, std::size_t bytes) noexcept;
+
+// std::allocator, except that resize() and the size constructor leave trivial
+// values default-initialized (that is, unwritten) instead of zero-filled: the
+// builder writes every entry of a LUT once, in parallel, and a serial zero
+// fill of 134 MB (4096 x 2048, K = 2) beforehand cost a fifth of its time.
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+        using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() noexcept = default;
+    template <class U>
+    DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept
+    {
+    }
+    T* allocate(std::size_t n) { return static_cast<T*>(allocateTable(n * sizeof(T))); }
+    void deallocate(T* p, std::size_t n) noexcept { freeTable(p, n * sizeof(T)); }
+    template <class U>
+    void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>)
+    {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args)
+    {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+    friend bool operator==(const DefaultInitAllocator&, const DefaultInitAllocator&) noexcept
+    {
+        return true;
+    }
+};
+
+// The packed contributions of a LUT (see Lut::entries).
+using EntryVector = std::vector<std::uint64_t, DefaultInitAllocator<std::uint64_t>>;
 
 enum class BlendMode : std::uint8_t { nearest = 0, feather = 1, gaussian = 2 };
 
@@ -45,7 +91,12 @@ struct Contribution {
     double weightValue() const { return weight / double(kWeightOne); }
     double gainValue() const { return gain / double(1 << kGainFracBits); }
 
-    std::uint64_t pack() const;
+    std::uint64_t pack() const
+    {
+        return std::uint64_t(x) | std::uint64_t(y) << 16 | std::uint64_t(camera & 0x3f) << 32 |
+               std::uint64_t(rangeTerm ? 1 : 0) << 38 | std::uint64_t(weight & 0x7fff) << 39 |
+               std::uint64_t(gain & 0x3ff) << 54;
+    }
     static Contribution unpack(std::uint64_t word);
 };
 
@@ -70,7 +121,8 @@ public:
     std::uint64_t calibrationHash = 0;
     std::vector<LutCamera> cameras;
     // width * height * k words, row-major, strongest contribution first.
-    std::vector<std::uint64_t> entries;
+    // resize() leaves new words unwritten (DefaultInitAllocator): write them all.
+    EntryVector entries;
 
     std::size_t pixelCount() const { return std::size_t(grid.width) * std::size_t(grid.height); }
     Contribution at(int u, int v, int slot) const

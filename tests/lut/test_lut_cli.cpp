@@ -1,0 +1,249 @@
+// camhead-lut end to end: build -> info -> verify, a verify against another rig,
+// usage errors (exit 2), and failing builds that leave no output behind.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path rigs = fs::path(CAMHEAD_SOURCE_DIR) / "bsp" / "rigs";
+
+struct Run {
+    int status = -1; // exit status; -1 when the command did not exit normally
+    std::string output; // stdout and stderr
+};
+
+std::string quote(const std::string& text)
+{
+    std::string out = "'";
+    for (char c : text)
+        out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+}
+
+// camhead-lut with these (already quoted) arguments; through the emulator in a cross build.
+Run lutTool(const std::string& args)
+{
+    const std::string emulator = CAMHEAD_LUT_EMULATOR;
+    const std::string command = (emulator.empty() ? "" : emulator + " ") + quote(CAMHEAD_LUT) + " " + args + " 2>&1";
+    Run run;
+    FILE* pipe = ::popen(command.c_str(), "r");
+    REQUIRE(pipe);
+    char buffer[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0)
+        run.output.append(buffer, n);
+    const int raw = ::pclose(pipe);
+    run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    return run;
+}
+
+bool contains(const Run& run, const std::string& text)
+{
+    return run.output.find(text) != std::string::npos;
+}
+
+// A scratch folder, removed afterwards.
+struct Scratch {
+    Scratch()
+    {
+        static int counter = 0;
+        dir = fs::temp_directory_path() /
+              ("camhead-lut-cli-" + std::to_string(::getpid()) + "-" + std::to_string(++counter));
+        fs::create_directories(dir);
+    }
+    ~Scratch() { fs::remove_all(dir); }
+    std::string q(const std::string& name) const { return quote((dir / name).string()); }
+    // Everything in the folder, so a stray temporary file shows up.
+    std::vector<std::string> listing() const
+    {
+        std::vector<std::string> names;
+        for (const auto& entry : fs::directory_iterator(dir))
+            names.push_back(entry.path().filename().string());
+        std::sort(names.begin(), names.end());
+        return names;
+    }
+    fs::path dir;
+};
+
+const std::string ring8 = quote((rigs / "ring8-imx219.json").string());
+const std::string hemisphere = quote((rigs / "hemisphere49-vga.json").string());
+
+std::string smallBuild(const Scratch& s, const std::string& out, const std::string& rig = ring8)
+{
+    return "build --rig " + rig + " --projection equirect --width 64 --height 32 --out " + s.q(out);
+}
+
+} // namespace
+
+TEST_CASE("camhead-lut build, info and verify round trip", "[lut][cli]")
+{
+    Scratch s;
+    const auto built = lutTool(smallBuild(s, "ring.lut") + " --report " + s.q("ring.json"));
+    INFO(built.output);
+    REQUIRE(built.status == 0);
+    CHECK(contains(built, "64x32 equirect, gaussian, K=2"));
+    REQUIRE(fs::exists(s.dir / "ring.lut"));
+    CHECK(fs::file_size(s.dir / "ring.lut") == 384u + 64u * 32u * 2u * 8u); // header (8 cameras) + entries
+
+    const auto info = lutTool("info " + s.q("ring.lut"));
+    INFO(info.output);
+    CHECK(info.status == 0);
+    CHECK(contains(info, "camhead LUT v1, 64x32 equirect"));
+    CHECK(contains(info, "cameras (8):"));
+    CHECK(contains(info, "cam7  1640x1232"));
+
+    const auto json = lutTool("info " + s.q("ring.lut") + " --json");
+    CHECK(json.status == 0);
+    CHECK(contains(json, "\"k\": 2"));
+
+    const auto verified = lutTool("verify " + s.q("ring.lut") + " --rig " + ring8);
+    INFO(verified.output);
+    CHECK(verified.status == 0);
+    CHECK(contains(verified, "matches"));
+    CHECK(contains(verified, "(4096 contributions)"));
+    CHECK(s.listing() == std::vector<std::string>{"ring.json", "ring.lut"});
+}
+
+TEST_CASE("camhead-lut verify against another rig fails on the calibration hash", "[lut][cli]")
+{
+    Scratch s;
+    REQUIRE(lutTool(smallBuild(s, "ring.lut")).status == 0);
+    const auto run = lutTool("verify " + s.q("ring.lut") + " --rig " + hemisphere);
+    INFO(run.output);
+    CHECK(run.status == 1);
+    CHECK(contains(run, "camhead-lut: mismatch: "));
+    CHECK(contains(run, "ring.lut was built from calibration "));
+}
+
+TEST_CASE("camhead-lut verify notices a LUT edited behind its CRCs", "[lut][cli]")
+{
+    Scratch s;
+    REQUIRE(lutTool(smallBuild(s, "ring.lut")).status == 0);
+    {
+        std::fstream f(s.dir / "ring.lut", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(384 + 8 * 1000);
+        f.put('\x55');
+    }
+    const auto run = lutTool("verify " + s.q("ring.lut") + " --rig " + ring8);
+    INFO(run.output);
+    CHECK(run.status == 1);
+    CHECK(contains(run, "entries CRC32 mismatch"));
+}
+
+TEST_CASE("camhead-lut usage errors exit 2 with a message", "[lut][cli]")
+{
+    Scratch s;
+    struct Case {
+        std::string args, message;
+    };
+    const Case cases[] = {
+        {smallBuild(s, "a.lut") + " --bogus 3", "camhead-lut: unknown option --bogus"},
+        {"build --projection equirect --width 64 --height 32 --out " + s.q("a.lut"), "camhead-lut: --rig is required"},
+        {"build --rig " + ring8 + " --projection equirect --width abc --height 32 --out " + s.q("a.lut"),
+         "camhead-lut: --width: \"abc\" is not a number"},
+        {"build --rig " + ring8 + " --projection equirect --width 0 --height 32 --out " + s.q("a.lut"),
+         "camhead-lut: --width: 0 is not an integer from 1 to 65535"},
+        {"build --rig " + ring8 + " --projection mercator --width 64 --height 32 --out " + s.q("a.lut"),
+         "--projection: \"mercator\" is not equirect, cpd, cylinder or rectilinear"},
+        {smallBuild(s, "a.lut") + " --max-cameras 5", "--max-cameras: 5 is not an integer from 1 to 4"},
+        {smallBuild(s, "a.lut") + " --format json", "--format: \"json\" is not camhead, opencv, kalibr or surround360"},
+        {"build --rig " + ring8 + " --projection equirect --width 64 --height 32 --out", "--out needs a value"},
+        {"info", "info takes one LUT file"},
+        {"verify " + s.q("a.lut"), "--rig is required"},
+        {"frobnicate", "unknown command \"frobnicate\""},
+        {"", "missing command"},
+    };
+    for (const auto& c : cases) {
+        const auto run = lutTool(c.args);
+        INFO(c.args << "\n" << run.output);
+        CHECK(run.status == 2);
+        CHECK(contains(run, c.message));
+        CHECK(contains(run, "usage:"));
+    }
+    CHECK(s.listing().empty()); // no usage error wrote anything
+}
+
+TEST_CASE("camhead-lut --help exits 0", "[lut][cli]")
+{
+    const auto run = lutTool("--help");
+    CHECK(run.status == 0);
+    CHECK(contains(run, "camhead-lut build --rig FILE"));
+}
+
+TEST_CASE("a failing camhead-lut build leaves no output file", "[lut][cli]")
+{
+    Scratch s;
+    SECTION("a rig that does not load")
+    {
+        std::ofstream(s.dir / "broken.json") << "{\"schema\": \"camhead-rig/1\", \"name\": ";
+        const auto run = lutTool(smallBuild(s, "a.lut", s.q("broken.json")));
+        INFO(run.output);
+        CHECK(run.status == 1);
+        CHECK(contains(run, "not valid JSON"));
+        CHECK(s.listing() == std::vector<std::string>{"broken.json"});
+    }
+    SECTION("a grid the builder refuses")
+    {
+        const auto run = lutTool(smallBuild(s, "a.lut") + " --lat-range 10,-10");
+        INFO(run.output);
+        CHECK(run.status == 1);
+        CHECK(contains(run, "grid: latitude range must be increasing"));
+        CHECK(s.listing().empty());
+    }
+    SECTION("an output that cannot be renamed into place leaves no temporary behind")
+    {
+        fs::create_directories(s.dir / "taken.lut"); // a directory where the LUT should go
+        const auto run = lutTool(smallBuild(s, "taken.lut"));
+        INFO(run.output);
+        CHECK(run.status == 1);
+        CHECK(contains(run, "cannot rename the temporary file"));
+        CHECK(s.listing() == std::vector<std::string>{"taken.lut"});
+        CHECK(fs::is_empty(s.dir / "taken.lut"));
+    }
+    SECTION("an earlier LUT survives a failed rebuild byte for byte")
+    {
+        REQUIRE(lutTool(smallBuild(s, "a.lut")).status == 0);
+        std::ifstream before(s.dir / "a.lut", std::ios::binary);
+        std::ostringstream original;
+        original << before.rdbuf();
+        const auto run = lutTool(smallBuild(s, "a.lut") + " --sigma-d 0.5"); // refused by the builder
+        INFO(run.output);
+        CHECK(run.status == 1);
+        CHECK(contains(run, "sigma_d"));
+        std::ifstream after(s.dir / "a.lut", std::ios::binary);
+        std::ostringstream now;
+        now << after.rdbuf();
+        CHECK(now.str() == original.str());
+        CHECK(s.listing() == std::vector<std::string>{"a.lut"});
+    }
+}
+
+TEST_CASE("camhead-lut build warns when the rig has more cameras than the design", "[lut][cli]")
+{
+    Scratch s;
+    const auto warned = lutTool(smallBuild(s, "a.lut", hemisphere) + " --max-design-cameras 8");
+    INFO(warned.output);
+    CHECK(warned.status == 0);
+    CHECK(contains(warned, "camhead-lut: warning: rig \"hemisphere49-vga\" has 49 cameras, more than the 8"));
+    CHECK(fs::exists(s.dir / "a.lut"));
+
+    const auto quiet = lutTool(smallBuild(s, "b.lut") + " --max-design-cameras 8");
+    INFO(quiet.output);
+    CHECK(quiet.status == 0);
+    CHECK_FALSE(contains(quiet, "warning"));
+
+    const auto bad = lutTool(smallBuild(s, "c.lut") + " --max-design-cameras 0");
+    CHECK(bad.status == 2);
+    CHECK(contains(bad, "--max-design-cameras: 0 is not an integer from 1 to 63"));
+}
