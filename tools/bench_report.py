@@ -5,7 +5,7 @@ usage: bench_report.py RESULTS_JSON BENCH_OUTPUT.json [...]
 
 Every entry is a pair of benchmarks "<entry>/ours" and "<entry>/baseline"
 (tests/bench/bench_pair.hpp); the baseline's label names the alternative.
-With repetitions the median is used, else the single run. Times are CPU time
+With repetitions the median is used, else the single run. Times are wall time
 per iteration in the benchmark's own unit; ratio = baseline_value / ours, so
 > 1 means camhead is faster. Standard library only.
 """
@@ -42,6 +42,9 @@ def main(argv):
             except json.JSONDecodeError as e:
                 raise SystemExit(f"bench_report: {path}: not benchmark JSON output ({e})")
         for name, row in runs(doc).items():
+            # UseRealTime() appends "/real_time" to the run name.
+            if name.endswith("/real_time"):
+                name = name[: -len("/real_time")]
             entry, _, side = name.rpartition("/")
             if side not in ("ours", "baseline") or not entry:
                 continue  # a benchmark outside the pairing convention
@@ -58,7 +61,7 @@ def main(argv):
         unit = o.get("time_unit", "ns")
         if b.get("time_unit", "ns") != unit:
             raise SystemExit(f"bench_report: {entry}: ours in {unit}, baseline in {b.get('time_unit')}")
-        ours_value, base_value = float(o["cpu_time"]), float(b["cpu_time"])
+        ours_value, base_value = float(o["real_time"]), float(b["real_time"])
         ratio = base_value / ours_value if ours_value > 0 else float("inf")
         results.append({
             "name": entry,
