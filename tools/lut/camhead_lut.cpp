@@ -339,7 +339,7 @@ int runInfo(int argc, char** argv)
     if (!table)
         return failWith(table.error());
     const auto bytes = std::filesystem::file_size(file);
-    const json info = describeLut(*table, bytes);
+    const json info = describeLut(*table, static_cast<std::size_t>(bytes));
     if (args.has("json")) {
         std::cout << info.dump(2) << "\n";
         return kExitOk;

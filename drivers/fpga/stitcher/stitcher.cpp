@@ -24,7 +24,7 @@ std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int si
 
 std::uint32_t fixed16(double value)
 {
-    return static_cast<std::uint32_t>(std::clamp(std::lround(value * 65536.0), 0l, 0xffffffffl));
+    return static_cast<std::uint32_t>(std::clamp<long long>(std::llround(value * 65536.0), 0, 0xffffffffll));
 }
 
 } // namespace
@@ -34,11 +34,11 @@ Status StitcherDriver::loadLut(std::span<const std::uint8_t> lutFile, unsigned m
     // The fields the IP needs, at their offsets in lut-format.md.
     if (lutFile.size() < 128 || le(lutFile, 0, 4) != 0x54554c43)
         return fail(Errc::parse, "stitcher: not a camhead LUT (" + std::to_string(lutFile.size()) + " bytes)");
-    const std::size_t headerBytes = le(lutFile, 6, 2);
+    const auto headerBytes = static_cast<std::size_t>(le(lutFile, 6, 2));
     const auto width = int(le(lutFile, 8, 4)), height = int(le(lutFile, 12, 4));
     const auto k = unsigned(le(lutFile, 16, 1));
     const auto cameras = unsigned(le(lutFile, 17, 1));
-    const std::size_t entryBytes = le(lutFile, 24, 4);
+    const auto entryBytes = static_cast<std::size_t>(le(lutFile, 24, 4));
     const auto entriesCrc = std::uint32_t(le(lutFile, 28, 4));
     if (headerBytes + entryBytes != lutFile.size())
         return fail(Errc::parse, "stitcher: LUT header says " + std::to_string(headerBytes + entryBytes) +

@@ -18,7 +18,9 @@ struct ErrorManager {
 
 void onJpegError(j_common_ptr info)
 {
-    auto* manager = reinterpret_cast<ErrorManager*>(info->err);
+    // `base` is the first member of ErrorManager: its address is the manager's.
+    void* raw = info->err;
+    auto* manager = static_cast<ErrorManager*>(raw);
     (*info->err->format_message)(info, manager->message);
     std::longjmp(manager->jump, 1);
 }

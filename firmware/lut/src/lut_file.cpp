@@ -142,8 +142,8 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
         return bad("format version " + std::to_string(get(bytes, 4, 2)) +
                    " is not the supported version 1");
     Lut lut;
-    const std::size_t headerBytes = get(bytes, 6, 2);
-    const std::size_t cameraCount = get(bytes, 17, 1);
+    const auto headerBytes = static_cast<std::size_t>(get(bytes, 6, 2));
+    const auto cameraCount = static_cast<std::size_t>(get(bytes, 17, 1));
     if (cameraCount < 1 || cameraCount > LutFormat::kMaxCameras)
         return bad("camera count " + std::to_string(cameraCount) + " is not 1..63");
     if (headerBytes != LutFormat::headerBytes(cameraCount))
@@ -179,7 +179,7 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
         *grid[i] = getDouble(bytes, kGridParamsOffset + 8 * i);
     if (auto checked = PanoramaGrid::create(lut.grid); !checked)
         return bad(checked.error().message());
-    const std::size_t entryBytes = get(bytes, 24, 4);
+    const auto entryBytes = static_cast<std::size_t>(get(bytes, 24, 4));
     const std::size_t expected = lut.pixelCount() * std::size_t(lut.k) * LutFormat::kEntryBytes;
     if (entryBytes != expected)
         return bad("entry size " + std::to_string(entryBytes) + " does not match " +

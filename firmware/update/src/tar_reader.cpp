@@ -73,8 +73,9 @@ Result<std::vector<TarEntry>> TarReader::read(std::string_view archive, const st
                                          std::to_string(size) + " bytes declared, " +
                                          std::to_string(archive.size() - pos) + " left)");
         entry.mode = static_cast<unsigned>(mode & 07777u);
-        entry.data = std::string(archive.substr(pos, size));
-        pos += (size + block - 1) / block * block;
+        const auto bytes = static_cast<std::size_t>(size); // <= archive.size(), checked above
+        entry.data = std::string(archive.substr(pos, bytes));
+        pos += (bytes + block - 1) / block * block;
         entries.push_back(std::move(entry));
     }
 }

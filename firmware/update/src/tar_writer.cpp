@@ -19,12 +19,19 @@ void putOctal(char* field, std::size_t width, std::uint64_t value)
 
 } // namespace
 
+namespace {
+
+// The 11 octal digits of a ustar size field (a no-op check on 32-bit hosts).
+bool exceedsTarSize(std::uint64_t bytes) { return bytes > 077777777777ull; }
+
+} // namespace
+
 Status TarWriter::add(std::string_view name, std::string_view data, unsigned mode)
 {
     if (name.empty() || name.size() > 99)
         return fail(Errc::invalid_argument, "tar: name \"" + std::string(name) +
                                                 "\" must have 1 to 99 characters");
-    if (data.size() > 077777777777ull)
+    if (exceedsTarSize(data.size()))
         return fail(Errc::invalid_argument, "tar: " + std::string(name) + " is larger than 8 GiB");
     char header[block] = {};
     std::memcpy(header, name.data(), name.size());

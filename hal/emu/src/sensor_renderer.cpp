@@ -65,7 +65,7 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
         state ^= state >> 12;
         state ^= state << 25;
         state ^= state >> 27;
-        return normals[(state * 0x2545f4914f6cdd1dull) >> 48];
+        return normals[static_cast<std::size_t>((state * 0x2545f4914f6cdd1dull) >> 48)];
     };
     for (int y = 0; y < height_; ++y) {
         // Electrons per unit of scene value for this row's exposure.

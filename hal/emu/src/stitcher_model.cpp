@@ -85,12 +85,12 @@ void StitcherModel::runFrame()
         stop(st::ERR_CODE::CODE::LUT_FORMAT, "no version-1 LUT header at " + hex(lutAddr, 8));
         return;
     }
-    const std::size_t headerBytes = le(bytes, 6, 2);
+    const auto headerBytes = static_cast<std::size_t>(le(bytes, 6, 2));
     const std::uint32_t width = std::uint32_t(le(bytes, 8, 4));
     const std::uint32_t height = std::uint32_t(le(bytes, 12, 4));
     const unsigned k = unsigned(le(bytes, 16, 1));
     const unsigned cameras = unsigned(le(bytes, 17, 1));
-    const std::size_t entryBytes = le(bytes, 24, 4);
+    const auto entryBytes = static_cast<std::size_t>(le(bytes, 24, 4));
     if (headerBytes < lutFixedHeader || headerBytes + entryBytes != lutSize ||
         entryBytes != std::size_t(width) * height * k * 8) {
         stop(st::ERR_CODE::CODE::LUT_SIZE, "LUT_SIZE " + std::to_string(lutSize) +
@@ -217,7 +217,7 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
             t = static_cast<std::uint64_t>(std::min(x * (1 + x / (w * w)) / (1 + x), 1.0) * 65535.0);
         }
         if (gamma)
-            return gammaTable_[t >> 4];
+            return gammaTable_[static_cast<std::size_t>(t >> 4)];
         return static_cast<std::uint8_t>((t * 255 + 32767) / 65535);
     };
 
