@@ -1,0 +1,5 @@
+# camhead_edid: EDID parsing and the CTA-861/VESA DMT timing tables (no HAL use; the
+# diagnostics CLI links it on its own).
+add_library(camhead_edid src/timing.cpp src/edid.cpp)
+target_include_directories(camhead_edid PUBLIC include)
+target_link_libraries(camhead_edid PUBLIC camhead_hal PRIVATE camhead_warnings)
