@@ -27,10 +27,8 @@ add_subdirectory(e2e)
 add_subdirectory(image)
 add_subdirectory(calib)
 add_subdirectory(lut)
-add_subdirectory(exposure)
 add_subdirectory(bsp)
 add_subdirectory(flash)
-add_subdirectory(flow)
 add_subdirectory(output)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
