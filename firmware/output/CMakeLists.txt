@@ -3,3 +3,8 @@
 add_library(camhead_edid src/timing.cpp src/edid.cpp)
 target_include_directories(camhead_edid PUBLIC include)
 target_link_libraries(camhead_edid PUBLIC camhead_hal PRIVATE camhead_warnings)
+
+# camhead_output: mode selection, display layout and the output sinks.
+add_library(camhead_output src/mode_select.cpp)
+target_include_directories(camhead_output PUBLIC include)
+target_link_libraries(camhead_output PUBLIC camhead_edid PRIVATE camhead_warnings)

@@ -1,1 +1,2 @@
 camhead_add_test(test_edid SOURCES test_edid.cpp LIBS camhead_edid)
+camhead_add_test(test_mode_select SOURCES test_mode_select.cpp LIBS camhead_output)
