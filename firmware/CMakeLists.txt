@@ -1,6 +1,7 @@
 add_subdirectory(calib)
 add_subdirectory(lut)
 add_subdirectory(image)
+add_subdirectory(flow)
 add_subdirectory(board)
 add_subdirectory(output)
 add_subdirectory(platform)

@@ -29,6 +29,7 @@ add_subdirectory(calib)
 add_subdirectory(lut)
 add_subdirectory(bsp)
 add_subdirectory(flash)
+add_subdirectory(flow)
 add_subdirectory(output)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
