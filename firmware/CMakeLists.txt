@@ -1,5 +1,6 @@
 add_subdirectory(calib)
 add_subdirectory(lut)
+add_subdirectory(exposure)
 add_subdirectory(image)
 add_subdirectory(flow)
 add_subdirectory(board)

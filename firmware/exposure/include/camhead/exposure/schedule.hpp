@@ -1,0 +1,82 @@
+// Exposure control of the whole head: modes on/global/fixed, HDR long/short pairs, frame-synchronous plans.
+#pragma once
+
+#include "camhead/exposure/auto_exposure.hpp"
+#include "camhead/exposure/hdr_classes.hpp"
+
+#include <deque>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+namespace camhead::exposure {
+
+enum class AeMode : std::uint8_t { on, global, fixed };
+enum class HdrMode : std::uint8_t { off, pairs };
+
+struct ControllerConfig {
+    AeMode ae = AeMode::on;
+    double fixedExposureUs = 10000; // AeMode::fixed
+    HdrMode hdr = HdrMode::off;
+    double hdrRatio = 4;          // long / short total exposure; 0: adaptive
+    double maxAdaptiveRatio = 16; // adaptive ratio range [2, max]
+    int latencyFrames = 2;        // plans made after frame N apply from frame N + latency
+    AeParams params;
+};
+
+// "on", "global", "fixed:US" / "off", "pairs" / "4", "8", "adaptive"; errors name the value.
+Status parseAeMode(std::string_view text, ControllerConfig& config);
+Status parseHdrMode(std::string_view text, ControllerConfig& config);
+Status parseHdrRatio(std::string_view text, ControllerConfig& config);
+
+struct CameraExposure {
+    ExposureSetting setting;
+    ExposureClass cls = ExposureClass::long_;
+    bool operator==(const CameraExposure&) const = default;
+};
+
+// New exposures for every camera, all switching on frame `applyFrame`.
+struct ExposurePlan {
+    std::uint64_t applyFrame = 0;
+    std::vector<CameraExposure> cameras;
+};
+
+class ExposureController {
+public:
+    // `classes` is required for HdrMode::pairs (one class per camera).
+    static Result<ExposureController> create(const ControllerConfig& config, int cameras,
+                                             std::vector<ExposureClass> classes = {});
+
+    // The plan in effect from frame 0 (what to program before streaming).
+    const ExposurePlan& initial() const { return history_.front(); }
+
+    // Statistics of frame `frame` from every camera (camera order); returns a
+    // plan when any exposure changes. The statistics are attributed to the
+    // exposures in effect on `frame`.
+    Result<std::optional<ExposurePlan>> onFrame(std::uint64_t frame,
+                                                std::span<const FrameStats> stats);
+
+    // Exposures in effect on `frame` (the last plan applied at or before it).
+    const std::vector<CameraExposure>& inEffect(std::uint64_t frame) const;
+    // Long / short total exposure ratio currently planned (1 without HDR).
+    double ratio() const { return ratio_; }
+    const ControllerConfig& config() const { return config_; }
+    int cameras() const { return cameras_; }
+
+private:
+    ExposureController(const ControllerConfig& config, int cameras,
+                       std::vector<ExposureClass> classes);
+    std::vector<CameraExposure> plan(std::uint64_t frame, std::span<const FrameStats> stats,
+                                     Status& status);
+
+    ControllerConfig config_;
+    int cameras_ = 0;
+    std::vector<ExposureClass> classes_;
+    std::vector<AutoExposure> loops_; // per camera (on), one (global, hdr long class)
+    double ratio_ = 1;
+    double shortTotal_ = 0; // adaptive HDR: planned short-class total
+    int frames_ = 0;
+    std::deque<ExposurePlan> history_;
+};
+
+} // namespace camhead::exposure

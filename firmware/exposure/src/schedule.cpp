@@ -1,0 +1,230 @@
+// Exposure controller: per-camera, global and HDR-pair metering, plans that switch every camera on one frame.
+#include "camhead/exposure/schedule.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <string>
+
+namespace camhead::exposure {
+
+namespace {
+
+std::optional<double> number(std::string_view text)
+{
+    double v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(v))
+        return std::nullopt;
+    return v;
+}
+
+} // namespace
+
+Status parseAeMode(std::string_view text, ControllerConfig& config)
+{
+    if (text == "on") {
+        config.ae = AeMode::on;
+    } else if (text == "global") {
+        config.ae = AeMode::global;
+    } else if (text.starts_with("fixed:")) {
+        const auto us = number(text.substr(6));
+        if (!us || *us <= 0)
+            return fail(Errc::invalid_argument, "--ae " + std::string(text) +
+                                                    ": the fixed exposure must be a positive number of microseconds");
+        config.ae = AeMode::fixed;
+        config.fixedExposureUs = *us;
+    } else {
+        return fail(Errc::invalid_argument,
+                    "--ae " + std::string(text) + ": expected on, global or fixed:US");
+    }
+    return ok();
+}
+
+Status parseHdrMode(std::string_view text, ControllerConfig& config)
+{
+    if (text == "off")
+        config.hdr = HdrMode::off;
+    else if (text == "pairs")
+        config.hdr = HdrMode::pairs;
+    else
+        return fail(Errc::invalid_argument, "--hdr " + std::string(text) + ": expected off or pairs");
+    return ok();
+}
+
+Status parseHdrRatio(std::string_view text, ControllerConfig& config)
+{
+    if (text == "adaptive") {
+        config.hdrRatio = 0;
+        return ok();
+    }
+    const auto r = number(text);
+    if (!r || *r < 1 || *r > 256)
+        return fail(Errc::invalid_argument,
+                    "--hdr-ratio " + std::string(text) + ": expected a ratio 1..256 (4, 8) or adaptive");
+    config.hdrRatio = *r;
+    return ok();
+}
+
+Result<ExposureController> ExposureController::create(const ControllerConfig& config, int cameras,
+                                                      std::vector<ExposureClass> classes)
+{
+    if (auto s = validate(config.params); !s)
+        return fail(s.error());
+    if (cameras < 1 || cameras > 63)
+        return fail(Errc::invalid_argument, "exposure: " + std::to_string(cameras) + " cameras (1..63)");
+    if (config.latencyFrames < 0 || config.latencyFrames > 16)
+        return fail(Errc::invalid_argument, "exposure: latency of " +
+                                                std::to_string(config.latencyFrames) + " frames (0..16)");
+    if (config.hdr == HdrMode::pairs) {
+        if (classes.size() != std::size_t(cameras))
+            return fail(Errc::invalid_argument,
+                        "exposure: HDR pairs need one exposure class per camera, got " +
+                            std::to_string(classes.size()) + " for " + std::to_string(cameras));
+        if (config.hdrRatio != 0 && config.hdrRatio < 1)
+            return fail(Errc::invalid_argument, "exposure: HDR ratio " +
+                                                    std::to_string(config.hdrRatio) + " below 1");
+        if (config.hdrRatio == 0 && config.maxAdaptiveRatio < 2)
+            return fail(Errc::invalid_argument, "exposure: adaptive HDR ratio maximum " +
+                                                    std::to_string(config.maxAdaptiveRatio) + " below 2");
+    } else {
+        classes.assign(std::size_t(cameras), ExposureClass::long_);
+    }
+    return ExposureController(config, cameras, std::move(classes));
+}
+
+ExposureController::ExposureController(const ControllerConfig& config, int cameras,
+                                       std::vector<ExposureClass> classes)
+    : config_(config), cameras_(cameras), classes_(std::move(classes))
+{
+    const SensorLimits& lim = config_.params.limits;
+    const double startUs = config_.ae == AeMode::fixed ? config_.fixedExposureUs
+                                                       : std::min(10000.0, lim.maxExposureUs);
+    const ExposureSetting start = splitExposure(startUs, lim, config_.params.flicker);
+    const int loops = config_.ae == AeMode::on && config_.hdr == HdrMode::off ? cameras : 1;
+    AeParams longParams = config_.params;
+    if (config_.hdr == HdrMode::pairs) {
+        // The long class meters the mid-tones only: highlights are the short class's.
+        longParams.highlightBound = 1;
+        longParams.saturatedStep = 1;
+        ratio_ = config_.hdrRatio == 0 ? 4 : config_.hdrRatio;
+    }
+    for (int i = 0; i < loops; ++i)
+        loops_.emplace_back(longParams, start);
+    shortTotal_ = start.total() / ratio_;
+    ExposurePlan first;
+    for (int c = 0; c < cameras_; ++c) {
+        const ExposureClass cls = classes_[std::size_t(c)];
+        first.cameras.push_back(
+            {cls == ExposureClass::short_ ? splitExposure(shortTotal_, lim, config_.params.flicker) : start, cls});
+    }
+    history_.push_back(std::move(first));
+}
+
+const std::vector<CameraExposure>& ExposureController::inEffect(std::uint64_t frame) const
+{
+    for (auto it = history_.rbegin(); it != history_.rend(); ++it)
+        if (it->applyFrame <= frame)
+            return it->cameras;
+    return history_.front().cameras;
+}
+
+std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
+                                                     std::span<const FrameStats> stats,
+                                                     Status& status)
+{
+    const auto& taken = inEffect(frame);
+    const AeParams& p = config_.params;
+    std::vector<CameraExposure> next = history_.back().cameras;
+    if (config_.ae == AeMode::fixed && config_.hdr == HdrMode::off)
+        return next;
+    if (config_.hdr == HdrMode::off && config_.ae == AeMode::on) {
+        for (int c = 0; c < cameras_; ++c)
+            next[std::size_t(c)].setting =
+                loops_[std::size_t(c)].update(stats[std::size_t(c)], taken[std::size_t(c)].setting);
+        return next;
+    }
+    // One exposure per class: meter the union of the class's cameras. Every
+    // camera of a class was taken with the same setting (plans switch all).
+    auto classStats = [&](ExposureClass cls, ExposureSetting& classTaken) -> std::optional<FrameStats> {
+        std::vector<FrameStats> members;
+        for (int c = 0; c < cameras_; ++c)
+            if (classes_[std::size_t(c)] == cls) {
+                members.push_back(stats[std::size_t(c)]);
+                classTaken = taken[std::size_t(c)].setting;
+            }
+        if (members.empty())
+            return std::nullopt;
+        auto sum = combineStats(members);
+        if (!sum) {
+            status = fail(sum.error());
+            return std::nullopt;
+        }
+        return *sum;
+    };
+    ExposureSetting longTaken, shortTaken;
+    const auto longStats = classStats(ExposureClass::long_, longTaken);
+    if (!status)
+        return next;
+    ExposureSetting longSetting = history_.back().cameras.front().setting;
+    for (std::size_t c = 0; c < next.size(); ++c)
+        if (classes_[c] == ExposureClass::long_)
+            longSetting = next[c].setting;
+    if (config_.ae != AeMode::fixed && longStats)
+        longSetting = loops_.front().update(*longStats, longTaken);
+    double shortTotal = longSetting.total() / ratio_;
+    if (config_.hdr == HdrMode::pairs && config_.hdrRatio == 0) {
+        // Adaptive: the short class meters its highlights to the bound; the
+        // ratio follows in half-stop steps within [2, max].
+        if (const auto shortStats = classStats(ExposureClass::short_, shortTaken); shortStats) {
+            const double ideal = AutoExposure::idealTotal(*shortStats, shortTaken.total(), 0.5,
+                                                          p.highlightPercentile, p.highlightBound,
+                                                          p.saturatedStep);
+            shortTotal_ = dampedTotal(shortTotal_, ideal, p.damping, p.fastStartStops,
+                                      frames_ < p.fastStartFrames, p.deadbandStops);
+            const double stops = std::round(2 * std::log2(longSetting.total() / shortTotal_)) / 2;
+            ratio_ = std::clamp(std::exp2(stops), 2.0, config_.maxAdaptiveRatio);
+            shortTotal = longSetting.total() / ratio_;
+        }
+        if (!status)
+            return next;
+    }
+    const ExposureSetting shortSetting = splitExposure(shortTotal, p.limits, p.flicker);
+    for (std::size_t c = 0; c < next.size(); ++c)
+        next[c].setting = classes_[c] == ExposureClass::long_ ? longSetting : shortSetting;
+    return next;
+}
+
+Result<std::optional<ExposurePlan>> ExposureController::onFrame(std::uint64_t frame,
+                                                                std::span<const FrameStats> stats)
+{
+    if (stats.size() != std::size_t(cameras_))
+        return fail(Errc::invalid_argument, "exposure: statistics of " + std::to_string(stats.size()) +
+                                                " cameras for a controller of " +
+                                                std::to_string(cameras_));
+    for (std::size_t c = 0; c < stats.size(); ++c)
+        if (stats[c].frame != frame)
+            return fail(Errc::invalid_argument, "exposure: camera " + std::to_string(c) +
+                                                    " statistics are of frame " +
+                                                    std::to_string(stats[c].frame) + ", not " +
+                                                    std::to_string(frame));
+    Status status = ok();
+    std::vector<CameraExposure> next = plan(frame, stats, status);
+    ++frames_;
+    if (!status)
+        return fail(status.error());
+    // Keep the plans a frame still in the sensors' pipeline may refer to.
+    while (history_.size() > 1 && history_[1].applyFrame + std::uint64_t(config_.latencyFrames) + 2 <= frame)
+        history_.pop_front();
+    if (next == history_.back().cameras)
+        return std::optional<ExposurePlan>{};
+    ExposurePlan p{frame + std::uint64_t(config_.latencyFrames), std::move(next)};
+    // A later plan replaces one not yet applied for the same frame.
+    if (history_.size() > 1 && history_.back().applyFrame >= p.applyFrame)
+        history_.back() = p;
+    else
+        history_.push_back(p);
+    return std::optional<ExposurePlan>(std::move(p));
+}
+
+} // namespace camhead::exposure

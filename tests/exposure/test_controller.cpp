@@ -1,0 +1,140 @@
+// Exposure controller: mode parsing, global mode, HDR pairs, frame-synchronous plans and attribution.
+#include "camhead/exposure/schedule.hpp"
+#include "sim_sensor.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace camhead;
+using namespace camhead::exposure;
+
+TEST_CASE("mode arguments", "[exposure]")
+{
+    ControllerConfig c;
+    REQUIRE(parseAeMode("global", c));
+    CHECK(c.ae == AeMode::global);
+    REQUIRE(parseAeMode("fixed:8000", c));
+    CHECK(c.ae == AeMode::fixed);
+    CHECK(c.fixedExposureUs == 8000);
+    auto bad = parseAeMode("fixed:-3", c);
+    REQUIRE_FALSE(bad);
+    CHECK(bad.error().message().find("--ae fixed:-3") != std::string::npos);
+    REQUIRE_FALSE(parseAeMode("auto", c));
+    REQUIRE(parseHdrMode("pairs", c));
+    CHECK(c.hdr == HdrMode::pairs);
+    REQUIRE_FALSE(parseHdrMode("triples", c));
+    REQUIRE(parseHdrRatio("8", c));
+    CHECK(c.hdrRatio == 8);
+    REQUIRE(parseHdrRatio("adaptive", c));
+    CHECK(c.hdrRatio == 0);
+    auto r = parseHdrRatio("0.5", c);
+    REQUIRE_FALSE(r);
+    CHECK(r.error().message().find("--hdr-ratio 0.5") != std::string::npos);
+    REQUIRE_FALSE(ExposureController::create(c, 4)); // pairs without classes
+}
+
+namespace {
+
+// Four cameras looking at scenes of different brightness, the plan applies
+// on frame N + latency for all of them at once.
+struct Head {
+    std::vector<std::vector<double>> scenes;
+    std::vector<FrameStats> frame(std::uint64_t f, const std::vector<CameraExposure>& exposures) const
+    {
+        std::vector<FrameStats> s;
+        for (std::size_t c = 0; c < scenes.size(); ++c)
+            s.push_back(test::frameStats(scenes[c], 1.0, exposures[c].setting.total(), f));
+        return s;
+    }
+};
+
+Head fourCameras()
+{
+    Head h;
+    for (int c = 0; c < 4; ++c)
+        h.scenes.push_back(test::logNormalScene(2048, std::exp2(c) / 40000.0, 0.8, std::uint64_t(c + 1)));
+    return h;
+}
+
+} // namespace
+
+TEST_CASE("global mode: one exposure for every camera; on: one per camera", "[exposure]")
+{
+    const Head head = fourCameras();
+    for (AeMode mode : {AeMode::global, AeMode::on}) {
+        ControllerConfig c;
+        c.ae = mode;
+        auto ctl = ExposureController::create(c, 4);
+        REQUIRE(ctl);
+        for (std::uint64_t f = 0; f < 40; ++f)
+            REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
+        const auto& e = ctl->inEffect(40);
+        if (mode == AeMode::global) {
+            for (const auto& cam : e)
+                CHECK(cam.setting == e[0].setting);
+            const auto sum = combineStats(head.frame(40, e));
+            CHECK(sum->meanLevel() == Approx(c.params.targetMean).epsilon(0.05));
+        } else {
+            for (std::size_t i = 1; i < 4; ++i)
+                CHECK(e[i].setting.total() == Approx(e[0].setting.total() / std::exp2(double(i))).epsilon(0.08));
+        }
+    }
+}
+
+TEST_CASE("plans switch every camera on frame N+k and statistics keep their exposure",
+          "[exposure]")
+{
+    const Head head = fourCameras();
+    ControllerConfig c;
+    c.latencyFrames = 2;
+    c.ae = AeMode::global;
+    c.hdr = HdrMode::pairs;
+    c.hdrRatio = 8;
+    const std::vector<ExposureClass> classes{ExposureClass::long_, ExposureClass::short_,
+                                             ExposureClass::long_, ExposureClass::short_};
+    auto ctl = ExposureController::create(c, 4, classes);
+    REQUIRE(ctl);
+    std::uint64_t lastApply = 0;
+    for (std::uint64_t f = 0; f < 30; ++f) {
+        const auto before = ctl->inEffect(f);
+        auto plan = ctl->onFrame(f, head.frame(f, before));
+        REQUIRE(plan);
+        if (*plan) {
+            CHECK((*plan)->applyFrame == f + 2);
+            CHECK((*plan)->cameras.size() == 4);
+            lastApply = (*plan)->applyFrame;
+            // The frames in flight keep the exposure they were taken with.
+            CHECK(ctl->inEffect(f) == before);
+            CHECK(ctl->inEffect(f + 2) == (*plan)->cameras);
+        }
+        const auto& e = ctl->inEffect(f);
+        CHECK(e[0].setting.total() == Approx(8 * e[1].setting.total()).epsilon(1e-6));
+        CHECK(e[1].cls == ExposureClass::short_);
+    }
+    CHECK(lastApply > 0);
+    // Statistics of the wrong frame or camera count are refused by name.
+    auto wrong = ctl->onFrame(31, head.frame(30, ctl->inEffect(30)));
+    REQUIRE_FALSE(wrong);
+    CHECK(wrong.error().message().find("frame 30") != std::string::npos);
+}
+
+TEST_CASE("adaptive HDR ratio follows the scene's highlights", "[exposure]")
+{
+    // Long-class cameras see a dim scene, short-class ones a bright one.
+    Head head;
+    head.scenes.push_back(test::logNormalScene(2048, 1.0 / 40000.0, 0.5, 1));
+    head.scenes.push_back(test::logNormalScene(2048, 32.0 / 40000.0, 0.5, 2));
+    ControllerConfig c;
+    c.hdr = HdrMode::pairs;
+    c.hdrRatio = 0;
+    c.maxAdaptiveRatio = 64;
+    auto ctl = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
+    REQUIRE(ctl);
+    for (std::uint64_t f = 0; f < 60; ++f)
+        REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
+    CHECK(ctl->ratio() >= 16);
+    const auto st = head.frame(60, ctl->inEffect(60));
+    CHECK(st[1].percentileLevel(0.99) <= c.params.highlightBound * 1.1);
+    CHECK(st[0].meanLevel() == Approx(c.params.targetMean).epsilon(0.08));
+}
