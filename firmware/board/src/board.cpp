@@ -211,6 +211,34 @@ void checkGpioRef(Reader& r, const Board& board, const std::string& path, const 
         r.problem(path, "no GPIO line named \"" + name + "\" in $.gpio");
 }
 
+// "capture": {"backend": "fpga" | "libcamera" | "v4l2", "camera": ID,
+//             "video": NODE, "subdev": NODE, "controls": MODEL}; absent: fpga.
+void readCapture(Reader& r, const json& item, const std::string& path, CaptureDesc& capture)
+{
+    const json* desc = r.member(item, path, "capture", false);
+    if (!desc)
+        return;
+    const std::string where = path + ".capture";
+    if (!desc->is_object()) {
+        r.problem(where, "expected an object");
+        return;
+    }
+    const std::string backend = r.string(*desc, where, "backend", true);
+    if (backend == "fpga") {
+        capture.backend = CaptureDesc::Backend::fpga;
+    } else if (backend == "libcamera") {
+        capture.backend = CaptureDesc::Backend::libcamera;
+        capture.camera = r.string(*desc, where, "camera", true);
+    } else if (backend == "v4l2") {
+        capture.backend = CaptureDesc::Backend::v4l2;
+        capture.video = r.string(*desc, where, "video", true);
+        capture.subdev = r.string(*desc, where, "subdev", false);
+    } else if (!r.failed()) {
+        r.problem(where + ".backend", "unknown capture backend \"" + backend + "\" (known: fpga, libcamera, v4l2)");
+    }
+    capture.controls = r.string(*desc, where, "controls", false);
+}
+
 void readSensors(Reader& r, const json& root, Board& board, const regs::Design& design)
 {
     const json* list = r.array(root, "$", "sensors");
@@ -223,6 +251,13 @@ void readSensors(Reader& r, const json& root, Board& board, const regs::Design& 
         SensorSlot s;
         s.slot = static_cast<int>(r.integer(item, path, "slot", true, 0, 63));
         s.part = r.string(item, path, "part", true);
+        readCapture(r, item, path, s.capture);
+        if (s.capture.backend != CaptureDesc::Backend::fpga) { // the kernel owns the sensor
+            if (!r.failed() && !slots.insert(s.slot).second)
+                r.problem(path + ".slot", "camera slot " + std::to_string(s.slot) + " is used twice");
+            board.sensors.push_back(s);
+            continue;
+        }
         s.bus = r.string(item, path, "bus", true);
         s.mux = r.string(item, path, "mux", false);
         s.muxChannel =

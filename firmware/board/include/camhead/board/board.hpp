@@ -41,6 +41,18 @@ struct GpioLineDesc {
 
 enum class SensorBus : std::uint8_t { i2c, spi };
 
+// Where a slot's pixels come from: one of our PL receivers (the sensor on our
+// I2C/SPI), or a kernel-driven camera (the kernel owns the sensor; the
+// firmware still sets its exposure and stitches its frames).
+struct CaptureDesc {
+    enum class Backend : std::uint8_t { fpga, libcamera, v4l2 };
+    Backend backend = Backend::fpga;
+    std::string camera;   // libcamera camera id
+    std::string video;    // v4l2: capture video node, "/dev/video0"
+    std::string subdev;   // v4l2: sensor sub-device with the controls (optional)
+    std::string controls; // sensor control model; empty: the part's
+};
+
 struct SensorSlot {
     int slot = 0;          // camera index in the rig
     std::string part;      // "imx219", "cmv12000"
@@ -51,7 +63,8 @@ struct SensorSlot {
     std::uint8_t address = 0; // I2C only
     std::string resetGpio; // line name
     std::string powerGpio; // line name, optional
-    std::string receiver;  // IP instance receiving its pixels, "camrx3"
+    std::string receiver;  // IP instance receiving its pixels, "camrx3" (fpga capture)
+    CaptureDesc capture;
 };
 
 struct IpWindowDesc {

@@ -1,0 +1,1 @@
+camhead_add_test(test_capture SOURCES test_capture.cpp LIBS camhead_capture_emu nlohmann_json::nlohmann_json)
