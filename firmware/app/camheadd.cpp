@@ -4,6 +4,8 @@
 #include "camhead/drivers/sysid.hpp"
 #include "camhead/image/image.hpp"
 #include "camhead/pipeline/bringup.hpp"
+#include "camhead/pipeline/exposure.hpp"
+#include "camhead/pipeline/frame_sink.hpp"
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
 
@@ -21,7 +23,8 @@ struct Options {
     std::string bspDir;
     std::string scene;
     int frames = 0;
-    std::string outputDir;
+    std::vector<std::string> outputs;
+    std::string ae = "fixed:10000";
     int snapshotEvery = 0;
     pipeline::StreamConfig stream;
     bool noise = true;
@@ -31,7 +34,7 @@ void usage(FILE* out)
 {
     std::fprintf(out,
                  "usage: camheadd --board NAME|PATH [--bsp-dir DIR] [--scene FILE] [--frames N]\n"
-                 "                [--output png:DIR] [--snapshot-every N] [--size WxH]\n"
+                 "                [--output png:DIR|y4m:PATH|y4m:-]... [--snapshot-every N] [--size WxH]\n"
                  "                [--blend nearest|feather|gaussian]\n"
                  "                [--projection equirect|cpd|cylinder] [--ae fixed:US] [--no-noise]\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
@@ -93,11 +96,7 @@ bool parse(int argc, char** argv, Options& options)
             const char* v = value("--output");
             if (!v)
                 return false;
-            if (std::strncmp(v, "png:", 4) != 0 || !v[4]) {
-                std::fprintf(stderr, "camheadd: --output takes png:DIR, got '%s'\n", v);
-                return false;
-            }
-            options.outputDir = v + 4;
+            options.outputs.push_back(v);
         } else if (arg == "--size") {
             const char* v = value("--size");
             int w = 0, h = 0;
@@ -133,13 +132,14 @@ bool parse(int argc, char** argv, Options& options)
             }
         } else if (arg == "--ae") {
             const char* v = value("--ae");
-            int us = 0;
-            if (!v || std::strncmp(v, "fixed:", 6) != 0 || !parseInt(v + 6, us) || us < 1) {
-                std::fprintf(stderr, "camheadd: --ae takes fixed:US (automatic exposure is not "
-                                     "built yet)\n");
+            if (!v)
+                return false;
+            auto controller = pipeline::makeExposureController(v);
+            if (!controller) {
+                std::fprintf(stderr, "camheadd: --ae: %s\n", controller.error().message().c_str());
                 return false;
             }
-            options.stream.exposureUs = us;
+            options.ae = v;
         } else if (arg == "--no-noise") {
             options.noise = false;
         } else {
@@ -199,6 +199,12 @@ bool stream(platform::Platform& platform, pipeline::BringupReport& report, const
         return false;
     }
     pipeline::Streamer streamer(platform, report, std::move(*rig));
+    auto controller = pipeline::makeExposureController(options.ae);
+    if (!controller) {
+        std::fprintf(stderr, "camheadd: --ae: %s\n", controller.error().message().c_str());
+        return false;
+    }
+    streamer.setExposureController(std::move(*controller));
     if (auto s = streamer.start(options.stream); !s) {
         std::fprintf(stderr, "camheadd: streaming refused: %s\n", s.error().describe().c_str());
         return false;
@@ -213,14 +219,22 @@ bool stream(platform::Platform& platform, pipeline::BringupReport& report, const
                 streamer.lutBytes(),
                 double(streamer.lutBytes()) / (double(options.stream.width) * options.stream.height),
                 static_cast<unsigned long long>(streamer.lutStats().uncoveredPixels));
-    if (!options.outputDir.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(options.outputDir, ec);
-        if (ec) {
-            std::fprintf(stderr, "camheadd: cannot create %s: %s\n", options.outputDir.c_str(),
-                         ec.message().c_str());
+    pipeline::SinkOptions sinkOptions;
+    sinkOptions.snapshotEvery = options.snapshotEvery;
+    sinkOptions.note = [](const std::string& text) { std::printf("camheadd: %s\n", text.c_str()); };
+    std::vector<std::unique_ptr<pipeline::FrameSink>> sinks;
+    const double nominalFps = 30.0;
+    for (const auto& spec : options.outputs) {
+        auto sink = pipeline::makeSink(spec, sinkOptions);
+        if (!sink) {
+            std::fprintf(stderr, "camheadd: %s\n", sink.error().message().c_str());
             return false;
         }
+        if (auto s = (*sink)->open(options.stream.width, options.stream.height, nominalFps); !s) {
+            std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
+            return false;
+        }
+        sinks.push_back(std::move(*sink));
     }
     const auto wallStart = std::chrono::steady_clock::now();
     const auto virtualStart = platform.clock().now();
@@ -230,18 +244,17 @@ bool stream(platform::Platform& platform, pipeline::BringupReport& report, const
             std::fprintf(stderr, "camheadd: frame %d: %s\n", i, s.error().describe().c_str());
             return false;
         }
-        const bool snapshot = (options.snapshotEvery && i % options.snapshotEvery == 0) || i == options.frames;
-        if (snapshot && !options.outputDir.empty()) {
-            char name[64];
-            std::snprintf(name, sizeof name, "panorama-%04d.png", i);
-            const auto path = std::filesystem::path(options.outputDir) / name;
-            if (auto s = image::writePng(path, panorama); !s) {
-                std::fprintf(stderr, "camheadd: %s\n", s.error().describe().c_str());
+        for (auto& sink : sinks)
+            if (auto s = sink->write(panorama, std::uint64_t(i)); !s) {
+                std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
                 return false;
             }
-            std::printf("camheadd: wrote %s\n", path.c_str());
-        }
     }
+    for (auto& sink : sinks)
+        if (auto s = sink->close(); !s) {
+            std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
+            return false;
+        }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
     const double virt = double((platform.clock().now() - virtualStart).count()) / 1e9;
     std::printf("\nStart steps:                  %12s %12s\n",

@@ -18,6 +18,7 @@ struct Streamer::Camera {
     std::unique_ptr<drivers::Imx219> sensor;
     std::unique_ptr<drivers::CamrxDriver> receiver;
     bool up = false;
+    ExposureRequest requested{-1, -1}; // last request written (the driver may have clamped it)
 };
 
 Streamer::Streamer(platform::Platform& platform, BringupReport& bringup, calib::Rig rig)
@@ -51,6 +52,20 @@ Status Streamer::startSensors(const StreamConfig& config)
     }
     exposures_.assign(cameras_.size(), 0);
     gains_.assign(cameras_.size(), 0);
+    // The controller's answer for frame 0 (no statistics yet) is the first exposure.
+    std::vector<ExposureRequest> initial(cameras_.size(), ExposureRequest{config.exposureUs, config.gain});
+    if (controller_) {
+        stats_.assign(cameras_.size(), CameraFrameStats{});
+        for (std::size_t c = 0; c < cameras_.size(); ++c) {
+            stats_[c].slot = cameras_[c]->slot->slot;
+            stats_[c].up = cameras_[c]->up;
+        }
+        initial = controller_->update(0, stats_);
+        if (initial.size() != cameras_.size())
+            return fail(Errc::invalid_argument, "exposure controller " + controller_->spec() +
+                                                    " returned " + std::to_string(initial.size()) +
+                                                    " requests for " + std::to_string(cameras_.size()) + " cameras");
+    }
     for (auto& camera : cameras_) {
         if (!camera->up)
             continue;
@@ -80,12 +95,14 @@ Status Streamer::startSensors(const StreamConfig& config)
         const std::string who = "camera " + std::to_string(slot.slot) + ": ";
         if (auto s = camera->sensor->configure(mode); !s)
             return fail(Error(s.error()).context(who));
-        auto exposure = camera->sensor->setExposureUs(config.exposureUs);
+        const auto& request = initial[std::size_t(&camera - cameras_.data())];
+        auto exposure = camera->sensor->setExposureUs(request.exposureUs);
         if (!exposure)
             return fail(Error(exposure.error()).context(who));
-        auto gain = camera->sensor->setGain(config.gain);
+        auto gain = camera->sensor->setGain(request.gain);
         if (!gain)
             return fail(Error(gain.error()).context(who));
+        camera->requested = request;
         exposures_[std::size_t(slot.slot)] = *exposure;
         gains_[std::size_t(slot.slot)] = *gain;
         framePeriod_ = std::max(framePeriod_, hal::Nanos(std::int64_t(camera->sensor->frameTimeUs() * 1000)));
@@ -249,6 +266,66 @@ Status Streamer::frame(image::Image8& out)
         std::memcpy(out.samples.data() + std::size_t(y) * std::size_t(out.width) * 3,
                     fb->cpu() + std::size_t(y) * stitcher_->outputStride(), std::size_t(out.width) * 3);
     ++frames_;
+    return runExposureControl();
+}
+
+void Streamer::setExposureController(std::unique_ptr<ExposureController> controller)
+{
+    controller_ = std::move(controller);
+}
+
+// Statistics of the frame just stitched, the controller's answer, and the
+// new exposure/gain written (clamped by the driver) before the next frame sync.
+Status Streamer::runExposureControl()
+{
+    stats_.assign(cameras_.size(), CameraFrameStats{});
+    for (std::size_t c = 0; c < cameras_.size(); ++c) {
+        auto& camera = *cameras_[c];
+        auto& st = stats_[c];
+        st.slot = camera.slot->slot;
+        st.up = camera.up;
+        if (!camera.up)
+            continue;
+        st.exposureUs = exposures_[c];
+        st.gain = gains_[c];
+        if (auto count = camera.receiver->frameCount())
+            st.frameCount = *count;
+        if (auto read = camera.receiver->readStatistics()) {
+            st.statsValid = true;
+            st.statFrame = read->frame;
+            st.mean = read->mean;
+            st.clipHigh = read->clipHigh;
+            st.clipLow = read->clipLow;
+            st.histogram = read->histogram;
+        }
+    }
+    if (!controller_)
+        return ok();
+    const auto requests = controller_->update(frames_, stats_);
+    if (requests.size() != stats_.size())
+        return fail(Errc::invalid_argument, "exposure controller " + controller_->spec() + " returned " +
+                                                std::to_string(requests.size()) + " requests for " +
+                                                std::to_string(stats_.size()) + " cameras");
+    for (std::size_t c = 0; c < cameras_.size(); ++c) {
+        auto& camera = *cameras_[c];
+        if (!camera.up)
+            continue;
+        const std::string who = "camera " + std::to_string(camera.slot->slot) + ": ";
+        if (requests[c].exposureUs != camera.requested.exposureUs) {
+            camera.requested.exposureUs = requests[c].exposureUs;
+            auto set = camera.sensor->setExposureUs(requests[c].exposureUs);
+            if (!set)
+                return fail(Error(set.error()).context(who));
+            exposures_[c] = *set;
+        }
+        if (requests[c].gain != camera.requested.gain) {
+            camera.requested.gain = requests[c].gain;
+            auto set = camera.sensor->setGain(requests[c].gain);
+            if (!set)
+                return fail(Error(set.error()).context(who));
+            gains_[c] = *set;
+        }
+    }
     return ok();
 }
 

@@ -9,6 +9,7 @@
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/panorama_grid.hpp"
 #include "camhead/pipeline/bringup.hpp"
+#include "camhead/pipeline/exposure.hpp"
 
 #include <functional>
 #include <memory>
@@ -22,7 +23,7 @@ struct StreamConfig {
     int height = 1024;
     lut::BlendMode blend = lut::BlendMode::feather;
     int k = 2;
-    double exposureUs = 10'000; // fixed exposure (the AE issue adds control)
+    double exposureUs = 10'000; // exposure and gain of the first frame
     double gain = 1.0;
 };
 
@@ -40,6 +41,10 @@ public:
     ~Streamer();
 
     Status start(const StreamConfig& config);
+    // The controller run after every frame; without one the exposure stays
+    // at StreamConfig::exposureUs/gain. May be replaced while streaming.
+    void setExposureController(std::unique_ptr<ExposureController> controller);
+    ExposureController* exposureController() const { return controller_.get(); }
     // Next panorama (RGB888 sRGB) into `out`; errors name the failing step.
     Status frame(image::Image8& out);
     Status stop();
@@ -51,6 +56,8 @@ public:
     // Per rig camera: the exposure and gain actually set (after clamping).
     const std::vector<double>& exposuresUs() const { return exposures_; }
     const std::vector<double>& gains() const { return gains_; }
+    // Per rig camera: the statistics of the last frame as given to the controller.
+    const std::vector<CameraFrameStats>& cameraStats() const { return stats_; }
 
 private:
     struct Camera;
@@ -59,6 +66,7 @@ private:
     Status startReceivers();
     Status buildAndLoadLut(const StreamConfig& config);
     Status startFrameSync();
+    Status runExposureControl();
 
     platform::Platform& platform_;
     BringupReport& bringup_;
@@ -75,6 +83,8 @@ private:
     hal::Nanos framePeriod_{0};
     std::vector<double> exposures_;
     std::vector<double> gains_;
+    std::vector<CameraFrameStats> stats_;
+    std::unique_ptr<ExposureController> controller_;
 };
 
 } // namespace camhead::pipeline

@@ -1,0 +1,267 @@
+// Built-in frame sinks (PNG snapshots, YUV4MPEG2 streams) and the registry of sink kinds.
+#include "camhead/pipeline/frame_sink.hpp"
+
+#include "named_registry.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <numeric>
+
+namespace camhead::pipeline {
+
+namespace {
+
+// ---- png:DIR --------------------------------------------------------------
+
+// Writes DIR/panorama-NNNN.png every snapshotEvery'th frame and the last
+// frame at close() (so a run always leaves its final panorama).
+class PngSink final : public FrameSink {
+public:
+    PngSink(std::string spec, std::filesystem::path dir, SinkOptions options)
+        : spec_(std::move(spec)), dir_(std::move(dir)), options_(std::move(options))
+    {
+    }
+
+    Status open(int, int, double) override
+    {
+        std::error_code ec;
+        std::filesystem::create_directories(dir_, ec);
+        if (ec)
+            return fail(Errc::io, spec_ + ": cannot create directory " + dir_.string() + ": " + ec.message());
+        return ok();
+    }
+
+    Status write(const image::Image8& frame, std::uint64_t index) override
+    {
+        lastIndex_ = index;
+        if (options_.snapshotEvery > 0 && index % std::uint64_t(options_.snapshotEvery) == 0) {
+            lastWritten_ = index;
+            return save(frame, index);
+        }
+        last_ = frame;
+        return ok();
+    }
+
+    Status close() override
+    {
+        if (lastIndex_ == 0 || lastIndex_ == lastWritten_)
+            return ok();
+        const auto index = lastIndex_;
+        lastWritten_ = index;
+        return save(last_, index);
+    }
+
+    const std::string& spec() const override { return spec_; }
+
+private:
+    Status save(const image::Image8& frame, std::uint64_t index)
+    {
+        char name[64];
+        std::snprintf(name, sizeof name, "panorama-%04llu.png", static_cast<unsigned long long>(index));
+        const auto path = dir_ / name;
+        if (auto s = image::writePng(path, frame); !s)
+            return fail(Error(s.error()).context(spec_ + ": "));
+        if (options_.note)
+            options_.note("wrote " + path.string());
+        return ok();
+    }
+
+    std::string spec_;
+    std::filesystem::path dir_;
+    SinkOptions options_;
+    image::Image8 last_;
+    std::uint64_t lastIndex_ = 0;
+    std::uint64_t lastWritten_ = 0;
+};
+
+// ---- y4m:PATH, y4m:-, y4m444:PATH ---------------------------------------------
+
+// YUV4MPEG2, progressive, square pixels, full-range BT.601 (JFIF) Y'CbCr
+// computed from the sRGB-encoded RGB888 panorama (no linearisation). 4:2:0
+// ("C420jpeg", chroma centred between the luma samples) averages the RGB of
+// each 2x2 block before converting; odd sizes round the chroma planes up.
+// "XCOLORRANGE=FULL" tells ffmpeg the range.
+class Y4mSink final : public FrameSink {
+public:
+    Y4mSink(std::string spec, std::string path, bool chroma444)
+        : spec_(std::move(spec)), path_(std::move(path)), chroma444_(chroma444)
+    {
+    }
+    ~Y4mSink() override { (void)close(); }
+
+    Status open(int width, int height, double fps) override
+    {
+        if (width <= 0 || height <= 0)
+            return fail(Errc::invalid_argument, spec_ + ": frame size " + std::to_string(width) + "x" +
+                                                    std::to_string(height) + " is empty");
+        width_ = width;
+        height_ = height;
+        if (path_ == "-") {
+            file_ = stdout;
+        } else {
+            file_ = std::fopen(path_.c_str(), "wb");
+            if (!file_)
+                return fail(Errc::io, spec_ + ": cannot open " + path_ + ": " + std::strerror(errno));
+        }
+        // Frame rate as a rational with millihertz resolution, reduced.
+        std::uint64_t num = fps > 0 && std::isfinite(fps) ? std::uint64_t(std::llround(fps * 1000)) : 30000;
+        std::uint64_t den = 1000;
+        if (num == 0)
+            num = 30000;
+        const auto g = std::gcd(num, den);
+        num /= g;
+        den /= g;
+        char header[160];
+        std::snprintf(header, sizeof header, "YUV4MPEG2 W%d H%d F%llu:%llu Ip A1:1 %s XCOLORRANGE=FULL\n", width,
+                      height, static_cast<unsigned long long>(num), static_cast<unsigned long long>(den),
+                      chroma444_ ? "C444 XYSCSS=444" : "C420jpeg XYSCSS=420JPEG");
+        return put(header, std::strlen(header));
+    }
+
+    Status write(const image::Image8& frame, std::uint64_t index) override
+    {
+        if (!file_)
+            return fail(Errc::refused, spec_ + ": write before open");
+        if (frame.width != width_ || frame.height != height_ || frame.channels != 3)
+            return fail(Errc::invalid_argument,
+                        spec_ + ": frame " + std::to_string(index) + " is " + std::to_string(frame.width) + "x" +
+                            std::to_string(frame.height) + "x" + std::to_string(frame.channels) +
+                            ", the stream is " + std::to_string(width_) + "x" + std::to_string(height_) + "x3");
+        const std::size_t w = std::size_t(width_), h = std::size_t(height_);
+        const std::size_t cw = chroma444_ ? w : (w + 1) / 2, ch = chroma444_ ? h : (h + 1) / 2;
+        buffer_.resize(6 + w * h + 2 * cw * ch);
+        std::memcpy(buffer_.data(), "FRAME\n", 6);
+        std::uint8_t* yPlane = buffer_.data() + 6;
+        std::uint8_t* cbPlane = yPlane + w * h;
+        std::uint8_t* crPlane = cbPlane + cw * ch;
+        const std::uint8_t* px = frame.samples.data();
+        for (std::size_t y = 0; y < h; ++y)
+            for (std::size_t x = 0; x < w; ++x) {
+                const std::uint8_t* p = px + (y * w + x) * 3;
+                const auto c = rgbToYcbcr601Full(p[0], p[1], p[2]);
+                yPlane[y * w + x] = c.y;
+                if (chroma444_) {
+                    cbPlane[y * w + x] = c.cb;
+                    crPlane[y * w + x] = c.cr;
+                }
+            }
+        if (!chroma444_)
+            for (std::size_t cy = 0; cy < ch; ++cy)
+                for (std::size_t cx = 0; cx < cw; ++cx) {
+                    int sum[3] = {0, 0, 0};
+                    int n = 0;
+                    for (std::size_t dy = 0; dy < 2; ++dy)
+                        for (std::size_t dx = 0; dx < 2; ++dx) {
+                            const std::size_t x = cx * 2 + dx, y = cy * 2 + dy;
+                            if (x >= w || y >= h)
+                                continue;
+                            const std::uint8_t* p = px + (y * w + x) * 3;
+                            sum[0] += p[0];
+                            sum[1] += p[1];
+                            sum[2] += p[2];
+                            ++n;
+                        }
+                    const auto c = rgbToYcbcr601Full((sum[0] + n / 2) / n, (sum[1] + n / 2) / n, (sum[2] + n / 2) / n);
+                    cbPlane[cy * cw + cx] = c.cb;
+                    crPlane[cy * cw + cx] = c.cr;
+                }
+        if (auto s = put(buffer_.data(), buffer_.size()); !s)
+            return fail(Error(s.error()).context("frame " + std::to_string(index) + ": "));
+        return ok();
+    }
+
+    Status close() override
+    {
+        if (!file_)
+            return ok();
+        FILE* f = file_;
+        file_ = nullptr;
+        if (f == stdout) {
+            if (std::fflush(f) != 0)
+                return fail(Errc::io, spec_ + ": flushing standard output: " + std::strerror(errno));
+            return ok();
+        }
+        if (std::fclose(f) != 0)
+            return fail(Errc::io, spec_ + ": closing " + path_ + ": " + std::strerror(errno));
+        return ok();
+    }
+
+    const std::string& spec() const override { return spec_; }
+    bool usesStdout() const override { return path_ == "-"; }
+
+private:
+    Status put(const void* data, std::size_t size)
+    {
+        if (std::fwrite(data, 1, size, file_) != size)
+            return fail(Errc::io, spec_ + ": writing " + (path_ == "-" ? "standard output" : path_) + ": " +
+                                      std::strerror(errno));
+        return ok();
+    }
+
+    std::string spec_;
+    std::string path_;
+    bool chroma444_;
+    FILE* file_ = nullptr;
+    int width_ = 0;
+    int height_ = 0;
+    std::vector<std::uint8_t> buffer_;
+};
+
+// ---- registry ---------------------------------------------------------------
+
+using Registry = detail::NamedRegistry<SinkFactory>;
+
+Registry& registry()
+{
+    static Registry r{
+        "sink kind",
+        {{"png", "png:DIR         PNG files DIR/panorama-NNNN.png (every --snapshot-every'th and the last)",
+          [](const std::string& arg, const SinkOptions& o) -> Result<std::unique_ptr<FrameSink>> {
+              return std::make_unique<PngSink>("png:" + arg, arg, o);
+          }},
+         {"y4m", "y4m:PATH|-      YUV4MPEG2 4:2:0 (C420jpeg, full-range BT.601) to a file or stdout",
+          [](const std::string& arg, const SinkOptions&) -> Result<std::unique_ptr<FrameSink>> {
+              return std::make_unique<Y4mSink>("y4m:" + arg, arg, false);
+          }},
+         {"y4m444", "y4m444:PATH|-   YUV4MPEG2 4:4:4 (C444, full-range BT.601) to a file or stdout",
+          [](const std::string& arg, const SinkOptions&) -> Result<std::unique_ptr<FrameSink>> {
+              return std::make_unique<Y4mSink>("y4m444:" + arg, arg, true);
+          }}}};
+    return r;
+}
+
+} // namespace
+
+Ycbcr rgbToYcbcr601Full(int r, int g, int b)
+{
+    auto clip = [](double v) { return std::uint8_t(std::clamp(std::lround(v), 0L, 255L)); };
+    return {clip(0.299 * r + 0.587 * g + 0.114 * b), clip(128.0 - 0.168736 * r - 0.331264 * g + 0.5 * b),
+            clip(128.0 + 0.5 * r - 0.418688 * g - 0.081312 * b)};
+}
+
+Status registerSink(const std::string& kind, const std::string& usage, SinkFactory factory)
+{
+    return registry().add(kind, usage, std::move(factory));
+}
+
+Result<std::unique_ptr<FrameSink>> makeSink(std::string_view spec, const SinkOptions& options)
+{
+    const auto colon = spec.find(':');
+    std::string kinds;
+    auto factory = registry().find(spec.substr(0, colon), kinds);
+    if (colon == std::string_view::npos || !factory)
+        return fail(Errc::invalid_argument, "output '" + std::string(spec) + "': unknown kind (known: " + kinds +
+                                                "; written KIND:ARGUMENT)");
+    const std::string argument(spec.substr(colon + 1));
+    if (argument.empty())
+        return fail(Errc::invalid_argument, "output '" + std::string(spec) + "': nothing after the ':'");
+    return (*factory)(argument, options);
+}
+
+std::vector<std::string> sinkUsage() { return registry().usage(); }
+
+} // namespace camhead::pipeline

@@ -1,0 +1,1 @@
+camhead_add_test(test_daemon_sinks SOURCES test_sinks.cpp LIBS camhead_pipeline camhead_image)
