@@ -6,6 +6,7 @@ add_library(camhead_drivers
     sensors/cmv12000/cmv12000.cpp
     common/register_sequence.cpp
     fpga/camrx/camrx.cpp
-    fpga/stitcher/stitcher.cpp)
+    fpga/stitcher/stitcher.cpp
+    chips/adv7511/adv7511.cpp)
 target_include_directories(camhead_drivers PUBLIC include)
 target_link_libraries(camhead_drivers PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)
