@@ -5,7 +5,6 @@ find_package(yaml-cpp REQUIRED)
 add_library(camhead_calib
     src/camera.cpp
     src/rig.cpp
-    src/json_reader.cpp
     src/camhead_rig_format.cpp
     src/opencv_importer.cpp
     src/kalibr_importer.cpp
@@ -15,4 +14,4 @@ add_library(camhead_calib
 target_include_directories(camhead_calib PUBLIC include PRIVATE src)
 target_link_libraries(camhead_calib
     PUBLIC camhead_hal Eigen3::Eigen
-    PRIVATE nlohmann_json::nlohmann_json yaml-cpp camhead_warnings)
+    PRIVATE camhead_json nlohmann_json::nlohmann_json yaml-cpp camhead_warnings)

@@ -1,6 +1,7 @@
 // Board file loader: JSON to Board, with path-precise validation errors.
 #include "camhead/board/board.hpp"
 
+#include "camhead/json/reader.hpp"
 #include "camhead/regs/regmap.hpp"
 
 #include <nlohmann/json.hpp>
@@ -21,110 +22,7 @@ using nlohmann::json;
 
 namespace {
 
-// Reads fields out of JSON objects, keeping the first error (with its JSON
-// path) so a long sequence of reads is checked once at the end.
-class Reader {
-public:
-    explicit Reader(fs::path file) : file_(std::move(file)) {}
-
-    bool failed() const { return error_.has_value(); }
-    Error error() const { return *error_; }
-
-    void problem(const std::string& path, const std::string& what)
-    {
-        if (!error_)
-            error_.emplace(Errc::parse, file_.string() + ": " + path + ": " + what);
-    }
-
-    const json* member(const json& object, const std::string& path, const char* key,
-                       bool required)
-    {
-        if (!object.is_object()) {
-            problem(path, "expected an object");
-            return nullptr;
-        }
-        auto it = object.find(key);
-        if (it == object.end()) {
-            if (required)
-                problem(path + "." + key, "missing");
-            return nullptr;
-        }
-        return &*it;
-    }
-
-    std::string string(const json& object, const std::string& path, const char* key,
-                       bool required, std::string fallback = {})
-    {
-        const json* value = member(object, path, key, required);
-        if (!value)
-            return fallback;
-        if (!value->is_string()) {
-            problem(path + "." + key, "expected a string, got " + value->dump());
-            return fallback;
-        }
-        return value->get<std::string>();
-    }
-
-    // Unsigned integer, as a JSON number or a "0x.." / decimal string.
-    std::uint64_t integer(const json& object, const std::string& path, const char* key,
-                          bool required, std::uint64_t fallback, std::uint64_t max)
-    {
-        const json* value = member(object, path, key, required);
-        if (!value)
-            return fallback;
-        std::uint64_t result = 0;
-        const std::string where = path + "." + key;
-        if (value->is_number_unsigned()) {
-            result = value->get<std::uint64_t>();
-        } else if (value->is_string()) {
-            const auto text = value->get<std::string>();
-            std::size_t used = 0;
-            try {
-                result = std::stoull(text, &used, 0);
-            } catch (const std::exception&) {
-                used = 0;
-            }
-            if (used == 0 || used != text.size()) {
-                problem(where, "\"" + text + "\" is not a number");
-                return fallback;
-            }
-        } else {
-            problem(where, "expected a non-negative integer, got " + value->dump());
-            return fallback;
-        }
-        if (result > max) {
-            problem(where, hex(result) + " is above the maximum " + hex(max));
-            return fallback;
-        }
-        return result;
-    }
-
-    bool boolean(const json& object, const std::string& path, const char* key, bool fallback)
-    {
-        const json* value = member(object, path, key, false);
-        if (!value)
-            return fallback;
-        if (!value->is_boolean()) {
-            problem(path + "." + key, "expected true or false, got " + value->dump());
-            return fallback;
-        }
-        return value->get<bool>();
-    }
-
-    const json* array(const json& object, const std::string& path, const char* key)
-    {
-        const json* value = member(object, path, key, false);
-        if (value && !value->is_array()) {
-            problem(path + "." + key, "expected an array");
-            return nullptr;
-        }
-        return value;
-    }
-
-private:
-    fs::path file_;
-    std::optional<Error> error_;
-};
+using Reader = JsonReader;
 
 std::string indexed(const std::string& path, const char* key, std::size_t i)
 {
@@ -415,7 +313,7 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
             what.erase(0, bracket + 2);
         return fail(Errc::parse, file.string() + ": not valid JSON: " + what);
     }
-    Reader r(file);
+    Reader r(file.string());
     Board board;
     board.file = file;
     const std::string schema = r.string(root, "$", "schema", true);

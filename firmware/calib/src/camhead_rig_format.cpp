@@ -1,7 +1,7 @@
 // The camhead rig JSON (schema camhead-rig/1): reader and writer.
 #include "camhead/calib/rig_import.hpp"
 
-#include "json_reader.hpp"
+#include "camhead/json/reader.hpp"
 
 #include <cmath>
 #include <numbers>

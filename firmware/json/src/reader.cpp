@@ -1,9 +1,9 @@
-// JsonReader: path-precise field reads for the rig parsers.
-#include "json_reader.hpp"
+// JsonReader: path-precise field reads for every JSON input.
+#include "camhead/json/reader.hpp"
 
 #include <cmath>
 
-namespace camhead::calib {
+namespace camhead {
 
 using nlohmann::json;
 
@@ -88,6 +88,61 @@ std::vector<double> JsonReader::numbers(const json& object, const std::string& p
     return result;
 }
 
+std::uint64_t JsonReader::integer(const json& object, const std::string& path, const char* key,
+                                 bool required, std::uint64_t fallback, std::uint64_t max)
+{
+    const json* value = member(object, path, key, required);
+    if (!value)
+        return fallback;
+    std::uint64_t result = 0;
+    const std::string where = path + "." + key;
+    if (value->is_number_unsigned()) {
+        result = value->get<std::uint64_t>();
+    } else if (value->is_string()) {
+        const auto text = value->get<std::string>();
+        std::size_t used = 0;
+        try {
+            result = std::stoull(text, &used, 0);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used == 0 || used != text.size()) {
+            problem(where, "\"" + text + "\" is not a number");
+            return fallback;
+        }
+    } else {
+        problem(where, "expected a non-negative integer, got " + value->dump());
+        return fallback;
+    }
+    if (result > max) {
+        problem(where, hex(result) + " is above the maximum " + hex(max));
+        return fallback;
+    }
+    return result;
+}
+
+bool JsonReader::boolean(const json& object, const std::string& path, const char* key, bool fallback)
+{
+    const json* value = member(object, path, key, false);
+    if (!value)
+        return fallback;
+    if (!value->is_boolean()) {
+        problem(path + "." + key, "expected true or false, got " + value->dump());
+        return fallback;
+    }
+    return value->get<bool>();
+}
+
+const json* JsonReader::array(const json& object, const std::string& path, const char* key)
+{
+    const json* value = member(object, path, key, false);
+    if (value && !value->is_array()) {
+        problem(path + "." + key, "expected an array");
+        return nullptr;
+    }
+    return value;
+}
+
 void JsonReader::onlyKeys(const json& object, const std::string& path,
                           const std::set<std::string>& known)
 {
@@ -98,4 +153,4 @@ void JsonReader::onlyKeys(const json& object, const std::string& path,
             problem(path + "." + key, "unknown key");
 }
 
-} // namespace camhead::calib
+} // namespace camhead

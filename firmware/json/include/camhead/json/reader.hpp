@@ -1,16 +1,18 @@
-// Reads typed fields out of nlohmann::json objects, keeping the first error with its JSON path.
+// Reads typed fields out of nlohmann::json objects, keeping the first error with its JSON path:
+// what every JSON input of the firmware (rigs, boards, configs) is read with.
 #pragma once
 
 #include "camhead/hal/result.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
-namespace camhead::calib {
+namespace camhead {
 
 // A long sequence of reads is checked once at the end: the first problem is
 // kept as "<source>: <path>: <what>", later reads return their fallback.
@@ -28,6 +30,12 @@ public:
                        bool required, std::string fallback = {});
     double number(const nlohmann::json& object, const std::string& path, const char* key,
                   bool required, double fallback = 0);
+    // Unsigned integer, as a JSON number or a "0x.." / decimal string, at most `max`.
+    std::uint64_t integer(const nlohmann::json& object, const std::string& path, const char* key,
+                          bool required, std::uint64_t fallback, std::uint64_t max);
+    bool boolean(const nlohmann::json& object, const std::string& path, const char* key, bool fallback);
+    // An optional array member: null when absent (or not an array, which is a problem).
+    const nlohmann::json* array(const nlohmann::json& object, const std::string& path, const char* key);
     // A JSON array of numbers of a length between minSize and maxSize.
     std::vector<double> numbers(const nlohmann::json& object, const std::string& path,
                                 const char* key, bool required, std::size_t minSize,
@@ -41,4 +49,4 @@ private:
     std::optional<Error> error_;
 };
 
-} // namespace camhead::calib
+} // namespace camhead
