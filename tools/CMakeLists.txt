@@ -1,3 +1,4 @@
 # tools
 add_subdirectory(lut)
+add_subdirectory(calib)
 add_subdirectory(flash)

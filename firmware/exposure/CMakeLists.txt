@@ -6,8 +6,9 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(camhead_exposure
     src/auto_exposure.cpp
     src/hdr_classes.cpp
-    src/schedule.cpp)
+    src/schedule.cpp
+    src/response.cpp)
 target_include_directories(camhead_exposure PUBLIC include)
 target_link_libraries(camhead_exposure
     PUBLIC camhead_hal camhead_lut
-    PRIVATE Eigen3::Eigen camhead_warnings)
+    PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json camhead_warnings)

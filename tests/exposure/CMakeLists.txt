@@ -1,3 +1,13 @@
 camhead_add_test(test_exposure
-    SOURCES test_auto_exposure.cpp test_hdr_classes.cpp test_controller.cpp
-    LIBS camhead_exposure camhead_lut camhead_calib)
+    SOURCES test_auto_exposure.cpp test_hdr_classes.cpp test_controller.cpp test_response.cpp
+    LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu)
+
+# camhead-calib end to end (tools/calib), through the emulator in a cross build.
+if(TARGET camhead-calib)
+    camhead_add_test(test_calib_cli SOURCES test_calib_cli.cpp
+        LIBS camhead_exposure camhead_hal_emu camhead_image)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " calib_emulator)
+    target_compile_definitions(test_calib_cli PRIVATE
+        CAMHEAD_CALIB="$<TARGET_FILE:camhead-calib>" CAMHEAD_CALIB_EMULATOR="${calib_emulator}")
+    add_dependencies(test_calib_cli camhead-calib)
+endif()

@@ -7,6 +7,18 @@
 
 namespace camhead::hal::emu {
 
+double SensorPhysics::respond(double x) const
+{
+    const double c = std::clamp(x, 0.0, 1.0);
+    return responseExponent == 1.0 ? c : std::pow(c, responseExponent);
+}
+
+double SensorPhysics::inverseRespond(double codeFraction) const
+{
+    const double c = std::clamp(codeFraction, 0.0, 1.0);
+    return responseExponent == 1.0 ? c : std::pow(c, 1.0 / responseExponent);
+}
+
 void SensorRenderer::prepare(const SensorOptics& optics, const RadianceMap* scene, bool bayer)
 {
     if (tableOptics_ == &optics && tableScene_ == scene && bayer_ == bayer &&
@@ -49,6 +61,7 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
     const double fullWell = physics.fullWellElectrons;
     const double dnPerElectron = gain * (white - black) / fullWell;
     const double readVariance = physics.readNoiseElectrons * physics.readNoiseElectrons;
+    const bool linear = physics.responseExponent == 1.0;
     // Noise: a fast xorshift64* stream per frame picks standard normal deviates
     // from a fixed table; deterministic for a seed, and cheap enough for
     // eight sensors at video rate.
@@ -77,7 +90,9 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
             // Shot noise (Poisson, variance = mean) and read noise in one draw.
             if (physics.noise)
                 electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
-            const double dn = std::clamp(black + electrons * dnPerElectron, 0.0, white);
+            const double dn =
+                linear ? std::clamp(black + electrons * dnPerElectron, 0.0, white)
+                       : black + (white - black) * physics.respond(electrons * dnPerElectron / (white - black));
             out[i] = static_cast<std::uint16_t>(dn + 0.5);
         }
     }

@@ -27,6 +27,15 @@ struct SensorPhysics {
     unsigned blackLevel = 64; // DN added before clipping
     bool noise = true;
     std::uint64_t seed = 1;
+    // Response non-linearity: the linear signal x (fraction of the range
+    // above black, after gain) becomes the code fraction x^responseExponent,
+    // so codes are black + (white - black) * x^responseExponent. 1 is linear;
+    // below 1 a gamma-like curve that lifts the shadows.
+    double responseExponent = 1.0;
+
+    // Code fraction above black for linear signal x, and back.
+    double respond(double x) const;
+    double inverseRespond(double codeFraction) const;
 };
 
 } // namespace camhead::hal::emu

@@ -1,0 +1,3 @@
+# camhead-calib: radiometric calibration (camera response curves from exposure brackets).
+add_executable(camhead-calib camhead_calib.cpp)
+target_link_libraries(camhead-calib PRIVATE camhead_exposure camhead_image camhead_warnings)
