@@ -7,6 +7,8 @@ add_library(camhead_drivers
     common/register_sequence.cpp
     fpga/camrx/camrx.cpp
     fpga/stitcher/stitcher.cpp
-    chips/adv7511/adv7511.cpp)
+    chips/adv7511/adv7511.cpp
+    fpga/vtc/vtc.cpp
+    fpga/scanout/scanout.cpp)
 target_include_directories(camhead_drivers PUBLIC include)
 target_link_libraries(camhead_drivers PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)

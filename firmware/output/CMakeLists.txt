@@ -5,6 +5,8 @@ target_include_directories(camhead_edid PUBLIC include)
 target_link_libraries(camhead_edid PUBLIC camhead_hal PRIVATE camhead_warnings)
 
 # camhead_output: mode selection, display layout and the output sinks.
-add_library(camhead_output src/mode_select.cpp)
+add_library(camhead_output src/mode_select.cpp src/layout.cpp src/hdmi_output.cpp)
 target_include_directories(camhead_output PUBLIC include)
-target_link_libraries(camhead_output PUBLIC camhead_edid PRIVATE camhead_warnings)
+target_link_libraries(camhead_output
+    PUBLIC camhead_edid camhead_drivers camhead_image camhead_lut
+    PRIVATE camhead_warnings)

@@ -1,3 +1,7 @@
 camhead_add_test(test_edid SOURCES test_edid.cpp LIBS camhead_edid)
 camhead_add_test(test_mode_select SOURCES test_mode_select.cpp LIBS camhead_output)
 camhead_add_test(test_adv7511 SOURCES test_adv7511.cpp LIBS camhead_drivers camhead_hal_emu camhead_edid)
+camhead_add_test(test_hdmi_output SOURCES test_hdmi_output.cpp
+    LIBS camhead_output camhead_drivers camhead_hal_emu camhead_image camhead_lut)
+target_include_directories(test_hdmi_output PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
+camhead_add_test(test_vtc_scanout SOURCES test_vtc_scanout.cpp LIBS camhead_drivers camhead_hal_emu)
