@@ -5,3 +5,5 @@ camhead_add_test(test_hdmi_output SOURCES test_hdmi_output.cpp
     LIBS camhead_output camhead_drivers camhead_hal_emu camhead_image camhead_lut)
 target_include_directories(test_hdmi_output PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
 camhead_add_test(test_vtc_scanout SOURCES test_vtc_scanout.cpp LIBS camhead_drivers camhead_hal_emu)
+camhead_add_test(test_hdmi_sink SOURCES test_hdmi_sink.cpp LIBS camhead_output_sinks camhead_board)
+target_include_directories(test_hdmi_sink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)

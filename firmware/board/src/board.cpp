@@ -275,6 +275,39 @@ void readMemory(Reader& r, const json& root, Board& board)
     }
 }
 
+void readHdmi(Reader& r, const json& root, Board& board)
+{
+    const json* desc = r.member(root, "$", "hdmi", false);
+    if (!desc)
+        return;
+    HdmiDesc hdmi;
+    hdmi.transmitter = r.string(*desc, "$.hdmi", "transmitter", true);
+    hdmi.bus = r.string(*desc, "$.hdmi", "bus", true);
+    hdmi.address = static_cast<std::uint8_t>(r.integer(*desc, "$.hdmi", "address", false, 0x39, 0x7f));
+    hdmi.edidAddress =
+        static_cast<std::uint8_t>(r.integer(*desc, "$.hdmi", "edid_address", false, 0x3f, 0x7f));
+    hdmi.hpdGpio = r.string(*desc, "$.hdmi", "hpd_gpio", false);
+    const std::string edid = r.string(*desc, "$.hdmi", "emu_monitor_edid", false);
+    if (r.failed())
+        return;
+    if (hdmi.transmitter != "adv7511")
+        r.problem("$.hdmi.transmitter", "unknown HDMI transmitter \"" + hdmi.transmitter +
+                                            "\" (known: adv7511)");
+    else if (!board.findI2cBus(hdmi.bus))
+        r.problem("$.hdmi.bus", "no I2C bus named \"" + hdmi.bus + "\"");
+    else if (hdmi.address == hdmi.edidAddress)
+        r.problem("$.hdmi.edid_address", "the EDID map cannot share the main map's address " +
+                                             hex(hdmi.address, 2));
+    checkGpioRef(r, board, "$.hdmi.hpd_gpio", hdmi.hpdGpio);
+    if (!edid.empty()) {
+        hdmi.emuMonitorEdid = board.file.parent_path() / edid;
+        if (!r.failed() && !fs::exists(hdmi.emuMonitorEdid))
+            r.problem("$.hdmi.emu_monitor_edid",
+                      "EDID file " + hdmi.emuMonitorEdid.string() + " does not exist");
+    }
+    board.hdmi = hdmi;
+}
+
 } // namespace
 
 const I2cBusDesc* Board::findI2cBus(const std::string& busName) const
@@ -350,6 +383,7 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
     readSensors(r, root, board, *design);
     readIpWindows(r, root, board, *design);
     readMemory(r, root, board);
+    readHdmi(r, root, board);
     if (r.failed())
         return fail(r.error());
     return board;

@@ -46,6 +46,29 @@ Status EmuHead::build()
         return status;
     if (auto status = buildI2c(); !status)
         return status;
+    if (board().hdmi) { // HDMI transmitter on its bus, the virtual monitor, the capture sink
+        const auto& hdmi = *board().hdmi;
+        auto monitor = std::make_shared<VirtualMonitor>();
+        if (!hdmi.emuMonitorEdid.empty()) {
+            auto loaded = VirtualMonitor::fromFile(hdmi.emuMonitorEdid);
+            if (!loaded)
+                return fail(loaded.error());
+            *monitor = std::move(*loaded);
+        }
+        auto& bus = *i2cBuses_.at(hdmi.bus);
+        hdmi_ = std::make_shared<Adv7511Model>("hdmi", bus.root(), monitor);
+        if (auto s = bus.root().attach(hdmi.address, hdmi_); !s)
+            return s;
+        if (const auto* line = board().findGpio(hdmi.hpdGpio)) {
+            if (auto s = gpio_.drive(line->chip, line->line, 1); !s)
+                return s;
+            monitor->onHotPlug([this, chip = line->chip, name = line->line](bool connected) {
+                (void)gpio_.drive(chip, name, connected ? 1 : 0);
+            });
+        }
+        if (vtc_ && scanout_)
+            hdmiSink_ = std::make_unique<HdmiCaptureSink>(*vtc_, *scanout_, hdmi_.get());
+    }
     if (auto status = buildSensors(); !status)
         return status;
     return attachOptics();

@@ -79,6 +79,16 @@ struct MemoryDesc {
     std::uint64_t emuSize = 0;
 };
 
+// The HDMI transmitter (optional "hdmi" section): its bus, addresses and hot-plug line.
+struct HdmiDesc {
+    std::string transmitter = "adv7511";
+    std::string bus;                      // I2cBusDesc::name
+    std::uint8_t address = 0x39;          // main map
+    std::uint8_t edidAddress = 0x3f;      // where the EDID map is programmed
+    std::string hpdGpio;                  // optional line name
+    std::filesystem::path emuMonitorEdid; // emulated boards: the virtual monitor's EDID
+};
+
 struct Board {
     std::filesystem::path file; // where it was loaded from
     std::string name;
@@ -94,6 +104,7 @@ struct Board {
     std::vector<SensorSlot> sensors;
     std::vector<IpWindowDesc> ipWindows; // empty on emulated boards: every instance is modelled
     MemoryDesc memory;
+    std::optional<HdmiDesc> hdmi;
 
     const I2cBusDesc* findI2cBus(const std::string& name) const;
     const MuxDesc* findMux(const std::string& name) const;

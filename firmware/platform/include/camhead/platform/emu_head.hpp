@@ -1,7 +1,9 @@
 // The emulated camera head: every model of an emu-* board, wired as the board says.
 #pragma once
 
+#include "camhead/hal/emu/adv7511_model.hpp"
 #include "camhead/hal/emu/camrx_model.hpp"
+#include "camhead/hal/emu/capture_sink.hpp"
 #include "camhead/hal/emu/event.hpp"
 #include "camhead/hal/emu/gpio_sim.hpp"
 #include "camhead/hal/emu/i2c_model.hpp"
@@ -60,6 +62,9 @@ public:
     hal::emu::VtcModel* vtcModel() { return vtc_; }
     hal::emu::ScanoutModel* scanoutModel() { return scanout_; }
     hal::emu::SysmonModel* sysmonModel() { return sysmon_; }
+    // The board's HDMI transmitter, its virtual monitor and the capture sink (null without "hdmi").
+    hal::emu::Adv7511Model* adv7511Model() { return hdmi_.get(); }
+    hal::emu::HdmiCaptureSink* hdmiSink() { return hdmiSink_.get(); }
 
     // Frames delivered so far, and the last per-camera capture problems.
     std::uint64_t framesDelivered() const { return framesDelivered_; }
@@ -90,6 +95,8 @@ private:
     hal::emu::VtcModel* vtc_ = nullptr;
     hal::emu::ScanoutModel* scanout_ = nullptr;
     hal::emu::SysmonModel* sysmon_ = nullptr;
+    std::shared_ptr<hal::emu::Adv7511Model> hdmi_;
+    std::unique_ptr<hal::emu::HdmiCaptureSink> hdmiSink_;
     EmuOptions options_;
     std::uint64_t framesDelivered_ = 0;
     std::map<int, std::string> captureErrors_;

@@ -1,0 +1,22 @@
+// The "hdmi" output for camheadd --output: a pipeline::FrameSink over HdmiOutput on the board's transmitter.
+#pragma once
+
+#include "camhead/output/hdmi_output.hpp"
+#include "camhead/pipeline/frame_sink.hpp"
+#include "camhead/platform/platform.hpp"
+
+namespace camhead::output {
+
+// "hdmi[:ITEM,...]" items: a mode ("1080p60", "1280x720@60", "vic4"; none:
+// from the EDID), "letterbox" or "crop", "capture=DIR" (emulated boards:
+// write the last captured frame to DIR/hdmi-NNNN.png at close). Refused when
+// the board has no "hdmi" section. Every write() polls hot-plug first.
+Result<std::unique_ptr<pipeline::FrameSink>> makeHdmiSink(platform::Platform& platform,
+                                                          const std::string& argument,
+                                                          const pipeline::SinkOptions& options);
+
+// Registers "hdmi" with pipeline::registerSink for this platform; call once
+// after the platform is open, before --output specs are turned into sinks.
+Status registerOutputSinks(platform::Platform& platform);
+
+} // namespace camhead::output

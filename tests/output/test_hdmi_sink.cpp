@@ -1,0 +1,100 @@
+// The hdmi frame sink on the emulated emu-ring8 board: board section, EDID mode, captures, hot-plug.
+#include "camhead/board/board.hpp"
+#include "camhead/output/sinks.hpp"
+#include "camhead/platform/emu_head.hpp"
+#include "temp_dir.hpp"
+
+#include <catch2/catch.hpp>
+
+using namespace camhead;
+
+namespace {
+
+std::unique_ptr<platform::Platform> openEmuRing8()
+{
+    auto board = board::loadBoard("emu-ring8", board::defaultBspDir());
+    REQUIRE(board);
+    REQUIRE(board->hdmi);
+    auto platform = platform::openPlatform(*board, platform::EmuOptions{});
+    REQUIRE(platform);
+    return std::move(*platform);
+}
+
+image::Image8 grey(int width, int height, std::uint8_t level)
+{
+    return {width, height, 3, std::vector<std::uint8_t>(std::size_t(width) * height * 3, level)};
+}
+
+} // namespace
+
+TEST_CASE("emu-ring8's hdmi section names the ADV7511 on cam-i2c with its HPD line", "[hdmi][board]")
+{
+    auto board = board::loadBoard("emu-ring8", board::defaultBspDir()).value();
+    REQUIRE(board.hdmi);
+    CHECK(board.hdmi->transmitter == "adv7511");
+    CHECK(board.hdmi->bus == "cam-i2c");
+    CHECK(board.hdmi->address == 0x39);
+    CHECK(board.hdmi->edidAddress == 0x3f);
+    CHECK(board.hdmi->hpdGpio == "HDMI_HPD");
+    CHECK(std::filesystem::exists(board.hdmi->emuMonitorEdid));
+}
+
+TEST_CASE("the hdmi sink drives the emulated P2415Q at 1080p60 and writes the capture", "[hdmi]")
+{
+    auto platform = openEmuRing8();
+    auto* head = dynamic_cast<platform::EmuHead*>(platform.get());
+    REQUIRE(head);
+    REQUIRE(head->hdmiSink());
+    test::TempDir dir;
+    std::vector<std::string> notes;
+    pipeline::SinkOptions options;
+    options.note = [&](const std::string& text) { notes.push_back(text); };
+    auto sink = output::makeHdmiSink(*platform, "capture=" + std::string(dir.path()), options);
+    REQUIRE(sink);
+    REQUIRE((*sink)->open(512, 256, 30.0));
+    for (std::uint64_t i = 1; i <= 3; ++i) {
+        REQUIRE((*sink)->write(grey(512, 256, 100), i));
+        platform->clock().sleepFor(std::chrono::milliseconds(17));
+    }
+    REQUIRE(head->hdmiSink()->framesShown() >= 2);
+    CHECK(head->hdmiSink()->frames().back().timing.describe() ==
+          "1920x1080 (2200x1125) 148500 kHz +h +v");
+    REQUIRE((*sink)->close());
+    CHECK(std::filesystem::exists(std::filesystem::path(dir.path()) / "hdmi-0003.png"));
+    CHECK(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+        return n.find("1920x1080@60.00") != std::string::npos;
+    }));
+}
+
+TEST_CASE("the hdmi sink survives an unplug and picks the new monitor's mode on replug",
+          "[hdmi][hotplug]")
+{
+    auto platform = openEmuRing8();
+    auto* head = dynamic_cast<platform::EmuHead*>(platform.get());
+    auto sink = output::makeHdmiSink(*platform, "", {});
+    REQUIRE(sink);
+    REQUIRE((*sink)->open(512, 256, 30.0));
+    auto& monitor = head->adv7511Model()->monitor();
+    monitor.unplug();
+    REQUIRE((*sink)->write(grey(512, 256, 50), 1));
+    CHECK(head->hdmiSink()->lastBlankReason().empty()); // no frame start since the unplug yet
+    auto dell = hal::emu::VirtualMonitor::fromFile(std::filesystem::path(CAMHEAD_DATA_DIR) /
+                                                   "edid" / "dell-2408wfp-dp.bin");
+    REQUIRE(dell);
+    monitor.plug(dell->edid());
+    REQUIRE((*sink)->write(grey(512, 256, 50), 2));
+    platform->clock().sleepFor(std::chrono::milliseconds(40));
+    REQUIRE_FALSE(head->hdmiSink()->frames().empty());
+    CHECK(head->hdmiSink()->frames().back().timing.hActive == 1920);
+    CHECK(head->hdmiSink()->frames().back().timing.vActive == 1200);
+    REQUIRE((*sink)->close());
+}
+
+TEST_CASE("hdmi specs with unknown items are refused by name", "[hdmi]")
+{
+    auto platform = openEmuRing8();
+    auto sink = output::makeHdmiSink(*platform, "1080p60,sideways", {});
+    REQUIRE_FALSE(sink);
+    CHECK(sink.error().message().find("\"sideways\"") != std::string::npos);
+    CHECK(output::makeHdmiSink(*platform, "720p60,crop", {}));
+}
