@@ -32,6 +32,7 @@ add_subdirectory(lut)
 add_subdirectory(exposure)
 add_subdirectory(bsp)
 add_subdirectory(flash)
+add_subdirectory(usb)
 add_subdirectory(flow)
 add_subdirectory(output)
 
