@@ -27,3 +27,9 @@ camhead_add_bench(bench_stitch SOURCES bench_stitch.cpp
     LIBS camhead_hal_emu camhead_lut camhead_calib ${OpenCV_LIBS})
 target_include_directories(bench_stitch SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(bench_stitch PRIVATE CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# Flow-filter against OpenCV DIS and Farneback (libopencv-video-dev, benchmark-only).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc video)
+camhead_add_bench(bench_flow SOURCES bench_flow.cpp LIBS camhead_flow camhead_image ${OpenCV_LIBS})
+target_include_directories(bench_flow SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(bench_flow PRIVATE CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")

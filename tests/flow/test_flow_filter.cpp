@@ -160,6 +160,17 @@ TEST_CASE("A rotation about the image centre converges to the rotational flow", 
     CHECK(last < first / 3);
 }
 
+TEST_CASE("Propagating the finer levels' deltas converges as well", "[flow]")
+{
+    Params p = Params::forMaxflow(6, 3);
+    p.propagateDeltas = true;
+    auto f = FlowFilter::create(W, H, p);
+    REQUIRE(f);
+    const auto errors = runTranslation(*f, Texture(4), 2.7, 1.6, 31);
+    INFO("EPE frame 30 " << errors.back());
+    CHECK(errors.back() < 0.15);
+}
+
 TEST_CASE("Flow beyond maxflow is clamped", "[flow]")
 {
     auto f = FlowFilter::create(W, H, Params::forMaxflow(1, 1));

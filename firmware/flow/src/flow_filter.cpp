@@ -33,30 +33,37 @@ template <> struct Arith<float> {
     static float pixels(float px) { return px; }
     static float toPixels(float q) { return q; }
     static float gamma(float g) { return g; }
-    // q - dt * vel * diff
+    using Flux = float;
+    // q - dt * (velocity times upwind difference)
     struct Step {
         float dt;
         explicit Step(int n) : dt(1.0f / float(n)) {}
-        float operator()(float q, float vel, float diff) const { return q - dt * vel * diff; }
+        float operator()(float q, float flux) const { return q - dt * flux; }
     };
     // correction along g of the residual r: g * r / (gamma + |g|^2)
     static void update(float gx, float gy, float r, float gamma, float max, float& u, float& v)
     {
         const float k = r / (gamma + gx * gx + gy * gy);
-        float nu = u + gx * k, nv = v + gy * k;
-        if (!std::isfinite(nu) || !std::isfinite(nv))
-            nu = nv = 0.0f;
-        u = std::clamp(nu, -max, max);
-        v = std::clamp(nv, -max, max);
+        const float nu = u + gx * k, nv = v + gy * k;
+        // NaN or Inf -> 0, written as selects so the row loop vectorises
+        const bool finite = std::abs(nu) + std::abs(nv) <= 3.0e38f;
+        u = finite ? clampFlow(nu, max) : 0.0f;
+        v = finite ? clampFlow(nv, max) : 0.0f;
     }
-    static float clampFlow(float q, float max) { return std::clamp(q, -max, max); }
+    static float clampFlow(float q, float max) { return std::min(std::max(q, -max), max); }
     static float bilinear(const Plane<float>& p, int x, int y, float dx, float dy)
     {
+        // floor by truncation after an offset: flows never reach 256 pixels
         const float sx = float(x) - dx, sy = float(y) - dy;
-        const float fx0 = std::floor(sx), fy0 = std::floor(sy);
-        const float fx = sx - fx0, fy = sy - fy0;
-        const int x0 = std::clamp(int(fx0), 0, p.width - 1), x1 = std::clamp(int(fx0) + 1, 0, p.width - 1);
-        const int y0 = std::clamp(int(fy0), 0, p.height - 1), y1 = std::clamp(int(fy0) + 1, 0, p.height - 1);
+        const int ix = int(sx + 256.0f) - 256, iy = int(sy + 256.0f) - 256;
+        const float fx = sx - float(ix), fy = sy - float(iy);
+        if (ix >= 0 && iy >= 0 && ix < p.width - 1 && iy < p.height - 1) {
+            const float* q = p.row(iy) + ix;
+            const float* q1 = q + p.width;
+            return (q[0] * (1 - fx) + q[1] * fx) * (1 - fy) + (q1[0] * (1 - fx) + q1[1] * fx) * fy;
+        }
+        const int x0 = std::clamp(ix, 0, p.width - 1), x1 = std::clamp(ix + 1, 0, p.width - 1);
+        const int y0 = std::clamp(iy, 0, p.height - 1), y1 = std::clamp(iy + 1, 0, p.height - 1);
         const float* r0 = p.row(y0);
         const float* r1 = p.row(y1);
         return (r0[x0] * (1 - fx) + r0[x1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x1] * fx) * fy;
@@ -80,12 +87,14 @@ template <> struct Arith<std::int32_t> {
     static std::int32_t pixels(float px) { return std::int32_t(std::lround(px * (1 << flowBits))); }
     static float toPixels(std::int32_t q) { return float(q) * (1.0f / (1 << flowBits)); }
     static std::int64_t gamma(float g) { return std::llround(double(g) * 4294967296.0); }
+    using Flux = std::int64_t;
     struct Step {
         std::int64_t recip; // round(2^16 / n)
         explicit Step(int n) : recip((65536 + n / 2) / n) {}
-        std::int32_t operator()(std::int32_t q, std::int32_t vel, std::int32_t diff) const
+        // flux: velocity times difference, Q20
+        std::int32_t operator()(std::int32_t q, std::int64_t flux) const
         {
-            const std::int64_t p = std::int64_t(vel) * diff * recip; // Q10 * Q10 * Q16
+            const std::int64_t p = flux * recip; // Q20 * Q16
             return q - std::int32_t((p + (std::int64_t(1) << 25)) >> 26);
         }
     };
@@ -104,7 +113,7 @@ template <> struct Arith<std::int32_t> {
         u = std::int32_t(std::clamp<std::int64_t>(nu, -max, max));
         v = std::int32_t(std::clamp<std::int64_t>(nv, -max, max));
     }
-    static std::int32_t clampFlow(std::int32_t q, std::int32_t max) { return std::clamp(q, -max, max); }
+    static std::int32_t clampFlow(std::int32_t q, std::int32_t max) { return std::min(std::max(q, -max), max); }
     static std::int32_t bilinear(const Plane<std::int32_t>& p, int x, int y, std::int32_t dx, std::int32_t dy)
     {
         const std::int32_t sx = (x << flowBits) - dx, sy = (y << flowBits) - dy;
@@ -235,44 +244,152 @@ void vertical(RowPool& pool, const Plane<T>& in, Plane<T>& out, const std::array
     });
 }
 
+// One row of an upwind pass over [x0, x1): the backward difference (stride d)
+// for positive velocity, the forward one for negative, written branch-free as
+// max(c,0)*back + min(c,0)*fwd. Restrict pointers and a by-value step let the
+// loop vectorise (c may be qu or qv: they are only read).
+template <typename T, typename Step>
+void upwindRow(const T* __restrict qu, const T* __restrict qv, const T* __restrict c, T* __restrict pu,
+               T* __restrict pv, std::ptrdiff_t d, int x0, int x1, const Step step)
+{
+    using F = typename Arith<T>::Flux;
+    for (int x = x0; x < x1; ++x) {
+        const T cp = std::max(c[x], T(0)), cn = std::min(c[x], T(0));
+        pu[x] = step(qu[x], F(cp) * F(qu[x] - qu[x - d]) + F(cn) * F(qu[x + d] - qu[x]));
+        pv[x] = step(qv[x], F(cp) * F(qv[x] - qv[x - d]) + F(cn) * F(qv[x + d] - qv[x]));
+    }
+}
+
+// Scratch of residualRow.
+struct GatherRows {
+    explicit GatherRows(int w)
+        : ix(std::size_t(w)), iy(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)), q(4 * std::size_t(w))
+    {
+    }
+    std::vector<int> ix, iy;
+    std::vector<float> fx, fy, q;
+};
+
+// r = A0_old(x - u, y - v) - a0 for one row of the float variant, in three
+// passes so two of them vectorise: positions and weights, the scalar gather
+// of the four neighbours (edges clamp), the bilinear blend.
+void residualRow(const Plane<float>& old, int y, const float* __restrict u, const float* __restrict v,
+                 const float* __restrict a0, float* __restrict r, GatherRows& g)
+{
+    const int w = old.width, h = old.height;
+    int* __restrict index = g.ix.data();
+    int* __restrict iys = g.iy.data();
+    float* __restrict fx = g.fx.data();
+    float* __restrict fy = g.fy.data();
+    float* __restrict q = g.q.data();
+    for (int x = 0; x < w; ++x) {
+        const float sx = float(x) - u[x], sy = float(y) - v[x];
+        const int ix = int(sx + 256.0f) - 256, iy = int(sy + 256.0f) - 256; // floor: |flow| < 256
+        fx[x] = sx - float(ix);
+        fy[x] = sy - float(iy);
+        index[x] = ix;
+        iys[x] = iy;
+    }
+    const float* base = old.data.data();
+    for (int x = 0; x < w; ++x) {
+        const int ix = index[x], iy = iys[x];
+        float* d = q + 4 * std::size_t(x);
+        if (ix >= 0 && iy >= 0 && ix < w - 1 && iy < h - 1) {
+            const float* p = base + std::size_t(iy) * w + ix;
+            d[0] = p[0];
+            d[1] = p[1];
+            d[2] = p[w];
+            d[3] = p[w + 1];
+        } else {
+            const int x0 = std::clamp(ix, 0, w - 1), x1 = std::clamp(ix + 1, 0, w - 1);
+            const int y0 = std::clamp(iy, 0, h - 1), y1 = std::clamp(iy + 1, 0, h - 1);
+            d[0] = old.at(x0, y0);
+            d[1] = old.at(x1, y0);
+            d[2] = old.at(x0, y1);
+            d[3] = old.at(x1, y1);
+        }
+    }
+    for (int x = 0; x < w; ++x) {
+        const float* d = q + 4 * std::size_t(x);
+        const float top = d[0] + fx[x] * (d[1] - d[0]), bottom = d[2] + fx[x] * (d[3] - d[2]);
+        r[x] = top + fy[x] * (bottom - top) - a0[x];
+    }
+}
+
+template <typename T> void addRow(const T* __restrict a, const T* __restrict b, T* __restrict out, int n)
+{
+    for (int x = 0; x < n; ++x)
+        out[x] = a[x] + b[x];
+}
+template <typename T> void subtractRow(const T* __restrict a, const T* __restrict b, T* __restrict out, int n)
+{
+    for (int x = 0; x < n; ++x)
+        out[x] = a[x] - b[x];
+}
+
+// The closed-form update over one row, restrict pointers so it vectorises.
+template <typename T, typename G>
+void updateRow(const T* __restrict gx, const T* __restrict gy, const T* __restrict r, T* __restrict u,
+               T* __restrict v, int n, const G gamma, const T max)
+{
+    for (int x = 0; x < n; ++x)
+        Arith<T>::update(gx[x], gy[x], r[x], gamma, max, u[x], v[x]);
+}
+
 constexpr std::array<int, 5> smoothTaps{1, 4, 6, 4, 1};
 constexpr std::array<int, 5> derivativeTaps{-1, -2, 0, 2, 1};
 constexpr std::array<int, 5> boxTaps{1, 1, 1, 1, 1};
 
-// [1/4 1/2 1/4] blur and decimation by two in both directions.
-template <typename T> Plane<T> downsample(const Plane<T>& in, int w, int h)
+// [1/4 1/2 1/4] blur and decimation by two in both directions (edges clamp):
+// a vertical pass over three input rows, then the horizontal pass at even columns.
+template <typename T> void downsample(RowPool& pool, const Plane<T>& in, Plane<T>& out)
 {
-    Plane<T> out(w, h);
-    auto px = [&](int x, int y) { return in.at(std::clamp(x, 0, in.width - 1), std::clamp(y, 0, in.height - 1)); };
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const int sx = 2 * x, sy = 2 * y;
-            auto rowSum = [&](int yy) {
-                return Arith<T>::down(px(sx - 1, yy) + 2 * px(sx, yy) + px(sx + 1, yy));
-            };
-            out.at(x, y) = Arith<T>::down(rowSum(sy - 1) + 2 * rowSum(sy) + rowSum(sy + 1));
+    pool.run(out.height, [&](int y0, int y1) {
+        std::vector<T> line(std::size_t(in.width) + 1);
+        for (int y = y0; y < y1; ++y) {
+            const T* r0 = in.row(std::max(2 * y - 1, 0));
+            const T* r1 = in.row(std::min(2 * y, in.height - 1));
+            const T* r2 = in.row(std::min(2 * y + 1, in.height - 1));
+            for (int x = 0; x < in.width; ++x)
+                line[std::size_t(x)] = Arith<T>::down(r0[x] + 2 * r1[x] + r2[x]);
+            line[std::size_t(in.width)] = line[std::size_t(in.width - 1)];
+            T* dst = out.row(y);
+            dst[0] = Arith<T>::down(line[0] + 2 * line[0] + line[1]);
+            for (int x = 1; x < out.width; ++x)
+                dst[x] = Arith<T>::down(line[std::size_t(2 * x - 1)] + 2 * line[std::size_t(2 * x)] +
+                                        line[std::size_t(2 * x + 1)]);
         }
-    return out;
+    });
 }
 
-// Bilinear x2 up-sampling of a flow component, values doubled: fine pixel x
-// sits at coarse (x + 0.5) / 2 - 0.5, i.e. taps 3/4 and 1/4.
-template <typename T> Plane<T> upsampleFlow(const Plane<T>& in, int w, int h)
+// Bilinear x2 up-sampling of a flow component, values doubled and clamped to
+// +-max: fine pixel x
+// sits at coarse (x + 0.5) / 2 - 0.5, i.e. taps 3/4 and 1/4 (9 3 3 1 / 16).
+template <typename T> void upsampleFlow(RowPool& pool, const Plane<T>& in, Plane<T>& out, T max)
 {
-    Plane<T> out(w, h);
-    auto idx = [](int i, int n) { return std::clamp(i, 0, n - 1); };
-    for (int y = 0; y < h; ++y) {
-        const int cy = idx(y / 2, in.height), ny = idx(y % 2 ? y / 2 + 1 : y / 2 - 1, in.height);
-        const T* r0 = in.row(cy);
-        const T* r1 = in.row(ny);
-        T* dst = out.row(y);
-        for (int x = 0; x < w; ++x) {
-            const int cx = idx(x / 2, in.width), nx = idx(x % 2 ? x / 2 + 1 : x / 2 - 1, in.width);
-            const T s = 9 * r0[cx] + 3 * r0[nx] + 3 * r1[cx] + r1[nx];
-            dst[x] = Arith<T>::upFinish(s);
+    pool.run(out.height, [&](int y0, int y1) {
+        const int cw = in.width;
+        std::vector<T> line(std::size_t(cw) + 2);
+        for (int y = y0; y < y1; ++y) {
+            const int cy = std::min(y / 2, in.height - 1);
+            const int ny = std::clamp(y % 2 ? y / 2 + 1 : y / 2 - 1, 0, in.height - 1);
+            const T* r0 = in.row(cy);
+            const T* r1 = in.row(ny);
+            T* l = line.data() + 1; // l[-1] and l[cw] clamp to the edge
+            for (int x = 0; x < cw; ++x)
+                l[x] = 3 * r0[x] + r1[x];
+            l[-1] = l[0];
+            l[cw] = l[cw - 1];
+            T* dst = out.row(y);
+            const int pairs = std::min(out.width / 2, cw);
+            for (int i = 0; i < pairs; ++i) {
+                dst[2 * i] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[i] + l[i - 1]), max);
+                dst[2 * i + 1] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[i] + l[i + 1]), max);
+            }
+            for (int x = 2 * pairs; x < out.width; ++x) // odd fine width: the last column clamps
+                dst[x] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[cw - 1] + l[cw - 1]), max);
         }
-    }
-    return out;
+    });
 }
 
 } // namespace
@@ -330,6 +447,7 @@ Status validate(const Params& params, int width, int height)
 template <typename T> struct BasicFlowFilter<T>::State {
     using A = Arith<T>;
 
+    // Every buffer is allocated once in create(); a frame allocates nothing.
     struct Level {
         int w = 0, h = 0;
         LevelParams params;
@@ -338,8 +456,10 @@ template <typename T> struct BasicFlowFilter<T>::State {
         decltype(A::gamma(1.0f)) gamma{};
         Plane<T> intensity;
         Plane<T> a0, ax, ay, a0Old;
-        Plane<T> u, v;       // coarsest: flow; finer: delta against the coarser level
-        Plane<T> flowU, flowV; // total flow at this level
+        Plane<T> flowU, flowV;   // total flow at this level (the coarsest's filter state)
+        Plane<T> du, dv;         // finer levels: delta against the up-sampled coarser flow
+        Plane<T> baseU, baseV;   // finer levels: the up-sampled coarser flow
+        Plane<T> tA, tB;         // scratch of the separable passes
     };
 
     int width = 0, height = 0;
@@ -347,146 +467,136 @@ template <typename T> struct BasicFlowFilter<T>::State {
     std::vector<Level> levels;
     std::uint64_t frames = 0;
     RowPool pool;
-    Plane<T> tmpA, tmpB, tmpC, tmpD; // scratch for separable passes
 
     explicit State(int threads) : pool(threads) {}
 
     void imageModel(Level& L)
     {
         // A0 = Sx Sy I, Ax = Dx Sy I, Ay = Dy Sx I
-        horizontal(pool, L.intensity, tmpA, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
-        vertical(pool, L.intensity, tmpB, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
-        vertical(pool, tmpA, L.a0, smoothTaps, [](auto s) { return A::smoothSecond(T(s)); });
-        horizontal(pool, tmpB, L.ax, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
-        vertical(pool, tmpA, L.ay, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
+        horizontal(pool, L.intensity, L.tA, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
+        vertical(pool, L.intensity, L.tB, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
+        vertical(pool, L.tA, L.a0, smoothTaps, [](auto s) { return A::smoothSecond(T(s)); });
+        horizontal(pool, L.tB, L.ax, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
+        vertical(pool, L.tA, L.ay, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
+    }
+
+    // One upwind pass of (iu, iv) along x (dy = 0) or y (dy = 1) by velocity
+    // `vel` (null: iu for x, iv for y, the flow's own transport) into (ou, ov).
+    // Pixels within `e` of an edge are copied unchanged.
+    void upwindPass(const Plane<T>& iu, const Plane<T>& iv, const Plane<T>* vel, bool alongY,
+                    Plane<T>& ou, Plane<T>& ov, const typename A::Step& step)
+    {
+        const int w = iu.width, h = iu.height, e = std::max(params.border, 1);
+        const std::ptrdiff_t d = alongY ? w : 1;
+        pool.run(h, [&](int y0, int y1) {
+            for (int y = y0; y < y1; ++y) {
+                const T* qu = iu.row(y);
+                const T* qv = iv.row(y);
+                T* pu = ou.row(y);
+                T* pv = ov.row(y);
+                if (y < e || y >= h - e || w <= 2 * e) {
+                    std::copy(qu, qu + w, pu);
+                    std::copy(qv, qv + w, pv);
+                    continue;
+                }
+                const T* c = vel ? vel->row(y) : alongY ? qv : qu;
+                for (int x = 0; x < e; ++x) {
+                    pu[x] = qu[x];
+                    pv[x] = qv[x];
+                    pu[w - 1 - x] = qu[w - 1 - x];
+                    pv[w - 1 - x] = qv[w - 1 - x];
+                }
+                upwindRow(qu, qv, c, pu, pv, d, e, w - e, step);
+            }
+        });
     }
 
     // Upwind transport of (pu, pv) by velocity (vu, vv) over one frame in
-    // `substeps` steps of dt = 1/substeps, X then Y pass per step. With
-    // velocity == payload this is the flow's own transport (Burgers).
-    void propagate(Plane<T>& pu, Plane<T>& pv, const Plane<T>* vu, const Plane<T>* vv, int substeps)
+    // `substeps` steps of dt = 1/substeps, X then Y pass per step. Without a
+    // velocity the flow transports itself (Burgers).
+    void propagate(Level& L, Plane<T>& pu, Plane<T>& pv, const Plane<T>* vu, const Plane<T>* vv)
     {
-        const bool self = vu == nullptr;
-        const int w = pu.width, h = pu.height, b = params.border;
-        const typename A::Step step(substeps);
-        for (int s = 0; s < substeps; ++s) {
-            // X pass
-            tmpA = pu;
-            tmpB = pv;
-            pool.run(h, [&](int y0, int y1) {
-                for (int y = std::max(y0, b); y < std::min(y1, h - b); ++y) {
-                    const T* qu = pu.row(y);
-                    const T* qv = pv.row(y);
-                    const T* vel = self ? qu : vu->row(y);
-                    T* ou = tmpA.row(y);
-                    T* ov = tmpB.row(y);
-                    for (int x = std::max(b, 1); x < w - std::max(b, 1); ++x) {
-                        const T c = vel[x];
-                        const bool pos = c > T(0);
-                        const T du = pos ? qu[x] - qu[x - 1] : qu[x + 1] - qu[x];
-                        const T dv = pos ? qv[x] - qv[x - 1] : qv[x + 1] - qv[x];
-                        ou[x] = step(qu[x], c, du);
-                        ov[x] = step(qv[x], c, dv);
-                    }
-                }
-            });
-            // Y pass (velocity: the X-transported flow when self-transported)
-            pu = tmpA;
-            pv = tmpB;
-            pool.run(h, [&](int y0, int y1) {
-                for (int y = std::max({y0, b, 1}); y < std::min(y1, h - std::max(b, 1)); ++y) {
-                    const T* qu0 = tmpA.row(y - 1);
-                    const T* qu = tmpA.row(y);
-                    const T* qu1 = tmpA.row(y + 1);
-                    const T* qv0 = tmpB.row(y - 1);
-                    const T* qv = tmpB.row(y);
-                    const T* qv1 = tmpB.row(y + 1);
-                    const T* vel = self ? qv : vv->row(y);
-                    T* ou = pu.row(y);
-                    T* ov = pv.row(y);
-                    for (int x = b; x < w - b; ++x) {
-                        const T c = vel[x];
-                        const bool pos = c > T(0);
-                        const T du = pos ? qu[x] - qu0[x] : qu1[x] - qu[x];
-                        const T dv = pos ? qv[x] - qv0[x] : qv1[x] - qv[x];
-                        ou[x] = step(qu[x], c, du);
-                        ov[x] = step(qv[x], c, dv);
-                    }
-                }
-            });
+        const typename A::Step step(L.substeps);
+        for (int s = 0; s < L.substeps; ++s) {
+            upwindPass(pu, pv, vu, false, L.tA, L.tB, step);
+            upwindPass(L.tA, L.tB, vv, true, pu, pv, step);
         }
     }
 
     // Prior (u, v) in, posterior out: w = w_p + g r / (gamma + |g|^2) with the
     // residual r = A0_old(x - w_p) - A0_new(x), the exact form of
-    // Y_t - g.w_p of the closed-form 2x2 solve.
-    void update(Level& L, Plane<T>& u, Plane<T>& v)
+    // Y_t - g.w_p of the closed-form 2x2 solve. With a base (finer levels),
+    // (u, v) is the delta: the prior is base + delta and the delta is updated.
+    void update(Level& L, Plane<T>& u, Plane<T>& v, const Plane<T>* baseU, const Plane<T>* baseV)
     {
+        // per row: the prior, the residuals by bilinear fetch (a gather), then
+        // the closed form over the row (vectorised)
         pool.run(L.h, [&](int y0, int y1) {
+            std::vector<T> residual(std::size_t(L.w)), rowU(std::size_t(L.w)), rowV(std::size_t(L.w));
+            GatherRows rows(L.w);
             for (int y = y0; y < y1; ++y) {
-                T* pu = u.row(y);
-                T* pv = v.row(y);
-                const T* gx = L.ax.row(y);
-                const T* gy = L.ay.row(y);
+                T* du = u.row(y);
+                T* dv = v.row(y);
+                T* pu = du;
+                T* pv = dv;
+                if (baseU) {
+                    pu = rowU.data();
+                    pv = rowV.data();
+                    addRow(baseU->row(y), du, pu, L.w);
+                    addRow(baseV->row(y), dv, pv, L.w);
+                }
                 const T* a0 = L.a0.row(y);
-                for (int x = 0; x < L.w; ++x) {
-                    const T r = A::bilinear(L.a0Old, x, y, pu[x], pv[x]) - a0[x];
-                    A::update(gx[x], gy[x], r, L.gamma, L.maxflow, pu[x], pv[x]);
+                T* r = residual.data();
+                if constexpr (std::is_floating_point_v<T>)
+                    residualRow(L.a0Old, y, pu, pv, a0, r, rows);
+                else
+                    for (int x = 0; x < L.w; ++x)
+                        r[x] = A::bilinear(L.a0Old, x, y, pu[x], pv[x]) - a0[x];
+                updateRow(L.ax.row(y), L.ay.row(y), r, pu, pv, L.w, L.gamma, L.maxflow);
+                if (baseU) {
+                    subtractRow(pu, baseU->row(y), du, L.w);
+                    subtractRow(pv, baseV->row(y), dv, L.w);
                 }
             }
         });
     }
 
-    void smooth(Plane<T>& p, int iterations)
+    void smooth(Level& L, Plane<T>& p)
     {
-        for (int i = 0; i < iterations; ++i) {
-            horizontal(pool, p, tmpC, boxTaps, [](auto s) { return A::box(T(s)); });
-            vertical(pool, tmpC, p, boxTaps, [](auto s) { return A::box(T(s)); });
+        for (int i = 0; i < L.params.smoothIterations; ++i) {
+            horizontal(pool, p, L.tA, boxTaps, [](auto s) { return A::box(T(s)); });
+            vertical(pool, L.tA, p, boxTaps, [](auto s) { return A::box(T(s)); });
         }
-    }
-
-    void clampPlane(Plane<T>& p, T max)
-    {
-        for (T& q : p.data)
-            q = A::clampFlow(q, max);
     }
 
     void runCoarsest(Level& L, bool newFrame)
     {
         if (newFrame)
-            propagate(L.u, L.v, nullptr, nullptr, L.substeps);
-        update(L, L.u, L.v);
-        smooth(L.u, L.params.smoothIterations);
-        smooth(L.v, L.params.smoothIterations);
-        L.flowU = L.u;
-        L.flowV = L.v;
+            propagate(L, L.flowU, L.flowV, nullptr, nullptr);
+        update(L, L.flowU, L.flowV, nullptr, nullptr);
+        smooth(L, L.flowU);
+        smooth(L, L.flowV);
     }
 
     void runFiner(Level& L, const Level& coarse, bool newFrame)
     {
-        Plane<T> baseU = upsampleFlow(coarse.flowU, L.w, L.h);
-        Plane<T> baseV = upsampleFlow(coarse.flowV, L.w, L.h);
-        clampPlane(baseU, L.maxflow);
-        clampPlane(baseV, L.maxflow);
-        if (newFrame)
-            propagate(L.u, L.v, &baseU, &baseV, L.substeps);
-        Plane<T> wu = baseU, wv = baseV;
-        for (std::size_t i = 0; i < wu.data.size(); ++i) {
-            wu.data[i] += L.u.data[i];
-            wv.data[i] += L.v.data[i];
-        }
-        update(L, wu, wv);
-        for (std::size_t i = 0; i < wu.data.size(); ++i) {
-            L.u.data[i] = wu.data[i] - baseU.data[i];
-            L.v.data[i] = wv.data[i] - baseV.data[i];
-        }
-        smooth(L.u, L.params.smoothIterations);
-        smooth(L.v, L.params.smoothIterations);
-        L.flowU = baseU;
-        L.flowV = baseV;
-        for (std::size_t i = 0; i < wu.data.size(); ++i) {
-            L.flowU.data[i] = A::clampFlow(L.flowU.data[i] + L.u.data[i], L.maxflow);
-            L.flowV.data[i] = A::clampFlow(L.flowV.data[i] + L.v.data[i], L.maxflow);
+        upsampleFlow(pool, coarse.flowU, L.baseU, L.maxflow);
+        upsampleFlow(pool, coarse.flowV, L.baseV, L.maxflow);
+        if (newFrame && params.propagateDeltas)
+            propagate(L, L.du, L.dv, &L.baseU, &L.baseV);
+        update(L, L.du, L.dv, &L.baseU, &L.baseV);
+        smooth(L, L.du);
+        smooth(L, L.dv);
+        const std::size_t n = L.baseU.data.size();
+        const T* bu = L.baseU.data.data();
+        const T* bv = L.baseV.data.data();
+        const T* du = L.du.data.data();
+        const T* dv = L.dv.data.data();
+        T* fu = L.flowU.data.data();
+        T* fv = L.flowV.data.data();
+        for (std::size_t i = 0; i < n; ++i) {
+            fu[i] = A::clampFlow(bu[i] + du[i], L.maxflow);
+            fv[i] = A::clampFlow(bv[i] + dv[i], L.maxflow);
         }
     }
 };
@@ -508,7 +618,9 @@ Result<BasicFlowFilter<T>> BasicFlowFilter<T>::create(int width, int height, Par
         L.substeps = std::max(1, int(std::ceil(lp.maxflow)));
         L.maxflow = Arith<T>::pixels(lp.maxflow);
         L.gamma = Arith<T>::gamma(lp.gamma);
-        L.u = L.v = L.flowU = L.flowV = Plane<T>(w, h);
+        for (Plane<T>* p : {&L.intensity, &L.a0, &L.ax, &L.ay, &L.a0Old, &L.flowU, &L.flowV, &L.du,
+                            &L.dv, &L.baseU, &L.baseV, &L.tA, &L.tB})
+            *p = Plane<T>(w, h);
         state->levels.push_back(std::move(L));
         w /= 2;
         h /= 2;
@@ -531,7 +643,6 @@ template <typename T> Status BasicFlowFilter<T>::push(std::span<const std::uint8
                                                 " cannot hold " + std::to_string(s.width) + "x" +
                                                 std::to_string(s.height) + " grey pixels");
     auto& L0 = s.levels[0];
-    L0.intensity = Plane<T>(s.width, s.height);
     for (int y = 0; y < s.height; ++y) {
         const std::uint8_t* src = grey.data() + std::size_t(y) * stride;
         T* dst = L0.intensity.row(y);
@@ -539,7 +650,7 @@ template <typename T> Status BasicFlowFilter<T>::push(std::span<const std::uint8
             dst[x] = Arith<T>::fromU8(src[x]);
     }
     for (std::size_t l = 1; l < s.levels.size(); ++l)
-        s.levels[l].intensity = downsample(s.levels[l - 1].intensity, s.levels[l].w, s.levels[l].h);
+        downsample(s.pool, s.levels[l - 1].intensity, s.levels[l].intensity);
     for (auto& L : s.levels)
         s.imageModel(L);
 

@@ -53,6 +53,11 @@ struct Params {
     // Update passes per frame over the whole pyramid (the flow-filter does 1;
     // more refine the flow of a single frame pair). Propagation runs once.
     int iterations = 1;
+    // Transport each finer level's delta flow by the up-sampled coarser flow
+    // before its update, like the coarsest level's flow (ceil(maxflow) upwind
+    // sub-steps at that level). Off keeps the delta in place between frames:
+    // cheaper, and the delta is small and smooth (the default).
+    bool propagateDeltas = false;
     // Rows are split over this many threads (1: the calling thread only).
     int threads = 1;
 
