@@ -1,7 +1,9 @@
-// camheadd: the camera-head daemon: bring-up, inventory, streaming panoramas.
+// camheadd: the camera-head daemon: bring-up, inventory, streaming panoramas, control socket.
+#include "options.hpp"
+
 #include "camhead/board/board.hpp"
 #include "camhead/calib/rig_import.hpp"
-#include "camhead/drivers/sysid.hpp"
+#include "camhead/control/server.hpp"
 #include "camhead/image/image.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure.hpp"
@@ -9,336 +11,590 @@
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <string>
+#include <unistd.h>
+#include <utility>
 
 using namespace camhead;
+using Json = nlohmann::json;
 
 namespace {
 
-struct Options {
-    std::string board;
-    std::string bspDir;
-    std::string scene;
-    int frames = 0;
-    std::vector<std::string> outputs;
-    std::string ae = "fixed:10000";
-    int snapshotEvery = 0;
-    pipeline::StreamConfig stream;
-    bool noise = true;
-};
+volatile std::sig_atomic_t stopSignal = 0;
 
-void usage(FILE* out)
-{
-    std::fprintf(out,
-                 "usage: camheadd --board NAME|PATH [--bsp-dir DIR] [--scene FILE] [--frames N]\n"
-                 "                [--output png:DIR|y4m:PATH|y4m:-]... [--snapshot-every N] [--size WxH]\n"
-                 "                [--blend nearest|feather|gaussian]\n"
-                 "                [--projection equirect|cpd|cylinder] [--ae fixed:US] [--no-noise]\n"
-                 "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
-                 "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
-                 "  identity, powers and probes every sensor and prints the inventory. With\n"
-                 "  --frames N it then streams N panoramas through the stitcher and writes\n"
-                 "  the last one (and every --snapshot-every'th) as PNG into DIR.\n"
-                 "  Exit codes: 0 ok, 1 refused or failed, 2 usage, 3 some sensors down.\n");
-}
-
-bool parseInt(const char* text, int& out)
-{
-    char* end = nullptr;
-    const long v = std::strtol(text, &end, 10);
-    if (!*text || *end || v < 0 || v > 1'000'000)
-        return false;
-    out = int(v);
-    return true;
-}
-
-bool parse(int argc, char** argv, Options& options)
-{
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        auto value = [&](const char* flag) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "camheadd: %s needs a value\n", flag);
-                return nullptr;
-            }
-            return argv[++i];
-        };
-        if (arg == "--help" || arg == "-h") {
-            usage(stdout);
-            std::exit(0);
-        } else if (arg == "--board") {
-            const char* v = value("--board");
-            if (!v)
-                return false;
-            options.board = v;
-        } else if (arg == "--bsp-dir") {
-            const char* v = value("--bsp-dir");
-            if (!v)
-                return false;
-            options.bspDir = v;
-        } else if (arg == "--scene") {
-            const char* v = value("--scene");
-            if (!v)
-                return false;
-            options.scene = v;
-        } else if (arg == "--frames" || arg == "--snapshot-every") {
-            const char* v = value(arg.c_str());
-            int& target = arg == "--frames" ? options.frames : options.snapshotEvery;
-            if (!v || !parseInt(v, target)) {
-                std::fprintf(stderr, "camheadd: %s needs a whole number, got '%s'\n", arg.c_str(),
-                             v ? v : "");
-                return false;
-            }
-        } else if (arg == "--output") {
-            const char* v = value("--output");
-            if (!v)
-                return false;
-            options.outputs.push_back(v);
-        } else if (arg == "--size") {
-            const char* v = value("--size");
-            int w = 0, h = 0;
-            char x = 0;
-            if (!v || std::sscanf(v, "%d%c%d", &w, &x, &h) != 3 || x != 'x' || w < 16 || h < 8 ||
-                w > 4096 || h > 2048) {
-                std::fprintf(stderr, "camheadd: --size takes WxH within 16x8..4096x2048, got '%s'\n",
-                             v ? v : "");
-                return false;
-            }
-            options.stream.width = w;
-            options.stream.height = h;
-        } else if (arg == "--blend") {
-            const char* v = value("--blend");
-            auto mode = v ? lut::blendModeFromName(v) : std::nullopt;
-            if (!mode) {
-                std::fprintf(stderr, "camheadd: --blend takes nearest, feather or gaussian\n");
-                return false;
-            }
-            options.stream.blend = *mode;
-        } else if (arg == "--projection") {
-            const char* v = value("--projection");
-            const std::string p = v ? v : "";
-            if (p == "equirect")
-                options.stream.projection = lut::GridType::equirect;
-            else if (p == "cpd")
-                options.stream.projection = lut::GridType::cpd;
-            else if (p == "cylinder")
-                options.stream.projection = lut::GridType::cylinder;
-            else {
-                std::fprintf(stderr, "camheadd: --projection takes equirect, cpd or cylinder\n");
-                return false;
-            }
-        } else if (arg == "--ae") {
-            const char* v = value("--ae");
-            if (!v)
-                return false;
-            auto controller = pipeline::makeExposureController(v);
-            if (!controller) {
-                std::fprintf(stderr, "camheadd: --ae: %s\n", controller.error().message().c_str());
-                return false;
-            }
-            options.ae = v;
-        } else if (arg == "--no-noise") {
-            options.noise = false;
-        } else {
-            std::fprintf(stderr, "camheadd: unknown argument '%s'\n", arg.c_str());
-            return false;
-        }
-    }
-    if (options.board.empty()) {
-        std::fprintf(stderr, "camheadd: --board is required\n");
-        return false;
-    }
-    return true;
-}
+void onStopSignal(int signo) { stopSignal = signo; }
 
 double millis(hal::Nanos t) { return static_cast<double>(t.count()) / 1e6; }
 
-void printWindows(platform::Platform& platform)
+// Log events: "camheadd: ..." text on the report stream (warnings and
+// errors on stderr), or JSON lines on stderr with --log-json.
+class Log {
+public:
+    Log(bool json, FILE* text) : json_(json), text_(text) {}
+    void setClock(hal::Clock* clock) { clock_ = clock; }
+    void info(const std::string& event, const std::string& message) { emit("info", event, message); }
+    void warn(const std::string& event, const std::string& message) { emit("warning", event, message); }
+    void error(const std::string& event, const std::string& message) { emit("error", event, message); }
+    bool json() const { return json_; }
+
+private:
+    void emit(const char* level, const std::string& event, const std::string& message)
+    {
+        if (json_) {
+            Json line{{"level", level}, {"event", event}, {"msg", message},
+                      {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count()}};
+            if (clock_)
+                line["clock_ms"] = millis(clock_->now());
+            std::fprintf(stderr, "%s\n", line.dump(-1, ' ', false, Json::error_handler_t::replace).c_str());
+        } else if (std::strcmp(level, "info") == 0) {
+            std::fprintf(text_, "camheadd: %s\n", message.c_str());
+        } else {
+            std::fflush(text_);
+            std::fprintf(stderr, "camheadd: %s: %s\n", level, message.c_str());
+        }
+    }
+    bool json_;
+    FILE* text_;
+    hal::Clock* clock_ = nullptr;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+void printWindows(FILE* out, platform::Platform& platform)
 {
-    std::printf("\nIP windows of design %s:\n", std::string(platform.design().name).c_str());
-    std::printf("  %-9s %-10s %-8s %-4s %s\n", "instance", "base", "size", "irq", "core");
+    std::fprintf(out, "\nIP windows of design %s:\n", std::string(platform.design().name).c_str());
+    std::fprintf(out, "  %-9s %-10s %-8s %-4s %s\n", "instance", "base", "size", "irq", "core");
     for (const auto& instance : platform.design().instances) {
         const std::string irq = instance.irq >= 0 ? std::to_string(instance.irq) : "-";
-        std::printf("  %-9s 0x%08llx %-8s %-4s %s (%zu registers)\n",
-                    std::string(instance.name).c_str(),
-                    static_cast<unsigned long long>(instance.base),
-                    (std::to_string(instance.size / 1024) + " KiB").c_str(), irq.c_str(),
-                    std::string(instance.ip->name).c_str(), instance.ip->registers.size());
+        std::fprintf(out, "  %-9s 0x%08llx %-8s %-4s %s (%zu registers)\n", std::string(instance.name).c_str(),
+                     static_cast<unsigned long long>(instance.base),
+                     (std::to_string(instance.size / 1024) + " KiB").c_str(), irq.c_str(),
+                     std::string(instance.ip->name).c_str(), instance.ip->registers.size());
     }
 }
 
-void printEmulatedBuses(platform::EmuHead& head)
+void printEmulatedBuses(FILE* out, platform::EmuHead& head)
 {
     for (const auto& desc : head.board().i2cBuses) {
         auto* bus = head.emuI2c(desc.name);
-        std::printf("\nI2C bus %s (emulated, %u kHz): %llu transfers, %llu bits, %.3f ms busy\n",
-                    desc.name.c_str(), desc.clockHz / 1000,
-                    static_cast<unsigned long long>(bus->transferCount()),
-                    static_cast<unsigned long long>(bus->bitCount()), millis(bus->busyTime()));
+        std::fprintf(out, "\nI2C bus %s (emulated, %u kHz): %llu transfers, %llu bits, %.3f ms busy\n",
+                     desc.name.c_str(), desc.clockHz / 1000, static_cast<unsigned long long>(bus->transferCount()),
+                     static_cast<unsigned long long>(bus->bitCount()), millis(bus->busyTime()));
         std::vector<hal::emu::I2cSegment::Entry> devices;
         bus->root().listDevices(devices);
         for (const auto& device : devices)
-            std::printf("  %-16s 0x%02x  %s\n", device.segment.c_str(), device.address,
-                        device.model.c_str());
+            std::fprintf(out, "  %-16s 0x%02x  %s\n", device.segment.c_str(), device.address, device.model.c_str());
     }
-    std::printf("\nGPIO lines:\n");
+    std::fprintf(out, "\nGPIO lines:\n");
     for (const auto& line : head.gpioSim().lines())
-        std::printf("  %-10s %-16s %s%s\n", line.chip.c_str(), line.line.c_str(),
-                    line.level ? "high" : "low",
-                    line.requested ? (" (" + line.consumer + ")").c_str() : "");
+        std::fprintf(out, "  %-10s %-16s %s%s\n", line.chip.c_str(), line.line.c_str(), line.level ? "high" : "low",
+                     line.requested ? (" (" + line.consumer + ")").c_str() : "");
 }
 
-bool stream(platform::Platform& platform, pipeline::BringupReport& report, const Options& options)
+Json stepsJson(const std::vector<pipeline::StepTiming>& steps)
 {
-    auto rig = calib::loadRig(platform.board().rig, calib::RigFormat::camhead);
-    if (!rig) {
-        std::fprintf(stderr, "camheadd: rig: %s\n", rig.error().describe().c_str());
-        return false;
+    Json out = Json::array();
+    for (const auto& s : steps)
+        out.push_back({{"step", s.step}, {"ms", millis(s.duration)}, {"wall_ms", millis(s.wall)}});
+    return out;
+}
+
+// Everything a run knows; stats() is what --stats-json writes and the
+// control socket's "stats" returns.
+struct Daemon {
+    Daemon(app::Options o, Log& l, platform::Platform& p, pipeline::BringupReport& b)
+        : options(std::move(o)), log(l), platform(p), bringup(b)
+    {
     }
-    pipeline::Streamer streamer(platform, report, std::move(*rig));
+    app::Options options;
+    Log& log;
+    platform::Platform& platform;
+    pipeline::BringupReport& bringup;
+    std::unique_ptr<pipeline::Streamer> streamer;
+    std::string state = "starting";
+    std::uint64_t frame = 0;
+    std::chrono::steady_clock::time_point wallStart = std::chrono::steady_clock::now();
+    hal::Nanos virtualStart{0};
+    image::Image8 panorama;
+    std::unique_ptr<control::Server> server;
+    std::string aeSpec;
+    int snapshots = 0;
+
+    double wallSeconds() const
+    {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
+    }
+    double virtualSeconds() { return double((platform.clock().now() - virtualStart).count()) / 1e9; }
+
+    Json cameras()
+    {
+        Json out = Json::array();
+        if (streamer) {
+            for (const auto& c : streamer->cameraStatus())
+                out.push_back({{"slot", c.slot},
+                               {"state", pipeline::cameraStateName(c.state)},
+                               {"exposure_us", c.exposureUs},
+                               {"gain", c.gain},
+                               {"frames", c.frames},
+                               {"errors", c.errors},
+                               {"last_error", c.lastError}});
+            return out;
+        }
+        for (const auto& s : bringup.sensors)
+            out.push_back({{"slot", s.slot},
+                           {"state", s.error ? "absent" : "up"},
+                           {"exposure_us", 0},
+                           {"gain", 0},
+                           {"frames", 0},
+                           {"errors", s.error ? 1 : 0},
+                           {"last_error", s.error ? s.error->describe() : ""}});
+        return out;
+    }
+
+    Json stats()
+    {
+        const double wall = wallSeconds(), virt = streamer ? virtualSeconds() : 0.0;
+        Json failed = Json::array();
+        Json cams = cameras();
+        for (const auto& c : cams)
+            if (c["state"] != "up")
+                failed.push_back(c["slot"]);
+        Json health = Json::object();
+        if (streamer)
+            for (const auto& [event, n] : streamer->health())
+                health[event] = n;
+        if (server) {
+            health["control_requests"] = server->requests();
+            health["control_clients_dropped"] = server->droppedSlow();
+            health["control_clients_refused"] = server->refusedFull();
+        }
+        Json steps = stepsJson(bringup.steps);
+        if (streamer)
+            for (auto& s : stepsJson(streamer->steps()))
+                steps.push_back(s);
+        return Json{{"board", platform.board().name},
+                    {"clock", platform.emulated() ? "virtual" : "wall"},
+                    {"frames", frame},
+                    {"wall_s", wall},
+                    {"virtual_s", virt},
+                    {"fps", {{"wall", wall > 0 ? double(frame) / wall : 0.0}, {"virtual", virt > 0 ? double(frame) / virt : 0.0}}},
+                    {"bringup", {{"ms", millis(bringup.elapsed)}, {"sensors_up", bringup.sensorsUp()},
+                                 {"sensors", bringup.sensors.size()}}},
+                    {"steps", steps},
+                    {"ae", aeSpec},
+                    {"cameras", cams},
+                    {"failed_cameras", failed},
+                    {"coverage", streamer ? streamer->coverage() : 0.0},
+                    {"health", health}};
+    }
+
+    Result<std::string> snapshot(const std::string& requested)
+    {
+        if (panorama.samples.empty())
+            return fail(Errc::refused, "no frame streamed yet");
+        std::filesystem::path path = requested;
+        if (path.empty()) {
+            char name[64];
+            std::snprintf(name, sizeof name, "snapshot-%04llu.png", static_cast<unsigned long long>(frame));
+            path = name;
+        }
+        if (auto s = image::writePng(path, panorama); !s)
+            return fail(s.error());
+        log.info("snapshot", "snapshot " + path.string());
+        return path.string();
+    }
+
+    Result<Json> command(const std::string& cmd, const Json& request);
+};
+
+Result<hal::MmioWindow*> registerWindow(platform::Platform& platform, const Json& request, std::uint32_t& offset,
+                                        const regs::Instance*& instance)
+{
+    if (!request.contains("instance") || !request["instance"].is_string())
+        return fail(Errc::invalid_argument, "\"instance\" must be a string");
+    if (!request.contains("offset") || !request["offset"].is_number_unsigned())
+        return fail(Errc::invalid_argument, "\"offset\" must be a non-negative integer");
+    const std::string name = request["instance"].get<std::string>();
+    instance = platform.design().findInstance(name);
+    if (!instance)
+        return fail(Errc::not_found, "no instance " + name + " in design " + std::string(platform.design().name));
+    const auto value = request["offset"].get<std::uint64_t>();
+    if (value % 4 != 0 || value + 4 > instance->size)
+        return fail(Errc::invalid_argument, "offset " + std::to_string(value) + " of " + name +
+                                                " is not 4-aligned inside its " + std::to_string(instance->size) +
+                                                "-byte window");
+    offset = std::uint32_t(value);
+    return platform.window(name);
+}
+
+Result<Json> Daemon::command(const std::string& cmd, const Json& request)
+{
+    if (cmd == "status")
+        return Json{{"state", state}, {"board", platform.board().name}, {"frame", frame}, {"cameras", cameras()}};
+    if (cmd == "stats")
+        return Json{{"stats", stats()}};
+    if (cmd == "regs") {
+        Json list = Json::array();
+        for (const auto& i : platform.design().instances)
+            list.push_back({{"instance", i.name}, {"core", i.ip->name}, {"base", i.base}, {"size", i.size}});
+        return Json{{"instances", list}};
+    }
+    if (cmd == "reg.read" || cmd == "reg.write") {
+        std::uint32_t offset = 0;
+        const regs::Instance* instance = nullptr;
+        auto window = registerWindow(platform, request, offset, instance);
+        if (!window)
+            return fail(window.error());
+        if (cmd == "reg.write") {
+            if (!request.contains("value") || !request["value"].is_number_unsigned() ||
+                request["value"].get<std::uint64_t>() > 0xffffffffu)
+                return fail(Errc::invalid_argument, "\"value\" must be an integer in 0..4294967295");
+            const auto* reg = instance->ip->findRegister(offset);
+            if (!reg)
+                return fail(Errc::not_found, "no register at offset " + hex(offset) + " of " + std::string(instance->name));
+            if (reg->access == regs::Access::ro || reg->access == regs::Access::rc)
+                return fail(Errc::refused, std::string(instance->name) + "." + std::string(reg->name) + " is read-only");
+            const auto value = std::uint32_t(request["value"].get<std::uint64_t>());
+            if (auto s = (*window)->write32(offset, value); !s)
+                return fail(s.error());
+            log.info("reg.write", "control: wrote " + hex(value, 8) + " to " + std::string(instance->name) + "." +
+                                      std::string(reg->name) + " (offset " + hex(offset) + ")");
+        }
+        auto value = (*window)->read32(offset);
+        if (!value)
+            return fail(value.error());
+        return Json{{"value", *value}};
+    }
+    if (cmd == "set") {
+        if (!streamer)
+            return fail(Errc::refused, "not streaming");
+        bool any = false;
+        if (request.contains("ae")) {
+            if (!request["ae"].is_string())
+                return fail(Errc::invalid_argument, "\"ae\" must be a string");
+            auto controller = pipeline::makeExposureController(request["ae"].get<std::string>());
+            if (!controller)
+                return fail(controller.error());
+            streamer->setExposureController(std::move(*controller));
+            aeSpec = request["ae"].get<std::string>();
+            log.info("set", "control: exposure " + aeSpec);
+            any = true;
+        }
+        if (request.contains("blend")) {
+            if (!request["blend"].is_string())
+                return fail(Errc::invalid_argument, "\"blend\" must be a string");
+            auto mode = lut::blendModeFromName(request["blend"].get<std::string>());
+            if (!mode)
+                return fail(Errc::invalid_argument, "\"blend\" takes nearest, feather or gaussian");
+            if (auto s = streamer->setBlend(*mode); !s)
+                return fail(s.error());
+            log.info("set", "control: blend " + request["blend"].get<std::string>());
+            any = true;
+        }
+        if (!any)
+            return fail(Errc::invalid_argument, "set needs \"ae\" or \"blend\"");
+        return Json{{"ae", aeSpec}, {"blend", lut::blendModeName(streamer->config().blend)}};
+    }
+    if (cmd == "snapshot") {
+        std::string path;
+        if (request.contains("path")) {
+            if (!request["path"].is_string())
+                return fail(Errc::invalid_argument, "\"path\" must be a string");
+            path = request["path"].get<std::string>();
+        }
+        auto written = snapshot(path);
+        if (!written)
+            return fail(written.error());
+        return Json{{"path", *written}};
+    }
+    return fail(Errc::invalid_argument, "unknown cmd '" + cmd + "'");
+}
+
+Status writeStats(Daemon& daemon)
+{
+    if (daemon.options.statsJson.empty())
+        return ok();
+    const std::string tmp = daemon.options.statsJson + ".tmp";
+    {
+        std::ofstream out(tmp);
+        out << daemon.stats().dump(2) << "\n";
+        if (!out)
+            return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": cannot write");
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, daemon.options.statsJson, ec);
+    if (ec)
+        return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": " + ec.message());
+    return ok();
+}
+
+void progress(Daemon& d, bool tty)
+{
+    if (!tty)
+        return;
+    const double wall = d.wallSeconds();
+    if (d.options.frames > 0)
+        std::fprintf(stderr, "\rframe %llu/%ld  %.2f fps wall  %.1f s  ", static_cast<unsigned long long>(d.frame),
+                     d.options.frames, wall > 0 ? double(d.frame) / wall : 0.0, wall);
+    else
+        std::fprintf(stderr, "\rframe %llu  %.2f fps wall  %.1f s  ", static_cast<unsigned long long>(d.frame),
+                     wall > 0 ? double(d.frame) / wall : 0.0, wall);
+    std::fflush(stderr);
+}
+
+// Streams until the frame count, an error or a stop signal; returns the exit code.
+int stream(Daemon& d, FILE* out)
+{
+    auto& options = d.options;
+    auto rig = calib::loadRig(d.platform.board().rig, calib::RigFormat::camhead);
+    if (!rig) {
+        d.log.error("rig", "rig: " + rig.error().describe());
+        return app::exitFailed;
+    }
+    d.streamer = std::make_unique<pipeline::Streamer>(d.platform, d.bringup, std::move(*rig));
     auto controller = pipeline::makeExposureController(options.ae);
     if (!controller) {
-        std::fprintf(stderr, "camheadd: --ae: %s\n", controller.error().message().c_str());
-        return false;
+        d.log.error("ae", "--ae: " + controller.error().message());
+        return app::exitUsage;
     }
-    streamer.setExposureController(std::move(*controller));
-    if (auto s = streamer.start(options.stream); !s) {
-        std::fprintf(stderr, "camheadd: streaming refused: %s\n", s.error().describe().c_str());
-        return false;
+    d.aeSpec = options.ae;
+    d.streamer->setExposureController(std::move(*controller));
+    if (!options.control.empty()) {
+        auto server = control::Server::listen(options.control, [&d](const std::string& cmd, const Json& request) {
+            return d.command(cmd, request);
+        });
+        if (!server) {
+            d.log.error("control", server.error().message());
+            return app::exitFailed;
+        }
+        d.server = std::move(*server);
+        d.log.info("control", "control socket " + options.control);
     }
-    std::printf("\nStreaming %dx%d %s panoramas, blend %s, K=%d; LUT %zu bytes (%.2f B/px), "
-                "%llu uncovered pixels\n",
-                options.stream.width, options.stream.height,
-                options.stream.projection == lut::GridType::cpd        ? "constant-pixel-density"
-                : options.stream.projection == lut::GridType::cylinder ? "cylindrical"
-                                                                       : "equirectangular",
-                std::string(lut::blendModeName(options.stream.blend)).c_str(), options.stream.k,
-                streamer.lutBytes(),
-                double(streamer.lutBytes()) / (double(options.stream.width) * options.stream.height),
-                static_cast<unsigned long long>(streamer.lutStats().uncoveredPixels));
+    if (auto s = d.streamer->start(options.stream); !s) {
+        d.log.error("start", "streaming refused: " + s.error().describe());
+        return app::exitFailed;
+    }
+    const auto& cfg = options.stream;
+    std::fprintf(out,
+                 "\nStreaming %dx%d %s panoramas, blend %s, K=%d; LUT %zu bytes (%.2f B/px), "
+                 "%llu uncovered pixels\n",
+                 cfg.width, cfg.height,
+                 cfg.projection == lut::GridType::cpd        ? "constant-pixel-density"
+                 : cfg.projection == lut::GridType::cylinder ? "cylindrical"
+                                                             : "equirectangular",
+                 std::string(lut::blendModeName(cfg.blend)).c_str(), cfg.k, d.streamer->lutBytes(),
+                 double(d.streamer->lutBytes()) / (double(cfg.width) * cfg.height),
+                 static_cast<unsigned long long>(d.streamer->lutStats().uncoveredPixels));
     pipeline::SinkOptions sinkOptions;
     sinkOptions.snapshotEvery = options.snapshotEvery;
-    sinkOptions.note = [](const std::string& text) { std::printf("camheadd: %s\n", text.c_str()); };
+    sinkOptions.note = [&d](const std::string& text) { d.log.info("output", text); };
     std::vector<std::unique_ptr<pipeline::FrameSink>> sinks;
-    const double nominalFps = 30.0;
+    const double fps = d.streamer->framePeriod().count() > 0 ? 1e9 / double(d.streamer->framePeriod().count()) : 30.0;
     for (const auto& spec : options.outputs) {
         auto sink = pipeline::makeSink(spec, sinkOptions);
         if (!sink) {
-            std::fprintf(stderr, "camheadd: %s\n", sink.error().message().c_str());
-            return false;
+            d.log.error("output", sink.error().message());
+            return app::exitUsage;
         }
-        if (auto s = (*sink)->open(options.stream.width, options.stream.height, nominalFps); !s) {
-            std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
-            return false;
+        if (auto s = (*sink)->open(cfg.width, cfg.height, fps); !s) {
+            d.log.error("output", s.error().message());
+            return app::exitFailed;
         }
         sinks.push_back(std::move(*sink));
     }
-    const auto wallStart = std::chrono::steady_clock::now();
-    const auto virtualStart = platform.clock().now();
-    image::Image8 panorama;
-    for (int i = 1; i <= options.frames; ++i) {
-        if (auto s = streamer.frame(panorama); !s) {
-            std::fprintf(stderr, "camheadd: frame %d: %s\n", i, s.error().describe().c_str());
-            return false;
+    const bool tty = isatty(STDERR_FILENO) && !d.log.json();
+    d.state = "streaming";
+    d.wallStart = std::chrono::steady_clock::now();
+    d.virtualStart = d.platform.clock().now();
+    int code = app::exitOk;
+    while ((options.frames < 0 || d.frame < std::uint64_t(options.frames)) && !stopSignal) {
+        if (d.server)
+            if (auto s = d.server->poll(std::chrono::milliseconds(0)); !s)
+                d.log.warn("control", s.error().message());
+        if (auto s = d.streamer->frame(d.panorama); !s) {
+            d.log.error("frame", "frame " + std::to_string(d.frame + 1) + ": " + s.error().describe());
+            code = app::exitFailed;
+            break;
         }
+        ++d.frame;
+        for (auto& event : d.streamer->takeEvents())
+            d.log.warn(event.first, event.second);
+        bool sinkFailed = false;
         for (auto& sink : sinks)
-            if (auto s = sink->write(panorama, std::uint64_t(i)); !s) {
-                std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
-                return false;
+            if (auto s = sink->write(d.panorama, d.frame); !s) {
+                d.log.error("output", s.error().message());
+                sinkFailed = true;
             }
+        if (sinkFailed) {
+            code = app::exitFailed;
+            break;
+        }
+        progress(d, tty);
+    }
+    if (tty)
+        std::fprintf(stderr, "\r%60s\r", "");
+    d.state = "stopping";
+    if (stopSignal) {
+        d.log.info("signal", std::string("stopping on ") + (stopSignal == SIGINT ? "SIGINT" : "SIGTERM") +
+                                 " after frame " + std::to_string(d.frame));
+        code = app::exitStopped;
+    }
+    if (auto s = d.streamer->stop(); !s) {
+        d.log.error("stop", "sensors to standby: " + s.error().describe());
+        code = app::exitFailed;
+    } else {
+        d.log.info("stop", "sensors in standby");
     }
     for (auto& sink : sinks)
         if (auto s = sink->close(); !s) {
-            std::fprintf(stderr, "camheadd: %s\n", s.error().message().c_str());
-            return false;
+            d.log.error("output", s.error().message());
+            code = app::exitFailed;
         }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
-    const double virt = double((platform.clock().now() - virtualStart).count()) / 1e9;
-    std::printf("\nStart steps:                  %12s %12s\n",
-                platform.emulated() ? "virtual ms" : "clock ms", "wall ms");
-    for (const auto& step : streamer.steps())
-        std::printf("  %-28s %12.3f %12.1f\n", step.step.c_str(), millis(step.duration),
-                    millis(step.wall));
-    std::printf("\nCameras:\n  %-6s %-12s %-8s\n", "slot", "exposure us", "gain");
-    for (std::size_t c = 0; c < streamer.exposuresUs().size(); ++c)
-        std::printf("  %-6zu %-12.1f %-8.3f\n", c, streamer.exposuresUs()[c], streamer.gains()[c]);
-    std::printf("\ncamheadd: %llu frames in %.2f s wall (%.2f fps), %.3f s virtual (%.2f fps)\n",
-                static_cast<unsigned long long>(streamer.frames()), wall,
-                double(streamer.frames()) / wall, virt, virt > 0 ? double(streamer.frames()) / virt : 0.0);
-    return true;
+
+    const double wall = d.wallSeconds(), virt = d.virtualSeconds();
+    std::fprintf(out, "\nStart steps:                  %12s %12s\n", d.platform.emulated() ? "virtual ms" : "clock ms",
+                 "wall ms");
+    for (const std::vector<pipeline::StepTiming>* list : {&std::as_const(d.bringup.steps), &d.streamer->steps()})
+        for (const auto& step : *list)
+            std::fprintf(out, "  %-28s %12.3f %12.1f\n", step.step.c_str(), millis(step.duration), millis(step.wall));
+    std::fprintf(out, "\nCameras:\n  %-5s %-7s %12s %7s %7s %7s\n", "slot", "state", "exposure us", "gain", "frames",
+                 "errors");
+    for (const auto& c : d.streamer->cameraStatus())
+        std::fprintf(out, "  %-5d %-7s %12.1f %7.3f %7u %7llu\n", c.slot, pipeline::cameraStateName(c.state),
+                     c.exposureUs, c.gain, c.frames, static_cast<unsigned long long>(c.errors));
+    std::fprintf(out, "\nHealth:\n");
+    if (d.streamer->health().empty())
+        std::fprintf(out, "  no events\n");
+    for (const auto& [event, n] : d.streamer->health())
+        std::fprintf(out, "  %-28s %llu\n", event.c_str(), static_cast<unsigned long long>(n));
+    std::fprintf(out, "  %-28s %.4f\n", "coverage", d.streamer->coverage());
+    std::fprintf(out, "\ncamheadd: %llu frames in %.2f s wall (%.2f fps), %.3f s virtual (%.2f fps)\n",
+                 static_cast<unsigned long long>(d.frame), wall, wall > 0 ? double(d.frame) / wall : 0.0, virt,
+                 virt > 0 ? double(d.frame) / virt : 0.0);
+    std::fflush(out);
+    if (code == app::exitOk)
+        for (const auto& c : d.streamer->cameraStatus())
+            if (c.state != pipeline::CameraState::up)
+                code = app::exitDegraded;
+    return code;
 }
 
 } // namespace
 
 int main(int argc, char** argv)
 {
-    Options options;
-    if (!parse(argc, argv, options)) {
-        usage(stderr);
-        return 2;
+    auto parsed = app::parseOptions(argc, argv);
+    if (!parsed) {
+        std::fprintf(stderr, "camheadd: %s\n(camheadd --help lists the flags)\n", parsed.error().message().c_str());
+        return app::exitUsage;
     }
-    const auto bspDir = options.bspDir.empty() ? board::defaultBspDir()
-                                               : std::filesystem::path(options.bspDir);
+    app::Options& options = *parsed;
+    if (options.help) {
+        app::printUsage(stdout);
+        return app::exitOk;
+    }
+    // Text goes to stderr when a sink streams to stdout.
+    FILE* out = stdout;
+    for (const auto& spec : options.outputs)
+        if (spec == "y4m:-" || spec == "y4m444:-")
+            out = stderr;
+    Log log(options.logJson, out);
+
+    struct sigaction action{};
+    action.sa_handler = onStopSignal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+    std::signal(SIGPIPE, SIG_IGN);
+
+    const auto bspDir = options.bspDir.empty() ? board::defaultBspDir() : std::filesystem::path(options.bspDir);
     auto loaded = board::loadBoard(options.board, bspDir);
     if (!loaded) {
-        std::fprintf(stderr, "camheadd: %s\n", loaded.error().describe().c_str());
-        return 1;
+        log.error("board", loaded.error().describe());
+        return app::exitFailed;
     }
     const board::Board& desc = *loaded;
-    std::printf("camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),
-                desc.emulated ? "emulated" : "hardware", desc.design.c_str(),
-                desc.description.c_str());
+    std::fprintf(out, "camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),
+                 desc.emulated ? "emulated" : "hardware", desc.design.c_str(), desc.description.c_str());
 
     platform::EmuOptions emu;
     if (!options.scene.empty()) {
         auto scene = image::readLinear(options.scene);
         if (!scene) {
-            std::fprintf(stderr, "camheadd: scene: %s\n", scene.error().describe().c_str());
-            return 1;
+            log.error("scene", "scene: " + scene.error().describe());
+            return app::exitFailed;
         }
         if (scene->channels != 3) {
-            std::fprintf(stderr, "camheadd: scene %s is not an RGB image\n", options.scene.c_str());
-            return 1;
+            log.error("scene", "scene " + options.scene + " is not an RGB image");
+            return app::exitFailed;
         }
-        emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height,
-                                                            std::move(scene->samples));
+        emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height, std::move(scene->samples));
     }
     emu.physics.noise = options.noise;
+    for (const auto& spec : options.injects) {
+        auto fault = platform::parseFault(spec);
+        if (!fault) {
+            log.error("inject", "--inject " + fault.error().message());
+            return app::exitUsage;
+        }
+        emu.faults.push_back(*fault);
+    }
+    if (!emu.faults.empty() && !desc.emulated) {
+        log.error("inject", "--inject works on emulated boards only; " + desc.name + " is hardware");
+        return app::exitUsage;
+    }
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
-        std::fprintf(stderr, "camheadd: %s\n", platform.error().describe().c_str());
-        return 1;
+        log.error("platform", platform.error().describe());
+        return app::exitFailed;
     }
+    log.setClock(&(*platform)->clock());
+    for (const auto& fault : emu.faults)
+        log.info("inject", "fault injected: " + fault.spec);
     auto report = pipeline::bringUp(**platform);
     if (!report) {
-        std::fprintf(stderr, "camheadd: bring-up refused: %s\n",
-                     report.error().describe().c_str());
-        return 1;
+        log.error("bringup", "bring-up refused: " + report.error().describe());
+        return report.error().code() == Errc::mismatch ? app::exitDesignMismatch : app::exitFailed;
     }
     const auto& id = report->identity;
-    std::printf("camheadd: PL design id 0x%08x version %s, %u cameras, K=%u: matches the board\n",
-                id.designId, id.versionString().c_str(), id.cameras(), id.maxContributions());
+    std::fprintf(out, "camheadd: PL design id 0x%08x version %s, %u cameras, K=%u: matches the board\n", id.designId,
+                 id.versionString().c_str(), id.cameras(), id.maxContributions());
 
-    printWindows(**platform);
-    std::printf("\nSensors:\n");
+    printWindows(out, **platform);
+    std::fprintf(out, "\nSensors:\n");
     for (const auto& s : report->sensors) {
         if (s.error)
-            std::printf("  slot %d %-8s %-26s DOWN: %s\n", s.slot, s.part.c_str(), s.where.c_str(),
-                        s.error->describe().c_str());
+            std::fprintf(out, "  slot %d %-8s %-26s DOWN: %s\n", s.slot, s.part.c_str(), s.where.c_str(),
+                         s.error->describe().c_str());
         else
-            std::printf("  slot %d %-8s %-26s chip id 0x%04x\n", s.slot, s.part.c_str(),
-                        s.where.c_str(), *s.chipId);
+            std::fprintf(out, "  slot %d %-8s %-26s chip id 0x%04x\n", s.slot, s.part.c_str(), s.where.c_str(),
+                         *s.chipId);
     }
     if (auto* head = dynamic_cast<platform::EmuHead*>(platform->get()))
-        printEmulatedBuses(*head);
-    std::printf("\ncamheadd: bring-up done: %zu of %zu sensors up in %.3f ms (%s time)\n",
-                report->sensorsUp(), report->sensors.size(), millis(report->elapsed),
-                (*platform)->emulated() ? "virtual" : "wall");
-    const int bringupCode = report->sensorsUp() == report->sensors.size() ? 0 : 3;
-    if (options.frames == 0)
-        return bringupCode;
-    return stream(**platform, *report, options) ? bringupCode : 1;
+        printEmulatedBuses(out, *head);
+    std::fprintf(out, "\ncamheadd: bring-up done: %zu of %zu sensors up in %.3f ms (%s time)\n", report->sensorsUp(),
+                 report->sensors.size(), millis(report->elapsed), (*platform)->emulated() ? "virtual" : "wall");
+    std::fflush(out);
+    for (const auto& s : report->sensors)
+        if (s.error)
+            log.warn("sensor_absent", "camera " + std::to_string(s.slot) + " did not come up: " + s.error->describe());
+
+    Daemon daemon{options, log, **platform, *report};
+    int code = report->sensorsUp() == report->sensors.size() ? app::exitOk : app::exitDegraded;
+    if (options.frames != 0) {
+        const int streamed = stream(daemon, out);
+        if (streamed != app::exitOk)
+            code = streamed;
+    }
+    if (auto s = writeStats(daemon); !s) {
+        log.error("stats", s.error().message());
+        return app::exitFailed;
+    }
+    return code;
 }

@@ -4,6 +4,7 @@
 #include "camhead/drivers/imx219.hpp"
 #include "camhead/drivers/pca9548.hpp"
 
+#include <chrono>
 #include <map>
 #include <memory>
 
@@ -39,6 +40,15 @@ Result<BringupReport> bringUp(platform::Platform& platform)
     BringupReport report;
     const auto start = platform.clock().now();
     const auto& board = platform.board();
+    auto stepStart = start;
+    auto wallStart = std::chrono::steady_clock::now();
+    auto mark = [&](const char* step) {
+        const auto now = platform.clock().now();
+        const auto wallNow = std::chrono::steady_clock::now();
+        report.steps.push_back({step, now - stepStart, std::chrono::duration_cast<hal::Nanos>(wallNow - wallStart)});
+        stepStart = now;
+        wallStart = wallNow;
+    };
 
     auto sysidWindow = platform.window("sysid");
     if (!sysidWindow)
@@ -47,6 +57,7 @@ Result<BringupReport> bringUp(platform::Platform& platform)
     if (!identity)
         return fail(identity.error());
     report.identity = *identity;
+    mark("design identity check");
 
     // Muxes out of reset first: every sensor is reached through one.
     std::map<std::string, std::unique_ptr<drivers::Pca9548>> muxes;
@@ -66,6 +77,7 @@ Result<BringupReport> bringUp(platform::Platform& platform)
         muxes[mux.name] = std::make_unique<drivers::Pca9548>(**bus, mux.address);
     }
     platform.clock().sleepFor(1us); // reset recovery of the switch (t_REC, 0 ns min)
+    mark("I2C switch reset");
 
     // Power every sensor at once and wait the start-up time once, not per sensor.
     struct Pending {
@@ -121,6 +133,7 @@ Result<BringupReport> bringUp(platform::Platform& platform)
                 p.driver.reset();
             }
     platform.clock().sleepFor(drivers::Imx219::xclrStartup);
+    mark("sensor power and reset");
     for (auto& p : pending) {
         if (p.driver) {
             auto id = p.driver->identify();
@@ -133,6 +146,7 @@ Result<BringupReport> bringUp(platform::Platform& platform)
     }
     for (auto& [name, mux] : muxes)
         (void)mux->disableAll();
+    mark("sensor probe");
     report.elapsed = platform.clock().now() - start;
     return report;
 }

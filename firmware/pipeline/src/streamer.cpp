@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 namespace camhead::pipeline {
 
@@ -18,6 +19,11 @@ struct Streamer::Camera {
     std::unique_ptr<drivers::Imx219> sensor;
     std::unique_ptr<drivers::CamrxDriver> receiver;
     bool up = false;
+    CameraState state = CameraState::absent;
+    std::uint64_t errors = 0;
+    std::uint32_t frames = 0;
+    std::uint32_t lastFrameCount = 0;
+    std::string lastError;
     ExposureRequest requested{-1, -1}; // last request written (the driver may have clamped it)
 };
 
@@ -48,6 +54,9 @@ Status Streamer::startSensors(const StreamConfig& config)
         camera->slot = &slot;
         const auto& probe = bringup_.sensors.at(std::size_t(&slot - board.sensors.data()));
         camera->up = !probe.error;
+        camera->state = camera->up ? CameraState::up : CameraState::absent;
+        if (probe.error)
+            camera->lastError = probe.error->describe();
         cameras_.push_back(std::move(camera));
     }
     exposures_.assign(cameras_.size(), 0);
@@ -141,9 +150,9 @@ Status Streamer::startReceivers()
     return ok();
 }
 
-Status Streamer::buildAndLoadLut(const StreamConfig& config)
+Status Streamer::buildLut(const StreamConfig& config)
 {
-    // Cameras that did not come up are left out of the LUT: their directions
+    // Cameras that are not up are left out of the LUT: their directions
     // fall to the neighbours or stay black.
     calib::Rig working = rig_;
     working.cameras.clear();
@@ -151,14 +160,14 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
         if (camera->up)
             working.cameras.push_back(rig_.cameras[std::size_t(camera->slot->slot)]);
     if (working.cameras.empty())
-        return fail(Errc::refused, "no camera came up; nothing to stitch");
+        return fail(Errc::refused, "no camera is up; nothing to stitch");
     auto grid = lut::PanoramaGrid::create(lut::PanoramaGrid::defaults(config.projection, config.width, config.height));
     if (!grid)
         return fail(grid.error());
     lut::BuildOptions options;
     options.blend = config.blend;
     options.k = config.k;
-    options.maxK = int(platform_.design().capability("max_contributions").value_or(1));
+    options.maxK = maxK();
     auto built = lut::buildLut(working, *grid, options);
     if (!built)
         return fail(built.error());
@@ -166,18 +175,32 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     auto bytes = lut::serializeLut(built->lut);
     if (!bytes)
         return fail(bytes.error());
-    lutBytes_ = bytes->size();
+    lutFile_ = std::move(*bytes);
+    lutBytes_ = lutFile_.size();
+    firstSource_ = working.cameras.front();
+    return ok();
+}
+
+int Streamer::maxK() const { return int(platform_.design().capability("max_contributions").value_or(1)); }
+
+Status Streamer::uploadLut()
+{
+    if (auto s = stitcher_->loadLut(lutFile_, unsigned(maxK())); !s)
+        return s;
+    return stitcher_->configureSources({firstSource_.width, firstSource_.height,
+                                        drivers::CamrxDriver::minimumStride(firstSource_.width, true), 64, 10});
+}
+
+Status Streamer::buildAndLoadLut(const StreamConfig& config)
+{
+    if (auto s = buildLut(config); !s)
+        return s;
     auto window = platform_.window("stitcher");
     if (!window)
         return fail(window.error());
     auto irq = platform_.irq("stitcher");
     stitcher_ = std::make_unique<drivers::StitcherDriver>(**window, irq ? *irq : nullptr, platform_.dma());
-    if (auto s = stitcher_->loadLut(*bytes, unsigned(options.maxK)); !s)
-        return s;
-    const auto& first = working.cameras.front();
-    if (auto s = stitcher_->configureSources({first.width, first.height,
-                                              drivers::CamrxDriver::minimumStride(first.width, true), 64, 10});
-        !s)
+    if (auto s = uploadLut(); !s)
         return s;
     const std::uint32_t stride = (std::uint32_t(config.width) * 3 + 63) / 64 * 64;
     for (std::size_t i = 0; i < 2; ++i) {
@@ -192,6 +215,39 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     output.framebuffers = framebuffers_;
     output.stride = stride;
     return stitcher_->configureOutput(output);
+}
+
+Status Streamer::rebuildLut(const std::string& why)
+{
+    return time("LUT rebuild (" + why + ")", [&]() -> Status {
+        if (auto s = buildLut(config_); !s)
+            return s;
+        return uploadLut();
+    });
+}
+
+Status Streamer::setBlend(lut::BlendMode blend)
+{
+    if (blend == config_.blend)
+        return ok();
+    const auto previous = config_.blend;
+    config_.blend = blend;
+    if (auto s = rebuildLut(std::string("blend ") + std::string(lut::blendModeName(blend))); !s) {
+        config_.blend = previous;
+        return s;
+    }
+    return ok();
+}
+
+std::vector<std::pair<std::string, std::string>> Streamer::takeEvents()
+{
+    return std::exchange(events_, {});
+}
+
+void Streamer::event(const std::string& name, const std::string& message)
+{
+    count(name);
+    events_.emplace_back(name, message);
 }
 
 Status Streamer::startFrameSync()
@@ -221,8 +277,39 @@ Status Streamer::startFrameSync()
     return ok();
 }
 
+const char* cameraStateName(CameraState state)
+{
+    switch (state) {
+    case CameraState::up:
+        return "up";
+    case CameraState::failed:
+        return "failed";
+    case CameraState::absent:
+        break;
+    }
+    return "absent";
+}
+
+std::vector<CameraStatus> Streamer::cameraStatus() const
+{
+    std::vector<CameraStatus> out;
+    for (std::size_t c = 0; c < cameras_.size(); ++c) {
+        const auto& camera = *cameras_[c];
+        out.push_back({camera.slot->slot, camera.state, camera.up ? exposures_[c] : 0.0, camera.up ? gains_[c] : 0.0,
+                       camera.frames, camera.errors, camera.lastError});
+    }
+    return out;
+}
+
+double Streamer::coverage() const
+{
+    const double total = double(config_.width) * double(config_.height);
+    return total > 0 ? 1.0 - double(lutStats_.uncoveredPixels) / total : 0.0;
+}
+
 Status Streamer::start(const StreamConfig& config)
 {
+    config_ = config;
     if (auto s = time("sensor configuration", [&] { return startSensors(config); }); !s)
         return s;
     if (auto s = time("receivers and DDR rings", [&] { return startReceivers(); }); !s)
@@ -253,8 +340,17 @@ Status Streamer::frame(image::Image8& out)
             return fail(Error(address.error()).context("camera " + std::to_string(camera->slot->slot)));
         sources.push_back(*address);
     }
-    if (auto s = stitcher_->stitch(sources, framePeriod_); !s)
-        return s;
+    if (auto s = stitcher_->stitch(sources, framePeriod_); !s) {
+        // Errc::mismatch is the stitcher's LUT CRC check: reload and stitch again.
+        if (s.error().code() != Errc::mismatch)
+            return s;
+        event("lut_crc_errors", s.error().message() + "; reloading the LUT");
+        if (auto r = uploadLut(); !r)
+            return fail(Error(r.error()).context("LUT reload: "));
+        count("lut_reloads");
+        if (auto again = stitcher_->stitch(sources, framePeriod_); !again)
+            return fail(Error(again.error()).context("after reloading the LUT: "));
+    }
     const auto* fb = framebuffers_[stitcher_->lastFramebuffer()];
     if (auto s = const_cast<hal::DmaBuffer*>(fb)->syncForCpu(0, fb->size()); !s)
         return s;
@@ -266,7 +362,107 @@ Status Streamer::frame(image::Image8& out)
         std::memcpy(out.samples.data() + std::size_t(y) * std::size_t(out.width) * 3,
                     fb->cpu() + std::size_t(y) * stitcher_->outputStride(), std::size_t(out.width) * 3);
     ++frames_;
+    if (auto s = checkHealth(); !s)
+        return s;
     return runExposureControl();
+}
+
+// Nine SCL clocks through the bus's recovery GPIO, then a STOP-like release (line high).
+Status Streamer::recoverBus(const std::string& bus)
+{
+    const std::string name = platform::i2cRecoveryLine(bus);
+    const auto* desc = platform_.board().findGpio(name);
+    if (!desc)
+        return fail(Errc::not_found, "I2C bus " + bus + " is stuck and board " + platform_.board().name +
+                                         " has no recovery GPIO line " + name);
+    auto line = platform_.gpio().request({desc->chip, desc->line, hal::GpioDirection::output, desc->activeLow, 1,
+                                          "camheadd-i2c-recovery"});
+    if (!line)
+        return fail(Error(line.error()).context("I2C recovery: "));
+    for (int pulse = 0; pulse < 9; ++pulse) {
+        if (auto s = (*line)->set(0); !s)
+            return s;
+        platform_.clock().sleepFor(5us); // 100 kHz recovery clock
+        if (auto s = (*line)->set(1); !s)
+            return s;
+        platform_.clock().sleepFor(5us);
+    }
+    return ok();
+}
+
+// A register read the sensor must answer; a stuck bus (timeout) gets bus
+// recovery and retries with doubling backoff.
+Status Streamer::heartbeat(Camera& camera)
+{
+    auto id = camera.sensor->identify();
+    if (id || id.error().code() != Errc::timeout)
+        return id ? ok() : fail(id.error());
+    const std::string& bus = camera.slot->bus;
+    event("i2c_stuck", "I2C bus " + bus + ": " + id.error().message() + "; recovering it through " +
+                           platform::i2cRecoveryLine(bus));
+    hal::Nanos backoff = 200us;
+    for (int attempt = 1; attempt <= 4; ++attempt) {
+        if (auto s = recoverBus(bus); !s)
+            return s;
+        count("i2c_recoveries");
+        platform_.clock().sleepFor(backoff);
+        backoff *= 2;
+        count("i2c_retries");
+        id = camera.sensor->identify();
+        if (id || id.error().code() != Errc::timeout)
+            return id ? ok() : fail(id.error());
+    }
+    return fail(Error(id.error()).context("I2C bus " + bus + " still stuck after 4 recoveries: "));
+}
+
+Status Streamer::checkHealth()
+{
+    std::string lost;
+    for (auto& cameraPtr : cameras_) {
+        auto& camera = *cameraPtr;
+        if (!camera.up)
+            continue;
+        const std::string who = "camera " + std::to_string(camera.slot->slot);
+        if (auto s = heartbeat(camera); !s) {
+            if (s.error().code() == Errc::timeout || s.error().code() == Errc::not_found)
+                return fail(Error(s.error()).context(who + ": "));
+            // The sensor stopped answering: it is dropped from the panorama.
+            camera.up = false;
+            camera.state = CameraState::failed;
+            ++camera.errors;
+            camera.lastError = s.error().describe();
+            (void)camera.receiver->enable(false);
+            lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
+            event("sensor_failures", who + " failed after frame " + std::to_string(frames_) + ": " +
+                                         s.error().message() + "; dropped from the panorama");
+            continue;
+        }
+        auto count = camera.receiver->frameCount();
+        if (!count)
+            return fail(Error(count.error()).context(who + ": "));
+        if (*count == camera.lastFrameCount) {
+            ++camera.errors;
+            camera.lastError = "no frame at frame " + std::to_string(frames_);
+            event("frame_timeouts", who + ": receiver " + camera.slot->receiver + " got no frame at frame " +
+                                        std::to_string(frames_) + "; restarting its receive path");
+            if (auto s = camera.receiver->enable(false); !s)
+                return s;
+            if (auto s = camera.receiver->enable(true); !s)
+                return s;
+            this->count("receiver_restarts");
+        }
+        camera.lastFrameCount = *count;
+    }
+    if (!lost.empty()) {
+        const double before = coverage();
+        if (auto s = rebuildLut("without camera " + lost); !s)
+            return s;
+        char text[160];
+        std::snprintf(text, sizeof text, "LUT rebuilt without camera %s: coverage %.4f -> %.4f", lost.c_str(),
+                      before, coverage());
+        event("lut_rebuilds", text);
+    }
+    return ok();
 }
 
 void Streamer::setExposureController(std::unique_ptr<ExposureController> controller)
@@ -289,7 +485,12 @@ Status Streamer::runExposureControl()
         st.exposureUs = exposures_[c];
         st.gain = gains_[c];
         if (auto count = camera.receiver->frameCount())
-            st.frameCount = *count;
+            camera.frames = st.frameCount = *count;
+        if (auto flags = camera.receiver->takeErrors(); flags && *flags) {
+            ++camera.errors;
+            count("receiver_errors");
+            camera.lastError = "receiver error flags " + hex(*flags, 8);
+        }
         if (auto read = camera.receiver->readStatistics()) {
             st.statsValid = true;
             st.statFrame = read->frame;
@@ -297,6 +498,8 @@ Status Streamer::runExposureControl()
             st.clipHigh = read->clipHigh;
             st.clipLow = read->clipLow;
             st.histogram = read->histogram;
+        } else {
+            count("statistics_unreadable");
         }
     }
     if (!controller_)

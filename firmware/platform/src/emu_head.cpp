@@ -1,6 +1,9 @@
 // Wiring of the emulated head from a board description.
 #include "camhead/platform/emu_head.hpp"
 
+#include <cctype>
+#include <cstdlib>
+
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/platform/calibrated_optics.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
@@ -70,6 +73,8 @@ Status EmuHead::build()
             hdmiSink_ = std::make_unique<HdmiCaptureSink>(*vtc_, *scanout_, hdmi_.get());
     }
     if (auto status = buildSensors(); !status)
+        return status;
+    if (auto status = applyFaults(); !status)
         return status;
     return attachOptics();
 }
@@ -179,6 +184,156 @@ Status EmuHead::buildSensors()
     return ok();
 }
 
+Result<EmuFault> parseFault(std::string_view text)
+{
+    EmuFault fault;
+    fault.spec = std::string(text);
+    const auto colon = text.find(':');
+    const std::string kind(text.substr(0, colon));
+    const std::string arg = colon == std::string_view::npos ? "" : std::string(text.substr(colon + 1));
+    auto bad = [&](const std::string& expected) {
+        return fail(Errc::invalid_argument, "'" + fault.spec + "': " + kind + " takes " + expected);
+    };
+    auto number = [](const std::string& t, std::uint64_t& out) {
+        char* end = nullptr;
+        const unsigned long long v = std::strtoull(t.c_str(), &end, 10);
+        if (t.empty() || *end || t[0] == '-' || v > 1'000'000'000ull)
+            return false;
+        out = v;
+        return true;
+    };
+    // "WHAT@FRAME" into what and frame (frame >= 1).
+    auto at = [&](std::string& what) {
+        const auto sign = arg.find('@');
+        if (sign == std::string::npos)
+            return false;
+        what = arg.substr(0, sign);
+        return number(arg.substr(sign + 1), fault.frame) && fault.frame >= 1 && !what.empty();
+    };
+    std::uint64_t camera = 0;
+    std::string what;
+    if (kind == "sensor-nack") {
+        fault.kind = EmuFault::Kind::sensorNack;
+        if (!number(arg, camera))
+            return bad("a camera slot: sensor-nack:CAM");
+    } else if (kind == "sensor-die" || kind == "frame-timeout") {
+        fault.kind = kind == "sensor-die" ? EmuFault::Kind::sensorDie : EmuFault::Kind::frameTimeout;
+        if (!at(what) || !number(what, camera))
+            return bad("a camera slot and a frame: " + kind + ":CAM@FRAME");
+    } else if (kind == "i2c-stuck") {
+        fault.kind = EmuFault::Kind::i2cStuck;
+        if (!at(fault.bus))
+            return bad("a bus name and a frame: i2c-stuck:BUS@FRAME");
+    } else if (kind == "lut-crc" || kind == "design-mismatch") {
+        fault.kind = kind == "lut-crc" ? EmuFault::Kind::lutCrc : EmuFault::Kind::designMismatch;
+        if (colon != std::string_view::npos)
+            return bad("no argument");
+    } else {
+        return fail(Errc::invalid_argument, "'" + fault.spec +
+                                                "': unknown fault (sensor-nack, sensor-die, i2c-stuck, lut-crc, "
+                                                "frame-timeout, design-mismatch)");
+    }
+    fault.camera = int(camera);
+    return fault;
+}
+
+bool EmuHead::sensorDead(int slot, std::uint64_t frame) const
+{
+    for (const auto& f : options_.faults)
+        if (f.kind == EmuFault::Kind::sensorDie && f.camera == slot && frame >= f.frame)
+            return true;
+    return false;
+}
+
+bool EmuHead::frameLost(int slot, std::uint64_t frame) const
+{
+    for (const auto& f : options_.faults)
+        if (f.kind == EmuFault::Kind::frameTimeout && f.camera == slot && frame == f.frame)
+            return true;
+    return false;
+}
+
+Status EmuHead::applyFaults()
+{
+    for (const auto& fault : options_.faults) {
+        const board::SensorSlot* slot = nullptr;
+        if (fault.camera >= 0 && fault.kind != EmuFault::Kind::i2cStuck) {
+            for (const auto& s : board().sensors)
+                if (s.slot == fault.camera)
+                    slot = &s;
+            if (!slot && (fault.kind == EmuFault::Kind::sensorNack || fault.kind == EmuFault::Kind::sensorDie ||
+                          fault.kind == EmuFault::Kind::frameTimeout))
+                return fail(Errc::not_found, "--inject " + fault.spec + ": no camera slot " +
+                                                 std::to_string(fault.camera) + " on the board");
+        }
+        auto segmentOf = [this](const board::SensorSlot& s) -> I2cSegment& {
+            if (s.mux.empty())
+                return i2cBuses_.at(s.bus)->root();
+            return muxes_.at(s.mux)->channel(static_cast<std::size_t>(s.muxChannel));
+        };
+        switch (fault.kind) {
+        case EmuFault::Kind::designMismatch:
+            if (auto s = ipModel("sysid")->hwSet("DESIGN_ID", mismatchedDesignId(design().id)); !s)
+                return s;
+            break;
+        case EmuFault::Kind::sensorNack:
+            if (auto s = segmentOf(*slot).setFaultHook(slot->address, [](const hal::I2cMessage&) { return I2cFault::no_response; }); !s)
+                return s;
+            break;
+        case EmuFault::Kind::sensorDie: {
+            const int cam = fault.camera;
+            auto hook = [this, cam](const hal::I2cMessage&) {
+                return sensorDead(cam, framesDelivered_ + 1) ? I2cFault::no_response : I2cFault::none;
+            };
+            if (auto s = segmentOf(*slot).setFaultHook(slot->address, hook); !s)
+                return s;
+            break;
+        }
+        case EmuFault::Kind::i2cStuck: {
+            auto* bus = emuI2c(fault.bus);
+            if (!bus)
+                return fail(Errc::not_found, "--inject " + fault.spec + ": no I2C bus " + fault.bus + " on the board");
+            const auto* line = board().findGpio(i2cRecoveryLine(fault.bus));
+            if (!line)
+                return fail(Errc::not_found, "--inject " + fault.spec + ": the board has no recovery GPIO line " +
+                                                 i2cRecoveryLine(fault.bus) + " for bus " + fault.bus);
+            // A sensor on the bus holds SDA low once the fault's frame is reached.
+            auto fired = std::make_shared<bool>(false);
+            const std::uint64_t frame = fault.frame;
+            for (const auto& s : board().sensors)
+                if (s.bus == fault.bus)
+                    if (auto st = segmentOf(s).setFaultHook(s.address, [this, fired, frame](const hal::I2cMessage&) {
+                            if (*fired || framesDelivered_ + 1 < frame)
+                                return I2cFault::none;
+                            *fired = true;
+                            return I2cFault::stuck_sda;
+                        });
+                        !st)
+                        return st;
+            // Nine SCL pulses through the recovery line release it.
+            auto pulses = std::make_shared<int>(0);
+            auto listened = gpio_.listen(line->chip, line->line, [bus, pulses](int level) {
+                if (!bus->stuck()) {
+                    *pulses = 0;
+                    return;
+                }
+                if (level && ++*pulses >= 9) {
+                    *pulses = 0;
+                    bus->recoverBus();
+                }
+            });
+            if (!listened)
+                return listened;
+            break;
+        }
+        case EmuFault::Kind::lutCrc:
+        case EmuFault::Kind::frameTimeout:
+            break; // played in deliverFrame()
+        }
+    }
+    return ok();
+}
+
 Status EmuHead::attachOptics()
 {
     auto rig = calib::loadRig(board().rig, calib::RigFormat::camhead);
@@ -235,7 +390,7 @@ void EmuHead::deliverFrame()
     std::vector<std::optional<Result<RawFrame>>> frames(slots.size());
     auto render = [&](std::size_t i) {
         auto& sensor = *sensors_.at(slots[i].slot);
-        if (!sensor.streaming() || !sensor.powered())
+        if (!sensor.streaming() || !sensor.powered() || sensorDead(slots[i].slot, framesDelivered_ + 1))
             return;
         if (sensor.frameTime() > period) {
             frames[i] = fail(Errc::timeout,
@@ -263,10 +418,22 @@ void EmuHead::deliverFrame()
             captureErrors_[slots[i].slot] = frames[i]->error().message();
             continue;
         }
+        if (frameLost(slots[i].slot, framesDelivered_ + 1))
+            continue; // the receiver never sees this frame (frame-timeout fault)
         if (auto status = receivers_.at(slots[i].receiver)->receive(**frames[i]); !status)
             captureErrors_[slots[i].slot] = status.error().message();
     }
     ++framesDelivered_;
+    if (framesDelivered_ == 1)
+        for (const auto& f : options_.faults)
+            if (f.kind == EmuFault::Kind::lutCrc && stitcher_) {
+                // One bit of the uploaded LUT flips in DDR: the stitcher's CRC check catches it.
+                const std::uint64_t lut = (std::uint64_t(*stitcher_->peek("LUT_ADDR_HI")) << 32) |
+                                          *stitcher_->peek("LUT_ADDR_LO");
+                const std::uint32_t size = *stitcher_->peek("LUT_SIZE");
+                if (auto bytes = memory_->map(lut + size - 1, 1); bytes && size > 0)
+                    (*bytes)[0] ^= 0x01;
+            }
     (void)sys->hwSet("FSYNC_COUNT", *sys->peek("FSYNC_COUNT") + 1);
     (void)sys->hwSet("IRQ_STATUS", *sys->peek("IRQ_STATUS") | sysid::IRQ_STATUS::FRAME_SYNC::mask);
     const bool line = sysid::CTRL::IRQ_ENABLE::get(*sys->peek("CTRL")) &&

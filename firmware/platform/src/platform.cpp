@@ -1,6 +1,8 @@
 // Choosing the platform of a board.
 #include "camhead/platform/platform.hpp"
 
+#include <cctype>
+
 #include "camhead/platform/emu_head.hpp"
 #include "camhead/platform/linux_platform.hpp"
 
@@ -31,6 +33,14 @@ Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board, const 
     if (!platform)
         return fail(platform.error());
     return std::unique_ptr<Platform>(std::move(*platform));
+}
+
+std::string i2cRecoveryLine(const std::string& bus)
+{
+    std::string name;
+    for (char c : bus)
+        name += c == '-' ? '_' : char(std::toupper(static_cast<unsigned char>(c)));
+    return name + "_SCL";
 }
 
 } // namespace camhead::platform

@@ -20,10 +20,17 @@ struct SensorProbe {
     std::optional<Error> error; // set when the sensor did not come up
 };
 
+struct StepTiming {
+    std::string step;
+    hal::Nanos duration{0}; // platform clock (virtual on emulated boards: bus and sensor time)
+    hal::Nanos wall{0};     // host CPU time spent (LUT builds, model work)
+};
+
 struct BringupReport {
     drivers::DesignIdentity identity;
     std::vector<SensorProbe> sensors;
     hal::Nanos elapsed{0}; // on the platform's clock (virtual on emu-* boards)
+    std::vector<StepTiming> steps; // design check, switch reset, power, probe
     // Power, reset and mux-reset lines stay requested (and driven) as long
     // as the report lives: the head stays powered while it streams.
     std::vector<std::unique_ptr<hal::GpioLine>> lines;

@@ -12,6 +12,7 @@
 #include "camhead/pipeline/exposure.hpp"
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -27,10 +28,17 @@ struct StreamConfig {
     double gain = 1.0;
 };
 
-struct StepTiming {
-    std::string step;
-    hal::Nanos duration{0}; // platform clock (virtual on emulated boards: bus and sensor time)
-    hal::Nanos wall{0};     // host CPU time spent (LUT builds, model work)
+enum class CameraState { up, failed, absent }; // absent: did not come up at probe
+const char* cameraStateName(CameraState state);
+
+struct CameraStatus {
+    int slot = 0;
+    CameraState state = CameraState::absent;
+    double exposureUs = 0;
+    double gain = 0;
+    std::uint32_t frames = 0; // receiver FRAME_COUNT
+    std::uint64_t errors = 0; // receiver error flags seen, failures
+    std::string lastError;
 };
 
 // Owns what streaming needs; start() programs everything, frame() waits for
@@ -48,6 +56,13 @@ public:
     // Next panorama (RGB888 sRGB) into `out`; errors name the failing step.
     Status frame(image::Image8& out);
     Status stop();
+    // Rebuilds and reloads the LUT with another blend mode, between frames.
+    Status setBlend(lut::BlendMode blend);
+    const StreamConfig& config() const { return config_; }
+    // The frame-sync period (after start()).
+    hal::Nanos framePeriod() const { return framePeriod_; }
+    // Health events since the last call (name, message), each logged once by the caller.
+    std::vector<std::pair<std::string, std::string>> takeEvents();
 
     const std::vector<StepTiming>& steps() const { return steps_; }
     const lut::BuildStats& lutStats() const { return lutStats_; }
@@ -58,6 +73,13 @@ public:
     const std::vector<double>& gains() const { return gains_; }
     // Per rig camera: the statistics of the last frame as given to the controller.
     const std::vector<CameraFrameStats>& cameraStats() const { return stats_; }
+    std::vector<CameraStatus> cameraStatus() const;
+    // Fraction of panorama pixels some camera sees, with the cameras in the current LUT.
+    double coverage() const;
+    // Event counters ("receiver_errors", "sensor_failures", ...), each event counted once.
+    const std::map<std::string, std::uint64_t>& health() const { return health_; }
+    // Counts a health event (used by the loop and by fault handling).
+    void count(const std::string& event, std::uint64_t n = 1) { health_[event] += n; }
 
 private:
     struct Camera;
@@ -65,8 +87,16 @@ private:
     Status startSensors(const StreamConfig& config);
     Status startReceivers();
     Status buildAndLoadLut(const StreamConfig& config);
+    Status buildLut(const StreamConfig& config);
+    Status uploadLut();
+    Status rebuildLut(const std::string& why);
+    int maxK() const;
+    void event(const std::string& name, const std::string& message);
     Status startFrameSync();
     Status runExposureControl();
+    Status checkHealth();
+    Status heartbeat(Camera& camera);
+    Status recoverBus(const std::string& bus);
 
     platform::Platform& platform_;
     BringupReport& bringup_;
@@ -85,6 +115,11 @@ private:
     std::vector<double> gains_;
     std::vector<CameraFrameStats> stats_;
     std::unique_ptr<ExposureController> controller_;
+    std::map<std::string, std::uint64_t> health_;
+    StreamConfig config_;
+    std::vector<std::uint8_t> lutFile_;
+    calib::Camera firstSource_;
+    std::vector<std::pair<std::string, std::string>> events_;
 };
 
 } // namespace camhead::pipeline

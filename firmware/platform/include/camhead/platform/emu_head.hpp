@@ -22,12 +22,31 @@
 
 namespace camhead::platform {
 
+// A fault the emulated head plays (camheadd --inject). Frames count from 1
+// (the first frame sync delivered while streaming).
+struct EmuFault {
+    enum class Kind { sensorNack, sensorDie, i2cStuck, lutCrc, frameTimeout, designMismatch };
+    Kind kind = Kind::sensorNack;
+    int camera = -1;          // sensor slot
+    std::string bus;          // i2c-stuck
+    std::uint64_t frame = 0;  // sensor-die, i2c-stuck, frame-timeout
+    std::string spec;         // as given
+};
+
+// "sensor-nack:CAM", "sensor-die:CAM@FRAME", "i2c-stuck:BUS@FRAME", "lut-crc",
+// "frame-timeout:CAM@FRAME", "design-mismatch"; errors name the spec.
+Result<EmuFault> parseFault(std::string_view spec);
+
 // What the emulated sensors look at and how they behave.
 struct EmuOptions {
     std::shared_ptr<const hal::emu::RadianceMap> scene; // null: darkness
     hal::emu::SensorPhysics physics;
     bool bayer = true;
+    std::vector<EmuFault> faults;
 };
+
+// The design id the PL reports under the design-mismatch fault.
+constexpr std::uint32_t mismatchedDesignId(std::uint32_t id) { return id ^ 0x000000ffu; }
 
 // A sensor's frames go to its receiver at the sensor's frame period, in
 // virtual time, while it streams; each delivered frame set raises the sysid
@@ -79,6 +98,9 @@ private:
     Status buildIpCores();
     Status buildI2c();
     Status buildSensors();
+    Status applyFaults();
+    bool sensorDead(int slot, std::uint64_t frame) const;
+    bool frameLost(int slot, std::uint64_t frame) const;
 
     hal::emu::VirtualClock clock_;
     hal::emu::GpioSim gpio_;

@@ -53,6 +53,10 @@ private:
 
 struct EmuOptions;
 
+// The board's GPIO line that drives SCL of an I2C bus for bus recovery (nine
+// clocks release a slave holding SDA low): <BUS>_SCL, "cam-i2c" -> "CAM_I2C_SCL".
+std::string i2cRecoveryLine(const std::string& bus);
+
 // Emulated boards get the emulated head (with `emu` options), real boards the
 // Linux backends.
 Result<std::unique_ptr<Platform>> openPlatform(const board::Board& board);

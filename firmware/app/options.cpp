@@ -1,0 +1,247 @@
+// Flag and config-file parsing of camheadd: one table of keys, shared by both sources.
+#include "options.hpp"
+
+#include "camhead/pipeline/exposure.hpp"
+#include "camhead/pipeline/frame_sink.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+
+namespace camhead::app {
+
+namespace {
+
+using Json = nlohmann::json;
+
+bool parseCount(const std::string& text, long max, long& out)
+{
+    char* end = nullptr;
+    const long v = std::strtol(text.c_str(), &end, 10);
+    if (text.empty() || *end || v < 0 || v > max)
+        return false;
+    out = v;
+    return true;
+}
+
+const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache"};
+const std::set<std::string> listKeys = {"output", "inject"};
+const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
+                                         "blend", "projection", "size", "stats-json", "control", "lut-cache"};
+
+// Sets one key; `value` is the flag's text. Errors say what is expected.
+Status setKey(Options& o, const std::string& key, const std::string& value)
+{
+    auto bad = [&](const std::string& expected) {
+        return fail(Errc::invalid_argument, "takes " + expected + ", got '" + value + "'");
+    };
+    if (key == "board")
+        o.board = value;
+    else if (key == "bsp-dir")
+        o.bspDir = value;
+    else if (key == "scene")
+        o.scene = value;
+    else if (key == "stats-json")
+        o.statsJson = value;
+    else if (key == "control")
+        o.control = value;
+    else if (key == "lut-cache")
+        o.lutCache = value;
+    else if (key == "frames") {
+        if (value == "inf")
+            o.frames = -1;
+        else if (!parseCount(value, 100'000'000, o.frames))
+            return bad("a whole number of frames or 'inf'");
+    } else if (key == "snapshot-every") {
+        long n = 0;
+        if (!parseCount(value, 100'000'000, n))
+            return bad("a whole number");
+        o.snapshotEvery = int(n);
+    } else if (key == "ae") {
+        if (auto c = pipeline::makeExposureController(value); !c)
+            return fail(c.error());
+        o.ae = value;
+    } else if (key == "blend") {
+        auto mode = lut::blendModeFromName(value);
+        if (!mode)
+            return bad("nearest, feather or gaussian");
+        o.stream.blend = *mode;
+    } else if (key == "projection") {
+        if (value == "equirect")
+            o.stream.projection = lut::GridType::equirect;
+        else if (value == "cpd")
+            o.stream.projection = lut::GridType::cpd;
+        else if (value == "cylinder")
+            o.stream.projection = lut::GridType::cylinder;
+        else
+            return bad("equirect, cpd or cylinder");
+    } else if (key == "size") {
+        int w = 0, h = 0;
+        char x = 0, extra = 0;
+        if (std::sscanf(value.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 16 || h < 8 ||
+            w > 4096 || h > 2048)
+            return bad("WxH within 16x8..4096x2048");
+        o.stream.width = w;
+        o.stream.height = h;
+    } else if (key == "output") {
+        if (value.find(':') == std::string::npos)
+            return bad("KIND:ARGUMENT (png:DIR, y4m:PATH, y4m:-)");
+        o.outputs.push_back(value);
+    } else if (key == "inject") {
+        o.injects.push_back(value);
+    } else if (key == "log-json")
+        o.logJson = value == "true";
+    else if (key == "no-noise")
+        o.noise = value != "true";
+    else if (key == "no-lut-cache")
+        o.noLutCache = value == "true";
+    else
+        return fail(Errc::invalid_argument, "is not a known key");
+    return ok();
+}
+
+Status loadConfig(const std::string& path, Options& o)
+{
+    std::ifstream in(path);
+    if (!in)
+        return fail(Errc::not_found, path + ": cannot open the config file");
+    Json config;
+    try {
+        config = Json::parse(in);
+    } catch (const Json::parse_error& e) {
+        return fail(Errc::parse, path + ": not valid JSON: " + e.what());
+    }
+    if (!config.is_object())
+        return fail(Errc::parse, path + ": the config must be a JSON object of flag names");
+    for (const auto& [key, value] : config.items()) {
+        auto where = [&, k = key](const Error& e) { return fail(Errc::invalid_argument, path + ": key '" + k + "': " + e.message()); };
+        if (key == "config")
+            return where(Error(Errc::invalid_argument, "a config file cannot name another"));
+        if (switchKeys.count(key)) {
+            if (!value.is_boolean())
+                return where(Error(Errc::invalid_argument, "takes true or false, got " + value.dump()));
+            if (auto s = setKey(o, key, value.get<bool>() ? "true" : "false"); !s)
+                return where(s.error());
+            continue;
+        }
+        std::vector<std::string> texts;
+        auto text = [&](const Json& v) -> bool {
+            if (v.is_string())
+                texts.push_back(v.get<std::string>());
+            else if (v.is_number_integer())
+                texts.push_back(std::to_string(v.get<long long>()));
+            else
+                return false;
+            return true;
+        };
+        if (listKeys.count(key) && value.is_array()) {
+            for (const auto& item : value)
+                if (!text(item))
+                    return where(Error(Errc::invalid_argument, "takes strings, got " + item.dump()));
+        } else if (!listKeys.count(key) && !valueKeys.count(key)) {
+            return where(Error(Errc::invalid_argument, "is not a known key"));
+        } else if (!text(value)) {
+            return where(Error(Errc::invalid_argument, "takes a string or a number, got " + value.dump()));
+        }
+        if (listKeys.count(key))
+            (key == "output" ? o.outputs : o.injects).clear();
+        for (const auto& t : texts)
+            if (auto s = setKey(o, key, t); !s)
+                return where(s.error());
+    }
+    return ok();
+}
+
+} // namespace
+
+void printUsage(FILE* out)
+{
+    std::fprintf(out,
+                 "usage: camheadd --board NAME|PATH [--config FILE] [--bsp-dir DIR] [--scene FILE]\n"
+                 "                [--frames N|inf] [--output SPEC]... [--snapshot-every N] [--size WxH]\n"
+                 "                [--blend nearest|feather|gaussian] [--projection equirect|cpd|cylinder]\n"
+                 "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
+                 "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
+                 "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
+                 "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
+                 "  identity, powers and probes every sensor and prints the inventory. With\n"
+                 "  --frames N it then streams N panoramas (inf: until SIGINT/SIGTERM) to every\n"
+                 "  --output and prints a summary.\n"
+                 "  --config FILE    JSON object with the flags' names as keys (\"frames\": 90,\n"
+                 "                   \"output\": [\"png:out\"], \"log-json\": true); flags given on\n"
+                 "                   the command line override it\n"
+                 "  --stats-json F   write frames, fps, bring-up steps, cameras, health at the end\n"
+                 "  --log-json       log events as JSON lines on stderr\n"
+                 "  --control PATH   serve the JSON-lines control socket at PATH\n"
+                 "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
+                 "                   (default: lut-cache/ next to the build's firmware/ tree)\n"
+                 "Outputs:\n");
+    for (const auto& line : pipeline::sinkUsage())
+        std::fprintf(out, "  %s\n", line.c_str());
+    std::fprintf(out, "Exposure modes (--ae):\n");
+    for (const auto& line : pipeline::exposureUsage())
+        std::fprintf(out, "  %s\n", line.c_str());
+    std::fprintf(out,
+                 "Faults (--inject, emulated boards only; CAM is a sensor slot, FRAME counts from 1):\n"
+                 "  sensor-nack:CAM          the sensor does not acknowledge at probe (comes up absent)\n"
+                 "  sensor-die:CAM@FRAME     the sensor stops answering and sending frames at FRAME;\n"
+                 "                           it is marked failed and the LUT rebuilt without it\n"
+                 "  i2c-stuck:BUS@FRAME      a device holds SDA low on BUS from FRAME; recovered by\n"
+                 "                           clocking SCL through the recovery GPIO, retried with backoff\n"
+                 "  lut-crc                  the first LUT upload is corrupted; the CRC check reloads it\n"
+                 "  frame-timeout:CAM@FRAME  the receiver of CAM loses FRAME; its receive path restarts\n"
+                 "  design-mismatch          the PL reports another design id; bring-up is refused\n"
+                 "Exit codes: 0 ok, 1 refused or failed, 2 usage or config error, 3 some sensors down\n"
+                 "(at probe or mid-stream), 4 stopped by SIGINT/SIGTERM (sensors in standby),\n"
+                 "5 the PL design does not match the board.\n");
+}
+
+Result<Options> parseOptions(int argc, char** argv)
+{
+    Options o;
+    // The config file first, so the flags override it.
+    for (int i = 1; i < argc; ++i)
+        if (std::string(argv[i]) == "--config") {
+            if (i + 1 >= argc)
+                return fail(Errc::invalid_argument, "--config needs a value");
+            if (auto s = loadConfig(argv[i + 1], o); !s)
+                return fail(s.error());
+        }
+    std::set<std::string> listsSeen;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        if (arg == "--help" || arg == "-h") {
+            o.help = true;
+            return o;
+        }
+        if (arg.rfind("--", 0) != 0)
+            return fail(Errc::invalid_argument, "unknown argument '" + arg + "'");
+        const std::string key = arg.substr(2);
+        if (key == "config") {
+            ++i;
+            continue;
+        }
+        std::string value;
+        if (switchKeys.count(key)) {
+            value = "true";
+        } else if (valueKeys.count(key) || listKeys.count(key)) {
+            if (i + 1 >= argc)
+                return fail(Errc::invalid_argument, arg + " needs a value");
+            value = argv[++i];
+            if (listKeys.count(key) && listsSeen.insert(key).second)
+                (key == "output" ? o.outputs : o.injects).clear();
+        } else {
+            return fail(Errc::invalid_argument, "unknown argument '" + arg + "'");
+        }
+        if (auto s = setKey(o, key, value); !s)
+            return fail(Errc::invalid_argument, arg + " " + s.error().message());
+    }
+    if (o.board.empty())
+        return fail(Errc::invalid_argument, "--board is required");
+    return o;
+}
+
+} // namespace camhead::app

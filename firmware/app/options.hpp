@@ -1,0 +1,47 @@
+// camheadd's settings: command-line flags and the --config JSON file (same keys, flags win).
+#pragma once
+
+#include "camhead/hal/result.hpp"
+#include "camhead/pipeline/streamer.hpp"
+
+#include <string>
+#include <vector>
+
+namespace camhead::app {
+
+struct Options {
+    std::string board;
+    std::string bspDir;
+    std::string scene;
+    long frames = 0;        // -1: until a signal (--frames inf)
+    std::vector<std::string> outputs;
+    int snapshotEvery = 0;
+    std::string ae = "fixed:10000";
+    pipeline::StreamConfig stream;
+    bool noise = true;
+    std::string statsJson;
+    bool logJson = false;
+    std::string control;
+    std::vector<std::string> injects;
+    std::string lutCache;   // empty: <build dir>/lut-cache next to the binary's tree
+    bool noLutCache = false;
+    bool help = false;
+};
+
+// Exit codes (also in --help and the README).
+enum ExitCode : int {
+    exitOk = 0,
+    exitFailed = 1,       // refused or failed (bad board file, streaming error)
+    exitUsage = 2,        // bad flags or config file
+    exitDegraded = 3,     // some sensors down (at probe or mid-stream), streamed with the rest
+    exitStopped = 4,      // stopped by SIGINT/SIGTERM, sensors left in standby
+    exitDesignMismatch = 5, // the PL design is not the one the board names
+};
+
+// Parses argv (and the --config file it names, applied first). Errors name
+// the flag or the file and key.
+Result<Options> parseOptions(int argc, char** argv);
+
+void printUsage(FILE* out);
+
+} // namespace camhead::app
