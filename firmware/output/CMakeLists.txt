@@ -17,3 +17,9 @@ target_include_directories(camhead_output_sinks PUBLIC include)
 target_link_libraries(camhead_output_sinks
     PUBLIC camhead_output camhead_pipeline camhead_platform
     PRIVATE camhead_warnings)
+
+# camhead_uvc: the USB UVC gadget (configfs), bandwidth check and YUYV/MJPEG payloads.
+find_package(JPEG REQUIRED)
+add_library(camhead_uvc src/uvc_gadget.cpp src/uvc_payload.cpp)
+target_include_directories(camhead_uvc PUBLIC include)
+target_link_libraries(camhead_uvc PUBLIC camhead_image camhead_hal PRIVATE JPEG::JPEG camhead_warnings)

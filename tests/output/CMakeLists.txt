@@ -7,3 +7,5 @@ target_include_directories(test_hdmi_output PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 camhead_add_test(test_vtc_scanout SOURCES test_vtc_scanout.cpp LIBS camhead_drivers camhead_hal_emu)
 camhead_add_test(test_hdmi_sink SOURCES test_hdmi_sink.cpp LIBS camhead_output_sinks camhead_board)
 target_include_directories(test_hdmi_sink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
+camhead_add_test(test_uvc SOURCES test_uvc.cpp LIBS camhead_uvc)
+target_include_directories(test_uvc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
