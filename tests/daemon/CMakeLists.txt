@@ -1,1 +1,2 @@
 camhead_add_test(test_daemon_sinks SOURCES test_sinks.cpp LIBS camhead_pipeline camhead_image)
+camhead_add_test(test_daemon_control SOURCES test_control.cpp LIBS camhead_control)

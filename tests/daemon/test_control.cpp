@@ -1,0 +1,237 @@
+// Control socket server: protocol replies, garbage, huge lines, many clients, a client that never reads.
+#include "camhead/control/server.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <fstream>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <thread>
+#include <unistd.h>
+
+using namespace camhead;
+using control::Json;
+
+namespace {
+
+std::string socketPath(const std::string& name)
+{
+    return (std::filesystem::temp_directory_path() / ("camhead-test-" + std::to_string(getpid()) + "-" + name)).string();
+}
+
+control::Handler echoHandler()
+{
+    return [](const std::string& cmd, const Json& request) -> Result<Json> {
+        if (cmd == "echo")
+            return Json{{"args", request.value("args", Json())}};
+        if (cmd == "big")
+            return Json{{"blob", std::string(200000, 'x')}};
+        if (cmd == "throw")
+            return Json{{"v", request.at("missing").get<int>()}};
+        return fail(Errc::invalid_argument, "unknown cmd '" + cmd + "'");
+    };
+}
+
+int connectTo(const std::string& path)
+{
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    REQUIRE(fd >= 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+    REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    return fd;
+}
+
+void sendAll(int fd, const std::string& data)
+{
+    std::size_t done = 0;
+    while (done < data.size()) {
+        const ssize_t n = ::send(fd, data.data() + done, data.size() - done, MSG_NOSIGNAL);
+        REQUIRE(n > 0);
+        done += std::size_t(n);
+    }
+}
+
+// Polls the server until `fd` has a whole line, returns it.
+std::string readLine(control::Server& server, int fd)
+{
+    std::string line;
+    for (int i = 0; i < 2000; ++i) {
+        REQUIRE(server.poll(std::chrono::milliseconds(1)));
+        char c;
+        while (::recv(fd, &c, 1, MSG_DONTWAIT) == 1) {
+            if (c == '\n')
+                return line;
+            line += c;
+        }
+    }
+    FAIL("no reply line");
+    return line;
+}
+
+} // namespace
+
+TEST_CASE("answerLine: protocol errors name the problem, ids are echoed")
+{
+    const auto h = echoHandler();
+    auto reply = [&](const std::string& line) { return Json::parse(control::answerLine(line, h)); };
+    auto r = reply(R"({"id": 7, "cmd": "echo", "args": [1, 2]})");
+    CHECK(r["id"] == 7);
+    CHECK(r["ok"] == true);
+    CHECK(r["args"] == Json::array({1, 2}));
+    r = reply(R"({"id": "x", "cmd": "nope"})");
+    CHECK(r["ok"] == false);
+    CHECK(r["id"] == "x");
+    CHECK(r["error"].get<std::string>().find("nope") != std::string::npos);
+    CHECK(reply("{not json")["error"].get<std::string>().find("invalid JSON") != std::string::npos);
+    CHECK(reply("[1, 2]")["error"].get<std::string>().find("not an object") != std::string::npos);
+    CHECK(reply(R"({"id": 1})")["error"] == "missing \"cmd\"");
+    CHECK(reply(R"({"id": 1, "cmd": 5})")["error"].get<std::string>().find("must be a string") != std::string::npos);
+    r = reply(R"({"cmd": "throw"})");
+    CHECK(r["ok"] == false);
+    CHECK(r["id"].is_null());
+    CHECK(reply("\"\\ud800\"")["ok"] == false);
+}
+
+TEST_CASE("server: mode 0660, stale socket replaced, other files refused, removed at exit")
+{
+    const auto path = socketPath("mode");
+    {
+        // A stale socket: bound by a process that died without removing it.
+        const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+        sockaddr_un a{};
+        a.sun_family = AF_UNIX;
+        std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+        REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+        ::close(fd);
+        REQUIRE(std::filesystem::exists(path));
+    }
+    {
+        auto server = control::Server::listen(path, echoHandler());
+        REQUIRE(server);
+        struct stat st{};
+        REQUIRE(::stat(path.c_str(), &st) == 0);
+        CHECK(S_ISSOCK(st.st_mode));
+        CHECK((st.st_mode & 0777) == 0660);
+        const int fd = connectTo(path);
+        sendAll(fd, "{\"cmd\": \"echo\"}\n");
+        CHECK(Json::parse(readLine(**server, fd))["ok"] == true);
+        ::close(fd);
+    }
+    CHECK(!std::filesystem::exists(path));
+    { std::ofstream(path) << "precious"; }
+    auto refused = control::Server::listen(path, echoHandler());
+    REQUIRE(!refused);
+    CHECK(refused.error().message().find("not a socket") != std::string::npos);
+    CHECK(std::filesystem::file_size(path) == 8);
+    std::filesystem::remove(path);
+    auto tooLong = control::Server::listen("/tmp/" + std::string(200, 'a'), echoHandler());
+    REQUIRE(!tooLong);
+}
+
+TEST_CASE("server: garbage, huge lines and split lines")
+{
+    const auto path = socketPath("garbage");
+    auto server = control::Server::listen(path, echoHandler());
+    REQUIRE(server);
+    const int fd = connectTo(path);
+    sendAll(fd, std::string("\x01\x02\xff garbage\n", 13));
+    CHECK(Json::parse(readLine(**server, fd))["error"].get<std::string>().find("invalid JSON") != std::string::npos);
+    // A 100 kB line (sent in pieces) is answered once and discarded up to its newline.
+    sendAll(fd, "{\"cmd\": \"echo\", \"args\": \"" + std::string(50000, 'y'));
+    REQUIRE((*server)->poll(std::chrono::milliseconds(5)));
+    sendAll(fd, std::string(50000, 'y') + "\"}\n{\"id\": 2, \"cmd\": \"ec");
+    auto tooLong = Json::parse(readLine(**server, fd));
+    CHECK(tooLong["ok"] == false);
+    CHECK(tooLong["error"].get<std::string>().find("line too long") != std::string::npos);
+    sendAll(fd, "ho\"}\n");
+    auto after = Json::parse(readLine(**server, fd));
+    CHECK(after["id"] == 2);
+    CHECK(after["ok"] == true);
+    // Exactly the limit is accepted.
+    std::string exact = "{\"cmd\": \"echo\", \"args\": \"";
+    exact += std::string(65536 - exact.size() - 2, 'z') + "\"}";
+    REQUIRE(exact.size() == 65536);
+    sendAll(fd, exact + "\n");
+    CHECK(Json::parse(readLine(**server, fd))["ok"] == true);
+    ::close(fd);
+    CHECK((*server)->requests() == 3);
+}
+
+TEST_CASE("server: 20 clients at once, each answered in order")
+{
+    const auto path = socketPath("many");
+    auto server = control::Server::listen(path, echoHandler());
+    REQUIRE(server);
+    std::vector<int> fds;
+    for (int i = 0; i < 20; ++i)
+        fds.push_back(connectTo(path));
+    for (int i = 0; i < 20; ++i)
+        sendAll(fds[std::size_t(i)], "{\"id\": " + std::to_string(i) + ", \"cmd\": \"echo\"}\n{\"id\": " +
+                                         std::to_string(100 + i) + ", \"cmd\": \"echo\"}\n");
+    for (int i = 0; i < 20; ++i) {
+        CHECK(Json::parse(readLine(**server, fds[std::size_t(i)]))["id"] == i);
+        CHECK(Json::parse(readLine(**server, fds[std::size_t(i)]))["id"] == 100 + i);
+    }
+    CHECK((*server)->clients() == 20);
+    for (int fd : fds)
+        ::close(fd);
+    for (int i = 0; i < 5; ++i)
+        REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    CHECK((*server)->clients() == 0);
+}
+
+TEST_CASE("server: more clients than the limit are refused with an error line")
+{
+    const auto path = socketPath("limit");
+    control::ServerLimits limits;
+    limits.maxClients = 16;
+    auto server = control::Server::listen(path, echoHandler(), limits);
+    REQUIRE(server);
+    std::vector<int> fds;
+    for (int i = 0; i < 17; ++i) {
+        fds.push_back(connectTo(path));
+        REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    }
+    CHECK((*server)->clients() == 16);
+    CHECK((*server)->refusedFull() == 1);
+    CHECK(Json::parse(readLine(**server, fds.back()))["error"].get<std::string>().find("too many clients") !=
+          std::string::npos);
+    for (int fd : fds)
+        ::close(fd);
+}
+
+TEST_CASE("server: a client that never reads is dropped without blocking the others")
+{
+    const auto path = socketPath("slow");
+    auto server = control::Server::listen(path, echoHandler());
+    REQUIRE(server);
+    const int slow = connectTo(path);
+    const int good = connectTo(path);
+    const int small = 4096;
+    ::setsockopt(slow, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+    ::fcntl(slow, F_SETFL, O_NONBLOCK);
+    std::string requests;
+    for (int i = 0; i < 20; ++i)
+        requests += "{\"cmd\": \"big\"}\n";
+    for (int round = 0; round < 20 && (*server)->droppedSlow() == 0; ++round) {
+        (void)::send(slow, requests.data(), requests.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        const auto start = std::chrono::steady_clock::now();
+        REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+        // poll() never waits on a client: it returns promptly even with a full socket.
+        CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(2));
+    }
+    CHECK((*server)->droppedSlow() == 1);
+    sendAll(good, "{\"id\": 1, \"cmd\": \"echo\"}\n");
+    CHECK(Json::parse(readLine(**server, good))["ok"] == true);
+    CHECK((*server)->clients() == 1);
+    ::close(slow);
+    ::close(good);
+}
