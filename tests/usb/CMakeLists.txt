@@ -12,3 +12,13 @@ if(TARGET camhead_usb_libusb)
     list(APPEND usb_libs camhead_usb_libusb)
 endif()
 camhead_add_test(test_usb SOURCES ${usb_sources} LIBS ${usb_libs})
+
+# camhead-flash push --usb: its arguments and errors without a head on the bus (the
+# download itself is tested above through HostClient::push over the emulated link).
+if(TARGET camhead-flash AND TARGET camhead_usb_libusb)
+    camhead_add_test(test_usb_flash_cli SOURCES test_flash_push.cpp LIBS)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " usb_flash_emulator)
+    target_compile_definitions(test_usb_flash_cli PRIVATE
+        CAMHEAD_FLASH="$<TARGET_FILE:camhead-flash>" CAMHEAD_FLASH_EMULATOR="${usb_flash_emulator}")
+    add_dependencies(test_usb_flash_cli camhead-flash)
+endif()

@@ -33,3 +33,7 @@ endif()
 
 add_executable(camhead-flash camhead_flash.cpp)
 target_link_libraries(camhead-flash PRIVATE camhead_update camhead_board camhead_warnings)
+if(TARGET camhead_usb_libusb)
+    target_link_libraries(camhead-flash PRIVATE camhead_usb_libusb)
+    target_compile_definitions(camhead-flash PRIVATE CAMHEAD_FLASH_USB=1)
+endif()

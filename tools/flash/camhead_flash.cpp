@@ -3,6 +3,10 @@
 #include "camhead/update/bundle.hpp"
 #include "camhead/update/install_steps.hpp"
 #include "camhead/update/slot_store.hpp"
+#ifdef CAMHEAD_FLASH_USB
+#include "camhead/usb/host_client.hpp"
+#include "camhead/usb/libusb_transport.hpp"
+#endif
 
 #include <algorithm>
 #include <cstdio>
@@ -29,6 +33,8 @@ constexpr const char* usage = R"(usage:
   camhead-flash boot-attempt --root DIR [--boot-id ID]
   camhead-flash confirm --root DIR
   camhead-flash status --root DIR [--pubkey P]
+  camhead-flash push X.bundle --usb [VID:PID|SERIAL] [--pubkey P] [--block-size N]
+                      [--timeout-ms MS]
 )";
 
 // --name value options (repeatable), flags and positional arguments.
@@ -74,7 +80,7 @@ Result<Args> parse(int argc, char** argv)
     static const std::vector<std::string> valued = {
         "--secret", "--public", "--board", "--version", "--key", "--out", "--bsp-dir", "--bin",
         "--bitstream", "--overlay", "--unit", "--rig", "--lut", "--config", "--pubkey", "--root",
-        "--bootlimit", "--boot-id"};
+        "--bootlimit", "--boot-id", "--block-size", "--timeout-ms"};
     static const std::vector<std::string> boolean = {"--allow-downgrade"};
     Args args;
     if (argc < 2)
@@ -82,7 +88,15 @@ Result<Args> parse(int argc, char** argv)
     args.command = argv[1];
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
-        if (std::find(valued.begin(), valued.end(), a) != valued.end()) {
+        if (a == "--usb") {
+            // The device is optional: the next argument, unless it is an option or a file
+            // (the bundle).
+            std::string device;
+            if (i + 1 < argc && !std::string(argv[i + 1]).starts_with("--") &&
+                !std::filesystem::exists(argv[i + 1]))
+                device = argv[++i];
+            args.options.emplace(a, device);
+        } else if (std::find(valued.begin(), valued.end(), a) != valued.end()) {
             if (i + 1 >= argc)
                 return fail(Errc::invalid_argument, a + " needs a value");
             args.options.emplace(a, argv[++i]);
@@ -234,6 +248,68 @@ int rootCommand(const Args& a)
     return 0;
 }
 
+// Sends a bundle to a head in update mode over USB (firmware/usb/PROTOCOL.md).
+int push(const Args& a)
+{
+    if (a.positional.size() != 1)
+        return usageError("push takes one bundle file");
+    if (a.options.find("--usb") == a.options.end())
+        return usageError("push needs --usb [VID:PID|SERIAL]");
+    std::ifstream in(a.positional[0], std::ios::binary);
+    if (!in)
+        return error("bundle " + a.positional[0] + ": cannot open");
+    const std::string bundle((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!a.get("--pubkey").empty()) {
+        // Optional local check first; the head verifies the bundle again before installing.
+        auto key = VerifyKey::load(a.get("--pubkey"));
+        if (!key)
+            return error(key.error().message());
+        auto opened = Bundle::fromArchive(bundle, a.positional[0], *key);
+        if (!opened)
+            return error(opened.error().message());
+    }
+#ifdef CAMHEAD_FLASH_USB
+    auto match = usb::DeviceMatch::parse(a.get("--usb"));
+    if (!match)
+        return usageError(match.error().message());
+    usb::PushOptions options;
+    unsigned timeoutMs = 5000;
+    try {
+        if (!a.get("--block-size").empty())
+            options.blockSize = static_cast<std::uint32_t>(std::stoul(a.get("--block-size")));
+        if (!a.get("--timeout-ms").empty())
+            timeoutMs = static_cast<unsigned>(std::stoul(a.get("--timeout-ms")));
+    } catch (const std::exception&) {
+        return usageError("--block-size and --timeout-ms take a number");
+    }
+    auto transport = usb::LibusbTransport::open(*match, timeoutMs);
+    if (!transport)
+        return error(transport.error().message());
+    usb::HostClient client(**transport);
+    int lastTenth = -1;
+    options.progress = [&](std::uint32_t done, std::uint32_t total) {
+        const int tenth = static_cast<int>(10ull * done / total);
+        if (tenth != lastTenth)
+            std::fprintf(stderr, "camhead-flash: %u/%u blocks\n", done, total);
+        lastTenth = tenth;
+    };
+    auto report = client.push(bundle, options);
+    if (!report) {
+        const bool resumable = report.error().code() == Errc::device_gone || report.error().code() == Errc::timeout;
+        return error(report.error().message() +
+                     (resumable ? "; the head keeps what it received: push the same bundle again to resume" : ""));
+    }
+    std::printf("pushed %s to %s: %u blocks%s%s\n%s\n", a.positional[0].c_str(), (*transport)->describe().c_str(),
+                report->blocks,
+                report->resumedAt ? (", resumed at block " + std::to_string(report->resumedAt)).c_str() : "",
+                report->resent ? (", " + std::to_string(report->resent) + " resent").c_str() : "",
+                report->installReport.c_str());
+    return 0;
+#else
+    return error("this camhead-flash was built without libusb-1.0 (libusb-1.0-0-dev): push --usb is unavailable");
+#endif
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -252,6 +328,8 @@ int main(int argc, char** argv)
         return install(*args);
     if (c == "boot-attempt" || c == "confirm" || c == "status")
         return rootCommand(*args);
+    if (c == "push")
+        return push(*args);
     if (c == "--help" || c == "-h" || c == "help") {
         std::printf("%s", usage);
         return 0;
