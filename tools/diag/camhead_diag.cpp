@@ -1,0 +1,208 @@
+// camhead-diag: register-level diagnostics of a camera head, directly on its HAL or through camheadd.
+#include "diag.hpp"
+
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <set>
+
+namespace camhead::diag {
+
+namespace {
+
+const char* const mainHelp =
+    "usage: camhead-diag [--board NAME|PATH [--bsp-dir DIR] [--bringup] [--emu-fault F]...\n"
+    "                    | --attach SOCKET] [--json] [-y] [--force] COMMAND ...\n"
+    "  --board      a board from the bsp folder (or a board.json path): an emulated board gets an\n"
+    "               in-process emulated head (powered, reset state), a real one its UIO//dev/mem\n"
+    "               windows, i2c-dev, spidev and GPIO lines\n"
+    "  --bringup    run the normal bring-up first (design check, sensors powered and probed)\n"
+    "  --attach     talk to a running camheadd over its control socket (camheadd --control PATH),\n"
+    "               so diagnostics never race the daemon (regs, mem, stream stats, status)\n"
+    "  --emu-fault  emulated boards only: inject a fault (sensor-nack:SLOT, sensor-corrupt:SLOT,\n"
+    "               bus-stuck:MUX, ro-value:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG,\n"
+    "               lut-corrupt)\n"
+    "  --json       one JSON document on stdout instead of text\n"
+    "  -y           do not ask before writing (asked only when stdin is a terminal)\n"
+    "  --force      mem: allow addresses outside the board's declared windows\n"
+    "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest\n"
+    "  camhead-diag COMMAND --help   explains one command\n"
+    "Every write is logged on stderr. Exit codes: 0 ok, 1 a check failed or the device refused,\n"
+    "2 usage error.\n";
+
+const std::map<std::string, const char*> helps = {
+    {"regs",
+     "usage: camhead-diag regs list [IP]\n"
+     "       camhead-diag regs read IP.REG[.FIELD]\n"
+     "       camhead-diag regs write IP.REG[.FIELD] VALUE [-y]\n"
+     "       camhead-diag regs dump IP [--all]\n"
+     "       camhead-diag regs watch IP.REG[.FIELD] [--count N] [--interval MS]\n"
+     "  list: IP.REG OFFSET ACCESS RESET DESCRIPTION, ACCESS one of rw ro wo rc w1c.\n"
+     "  read: a register as 0x%08x, a field as its value and enum name.\n"
+     "  write: VALUE is a number or an enum name of the field; read-only registers and fields\n"
+     "  are refused; a field of a w1c register is written alone (1 clears it), other fields by\n"
+     "  read-modify-write; prints the read-back and fails when rw bits did not take.\n"
+     "  dump: every register of an instance decoded into fields (read-clear ones only with --all).\n"
+     "  watch: samples every MS (default 1000, virtual time on emulated boards), N times (0: forever).\n"},
+    {"mem",
+     "usage: camhead-diag mem read ADDR [b|h|w]\n"
+     "       camhead-diag mem write ADDR [b|h|w] VALUE [-y]\n"
+     "       camhead-diag mem dump ADDR [b|h|w] LEN\n"
+     "  Raw bus addresses (devmem2-like), confined to the design's IP windows and the board's DDR\n"
+     "  window unless --force (real boards: /dev/mem). IP windows take 32-bit writes only.\n"},
+    {"i2c",
+     "usage: camhead-diag i2c detect BUS [--mux CH]\n"
+     "       camhead-diag i2c get BUS ADDR [REG] [--reg16] [--mux CH]\n"
+     "       camhead-diag i2c set BUS ADDR REG VALUE [--reg16] [--mux CH] [-y]\n"
+     "       camhead-diag i2c dump BUS ADDR [START] [--reg16] [--mux CH]\n"
+     "  BUS is a board bus name; --mux CH (or SWITCH:CH) selects a channel of the bus's PCA9548\n"
+     "  switch through its driver (its reset line is released for the command). detect prints\n"
+     "  the i2cdetect grid of 0x03..0x77, dump the i2cdump table of 256 registers from START.\n"
+     "  --reg16: 16-bit register addresses (sensors).\n"},
+    {"spi", "usage: camhead-diag spi xfer DEV HEXBYTES... [-y]\n"
+            "  One full-duplex transfer on a board SPI device; prints the bytes clocked in.\n"},
+    {"gpio", "usage: camhead-diag gpio list | get NAME | set NAME 0|1 [-y]\n"
+             "  Lines by their board names; values are logical (1 = active, also for active-low\n"
+             "  lines). A set holds the line only while camhead-diag runs (like gpioset).\n"},
+    {"sensor",
+     "usage: camhead-diag sensor list\n"
+     "       camhead-diag sensor info CAM\n"
+     "       camhead-diag sensor get CAM REG [--bytes N]\n"
+     "       camhead-diag sensor set CAM REG VALUE [--bytes N] [-y]\n"
+     "       camhead-diag sensor exposure CAM [US] [-y]\n"
+     "  CAM is a camera slot; its bus, switch channel and address come from the board file.\n"
+     "  Sensors answer only when powered: use --bringup.\n"},
+    {"fpga", "usage: camhead-diag fpga info\n"
+             "  The design identity block: magic, design id and name, version, build time,\n"
+             "  capabilities, and whether it is the board's design.\n"},
+    {"sysmon", "usage: camhead-diag sysmon\n"
+               "  Temperature and supplies of the system monitor, with alarms and thresholds.\n"},
+    {"lut", "usage: camhead-diag lut info FILE\n"
+            "       camhead-diag lut verify [FILE]\n"
+            "  info: a LUT file's header (fully verified). verify: the LUT the stitcher points at\n"
+            "  (LUT_ADDR/LUT_SIZE, emulated boards) is read back and its CRC checked against\n"
+            "  LUT_CRC_EXPECTED (and against FILE when given).\n"},
+    {"stream", "usage: camhead-diag stream stats\n"
+               "  Frame counters and errors of the receivers, frame sync and stitcher (with --attach:\n"
+               "  the daemon's stats).\n"},
+    {"status", "usage: camhead-diag --attach SOCKET status\n"
+               "  The daemon's state, board, frame and cameras.\n"},
+    {"selftest",
+     "usage: camhead-diag selftest [--lut FILE]\n"
+     "  Scratch walking ones/zeros, read-only registers at their reset values, bus scan against\n"
+     "  the board file, sensor chip ids, LUT CRC (a test LUT, or FILE, through the stitcher),\n"
+     "  frame counters advancing and IRQ delivery. Runs bring-up itself. A PASS/FAIL table or\n"
+     "  JSON; exit 1 when any check fails.\n"},
+};
+
+// Options a command may take with a value, and flags.
+const std::set<std::string> valueOptions = {"--mux", "--count", "--interval", "--bytes", "--lut"};
+const std::set<std::string> flagOptions = {"--reg16", "--all", "--live"};
+
+using Handler = std::function<int(Session&, const Args&)>;
+const std::map<std::string, Handler> commands = {
+    {"regs", cmdRegs},     {"mem", cmdMem},       {"i2c", cmdI2c},       {"spi", cmdSpi},
+    {"gpio", cmdGpio},     {"sensor", cmdSensor}, {"fpga", cmdFpga},     {"sysmon", cmdSysmon},
+    {"lut", cmdLut},       {"stream", cmdStream}, {"status", cmdStatus}, {"selftest", cmdSelftest},
+};
+
+// Commands that need a board's HAL (the daemon owns buses and lines).
+const std::set<std::string> directOnly = {"i2c", "spi", "gpio", "sensor", "sysmon", "selftest"};
+
+int run(int argc, char** argv)
+{
+    GlobalOptions options;
+    std::string command;
+    Args args;
+    bool help = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        auto value = [&](std::string& target) {
+            if (i + 1 >= argc)
+                return false;
+            target = argv[++i];
+            return true;
+        };
+        bool okValue = true;
+        if (arg == "--help" || arg == "-h") {
+            help = true;
+        } else if (arg == "--board") {
+            okValue = value(options.board);
+        } else if (arg == "--bsp-dir") {
+            okValue = value(options.bspDir);
+        } else if (arg == "--attach") {
+            okValue = value(options.attach);
+        } else if (arg == "--emu-fault") {
+            std::string spec;
+            okValue = value(spec);
+            options.faults.push_back(spec);
+        } else if (arg == "--json") {
+            options.json = true;
+        } else if (arg == "--bringup") {
+            options.bringup = true;
+        } else if (arg == "-y" || arg == "--yes") {
+            options.yes = true;
+        } else if (arg == "--force") {
+            options.force = true;
+        } else if (valueOptions.count(arg)) {
+            okValue = value(args.options[arg]);
+        } else if (flagOptions.count(arg)) {
+            args.options[arg] = "";
+        } else if (arg.size() > 1 && arg[0] == '-' && !(arg.size() > 1 && std::isdigit(static_cast<unsigned char>(arg[1])))) {
+            std::fprintf(stderr, "camhead-diag: unknown option %s\n%s", arg.c_str(), mainHelp);
+            return exitUsage;
+        } else if (command.empty()) {
+            command = arg;
+        } else {
+            args.positional.push_back(arg);
+        }
+        if (!okValue) {
+            std::fprintf(stderr, "camhead-diag: %s needs a value\n", arg.c_str());
+            return exitUsage;
+        }
+    }
+    if (help) {
+        auto it = helps.find(command);
+        std::printf("%s", it != helps.end() ? it->second : mainHelp);
+        return exitOk;
+    }
+    if (command.empty()) {
+        std::fprintf(stderr, "camhead-diag: missing command\n%s", mainHelp);
+        return exitUsage;
+    }
+    auto handler = commands.find(command);
+    if (handler == commands.end()) {
+        std::fprintf(stderr, "camhead-diag: unknown command '%s'\n%s", command.c_str(), mainHelp);
+        return exitUsage;
+    }
+    if (options.board.empty() == options.attach.empty()) {
+        std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH and --attach SOCKET\n");
+        return exitUsage;
+    }
+    if (!options.attach.empty() && (options.bringup || !options.faults.empty() || !options.bspDir.empty())) {
+        std::fprintf(stderr, "camhead-diag: --bringup, --emu-fault and --bsp-dir need --board, not --attach\n");
+        return exitUsage;
+    }
+    if (!options.attach.empty() && directOnly.count(command)) {
+        std::fprintf(stderr, "camhead-diag: %s needs --board: with --attach the daemon owns the "
+                             "buses and lines\n", command.c_str());
+        return exitUsage;
+    }
+    auto session = Session::open(options);
+    if (!session)
+        return failWith(session.error());
+    return handler->second(**session, args);
+}
+
+} // namespace
+
+const char* commandHelp(const std::string& command)
+{
+    auto it = helps.find(command);
+    return it == helps.end() ? "" : it->second;
+}
+
+} // namespace camhead::diag
+
+int main(int argc, char** argv) { return camhead::diag::run(argc, argv); }

@@ -1,0 +1,142 @@
+// camhead-diag internals: the session a command runs in (board, platform or daemon) and the commands.
+#pragma once
+
+#include "camhead/board/board.hpp"
+#include "camhead/hal/gpio.hpp"
+#include "camhead/pipeline/bringup.hpp"
+#include "camhead/platform/platform.hpp"
+#include "camhead/regs/regmap.hpp"
+#include "control_client.hpp"
+#include "emu_faults.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace camhead::diag {
+
+// Exit codes of every command.
+inline constexpr int exitOk = 0;
+inline constexpr int exitFailed = 1; // a check failed or the device refused
+inline constexpr int exitUsage = 2;
+
+// A command's arguments after the global options: positionals and its own --options.
+struct Args {
+    std::vector<std::string> positional;
+    std::map<std::string, std::string> options; // "--count" -> "3"; flags map to ""
+
+    bool has(const std::string& option) const { return options.count(option) != 0; }
+};
+
+// Options every command understands.
+struct GlobalOptions {
+    std::string board;
+    std::string bspDir;
+    std::string attach;
+    bool json = false;
+    bool bringup = false;
+    bool yes = false;
+    bool force = false;
+    std::vector<std::string> faults; // --emu-fault KIND[:ARG]
+};
+
+// A register of a design instance resolved from "camrx0.CTRL.ENABLE".
+struct RegisterRef {
+    const regs::Instance* instance = nullptr;
+    const regs::Register* reg = nullptr;
+    const regs::Field* field = nullptr; // null: the whole register
+
+    std::string name() const; // "camrx0.CTRL.ENABLE"
+    std::uint64_t address() const { return instance->base + reg->offset; }
+};
+
+// Where the commands run: a board's HAL (emulated head or Linux devices) or a daemon's socket.
+class Session {
+public:
+    static Result<std::unique_ptr<Session>> open(const GlobalOptions& options);
+
+    const GlobalOptions& options() const { return options_; }
+    bool attached() const { return client_ != nullptr; }
+    const regs::Design& design() const { return *design_; }
+    // Direct mode only.
+    platform::Platform& platform() { return *platform_; }
+    const board::Board& board() const { return platform_->board(); }
+    ControlClient& client() { return *client_; }
+    EmuFaults& faults() { return faults_; }
+
+    // Register access through the HAL window or the daemon; offsets are byte offsets.
+    Result<std::uint32_t> read(const regs::Instance& instance, std::uint32_t offset);
+    Status write(const regs::Instance& instance, std::uint32_t offset, std::uint32_t value);
+    // An MMIO window, with any emulated MMIO fault applied (direct mode).
+    Result<hal::MmioWindow*> window(const std::string& instance);
+    Result<hal::EventSource*> irq(const std::string& instance);
+
+    // "camrx0.CTRL[.FIELD]" against the design; errors name what is unknown.
+    Result<RegisterRef> resolve(const std::string& text) const;
+
+    // Bring-up done by --bringup or a command that needed it (keeps the head powered).
+    Result<const pipeline::BringupReport*> ensureBringup();
+    const pipeline::BringupReport* bringupReport() const { return bringup_ ? &*bringup_ : nullptr; }
+
+    // A GPIO line by board name: the one bring-up holds, else a new request.
+    Result<hal::GpioLine*> gpioLine(const std::string& name, hal::GpioDirection direction,
+                                    int initial);
+
+    // Asks on the terminal (stdin a tty, no -y); false: the user declined.
+    bool confirm(const std::string& what) const;
+    // Every write leaves one line on stderr.
+    void logWrite(const std::string& what) const;
+
+    // Sleeps on the platform clock (virtual on emulated boards) or the system clock.
+    void sleepMs(unsigned ms);
+
+private:
+    explicit Session(GlobalOptions options) : options_(std::move(options)) {}
+    Status openDirect();
+    Status openAttached();
+
+    GlobalOptions options_;
+    const regs::Design* design_ = nullptr;
+    std::unique_ptr<platform::Platform> platform_;
+    std::unique_ptr<ControlClient> client_;
+    std::optional<pipeline::BringupReport> bringup_;
+    std::map<std::string, std::unique_ptr<hal::GpioLine>> lines_;
+    EmuFaults faults_;
+};
+
+// Output helpers: plain text or one JSON document on stdout; errors on stderr.
+void printJson(const nlohmann::json& value);
+int failWith(const Error& error);
+int failWith(const std::string& message);
+int usageError(const std::string& command, const std::string& message);
+
+// Numbers as the tools take them: 0x.., 0.., decimal; nullopt when not a number or above max.
+std::optional<std::uint64_t> parseNumber(const std::string& text, std::uint64_t max = UINT64_MAX);
+
+// CRC-32 of a LUT image's entries (what the stitcher checks against LUT_CRC_EXPECTED);
+// nullopt when the bytes are too short for a header.
+std::optional<std::uint32_t> lutEntriesCrc(std::span<const std::uint8_t> bytes);
+
+// Help text of a command ("regs", "i2c", ...); empty when unknown.
+const char* commandHelp(const std::string& command);
+
+int cmdRegs(Session& session, const Args& args);
+int cmdMem(Session& session, const Args& args);
+int cmdI2c(Session& session, const Args& args);
+int cmdSpi(Session& session, const Args& args);
+int cmdGpio(Session& session, const Args& args);
+int cmdSensor(Session& session, const Args& args);
+int cmdFpga(Session& session, const Args& args);
+int cmdSysmon(Session& session, const Args& args);
+int cmdLut(Session& session, const Args& args);
+int cmdStream(Session& session, const Args& args);
+int cmdSelftest(Session& session, const Args& args);
+int cmdStatus(Session& session, const Args& args);
+
+} // namespace camhead::diag

@@ -1,0 +1,271 @@
+// The session of one camhead-diag run: board and platform, or a daemon's control socket.
+#include "diag.hpp"
+
+#include "camhead/platform/emu_head.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+#include <unistd.h>
+
+namespace camhead::diag {
+
+std::string RegisterRef::name() const
+{
+    std::string text = std::string(instance->name) + "." + std::string(reg->name);
+    if (field)
+        text += "." + std::string(field->name);
+    return text;
+}
+
+Result<std::unique_ptr<Session>> Session::open(const GlobalOptions& options)
+{
+    std::unique_ptr<Session> session(new Session(options));
+    auto status = options.attach.empty() ? session->openDirect() : session->openAttached();
+    if (!status)
+        return fail(status.error());
+    return session;
+}
+
+Status Session::openDirect()
+{
+    const auto bspDir = options_.bspDir.empty() ? board::defaultBspDir()
+                                                : std::filesystem::path(options_.bspDir);
+    auto board = board::loadBoard(options_.board, bspDir);
+    if (!board)
+        return fail(board.error());
+    design_ = regs::findDesign(board->design);
+    if (!design_)
+        return fail(Errc::not_found, board->name + ": PL design " + board->design +
+                                         " is not compiled into camhead-diag");
+    if (!options_.faults.empty()) {
+        if (!board->emulated)
+            return fail(Errc::invalid_argument,
+                        "--emu-fault needs an emulated board; " + board->name + " is real hardware");
+        if (auto s = faults_.parse(options_.faults, *design_); !s)
+            return s;
+    }
+    auto platform = platform::openPlatform(*board);
+    if (!platform)
+        return fail(platform.error());
+    platform_ = std::move(*platform);
+    if (auto* head = dynamic_cast<platform::EmuHead*>(platform_.get()); head && !faults_.empty())
+        if (auto s = faults_.apply(*head); !s)
+            return s;
+    if (options_.bringup) {
+        auto report = ensureBringup();
+        if (!report)
+            return fail(report.error());
+    }
+    return ok();
+}
+
+Status Session::openAttached()
+{
+    auto client = ControlClient::connect(options_.attach, std::chrono::milliseconds(5000));
+    if (!client)
+        return fail(client.error());
+    client_ = std::move(*client);
+    // The daemon names its instances; the compiled design that has all of them
+    // at the same addresses gives the register names.
+    auto reply = client_->request("regs");
+    if (!reply)
+        return fail(reply.error());
+    const auto& instances = (*reply)["instances"];
+    if (!instances.is_array() || instances.empty())
+        return fail(Errc::parse, "control socket " + options_.attach +
+                                     ": reply to regs has no \"instances\" array");
+    for (const auto* design : regs::designs()) {
+        const bool matches = std::all_of(instances.begin(), instances.end(), [&](const auto& entry) {
+            if (!entry.is_object() || !entry.contains("instance") || !entry["instance"].is_string())
+                return false;
+            const auto* instance = design->findInstance(entry["instance"].template get<std::string>());
+            return instance && entry.value("base", std::uint64_t(0)) == instance->base &&
+                   entry.value("core", std::string()) == instance->ip->name;
+        });
+        if (matches) {
+            design_ = design;
+            return ok();
+        }
+    }
+    return fail(Errc::mismatch, "control socket " + options_.attach +
+                                    ": the daemon's IP instances match no design compiled into "
+                                    "camhead-diag");
+}
+
+Result<hal::MmioWindow*> Session::window(const std::string& instance)
+{
+    auto window = platform_->window(instance);
+    if (!window)
+        return window;
+    return faults_.wrap(*window);
+}
+
+Result<hal::EventSource*> Session::irq(const std::string& instance)
+{
+    return platform_->irq(instance);
+}
+
+Result<std::uint32_t> Session::read(const regs::Instance& instance, std::uint32_t offset)
+{
+    if (client_)
+        return client_->readRegister(std::string(instance.name), offset);
+    auto window = this->window(std::string(instance.name));
+    if (!window)
+        return fail(window.error());
+    return (*window)->read32(offset);
+}
+
+Status Session::write(const regs::Instance& instance, std::uint32_t offset, std::uint32_t value)
+{
+    if (client_) {
+        auto readBack = client_->writeRegister(std::string(instance.name), offset, value);
+        if (!readBack)
+            return fail(readBack.error());
+        return ok();
+    }
+    auto window = this->window(std::string(instance.name));
+    if (!window)
+        return fail(window.error());
+    return (*window)->write32(offset, value);
+}
+
+Result<RegisterRef> Session::resolve(const std::string& text) const
+{
+    std::vector<std::string> parts;
+    std::size_t start = 0;
+    for (;;) {
+        const auto dot = text.find('.', start);
+        parts.push_back(text.substr(start, dot - start));
+        if (dot == std::string::npos)
+            break;
+        start = dot + 1;
+    }
+    if (parts.size() < 2 || parts.size() > 3)
+        return fail(Errc::invalid_argument, "'" + text + "' is not INSTANCE.REGISTER[.FIELD]");
+    RegisterRef ref;
+    ref.instance = design_->findInstance(parts[0]);
+    if (!ref.instance) {
+        std::string names;
+        for (const auto& instance : design_->instances)
+            names += (names.empty() ? "" : " ") + std::string(instance.name);
+        return fail(Errc::not_found, "design " + std::string(design_->name) + " has no instance '" +
+                                         parts[0] + "' (instances: " + names + ")");
+    }
+    ref.reg = ref.instance->ip->findRegister(parts[1]);
+    if (!ref.reg)
+        return fail(Errc::not_found, std::string(ref.instance->ip->name) + " (" + parts[0] +
+                                         ") has no register '" + parts[1] + "'");
+    if (parts.size() == 3) {
+        ref.field = ref.reg->findField(parts[2]);
+        if (!ref.field)
+            return fail(Errc::not_found, parts[0] + "." + parts[1] + " has no field '" + parts[2] + "'");
+    }
+    return ref;
+}
+
+Result<const pipeline::BringupReport*> Session::ensureBringup()
+{
+    if (bringup_)
+        return &*bringup_;
+    if (!platform_)
+        return fail(Errc::unsupported, "bring-up is the daemon's business with --attach");
+    // Lines diag requested itself would make bring-up's requests busy.
+    lines_.clear();
+    auto report = pipeline::bringUp(*platform_);
+    if (!report)
+        return fail(Error(report.error()).context("bring-up"));
+    bringup_ = std::move(*report);
+    return &*bringup_;
+}
+
+Result<hal::GpioLine*> Session::gpioLine(const std::string& name, hal::GpioDirection direction,
+                                         int initial)
+{
+    if (bringup_)
+        for (auto& line : bringup_->lines)
+            if (line->name() == name)
+                return line.get();
+    if (auto it = lines_.find(name); it != lines_.end())
+        return it->second.get();
+    const auto* desc = board().findGpio(name);
+    if (!desc) {
+        std::string names;
+        for (const auto& line : board().gpioLines)
+            names += (names.empty() ? "" : " ") + line.line;
+        return fail(Errc::not_found, "board " + board().name + " has no GPIO line '" + name +
+                                         "' (lines: " + names + ")");
+    }
+    auto line = platform_->gpio().request(
+        {desc->chip, desc->line, direction, desc->activeLow, initial, "camhead-diag"});
+    if (!line)
+        return fail(line.error());
+    auto* raw = line->get();
+    lines_[name] = std::move(*line);
+    return raw;
+}
+
+bool Session::confirm(const std::string& what) const
+{
+    if (options_.yes || !::isatty(STDIN_FILENO))
+        return true;
+    std::fprintf(stderr, "camhead-diag: %s? [y/N] ", what.c_str());
+    std::fflush(stderr);
+    std::string answer;
+    if (!std::getline(std::cin, answer))
+        return false;
+    return answer == "y" || answer == "Y" || answer == "yes";
+}
+
+void Session::logWrite(const std::string& what) const
+{
+    std::fprintf(stderr, "camhead-diag: write %s%s\n", what.c_str(),
+                 client_ ? (" via " + options_.attach).c_str() : "");
+}
+
+void Session::sleepMs(unsigned ms)
+{
+    const auto duration = std::chrono::milliseconds(ms);
+    if (platform_)
+        platform_->clock().sleepFor(duration);
+    else
+        std::this_thread::sleep_for(duration);
+}
+
+void printJson(const nlohmann::json& value) { std::printf("%s\n", value.dump(2).c_str()); }
+
+int failWith(const Error& error) { return failWith(error.message()); }
+
+int failWith(const std::string& message)
+{
+    std::fprintf(stderr, "camhead-diag: %s\n", message.c_str());
+    return exitFailed;
+}
+
+int usageError(const std::string& command, const std::string& message)
+{
+    std::fprintf(stderr, "camhead-diag %s: %s\n", command.c_str(), message.c_str());
+    if (const char* help = commandHelp(command); help && *help)
+        std::fprintf(stderr, "%s", help);
+    return exitUsage;
+}
+
+std::optional<std::uint64_t> parseNumber(const std::string& text, std::uint64_t max)
+{
+    std::string_view digits = text;
+    int base = 10;
+    if (digits.size() > 2 && digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
+        digits.remove_prefix(2);
+        base = 16;
+    }
+    std::uint64_t value = 0;
+    auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value, base);
+    if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size() || value > max)
+        return std::nullopt;
+    return value;
+}
+
+} // namespace camhead::diag
