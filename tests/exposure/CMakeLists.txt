@@ -2,6 +2,11 @@ camhead_add_test(test_exposure
     SOURCES test_auto_exposure.cpp test_hdr_classes.cpp test_controller.cpp test_response.cpp
     LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu)
 
+# HDR pairs vs global exposure on the shared HDR maps, through the stitcher model and driver.
+camhead_add_test(test_hdr_maps SOURCES test_hdr_maps.cpp
+    LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu camhead_drivers camhead_image
+         camhead_platform camhead_regs)
+
 # camhead-calib end to end (tools/calib), through the emulator in a cross build.
 if(TARGET camhead-calib)
     camhead_add_test(test_calib_cli SOURCES test_calib_cli.cpp

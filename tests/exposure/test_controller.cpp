@@ -119,7 +119,7 @@ TEST_CASE("plans switch every camera on frame N+k and statistics keep their expo
     CHECK(wrong.error().message().find("frame 30") != std::string::npos);
 }
 
-TEST_CASE("adaptive HDR ratio follows the scene's highlights", "[exposure]")
+TEST_CASE("adaptive HDR ratio: short class protects highlights, long class lifts shadows", "[exposure]")
 {
     // Long-class cameras see a dim scene, short-class ones a bright one.
     Head head;
@@ -136,5 +136,6 @@ TEST_CASE("adaptive HDR ratio follows the scene's highlights", "[exposure]")
     CHECK(ctl->ratio() >= 16);
     const auto st = head.frame(60, ctl->inEffect(60));
     CHECK(st[1].percentileLevel(0.99) <= c.params.highlightBound * 1.1);
-    CHECK(st[0].meanLevel() == Approx(c.params.targetMean).epsilon(0.08));
+    CHECK(st[0].percentileLevel(c.shadowPercentile) == Approx(c.shadowLevel).epsilon(0.15));
+    CHECK(ctl->ratio() < 64); // not pinned at the maximum
 }

@@ -138,15 +138,77 @@ TEST_CASE("a LUT entry naming a camera beyond the table stops with CAM_INDEX", "
     CHECK(st::STATUS::DONE::get(*rig.model.peek("STATUS")) == 0);
 }
 
-TEST_CASE("HDR_ENABLE is refused rather than guessed", "[emu][stitcher]")
+TEST_CASE("HDR_ENABLE merges radiance scaled by HDR_INV_EXPOSURE and counts clipped pixels",
+          "[emu][stitcher]")
 {
     Rig rig;
     const auto lut = tinyLut(0);
     rig.program(lut, lutCrc(lut));
-    CHECK(rig.start(st::CTRL::HDR_ENABLE::make(1)) == st::ERR_CODE::CODE::LUT_FORMAT);
-    CHECK(rig.model.lastError() == "stitcher: HDR merge is not modelled yet; refusing HDR_ENABLE");
-    // The LUT itself was fine.
-    CHECK(st::STATUS::LUT_VALID::get(*rig.model.peek("STATUS")) == 1);
+    REQUIRE(rig.model.mmioWrite(st::OUT_INDEX::offset, 0)); // every frame into OUT_ADDR0
+    auto texel = [&](std::uint16_t code) {
+        auto cam = rig.memory.map(camAddr + 64 + 6, 6);
+        REQUIRE(cam);
+        for (int ch = 0; ch < 3; ++ch) {
+            (*cam)[std::size_t(2 * ch)] = std::uint8_t(code & 0xff);
+            (*cam)[std::size_t(2 * ch + 1)] = std::uint8_t(code >> 8);
+        }
+    };
+    auto out = [&] { return int((*rig.memory.map(outAddr, 3))[0]); };
+    texel(543); // (543 - 64) / 959 = 0.4995 of full scale
+    REQUIRE(rig.model.mmioWrite(st::HDR_INV_EXPOSURE::offset(0), 0x18000)); // 1.5
+    REQUIRE(rig.model.mmioWrite(st::HDR_CTRL::offset, st::HDR_CTRL::WEIGHT::make(st::HDR_CTRL::WEIGHT::HAT)));
+    CHECK(rig.start() == st::ERR_CODE::CODE::NONE);
+    CHECK(out() == 127); // LDR path: 255 * 0.4995
+    CHECK(rig.start(st::CTRL::HDR_ENABLE::make(1)) == st::ERR_CODE::CODE::NONE);
+    CHECK(rig.model.lastError().empty());
+    CHECK(out() == 191); // 255 * 0.7492
+    CHECK(*rig.model.peek("HDR_STAT_COVERED") == 1);
+    CHECK(*rig.model.peek("HDR_STAT_CLIP_HIGH") == 0);
+    CHECK(*rig.model.peek("HDR_STAT_RAD_MAX") / 65536.0 == Approx(1.5 * 479 / 959).epsilon(1e-4));
+    CHECK(*rig.model.peek("HDR_STAT_RAD_MIN") / 16777216.0 == Approx(1.5 * 479 / 959).epsilon(1e-6));
+    // A saturated sample has hat weight 0: the pixel falls back to the LUT weights and counts as clipped.
+    texel(1023);
+    CHECK(rig.start(st::CTRL::HDR_ENABLE::make(1)) == st::ERR_CODE::CODE::NONE);
+    CHECK(out() == 255);
+    CHECK(*rig.model.peek("HDR_STAT_CLIP_HIGH") == 1);
+    CHECK(*rig.model.peek("HDR_STAT_RAD_MAX") == 0);
+    // An inverse response table replaces the linear path.
+    REQUIRE(rig.model.mmioWrite(st::RESPONSE_INDEX::offset, 543));
+    REQUIRE(rig.model.mmioWrite(st::RESPONSE_DATA::offset, 1u << 23)); // f^-1(543) = 0.5
+    CHECK(*rig.model.peek("RESPONSE_INDEX") == 544);
+    texel(543);
+    REQUIRE(rig.model.mmioWrite(st::HDR_CTRL::offset, st::HDR_CTRL::RESPONSE_ENABLE::make(1)));
+    CHECK(rig.start(st::CTRL::HDR_ENABLE::make(1)) == st::ERR_CODE::CODE::NONE);
+    CHECK(out() == 191); // 255 * 0.5 * 1.5 = 191.25
+    CHECK(*rig.model.peek("HDR_STAT_RAD_MIN") == 3u << 22); // 0.75 in u8.24
+}
+
+TEST_CASE("tone-mapping operators in fixed point", "[emu][stitcher]")
+{
+    Rig rig;
+    const auto lut = tinyLut(0);
+    rig.program(lut, lutCrc(lut));
+    REQUIRE(rig.model.mmioWrite(st::OUT_INDEX::offset, 0)); // every frame into OUT_ADDR0
+    auto cam = rig.memory.map(camAddr + 64 + 6, 6);
+    REQUIRE(cam);
+    for (int ch = 0; ch < 3; ++ch) {
+        (*cam)[std::size_t(2 * ch)] = 0xff; // 1023: radiance 1.0
+        (*cam)[std::size_t(2 * ch + 1)] = 0x03;
+    }
+    auto code = [&](std::uint32_t op, double scale) {
+        REQUIRE(rig.model.mmioWrite(st::TONEMAP_CTRL::offset, st::TONEMAP_CTRL::OPERATOR::make(op)));
+        REQUIRE(rig.model.mmioWrite(st::TONEMAP_SCALE::offset, std::uint32_t(scale * 65536)));
+        REQUIRE(rig.model.mmioWrite(st::TONEMAP_WHITE::offset, 4u << 16));
+        REQUIRE(rig.start(st::CTRL::TONEMAP_ENABLE::make(1)) == st::ERR_CODE::CODE::NONE);
+        return int((*rig.memory.map(outAddr, 1))[0]);
+    };
+    // x = 2, W = 4: Reinhard 2 (1 + 2/16) / 3 = 0.75; log2(3) / log2(5) = 0.6826; clip 0.5.
+    CHECK(code(st::TONEMAP_CTRL::OPERATOR::CLIP, 2) == 128);
+    CHECK(std::abs(code(st::TONEMAP_CTRL::OPERATOR::REINHARD, 2) - 191) <= 1);
+    CHECK(std::abs(code(st::TONEMAP_CTRL::OPERATOR::LOG, 2) - 174) <= 1);
+    // At the white point both curves reach 1.
+    CHECK(code(st::TONEMAP_CTRL::OPERATOR::REINHARD, 4) >= 254);
+    CHECK(code(st::TONEMAP_CTRL::OPERATOR::LOG, 4) >= 254);
 }
 
 TEST_CASE("a LUT_K that disagrees with the LUT header stops with LUT_FORMAT", "[emu][stitcher]")

@@ -109,7 +109,7 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
         {st::OUT_STRIDE::offset, stride},
         {st::OUT_INDEX::offset, st::OUT_INDEX::AUTO_FLIP::make(1)},
         {st::OUT_FORMAT::offset, st::OUT_FORMAT::PIXEL::make(st::OUT_FORMAT::PIXEL::RGB888)},
-        {st::TONEMAP_CTRL::offset, st::TONEMAP_CTRL::OPERATOR::make(st::TONEMAP_CTRL::OPERATOR::CLIP) |
+        {st::TONEMAP_CTRL::offset, st::TONEMAP_CTRL::OPERATOR::make(static_cast<std::uint32_t>(output.tonemap)) |
                                        st::TONEMAP_CTRL::GAMMA_ENABLE::make(output.gamma ? 1 : 0)},
         {st::TONEMAP_SCALE::offset, fixed16(output.tonemapScale)},
         {st::TONEMAP_WHITE::offset, fixed16(output.tonemapWhite)},
@@ -120,6 +120,96 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
             return s;
     outStride_ = stride;
     return ok();
+}
+
+std::optional<Tonemap> tonemapFromName(std::string_view name)
+{
+    if (name == "clip")
+        return Tonemap::clip;
+    if (name == "reinhard")
+        return Tonemap::reinhard;
+    if (name == "log" || name == "drago")
+        return Tonemap::log;
+    return std::nullopt;
+}
+
+std::string_view tonemapName(Tonemap op)
+{
+    return op == Tonemap::clip ? "clip" : op == Tonemap::reinhard ? "reinhard" : "log";
+}
+
+double StitcherFrameStats::dynamicRangeStops() const
+{
+    return radianceMin > 0 && radianceMax > radianceMin ? std::log2(radianceMax / radianceMin) : 0;
+}
+
+Status StitcherDriver::configureHdr(const StitcherHdr& hdr)
+{
+    if (!hdr.inverseResponse.empty() && hdr.inverseResponse.size() != 4096)
+        return fail(Errc::invalid_argument, "stitcher: inverse response table has " +
+                                                std::to_string(hdr.inverseResponse.size()) +
+                                                " entries, RESPONSE_DATA takes 4096");
+    if (hdr.clipLow >= hdr.clipHigh || hdr.clipHigh > 4095)
+        return fail(Errc::invalid_argument, "stitcher: HDR_CLIP LOW " + std::to_string(hdr.clipLow) +
+                                                " must be below HIGH " + std::to_string(hdr.clipHigh) +
+                                                " (12-bit codes)");
+    if (!hdr.inverseResponse.empty()) {
+        if (auto s = window_.write32(st::RESPONSE_INDEX::offset, 0); !s)
+            return s;
+        for (auto entry : hdr.inverseResponse)
+            if (auto s = window_.write32(st::RESPONSE_DATA::offset, entry); !s)
+                return s;
+    }
+    const std::pair<std::uint32_t, std::uint32_t> writes[] = {
+        {st::HDR_CTRL::offset, st::HDR_CTRL::RESPONSE_ENABLE::make(hdr.inverseResponse.empty() ? 0 : 1) |
+                                   st::HDR_CTRL::WEIGHT::make(static_cast<std::uint32_t>(hdr.weight))},
+        {st::HDR_CLIP::offset, st::HDR_CLIP::LOW::make(hdr.clipLow) | st::HDR_CLIP::HIGH::make(hdr.clipHigh)},
+    };
+    for (const auto& [offset, value] : writes)
+        if (auto s = window_.write32(offset, value); !s)
+            return s;
+    hdr_ = hdr.enable;
+    return ok();
+}
+
+Status StitcherDriver::setInverseExposures(std::span<const double> inverseExposure)
+{
+    if (inverseExposure.size() > 8)
+        return fail(Errc::invalid_argument, "stitcher: " + std::to_string(inverseExposure.size()) +
+                                                " inverse exposures, HDR_INV_EXPOSURE has 8");
+    for (std::size_t c = 0; c < inverseExposure.size(); ++c) {
+        const double v = inverseExposure[c];
+        if (!(v > 0) || v >= 65536)
+            return fail(Errc::invalid_argument, "stitcher: HDR_INV_EXPOSURE" + std::to_string(c) +
+                                                    " = " + std::to_string(v) +
+                                                    " is outside u16.16 (0, 65536)");
+        if (auto s = window_.write32(st::HDR_INV_EXPOSURE::offset(std::uint32_t(c)), std::max<std::uint32_t>(fixed16(v), 1)); !s)
+            return s;
+    }
+    return ok();
+}
+
+Result<StitcherFrameStats> StitcherDriver::frameStats()
+{
+    StitcherFrameStats stats;
+    std::uint32_t* fields[] = {&stats.covered, &stats.clipHigh, &stats.clipLow};
+    const std::uint32_t offsets[] = {st::HDR_STAT_COVERED::offset, st::HDR_STAT_CLIP_HIGH::offset,
+                                     st::HDR_STAT_CLIP_LOW::offset};
+    for (std::size_t i = 0; i < 3; ++i) {
+        auto v = window_.read32(offsets[i]);
+        if (!v)
+            return fail(v.error());
+        *fields[i] = *v;
+    }
+    auto lo = window_.read32(st::HDR_STAT_RAD_MIN::offset);
+    if (!lo)
+        return fail(lo.error());
+    auto hi = window_.read32(st::HDR_STAT_RAD_MAX::offset);
+    if (!hi)
+        return fail(hi.error());
+    stats.radianceMin = *lo / 16777216.0;
+    stats.radianceMax = *hi / 65536.0;
+    return stats;
 }
 
 Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos timeout)
@@ -141,7 +231,7 @@ Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos
         if (auto s = irq_->enable(); !s)
             return s;
     const std::uint32_t ctrl = st::CTRL::START::make(1) | st::CTRL::BILINEAR::make(1) |
-                               st::CTRL::TONEMAP_ENABLE::make(1);
+                               st::CTRL::TONEMAP_ENABLE::make(1) | st::CTRL::HDR_ENABLE::make(hdr_ ? 1 : 0);
     if (auto s = window_.write32(st::CTRL::offset, ctrl); !s)
         return s;
     if (irq_)

@@ -102,21 +102,18 @@ ExposureController::ExposureController(const ControllerConfig& config, int camer
                                                        : std::min(10000.0, lim.maxExposureUs);
     const ExposureSetting start = splitExposure(startUs, lim, config_.params.flicker);
     const int loops = config_.ae == AeMode::on && config_.hdr == HdrMode::off ? cameras : 1;
-    AeParams longParams = config_.params;
-    if (config_.hdr == HdrMode::pairs) {
-        // The long class meters the mid-tones only: highlights are the short class's.
-        longParams.highlightBound = 1;
-        longParams.saturatedStep = 1;
+    // HDR pairs: one loop meters the short class like global exposure (mean
+    // target under the highlight bound); the long class follows at the ratio.
+    if (config_.hdr == HdrMode::pairs)
         ratio_ = config_.hdrRatio == 0 ? 4 : config_.hdrRatio;
-    }
     for (int i = 0; i < loops; ++i)
-        loops_.emplace_back(longParams, start);
-    shortTotal_ = start.total() / ratio_;
+        loops_.emplace_back(config_.params, start);
+    const ExposureSetting longStart = splitExposure(start.total() * ratio_, lim, config_.params.flicker);
     ExposurePlan first;
     for (int c = 0; c < cameras_; ++c) {
         const ExposureClass cls = classes_[std::size_t(c)];
         first.cameras.push_back(
-            {cls == ExposureClass::short_ ? splitExposure(shortTotal_, lim, config_.params.flicker) : start, cls});
+            {cls == ExposureClass::short_ || config_.hdr == HdrMode::off ? start : longStart, cls});
     }
     history_.push_back(std::move(first));
 }
@@ -162,34 +159,42 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
         }
         return *sum;
     };
+    if (config_.hdr == HdrMode::off) {
+        ExposureSetting taken0;
+        const auto all = classStats(ExposureClass::long_, taken0);
+        if (status && all)
+            for (auto& cam : next)
+                cam.setting = loops_.front().update(*all, taken0);
+        return next;
+    }
     ExposureSetting longTaken, shortTaken;
-    const auto longStats = classStats(ExposureClass::long_, longTaken);
+    const auto shortStats = classStats(ExposureClass::short_, shortTaken);
+    const auto longStats = status ? classStats(ExposureClass::long_, longTaken) : std::nullopt;
     if (!status)
         return next;
-    ExposureSetting longSetting = history_.back().cameras.front().setting;
+    double shortTotal = 0;
     for (std::size_t c = 0; c < next.size(); ++c)
-        if (classes_[c] == ExposureClass::long_)
-            longSetting = next[c].setting;
-    if (config_.ae != AeMode::fixed && longStats)
-        longSetting = loops_.front().update(*longStats, longTaken);
-    double shortTotal = longSetting.total() / ratio_;
-    if (config_.hdr == HdrMode::pairs && config_.hdrRatio == 0) {
-        // Adaptive: the short class meters its highlights to the bound; the
-        // ratio follows in half-stop steps within [2, max].
-        if (const auto shortStats = classStats(ExposureClass::short_, shortTaken); shortStats) {
-            const double ideal = AutoExposure::idealTotal(*shortStats, shortTaken.total(), 0.5,
-                                                          p.highlightPercentile, p.highlightBound,
-                                                          p.saturatedStep);
-            shortTotal_ = dampedTotal(shortTotal_, ideal, p.damping, p.fastStartStops,
-                                      frames_ < p.fastStartFrames, p.deadbandStops);
-            const double stops = std::round(2 * std::log2(longSetting.total() / shortTotal_)) / 2;
-            ratio_ = std::clamp(std::exp2(stops), 2.0, config_.maxAdaptiveRatio);
-            shortTotal = longSetting.total() / ratio_;
-        }
-        if (!status)
-            return next;
+        if (classes_[c] == ExposureClass::short_)
+            shortTotal = next[c].setting.total();
+    if (config_.ae == AeMode::fixed) {
+        shortTotal = config_.fixedExposureUs / ratio_;
+    } else if (shortStats) {
+        shortTotal = loops_.front().update(*shortStats, shortTaken).total();
     }
+    if (config_.hdrRatio == 0 && longStats) {
+        // Adaptive: the long class lifts its shadow percentile to the shadow
+        // level; the ratio follows in half-stop steps within [2, max].
+        const double shadow = longStats->percentileLevel(config_.shadowPercentile);
+        const double ideal = shadow > 1e-6 ? longTaken.total() * config_.shadowLevel / shadow
+                                           : longTaken.total() * 4;
+        const double wanted = std::clamp(ideal / std::max(shortTotal, 1e-9), 2.0, config_.maxAdaptiveRatio);
+        const double stops = std::log2(dampedTotal(ratio_, wanted, p.damping, p.fastStartStops,
+                                                   frames_ < p.fastStartFrames, 0.0));
+        ratio_ = std::clamp(std::exp2(std::round(2 * stops) / 2), 2.0, config_.maxAdaptiveRatio);
+    }
+    const ExposureSetting longSetting = splitExposure(shortTotal * ratio_, p.limits, p.flicker);
     const ExposureSetting shortSetting = splitExposure(shortTotal, p.limits, p.flicker);
+    ratio_ = longSetting.total() / shortSetting.total(); // after the limits
     for (std::size_t c = 0; c < next.size(); ++c)
         next[c].setting = classes_[c] == ExposureClass::long_ ? longSetting : shortSetting;
     return next;

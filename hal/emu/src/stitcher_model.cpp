@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
+#include <functional>
 #include <cmath>
 #include <thread>
 
@@ -33,8 +35,11 @@ constexpr std::size_t lutFixedHeader = 128;
 StitcherModel::StitcherModel(std::string instance, const regs::IpCore& ip, EmuMemory& memory,
                              unsigned maxK, std::function<void()> raiseIrq)
     : RegisterFileModel(std::move(instance), ip), memory_(memory), maxK_(maxK),
-      raiseIrq_(std::move(raiseIrq)), gammaTable_(4096)
+      raiseIrq_(std::move(raiseIrq)), gammaTable_(4096), response_(4096, 0u), log2Table_(1025)
 {
+    // log2(1 + i / 1024) as u0.16, the LOG operator's mantissa ROM.
+    for (std::size_t i = 0; i < log2Table_.size(); ++i)
+        log2Table_[i] = static_cast<std::uint32_t>(std::lround(std::log2(1.0 + double(i) / 1024.0) * 65536.0));
     // The sRGB curve as the IP's ROM holds it: 12-bit linear in, 8-bit code out.
     for (int i = 0; i < 4096; ++i) {
         const double t = i / 4095.0;
@@ -45,10 +50,16 @@ StitcherModel::StitcherModel(std::string instance, const regs::IpCore& ip, EmuMe
 
 Status StitcherModel::onWrite(const regs::Register& reg, std::uint32_t, std::uint32_t after)
 {
+    if (reg.offset == st::RESPONSE_DATA::offset) {
+        const std::uint32_t index = st::RESPONSE_INDEX::INDEX::get(*peek("RESPONSE_INDEX"));
+        response_[index] = after;
+        return hwSet("RESPONSE_INDEX", st::RESPONSE_INDEX::INDEX::make((index + 1) & 0xfffu));
+    }
     if (reg.offset != st::CTRL::offset)
         return ok();
     if (st::CTRL::SOFT_RESET::get(after)) {
         reset();
+        std::fill(response_.begin(), response_.end(), 0u);
         return ok();
     }
     if (st::CTRL::START::get(after))
@@ -71,7 +82,6 @@ bool StitcherModel::stop(std::uint32_t code, std::string why)
 void StitcherModel::runFrame()
 {
     lastError_.clear();
-    const std::uint32_t ctrl = *peek("CTRL");
     const std::uint64_t lutAddr = std::uint64_t(*peek("LUT_ADDR_HI")) << 32 | *peek("LUT_ADDR_LO");
     const std::uint32_t lutSize = *peek("LUT_SIZE");
     auto lut = memory_.map(lutAddr, lutSize);
@@ -123,10 +133,6 @@ void StitcherModel::runFrame()
                  std::to_string(*peek("OUT_HEIGHT")));
         return;
     }
-    if (st::CTRL::HDR_ENABLE::get(ctrl)) {
-        stop(st::ERR_CODE::CODE::LUT_FORMAT, "HDR merge is not modelled yet; refusing HDR_ENABLE");
-        return;
-    }
     const auto format = st::OUT_FORMAT::PIXEL::get(*peek("OUT_FORMAT"));
     const unsigned outBpp = format == st::OUT_FORMAT::PIXEL::RGB888     ? 3
                             : format == st::OUT_FORMAT::PIXEL::XRGB8888 ? 4
@@ -161,6 +167,11 @@ void StitcherModel::runFrame()
     (void)hwSet("PERF_DDR_RD_BYTES", static_cast<std::uint32_t>(std::min<std::uint64_t>(readBytes, 0xffffffffu)));
     (void)hwSet("PERF_DDR_WR_BYTES", static_cast<std::uint32_t>(std::uint64_t(width) * height * outBpp));
     (void)hwSet("PERF_FRAMES", *peek("PERF_FRAMES") + 1);
+    (void)hwSet("HDR_STAT_COVERED", static_cast<std::uint32_t>(frameStats_.covered));
+    (void)hwSet("HDR_STAT_CLIP_HIGH", static_cast<std::uint32_t>(frameStats_.clipHigh));
+    (void)hwSet("HDR_STAT_CLIP_LOW", static_cast<std::uint32_t>(frameStats_.clipLow));
+    (void)hwSet("HDR_STAT_RAD_MIN", static_cast<std::uint32_t>(frameStats_.radMin == ~0ull ? 0 : std::min<std::uint64_t>(frameStats_.radMin, 0xffffffffu)));
+    (void)hwSet("HDR_STAT_RAD_MAX", static_cast<std::uint32_t>(std::min<std::uint64_t>(frameStats_.radMax >> 8, 0xffffffffu)));
     (void)hwSet("ERR_CODE", 0);
     (void)hwSet("STATUS", st::STATUS::DONE::mask | st::STATUS::LUT_VALID::mask);
     (void)hwSet("IRQ_STATUS", *peek("IRQ_STATUS") | st::IRQ_STATUS::DONE::mask);
@@ -189,13 +200,42 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     const std::uint64_t white = std::max<std::uint32_t>(*peek("TONEMAP_WHITE"), 1);
     const auto pixel = st::OUT_FORMAT::PIXEL::get(*peek("OUT_FORMAT"));
     const unsigned outBpp = pixel == st::OUT_FORMAT::PIXEL::RGB888 ? 3 : pixel == st::OUT_FORMAT::PIXEL::XRGB8888 ? 4 : 1;
-    if (tonemap && op == st::TONEMAP_CTRL::OPERATOR::LOG)
-        return stop(st::ERR_CODE::CODE::LUT_FORMAT, "the LOG tone-mapping operator is not modelled");
+    if (tonemap && op > st::TONEMAP_CTRL::OPERATOR::LOG)
+        return stop(st::ERR_CODE::CODE::LUT_FORMAT, "tone-mapping operator " + std::to_string(op) + " does not exist");
     if (fullScale <= 0 || camW <= 0 || camH <= 0 || camStride < std::uint32_t(camW) * 6)
         return stop(st::ERR_CODE::CODE::BAD_GEOMETRY, "source geometry " + std::to_string(camW) +
                                                           "x" + std::to_string(camH) + " stride " +
                                                           std::to_string(camStride) +
                                                           " or levels are invalid");
+    // HDR front end (see stitcher_model.hpp): f^-1 table, 1/dt per camera, code weights.
+    const bool hdr = st::CTRL::HDR_ENABLE::get(ctrl);
+    const std::uint32_t hdrCtrl = *peek("HDR_CTRL");
+    const auto weightMode = st::HDR_CTRL::WEIGHT::get(hdrCtrl);
+    if (hdr && weightMode > st::HDR_CTRL::WEIGHT::FLAT)
+        return stop(st::ERR_CODE::CODE::LUT_FORMAT, "HDR weight mode " + std::to_string(weightMode) + " does not exist");
+    const std::uint32_t clip = *peek("HDR_CLIP");
+    const std::int64_t clipLow = st::HDR_CLIP::LOW::get(clip), clipHigh = st::HDR_CLIP::HIGH::get(clip);
+    const std::int64_t whiteCode = (std::int64_t(1) << st::SOURCE_LEVELS::BITS::get(levels)) - 1;
+    std::vector<std::uint64_t> inverse(4096); // u8.24 per code: the table or the linear path
+    for (std::size_t z = 0; z < 4096; ++z)
+        inverse[z] = st::HDR_CTRL::RESPONSE_ENABLE::get(hdrCtrl)
+                         ? response_[z]
+                         : std::uint64_t(std::max<std::int64_t>(std::min<std::int64_t>(std::int64_t(z), whiteCode) - black, 0)) * (1u << 24) / std::uint64_t(fullScale);
+    std::vector<std::uint32_t> codeWeight(4096); // u1.8, 256 = 1
+    for (std::size_t zi = 0; zi < 4096; ++zi) {
+        const std::int64_t z = std::int64_t(zi), t = z - black;
+        std::int64_t w = 256;
+        if (weightMode == st::HDR_CTRL::WEIGHT::HAT)
+            w = std::clamp<std::int64_t>(2 * 256 * std::min(t, fullScale - t) / fullScale, 0, 256);
+        else if (weightMode == st::HDR_CTRL::WEIGHT::SAT)
+            w = std::clamp<std::int64_t>(8 * 256 * (fullScale - t) / fullScale, 0, 256);
+        if (weightMode != st::HDR_CTRL::WEIGHT::FLAT && z >= clipHigh)
+            w = 0;
+        codeWeight[zi] = std::uint32_t(w);
+    }
+    std::array<std::uint64_t, 8> invExposure{};
+    for (unsigned c = 0; c < 8; ++c)
+        invExposure[c] = *peek("HDR_INV_EXPOSURE" + std::to_string(c));
     std::vector<std::span<const std::uint8_t>> sources(cameras);
     for (unsigned c = 0; c < cameras && c < 8; ++c) {
         auto frame = memory_.map(*peek("CAM_BASE" + std::to_string(c)), std::size_t(camStride) * camH);
@@ -204,17 +244,35 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     }
     const std::uint32_t width = *peek("OUT_WIDTH"), height = *peek("OUT_HEIGHT");
 
+    // log2(v) of a u16.16 value v >= 1 as u5.16: exponent from the leading
+    // one, mantissa from the 1025-entry table, linear between its entries.
+    auto log2Fixed = [&](std::uint64_t v) -> std::uint64_t {
+        const int msb = 63 - std::countl_zero(v);
+        const std::uint64_t exponent = std::uint64_t(msb - 16);
+        const std::uint64_t mant = msb >= 26 ? (v >> (msb - 26)) & 0x3ffffff : (v << (26 - msb)) & 0x3ffffff; // 26 fraction bits
+        const std::size_t i = std::size_t(mant >> 16);
+        const std::uint64_t f = mant & 0xffff;
+        const std::uint64_t m = (log2Table_[i] * (65536 - f) + log2Table_[i + 1] * f) >> 16;
+        return (exponent << 16) + m;
+    };
+    const std::uint64_t logWhite = std::max<std::uint64_t>(log2Fixed(65536 + white), 1);
+    const std::uint64_t white2 = std::max<std::uint64_t>((white * white) >> 16, 1); // Lw^2, u16.16
+
     // Per channel value (u16.16 radiance) -> output code.
     auto toCode = [&](std::uint64_t r) -> std::uint8_t {
-        r = r * scale >> 16;
+        r = std::min<std::uint64_t>(r * scale >> 16, std::uint64_t(1) << 40);
         std::uint64_t t; // u0.16 display value
         if (!tonemap) {
             t = std::min<std::uint64_t>(r, 65535);
         } else if (op == st::TONEMAP_CTRL::OPERATOR::CLIP) {
             t = std::min<std::uint64_t>((r << 16) / white, 65535);
-        } else { // REINHARD with white point: r (1 + r / W^2) / (1 + r)
-            const double x = double(r) / 65536.0, w = double(white) / 65536.0;
-            t = static_cast<std::uint64_t>(std::min(x * (1 + x / (w * w)) / (1 + x), 1.0) * 65535.0);
+        } else if (op == st::TONEMAP_CTRL::OPERATOR::REINHARD) {
+            // r (1 + r / W^2) / (1 + r), all u16.16 (r capped at 2^24).
+            const std::uint64_t x = std::min<std::uint64_t>(r, std::uint64_t(1) << 24);
+            const std::uint64_t num = x * (65536 + std::min<std::uint64_t>((x << 16) / white2, std::uint64_t(1) << 24)) >> 16;
+            t = std::min<std::uint64_t>((num << 16) / (65536 + x), 65535);
+        } else { // LOG: log2(1 + r) / log2(1 + W)
+            t = std::min<std::uint64_t>((log2Fixed(65536 + r) << 16) / logWhite, 65535);
         }
         if (gamma)
             return gammaTable_[static_cast<std::size_t>(t >> 4)];
@@ -223,12 +281,14 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
 
     std::atomic<bool> badIndex{false};
     std::atomic<std::uint64_t> fetched{0};
-    auto rows = [&](std::uint32_t v0, std::uint32_t v1) {
+    std::vector<FrameStats> partial(std::max(1u, std::min(std::thread::hardware_concurrency(), 8u)));
+    auto rows = [&](std::uint32_t v0, std::uint32_t v1, FrameStats& stats) {
         std::uint64_t localFetched = 0;
         for (std::uint32_t v = v0; v < v1; ++v) {
             std::uint8_t* line = out.data() + std::size_t(v) * outStride;
             for (std::uint32_t u = 0; u < width; ++u) {
-                std::array<std::uint64_t, 3> acc{};
+                std::array<std::uint64_t, 3> acc{}, den{}, accLut{};
+                bool any = false, allSat = true, allLow = true;
                 const std::uint8_t* e = entries.data() + (std::size_t(v) * width + u) * k * 8;
                 for (unsigned slot = 0; slot < k; ++slot, e += 8) {
                     const std::uint64_t word = le({e, 8}, 0, 8);
@@ -258,17 +318,54 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                         return std::int64_t(src[at] | src[at + 1] << 8);
                     };
                     localFetched += bilinear ? 24 : 6;
+                    any = true;
+                    bool sat = false, low = true;
+                    std::array<std::int64_t, 3> code{};
                     for (int ch = 0; ch < 3; ++ch) {
                         const std::int64_t s =
                             (texel(x0, y0, ch) * (16 - fx) * (16 - fy) + texel(x1, y0, ch) * fx * (16 - fy) +
                              texel(x0, y1, ch) * (16 - fx) * fy + texel(x1, y1, ch) * fx * fy + 128) >> 8;
-                        std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
-                        r = (r * gain) >> 8;
-                        acc[std::size_t(ch)] += r * weight;
+                        code[std::size_t(ch)] = std::min<std::int64_t>(s, 4095);
+                        sat = sat || s >= clipHigh;
+                        low = low && s <= clipLow;
+                        if (!hdr) {
+                            std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+                            r = (r * gain) >> 8;
+                            acc[std::size_t(ch)] += r * weight;
+                        }
+                    }
+                    // Radiance f^-1(Z) / dt as u8.24 (saturating), for the merge and the statistics.
+                    auto radiance24 = [&](std::int64_t z) {
+                        const std::uint64_t a = inverse[std::size_t(z)], b = invExposure[cam];
+                        return a != 0 && b > (~0ull >> 16) / a ? ~0ull : (a * b) >> 16;
+                    };
+                    if (hdr)
+                        for (std::size_t ch = 0; ch < 3; ++ch) {
+                            const std::uint64_t r = std::min<std::uint64_t>(radiance24(code[ch]) >> 8, 0xffffffffu) * gain >> 8; // u16.16
+                            const std::uint64_t w = weight * codeWeight[std::size_t(code[ch])];
+                            acc[ch] += r * w;
+                            den[ch] += w;
+                            accLut[ch] += r * weight;
+                        }
+                    allSat = allSat && sat;
+                    allLow = allLow && low;
+                    if (!sat && !low) {
+                        const std::uint64_t g = radiance24(code[1]);
+                        if (g > 0)
+                            stats.radMin = std::min(stats.radMin, g);
+                        stats.radMax = std::max(stats.radMax, g);
                     }
                 }
+                if (any) {
+                    ++stats.covered;
+                    stats.clipHigh += allSat ? 1 : 0;
+                    stats.clipLow += allLow ? 1 : 0;
+                }
+                std::array<std::uint64_t, 3> value{};
+                for (std::size_t ch = 0; ch < 3; ++ch)
+                    value[ch] = !hdr ? acc[ch] >> 14 : den[ch] ? acc[ch] / den[ch] : accLut[ch] >> 14;
                 std::uint8_t* px = line + std::size_t(u) * outBpp;
-                const std::uint8_t rgb[3] = {toCode(acc[0] >> 14), toCode(acc[1] >> 14), toCode(acc[2] >> 14)};
+                const std::uint8_t rgb[3] = {toCode(value[0]), toCode(value[1]), toCode(value[2])};
                 if (outBpp == 1) {
                     px[0] = static_cast<std::uint8_t>((rgb[0] * 54 + rgb[1] * 183 + rgb[2] * 19 + 128) >> 8);
                 } else if (outBpp == 3) {
@@ -288,9 +385,17 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     const unsigned threads = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
     std::vector<std::thread> pool;
     for (unsigned t = 0; t < threads; ++t)
-        pool.emplace_back(rows, height * t / threads, height * (t + 1) / threads);
+        pool.emplace_back(rows, height * t / threads, height * (t + 1) / threads, std::ref(partial[t]));
     for (auto& thread : pool)
         thread.join();
+    frameStats_ = {};
+    for (const auto& p : partial) {
+        frameStats_.covered += p.covered;
+        frameStats_.clipHigh += p.clipHigh;
+        frameStats_.clipLow += p.clipLow;
+        frameStats_.radMin = std::min(frameStats_.radMin, p.radMin);
+        frameStats_.radMax = std::max(frameStats_.radMax, p.radMax);
+    }
     readBytes += fetched;
     if (badIndex)
         return stop(st::ERR_CODE::CODE::CAM_INDEX, "a LUT entry names a camera without a source "

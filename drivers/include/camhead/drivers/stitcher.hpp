@@ -7,17 +7,51 @@
 
 #include <array>
 #include <memory>
+#include <optional>
+#include <string_view>
+#include <vector>
 #include <span>
 
 namespace camhead::drivers {
+
+enum class Tonemap : std::uint8_t { clip = 0, reinhard = 1, log = 2 };
+
+// "clip", "reinhard", "log" (Drago-style); nullopt otherwise.
+std::optional<Tonemap> tonemapFromName(std::string_view name);
+std::string_view tonemapName(Tonemap op);
 
 struct StitcherOutput {
     std::array<const hal::DmaBuffer*, 2> framebuffers{};
     std::uint32_t stride = 0; // bytes per line, multiple of 64; 0: smallest for RGB888
     // Tone mapping: CLIP at white 1.0 with the sRGB curve reproduces an LDR scene.
+    Tonemap tonemap = Tonemap::clip;
     double tonemapScale = 1.0;
     double tonemapWhite = 1.0;
     bool gamma = true;
+};
+
+enum class HdrWeight : std::uint8_t { hat = 0, sat = 1, flat = 2 };
+
+// HDR merge in the stitcher (HDR_CTRL, HDR_CLIP, RESPONSE_DATA).
+struct StitcherHdr {
+    bool enable = false;          // CTRL.HDR_ENABLE on every stitch
+    HdrWeight weight = HdrWeight::hat;
+    std::vector<std::uint32_t> inverseResponse; // 4096 u8.24 entries; empty: linear path
+    unsigned clipLow = 80;    // noise-floor code of the statistics
+    unsigned clipHigh = 1015; // saturation code
+};
+
+// HDR_STAT_* of the last frame, before tone mapping.
+struct StitcherFrameStats {
+    std::uint32_t covered = 0;
+    std::uint32_t clipHigh = 0;
+    std::uint32_t clipLow = 0;
+    double radianceMin = 0; // correctly exposed, relative to the reference exposure
+    double radianceMax = 0;
+    double clippedHighFraction() const { return covered ? double(clipHigh) / covered : 0; }
+    double clippedLowFraction() const { return covered ? double(clipLow) / covered : 0; }
+    // log2(max / min); 0 without correctly exposed samples.
+    double dynamicRangeStops() const;
 };
 
 struct StitcherSources {
@@ -49,6 +83,12 @@ public:
     Status loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK);
     Status configureSources(const StitcherSources& sources);
     Status configureOutput(const StitcherOutput& output);
+    // Loads the response table (when given) and the merge configuration.
+    Status configureHdr(const StitcherHdr& hdr);
+    // 1 / exposure of each camera relative to the reference exposure
+    // (HDR_INV_EXPOSURE, u16.16), for the next stitch; at most 8.
+    Status setInverseExposures(std::span<const double> inverseExposure);
+    Result<StitcherFrameStats> frameStats();
 
     // One frame from the given source frames (bus addresses, camera order of
     // the LUT); waits for done. An error names the IP's ERR_CODE.
@@ -72,6 +112,7 @@ private:
     unsigned cameras_ = 0;
     std::uint32_t outStride_ = 0;
     unsigned lastFramebuffer_ = 0;
+    bool hdr_ = false;
 };
 
 } // namespace camhead::drivers

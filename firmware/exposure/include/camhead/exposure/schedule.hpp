@@ -19,7 +19,9 @@ struct ControllerConfig {
     double fixedExposureUs = 10000; // AeMode::fixed
     HdrMode hdr = HdrMode::off;
     double hdrRatio = 4;          // long / short total exposure; 0: adaptive
-    double maxAdaptiveRatio = 16; // adaptive ratio range [2, max]
+    double maxAdaptiveRatio = 32; // adaptive ratio range [2, max]
+    double shadowPercentile = 0.25; // adaptive: this percentile of the long class ...
+    double shadowLevel = 0.1;       // ... is lifted to this level
     int latencyFrames = 2;        // plans made after frame N apply from frame N + latency
     AeParams params;
 };
@@ -72,9 +74,8 @@ private:
     ControllerConfig config_;
     int cameras_ = 0;
     std::vector<ExposureClass> classes_;
-    std::vector<AutoExposure> loops_; // per camera (on), one (global, hdr long class)
+    std::vector<AutoExposure> loops_; // per camera (on), one (global, HDR short class)
     double ratio_ = 1;
-    double shortTotal_ = 0; // adaptive HDR: planned short-class total
     int frames_ = 0;
     std::deque<ExposurePlan> history_;
 };
