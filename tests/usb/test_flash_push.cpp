@@ -65,3 +65,22 @@ TEST_CASE("push to a head that is not attached says which one is missing", "[usb
     const bool noUsb = r.output.find("camhead-flash: error: libusb") != std::string::npos;
     CHECK((notFound || noUsb));
 }
+
+TEST_CASE("serve-usb names a FunctionFS mount that is not there, and needs a board", "[usb][flash]")
+{
+    const auto dir = std::filesystem::temp_directory_path() / "camhead-usb-serve-test";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir / "root");
+    const std::string sec = shellQuote((dir / "k.sec").string());
+    const std::string pub = shellQuote((dir / "k.pub").string());
+    REQUIRE(flash("keygen --secret " + sec + " --public " + pub).status == 0);
+    const std::string root = shellQuote((dir / "root").string());
+    auto noBoard = flash("serve-usb --ffs /nonexistent/ffs --root " + root + " --pubkey " + pub);
+    CHECK(noBoard.status == 2);
+    CHECK_THAT(noBoard.output, Catch::Contains("names the board: pass --board"));
+    auto noFfs = flash("serve-usb --ffs /nonexistent/ffs --root " + root + " --pubkey " + pub + " --board emu-ring8");
+    CHECK(noFfs.status == 1);
+    CHECK(noFfs.output == "camhead-flash: error: FunctionFS /nonexistent/ffs/ep0: No such file or directory "
+                          "(is functionfs mounted there?)\n");
+    std::filesystem::remove_all(dir);
+}

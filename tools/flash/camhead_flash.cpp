@@ -7,6 +7,11 @@
 #include "camhead/usb/host_client.hpp"
 #include "camhead/usb/libusb_transport.hpp"
 #endif
+#include "camhead/usb/device_service.hpp"
+#include "camhead/usb/functionfs_device.hpp"
+
+#include <atomic>
+#include <csignal>
 
 #include <algorithm>
 #include <cstdio>
@@ -35,6 +40,7 @@ constexpr const char* usage = R"(usage:
   camhead-flash status --root DIR [--pubkey P]
   camhead-flash push X.bundle --usb [VID:PID|SERIAL] [--pubkey P] [--block-size N]
                       [--timeout-ms MS]
+  camhead-flash serve-usb --ffs DIR --root DIR --pubkey P [--board B] [--serial S]
 )";
 
 // --name value options (repeatable), flags and positional arguments.
@@ -80,7 +86,8 @@ Result<Args> parse(int argc, char** argv)
     static const std::vector<std::string> valued = {
         "--secret", "--public", "--board", "--version", "--key", "--out", "--bsp-dir", "--bin",
         "--bitstream", "--overlay", "--unit", "--rig", "--lut", "--config", "--pubkey", "--root",
-        "--bootlimit", "--boot-id", "--block-size", "--timeout-ms"};
+        "--bootlimit", "--boot-id", "--block-size", "--timeout-ms", "--ffs",
+        "--serial"};
     static const std::vector<std::string> boolean = {"--allow-downgrade"};
     Args args;
     if (argc < 2)
@@ -310,6 +317,59 @@ int push(const Args& a)
 #endif
 }
 
+std::atomic<bool> stopServing{false};
+
+extern "C" void onStopSignal(int) { stopServing = true; }
+
+// The head's side of push: the camhead USB interface in update mode on a FunctionFS
+// mount (the gadget is set up in configfs; bind the UDC once this has written its
+// descriptors). Serves status and DFU; registers are camheadd's.
+int serveUsb(const Args& a)
+{
+    for (const char* required : {"--ffs", "--root", "--pubkey"})
+        if (a.get(required).empty())
+            return usageError(std::string("serve-usb needs ") + required);
+    auto key = VerifyKey::load(a.get("--pubkey"));
+    if (!key)
+        return error(key.error().message());
+    SlotStore store(a.get("--root"));
+    UbootEnv env(std::filesystem::path(a.get("--root")) / "boot" / "uboot.env",
+                 std::filesystem::path(a.get("--root")) / "boot" / "uboot-redund.env");
+    SlotState active;
+    if (env.exists() && env.load())
+        active = store.inspect(env.get("camhead_slot"), nullptr);
+    const std::string boardName = a.get("--board").empty() ? active.board : a.get("--board");
+    if (boardName.empty())
+        return usageError("serve-usb: no installed slot under " + a.get("--root") + " names the board: pass --board");
+    auto boardFile = board::loadBoard(boardName, board::defaultBspDir());
+    const std::string designName = boardFile ? boardFile->design : "panohead";
+    const regs::Design* design = regs::findDesign(designName);
+    if (!design)
+        return error("board " + boardName + ": design " + designName + " is not in this build");
+    usb::DfuConfig config{a.get("--root"), *key, boardName, false, 3, std::nullopt, 512u << 20};
+    usb::DfuTarget dfu(config);
+    usb::DeviceService service(
+        *design,
+        [](const std::string& instance) -> Result<hal::MmioWindow*> {
+            return fail(Errc::unsupported, "camhead-flash serve-usb serves no registers (" + instance +
+                                               "): camheadd does");
+        },
+        usb::DeviceIdentity{boardName, active.committed ? active.version : "none", a.get("--serial")}, &dfu);
+    auto device = usb::FunctionFsDevice::open(a.get("--ffs"), service);
+    if (!device)
+        return error(device.error().message());
+    std::signal(SIGINT, onStopSignal);
+    std::signal(SIGTERM, onStopSignal);
+    std::fprintf(stderr, "camhead-flash: serving board %s (installed %s) on %s; bind the UDC now\n",
+                 boardName.c_str(), active.committed ? active.version.c_str() : "nothing",
+                 a.get("--ffs").c_str());
+    if (auto s = (*device)->run(stopServing); !s)
+        return error(s.error().message());
+    std::printf("camhead-flash: serve-usb stopped; DFU state %s\n",
+                std::string(usb::dfuStateName(static_cast<std::uint8_t>(dfu.state()))).c_str());
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -330,6 +390,8 @@ int main(int argc, char** argv)
         return rootCommand(*args);
     if (c == "push")
         return push(*args);
+    if (c == "serve-usb")
+        return serveUsb(*args);
     if (c == "--help" || c == "-h" || c == "help") {
         std::printf("%s", usage);
         return 0;
