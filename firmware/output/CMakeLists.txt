@@ -20,6 +20,6 @@ target_link_libraries(camhead_output_sinks
 
 # camhead_uvc: the USB UVC gadget (configfs), bandwidth check and YUYV/MJPEG payloads.
 find_package(JPEG REQUIRED)
-add_library(camhead_uvc src/uvc_gadget.cpp src/uvc_payload.cpp)
+add_library(camhead_uvc src/uvc_gadget.cpp src/uvc_payload.cpp src/uvc_stream.cpp src/uvc_v4l2.cpp)
 target_include_directories(camhead_uvc PUBLIC include)
 target_link_libraries(camhead_uvc PUBLIC camhead_image camhead_hal PRIVATE JPEG::JPEG camhead_warnings)

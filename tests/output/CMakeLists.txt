@@ -9,3 +9,4 @@ camhead_add_test(test_hdmi_sink SOURCES test_hdmi_sink.cpp LIBS camhead_output_s
 target_include_directories(test_hdmi_sink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
 camhead_add_test(test_uvc SOURCES test_uvc.cpp LIBS camhead_uvc)
 target_include_directories(test_uvc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
+camhead_add_test(test_uvc_stream SOURCES test_uvc_stream.cpp LIBS camhead_uvc)
