@@ -149,6 +149,12 @@ Status FunctionFsDevice::handleSetup(const Setup& setup)
             return fail(Errc::io, osError("FunctionFS ep0 reply"));
         return ok();
     }
+    if (setup.requestType != requestTypeOut || setup.request != static_cast<std::uint8_t>(Request::command)) {
+        // Writing on an OUT request halts ep0 before its data stage: a STALL.
+        const std::uint8_t none = 0;
+        [[maybe_unused]] const ssize_t stall = ::write(ep0_, &none, 0);
+        return ok();
+    }
     Bytes data(setup.length);
     const ssize_t n = ::read(ep0_, data.data(), data.size());
     if (n < 0)

@@ -21,8 +21,8 @@ Bytes functionFsStrings(const std::string& interfaceName);
 // The gadget is set up outside (configfs: functions/ffs.camhead, mounted at `mount`, the
 // UDC bound after this wrote its descriptors). ep0 events drive the DeviceFunction:
 // ENABLE / DISABLE / UNBIND -> link(); SETUP -> controlIn (reply written, or a stall on
-// error) or controlOut (data stage read, then handled: a refused OUT therefore shows as
-// a stalled REPLY). Bulk OUT ep1 is read by a thread while the function is enabled; one
+// error) or controlOut (a request other than COMMAND is stalled at once; a COMMAND's data
+// stage is read, then handled, so a frame the head refuses shows as a stalled REPLY). Bulk OUT ep1 is read by a thread while the function is enabled; one
 // read is one block frame (the host ends short frames with a zero-length packet).
 class FunctionFsDevice {
 public:
