@@ -23,6 +23,7 @@ struct Streamer::Camera {
     std::uint64_t errors = 0;
     std::uint32_t frames = 0;
     std::uint32_t lastFrameCount = 0;
+    int stalls = 0; // consecutive frames without a new frame from the receiver
     std::string lastError;
     ExposureRequest requested{-1, -1}; // last request written (the driver may have clamped it)
 };
@@ -417,6 +418,7 @@ Status Streamer::heartbeat(Camera& camera)
 
 Status Streamer::checkHealth()
 {
+    constexpr int maxStalls = 3;
     std::string lost;
     for (auto& cameraPtr : cameras_) {
         auto& camera = *cameraPtr;
@@ -440,6 +442,18 @@ Status Streamer::checkHealth()
         auto count = camera.receiver->frameCount();
         if (!count)
             return fail(Error(count.error()).context(who + ": "));
+        if (*count == camera.lastFrameCount && ++camera.stalls >= maxStalls) {
+            // Answers on I2C but sends nothing even after restarts: dropped.
+            camera.up = false;
+            camera.state = CameraState::failed;
+            ++camera.errors;
+            camera.lastError = "no frames after " + std::to_string(maxStalls - 1) + " receive-path restarts";
+            (void)camera.receiver->enable(false);
+            lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
+            event("sensor_failures", who + " failed after frame " + std::to_string(frames_) + ": " + camera.lastError +
+                                         "; dropped from the panorama");
+            continue;
+        }
         if (*count == camera.lastFrameCount) {
             ++camera.errors;
             camera.lastError = "no frame at frame " + std::to_string(frames_);
@@ -450,6 +464,8 @@ Status Streamer::checkHealth()
             if (auto s = camera.receiver->enable(true); !s)
                 return s;
             this->count("receiver_restarts");
+        } else {
+            camera.stalls = 0;
         }
         camera.lastFrameCount = *count;
     }

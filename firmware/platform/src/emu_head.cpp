@@ -6,6 +6,7 @@
 
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/platform/calibrated_optics.hpp"
+#include "camhead/hal/emu/flow_model.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
 #include <optional>
@@ -112,6 +113,16 @@ Status EmuHead::buildIpCores()
             auto sysmon = std::make_unique<SysmonModel>(name, *instance.ip);
             sysmon_ = sysmon.get();
             model = std::move(sysmon);
+        } else if (instance.ip->name == "flow") {
+            auto* irq = instance.irq >= 0
+                            ? (irqs_[name] = std::make_unique<EmuEvent>(name, clock_)).get()
+                            : nullptr;
+            model = std::make_unique<FlowModel>(
+                name, *instance.ip, *memory_, design().capability("max_out_width").value_or(4096),
+                design().capability("max_out_height").value_or(2048), [irq] {
+                    if (irq)
+                        irq->raise();
+                });
         } else {
             model = std::make_unique<RegisterFileModel>(name, *instance.ip);
         }
@@ -255,6 +266,8 @@ bool EmuHead::frameLost(int slot, std::uint64_t frame) const
 
 Status EmuHead::applyFaults()
 {
+    // Several faults may hit one device: its hooks run in order, the first that fires wins.
+    std::map<std::pair<I2cSegment*, std::uint8_t>, std::vector<I2cFaultHook>> hooks;
     for (const auto& fault : options_.faults) {
         const board::SensorSlot* slot = nullptr;
         if (fault.camera >= 0 && fault.kind != EmuFault::Kind::i2cStuck) {
@@ -277,16 +290,14 @@ Status EmuHead::applyFaults()
                 return s;
             break;
         case EmuFault::Kind::sensorNack:
-            if (auto s = segmentOf(*slot).setFaultHook(slot->address, [](const hal::I2cMessage&) { return I2cFault::no_response; }); !s)
-                return s;
+            hooks[{&segmentOf(*slot), slot->address}].push_back([](const hal::I2cMessage&) { return I2cFault::no_response; });
             break;
         case EmuFault::Kind::sensorDie: {
             const int cam = fault.camera;
             auto hook = [this, cam](const hal::I2cMessage&) {
                 return sensorDead(cam, framesDelivered_ + 1) ? I2cFault::no_response : I2cFault::none;
             };
-            if (auto s = segmentOf(*slot).setFaultHook(slot->address, hook); !s)
-                return s;
+            hooks[{&segmentOf(*slot), slot->address}].push_back(hook);
             break;
         }
         case EmuFault::Kind::i2cStuck: {
@@ -302,14 +313,12 @@ Status EmuHead::applyFaults()
             const std::uint64_t frame = fault.frame;
             for (const auto& s : board().sensors)
                 if (s.bus == fault.bus)
-                    if (auto st = segmentOf(s).setFaultHook(s.address, [this, fired, frame](const hal::I2cMessage&) {
-                            if (*fired || framesDelivered_ + 1 < frame)
-                                return I2cFault::none;
-                            *fired = true;
-                            return I2cFault::stuck_sda;
-                        });
-                        !st)
-                        return st;
+                    hooks[{&segmentOf(s), s.address}].push_back([this, fired, frame](const hal::I2cMessage&) {
+                        if (*fired || framesDelivered_ + 1 < frame)
+                            return I2cFault::none;
+                        *fired = true;
+                        return I2cFault::stuck_sda;
+                    });
             // Nine SCL pulses through the recovery line release it.
             auto pulses = std::make_shared<int>(0);
             auto listened = gpio_.listen(line->chip, line->line, [bus, pulses](int level) {
@@ -331,6 +340,15 @@ Status EmuHead::applyFaults()
             break; // played in deliverFrame()
         }
     }
+    for (auto& [where, list] : hooks)
+        if (auto s = where.first->setFaultHook(where.second, [list = std::move(list)](const hal::I2cMessage& m) {
+                for (const auto& hook : list)
+                    if (auto f = hook(m); f != I2cFault::none)
+                        return f;
+                return I2cFault::none;
+            });
+            !s)
+            return s;
     return ok();
 }
 

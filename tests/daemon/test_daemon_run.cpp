@@ -1,0 +1,314 @@
+// camheadd end to end on emu-ring8: faults, bad config and board files, SIGTERM, the control socket, y4m, stats.
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <fstream>
+#include <signal.h>
+#include <sstream>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string camheadd = std::string(CAMHEAD_BINARY_DIR) + "/firmware/app/camheadd";
+// Small and noiseless: the emulation cost is the sensors', so few frames.
+const std::string quick = " --board emu-ring8 --size 64x32 --no-noise";
+
+fs::path scratch(const std::string& name)
+{
+    auto dir = fs::path(CAMHEAD_BINARY_DIR) / "tests" / "camheadd" / "scratch" / name;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+struct Run {
+    int code = -1;
+    std::string out; // stdout and stderr
+};
+
+Run run(const std::string& args)
+{
+    Run r;
+    FILE* pipe = popen((camheadd + " " + args + " 2>&1").c_str(), "r");
+    REQUIRE(pipe);
+    char buf[4096];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0)
+        r.out.append(buf, n);
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+Json readJson(const fs::path& file)
+{
+    std::ifstream in(file);
+    REQUIRE(in);
+    return Json::parse(in);
+}
+
+std::size_t occurrences(const std::string& text, const std::string& what)
+{
+    std::size_t n = 0;
+    for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+        ++n;
+    return n;
+}
+
+} // namespace
+
+TEST_CASE("camheadd: bad flags and config files are usage errors naming the key")
+{
+    const auto dir = scratch("config");
+    auto write = [&](const std::string& name, const std::string& text) {
+        std::ofstream(dir / name) << text;
+        return (dir / name).string();
+    };
+    auto r = run("--board emu-ring8 --frames lots");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--frames") != std::string::npos);
+    r = run("--board emu-ring8 --bogus");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("'--bogus'") != std::string::npos);
+    r = run("--config " + write("unknown.json", R"({"board": "emu-ring8", "colour": "red"})"));
+    CHECK(r.code == 2);
+    CHECK(r.out.find("key 'colour'") != std::string::npos);
+    r = run("--config " + write("badvalue.json", R"({"board": "emu-ring8", "size": "huge"})"));
+    CHECK(r.code == 2);
+    CHECK(r.out.find("key 'size'") != std::string::npos);
+    r = run("--config " + write("badtype.json", R"({"board": "emu-ring8", "log-json": "yes"})"));
+    CHECK(r.code == 2);
+    CHECK(r.out.find("key 'log-json'") != std::string::npos);
+    r = run("--config " + write("broken.json", R"({"board": )"));
+    CHECK(r.code == 2);
+    CHECK(r.out.find("broken.json: not valid JSON") != std::string::npos);
+    r = run("--config " + (dir / "missing.json").string());
+    CHECK(r.code == 2);
+    CHECK(r.out.find("missing.json") != std::string::npos);
+    // A good config: the flags on the command line override its values.
+    const auto good = write("good.json", R"({"board": "emu-ring8", "frames": 0, "ae": "fixed:-1", "stats-json": ")" +
+                                             (dir / "from-config.json").string() + R"("})");
+    r = run("--config " + good);
+    CHECK(r.code == 2); // fixed:-1 is named
+    CHECK(r.out.find("key 'ae'") != std::string::npos);
+    const auto good2 = write("good2.json", R"({"board": "nonexistent-board", "frames": 0, "stats-json": ")" +
+                                              (dir / "from-config.json").string() + R"("})");
+    r = run("--config " + good2 + " --board emu-ring8");
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir / "from-config.json"));
+}
+
+TEST_CASE("camheadd: bad board files are refused naming the file")
+{
+    const auto dir = scratch("board");
+    auto r = run("--board " + (dir / "none.json").string());
+    CHECK(r.code == 1);
+    CHECK(r.out.find("none.json") != std::string::npos);
+    std::ofstream(dir / "broken.json") << "{\"schema\": \"camhead-board/1\", \"name\": 5}";
+    r = run("--board " + (dir / "broken.json").string());
+    CHECK(r.code == 1);
+    CHECK(r.out.find("broken.json") != std::string::npos);
+}
+
+TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
+{
+    auto r = run("--board emu-ring8 --inject design-mismatch");
+    CHECK(r.code == 5);
+    CHECK(r.out.find("0x50414e01") != std::string::npos);
+    CHECK(r.out.find("0x50414efe") != std::string::npos);
+    r = run("--board emu-ring8 --inject sensor-explode:1");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("sensor-explode:1") != std::string::npos);
+    r = run("--board emu-ring8 --inject sensor-die:9@2");
+    CHECK(r.code == 1);
+    CHECK(r.out.find("no camera slot 9") != std::string::npos);
+}
+
+TEST_CASE("camheadd: sensor-nack comes up degraded, exit 3, stats name the camera")
+{
+    const auto dir = scratch("nack");
+    auto r = run("--board emu-ring8 --inject sensor-nack:5 --stats-json " + (dir / "s.json").string());
+    CHECK(r.code == 3);
+    CHECK(r.out.find("7 of 8 sensors up") != std::string::npos);
+    const auto stats = readJson(dir / "s.json");
+    CHECK(stats["cameras"][5]["state"] == "absent");
+    CHECK(stats["cameras"][4]["state"] == "up");
+    CHECK(stats["failed_cameras"] == Json::array({5}));
+    CHECK(stats["bringup"]["ms"].get<double>() > 6.7);
+}
+
+TEST_CASE("camheadd: mid-stream faults are handled, counted and logged once")
+{
+    const auto dir = scratch("faults");
+    const auto stats = (dir / "s.json").string();
+    auto r = run(quick + " --frames 4 --log-json --stats-json " + stats +
+                 " --inject sensor-die:3@2 --inject frame-timeout:2@3 --inject lut-crc --inject i2c-stuck:cam-i2c@3");
+    INFO(r.out);
+    CHECK(r.code == 3); // a sensor is down
+    const auto s = readJson(stats);
+    CHECK(s["frames"] == 4);
+    CHECK(s["cameras"][3]["state"] == "failed");
+    CHECK(s["cameras"][2]["state"] == "up");
+    CHECK(s["failed_cameras"] == Json::array({3}));
+    const auto& h = s["health"];
+    CHECK(h["sensor_failures"] == 1);
+    CHECK(h["lut_rebuilds"] == 1);
+    CHECK(h["frame_timeouts"] == 1);
+    CHECK(h["receiver_restarts"] == 1);
+    CHECK(h["lut_crc_errors"] == 1);
+    CHECK(h["lut_reloads"] == 1);
+    CHECK(h["i2c_stuck"] == 1);
+    CHECK(h["i2c_recoveries"] >= 1);
+    CHECK(s["coverage"].get<double>() > 0.3);
+    CHECK(s["coverage"].get<double>() < 0.6);
+    CHECK(s["fps"]["virtual"].get<double>() > 10);
+    // JSON-lines logs: every event once.
+    std::istringstream lines(r.out);
+    std::string line;
+    std::map<std::string, int> events;
+    while (std::getline(lines, line))
+        if (!line.empty() && line[0] == '{')
+            events[Json::parse(line)["event"].get<std::string>()]++;
+    CHECK(events["sensor_failures"] == 1);
+    CHECK(events["frame_timeouts"] == 1);
+    CHECK(events["lut_crc_errors"] == 1);
+    CHECK(events["i2c_stuck"] == 1);
+    CHECK(events["stop"] == 1);
+}
+
+TEST_CASE("camheadd: y4m on stdout reads back in ffprobe, text goes to stderr")
+{
+    const auto dir = scratch("y4m");
+    const auto probe = dir / "probe.txt";
+    const std::string cmd = camheadd + quick + " --frames 2 --output y4m:- 2>" + (dir / "log.txt").string() +
+                            " | ffprobe -v error -count_frames -show_entries stream=width,height,pix_fmt,nb_read_frames"
+                            " -of default=noprint_wrappers=1 - > " +
+                            probe.string() + " 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::ifstream in(probe);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    INFO(text);
+    CHECK(text.find("width=64") != std::string::npos);
+    CHECK(text.find("height=32") != std::string::npos);
+    CHECK(text.find("pix_fmt=yuv420p") != std::string::npos);
+    CHECK(text.find("nb_read_frames=2") != std::string::npos);
+    std::ifstream log(dir / "log.txt");
+    const std::string logText((std::istreambuf_iterator<char>(log)), {});
+    CHECK(logText.find("bring-up done") != std::string::npos);
+}
+
+TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly with exit 4")
+{
+    const auto dir = scratch("control");
+    const std::string sock = (fs::temp_directory_path() / ("camheadd-test-" + std::to_string(getpid()))).string();
+    const std::string stats = (dir / "s.json").string();
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        const std::string log = (dir / "log.txt").string();
+        std::freopen(log.c_str(), "w", stdout);
+        std::freopen(log.c_str(), "a", stderr);
+        execl(camheadd.c_str(), camheadd.c_str(), "--board", "emu-ring8", "--size", "64x32", "--no-noise", "--frames",
+              "inf", "--control", sock.c_str(), "--stats-json", stats.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    int fd = -1;
+    for (int i = 0; i < 600 && fd < 0; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        const int s = ::socket(AF_UNIX, SOCK_STREAM, 0);
+        sockaddr_un a{};
+        a.sun_family = AF_UNIX;
+        std::strncpy(a.sun_path, sock.c_str(), sizeof a.sun_path - 1);
+        if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0)
+            fd = s;
+        else
+            ::close(s);
+    }
+    REQUIRE(fd >= 0);
+    std::string pending;
+    auto ask = [&](const std::string& request) {
+        const std::string line = request + "\n";
+        REQUIRE(::send(fd, line.data(), line.size(), MSG_NOSIGNAL) == ssize_t(line.size()));
+        for (;;) {
+            if (auto nl = pending.find('\n'); nl != std::string::npos) {
+                auto reply = Json::parse(pending.substr(0, nl));
+                pending.erase(0, nl + 1);
+                return reply;
+            }
+            char buf[4096];
+            const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+            REQUIRE(n > 0);
+            pending.append(buf, std::size_t(n));
+        }
+    };
+    Json status;
+    for (int i = 0; i < 600; ++i) {
+        status = ask(R"({"id": 1, "cmd": "status"})");
+        if (status["frame"].get<int>() >= 1)
+            break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    CHECK(status["id"] == 1);
+    CHECK(status["ok"] == true);
+    CHECK(status["state"] == "streaming");
+    CHECK(status["board"] == "emu-ring8");
+    REQUIRE(status["cameras"].size() == 8);
+    CHECK(status["cameras"][0]["state"] == "up");
+    CHECK(status["cameras"][0]["exposure_us"].get<double>() > 9000);
+
+    auto id = ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 4})");
+    CHECK(id["ok"] == true);
+    CHECK(id["value"] == 0x50414e01);
+    CHECK(ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 6})")["ok"] == false);
+    CHECK(ask(R"({"cmd": "reg.read", "instance": "nosuch", "offset": 0})")["error"].get<std::string>().find("nosuch") !=
+          std::string::npos);
+    CHECK(ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 1048576})")["ok"] == false);
+    auto ro = ask(R"({"cmd": "reg.write", "instance": "sysid", "offset": 4, "value": 1})");
+    CHECK(ro["ok"] == false);
+    CHECK(ro["error"].get<std::string>().find("read-only") != std::string::npos);
+    auto regs = ask(R"({"cmd": "regs"})");
+    REQUIRE(regs["instances"].size() >= 13);
+    CHECK(regs["instances"][0]["instance"] == "sysid");
+    CHECK(regs["instances"][0]["base"] == 0x43c00000);
+    CHECK(regs["instances"][0]["size"] == 65536);
+    CHECK(ask(R"({"cmd": "set", "blend": "nearest"})")["blend"] == "nearest");
+    CHECK(ask(R"({"cmd": "set", "ae": "fixed:5000"})")["ae"] == "fixed:5000");
+    CHECK(ask(R"({"cmd": "set", "ae": "sideways"})")["ok"] == false);
+    CHECK(ask(R"({"cmd": "set", "blend": 3})")["ok"] == false);
+    const std::string png = (dir / "snap.png").string();
+    auto snap = ask(R"({"cmd": "snapshot", "path": ")" + png + "\"}");
+    CHECK(snap["path"] == png);
+    CHECK(fs::exists(png));
+    auto st = ask(R"({"cmd": "stats"})");
+    CHECK(st["stats"]["board"] == "emu-ring8");
+    CHECK(st["stats"]["frames"].get<int>() >= 1);
+    CHECK(ask("garbage")["ok"] == false);
+    CHECK(ask(R"({"cmd": "launch"})")["error"] == "unknown cmd 'launch'");
+    ::close(fd);
+
+    REQUIRE(::kill(pid, SIGTERM) == 0);
+    int wstatus = 0;
+    REQUIRE(::waitpid(pid, &wstatus, 0) == pid);
+    REQUIRE(WIFEXITED(wstatus));
+    CHECK(WEXITSTATUS(wstatus) == 4);
+    CHECK(!fs::exists(sock));
+    std::ifstream log(dir / "log.txt");
+    const std::string text((std::istreambuf_iterator<char>(log)), {});
+    CHECK(text.find("stopping on SIGTERM") != std::string::npos);
+    CHECK(text.find("sensors in standby") != std::string::npos);
+    CHECK(occurrences(text, "control: wrote") == 0); // the refused write was not performed
+    const auto s = readJson(stats);
+    CHECK(s["cameras"][0]["exposure_us"].get<double>() < 5100);
+}
