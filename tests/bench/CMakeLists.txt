@@ -33,3 +33,13 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc video)
 camhead_add_bench(bench_flow SOURCES bench_flow.cpp LIBS camhead_flow camhead_image ${OpenCV_LIBS})
 target_include_directories(bench_flow SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(bench_flow PRIVATE CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")
+
+# HDR: response recovery vs cv::createCalibrateDebevec, merge + tone map vs cv::MergeDebevec +
+# TonemapReinhard (libopencv-photo-dev, pulled in by libopencv-stitching-dev).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc photo)
+camhead_add_bench(bench_hdr SOURCES bench_hdr.cpp
+    LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu camhead_drivers camhead_image
+         camhead_platform camhead_regs ${OpenCV_LIBS})
+target_include_directories(bench_hdr SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(bench_hdr PRIVATE CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")

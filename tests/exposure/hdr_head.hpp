@@ -38,6 +38,7 @@ inline emu::RadianceMap loadHdrMap(const std::string& name)
 struct HdrResult {
     drivers::StitcherFrameStats stats;
     double ratio = 1;
+    std::vector<CameraExposure> exposures; // of the stitched frame
 };
 
 class HdrHead {
@@ -153,6 +154,9 @@ public:
         auto ctl = ExposureController::create(config, cameras(), classes);
         if (!ctl)
             throw std::runtime_error(ctl.error().describe());
+        drivers::StitcherHdr hdr;
+        hdr.enable = config.hdr == HdrMode::pairs;
+        check(driver_.configureHdr(hdr));
         for (int f = 0; f < frames; ++f) {
             auto stats = capture(std::uint64_t(f), ctl->inEffect(std::uint64_t(f)));
             if (auto plan = ctl->onFrame(std::uint64_t(f), stats); !plan)
@@ -164,8 +168,12 @@ public:
         auto stats = driver_.frameStats();
         if (!stats)
             throw std::runtime_error(stats.error().describe());
-        return {*stats, ctl->ratio()};
+        return {*stats, ctl->ratio(), last};
     }
+
+    // Source frame of camera c (RGB48, stride sourceStride()) and its size.
+    const std::uint8_t* source(int c) const { return static_cast<const std::uint8_t*>(frames_[std::size_t(c)]->cpu()); }
+    std::uint32_t sourceStride() const { return camStride_; }
 
     const std::uint8_t* framebuffer() const
     {

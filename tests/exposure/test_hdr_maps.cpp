@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace camhead;
@@ -34,6 +35,10 @@ TEST_CASE("HDR pairs clip less and capture more stops than one global exposure",
                   << "); dynamic range global " << g.stats.dynamicRangeStops() << " stops, pairs "
                   << p.stats.dynamicRangeStops());
         CHECK(g.stats.covered > 0);
+        // The merged panorama is an image, not a constant.
+        const std::uint8_t* fb = head.framebuffer();
+        const auto [lo, hi] = std::minmax_element(fb, fb + 256 * 3 * 64);
+        CHECK(int(*hi) - int(*lo) > 64);
         CHECK(p.stats.covered == g.stats.covered);
         CHECK(cp < 0.5 * cg);
         CHECK(p.stats.dynamicRangeStops() >= g.stats.dynamicRangeStops() + 1.9);
