@@ -11,11 +11,11 @@ target_link_libraries(camhead_output
     PUBLIC camhead_edid camhead_drivers camhead_image camhead_lut
     PRIVATE camhead_warnings)
 
-# camhead_output_sinks: the hdmi output of camheadd --output (pipeline FrameSink registry).
+# camhead_output_sinks: the hdmi and uvc outputs of camheadd --output (pipeline FrameSink registry).
 add_library(camhead_output_sinks src/sinks.cpp)
 target_include_directories(camhead_output_sinks PUBLIC include)
 target_link_libraries(camhead_output_sinks
-    PUBLIC camhead_output camhead_pipeline camhead_platform
+    PUBLIC camhead_output camhead_uvc camhead_pipeline camhead_platform
     PRIVATE camhead_warnings)
 
 # camhead_uvc: the USB UVC gadget (configfs), bandwidth check and YUYV/MJPEG payloads.

@@ -98,3 +98,52 @@ TEST_CASE("hdmi specs with unknown items are refused by name", "[hdmi]")
     CHECK(sink.error().message().find("\"sideways\"") != std::string::npos);
     CHECK(output::makeHdmiSink(*platform, "720p60,crop", {}));
 }
+
+TEST_CASE("the uvc sink on an emulated board streams MJPEG an ffprobe can read", "[uvc]")
+{
+    auto platform = openEmuRing8();
+    test::TempDir dir;
+    std::vector<std::string> notes;
+    pipeline::SinkOptions options;
+    options.note = [&](const std::string& text) { notes.push_back(text); };
+    auto sink = output::makeUvcSink(*platform, "mjpeg,capture=" + std::string(dir.path()), options);
+    REQUIRE(sink);
+    REQUIRE((*sink)->open(512, 256, 30.0));
+    for (std::uint64_t i = 1; i <= 3; ++i)
+        REQUIRE((*sink)->write(grey(512, 256, 120), i));
+    REQUIRE((*sink)->close());
+    const auto file = std::filesystem::path(dir.path()) / "uvc-0003.jpg";
+    REQUIRE(std::filesystem::exists(file));
+    if (std::system("ffprobe -version >/dev/null 2>&1") != 0) {
+        WARN("ffprobe not installed: only the file was checked");
+        return;
+    }
+    const std::string command = "ffprobe -v error -show_entries stream=codec_name,width,height "
+                                "-of csv=p=0 '" + file.string() + "'";
+    std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+    REQUIRE(pipe);
+    char line[128] = {};
+    REQUIRE(std::fgets(line, sizeof line, pipe.get()));
+    CHECK(std::string(line) == "mjpeg,1280,720\n");
+}
+
+TEST_CASE("uvc on hardware needs the gadget's video node; bad items are named", "[uvc]")
+{
+    auto platform = openEmuRing8();
+    auto bad = output::makeUvcSink(*platform, "h264", {});
+    REQUIRE_FALSE(bad);
+    CHECK(bad.error().message().find("\"h264\"") != std::string::npos);
+    test::TempDir dir;
+    auto missing = output::makeUvcSink(
+        *platform, "device=/dev/camhead-no-such-video,configfs=" + std::string(dir.path()), {});
+    REQUIRE(missing);
+    auto opened = (*missing)->open(512, 256, 30.0);
+    REQUIRE_FALSE(opened);
+    CHECK(opened.error().code() == Errc::not_found);
+    CHECK(opened.error().message().find("/dev/camhead-no-such-video") != std::string::npos);
+    // close() tears the gadget down as on a real configfs, which drops attribute files
+    // itself; in this plain directory they stay, so the removal is reported, by path.
+    auto closed = (*missing)->close();
+    if (!closed)
+        CHECK(closed.error().message().find(std::string(dir.path())) != std::string::npos);
+}

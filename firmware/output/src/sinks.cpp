@@ -1,7 +1,11 @@
 // The hdmi frame sink: drivers on the platform's bus and windows, hot-plug per frame, PNG of the capture.
 #include "camhead/output/sinks.hpp"
 
+#include "camhead/output/uvc_stream.hpp"
 #include "camhead/platform/emu_head.hpp"
+
+#include <fstream>
+#include <unistd.h>
 
 #include <cstdio>
 
@@ -158,12 +162,202 @@ Result<std::unique_ptr<pipeline::FrameSink>> makeHdmiSink(platform::Platform& pl
         new HdmiSink(platform, spec, std::move(config), std::move(captureDir), options));
 }
 
+namespace {
+
+// RGB888 frame scaled (letterboxed) to the committed UVC size.
+image::Image8 scaleTo(const image::Image8& frame, int width, int height)
+{
+    std::vector<std::uint8_t> xrgb(static_cast<std::size_t>(width) * height * 4);
+    Framebuffer fb{xrgb, width, height, static_cast<std::uint32_t>(width) * 4};
+    const auto plan = planFit(frame.width, frame.height, width, height, FitMode::letterbox);
+    drawScaled(frame, plan.source, fb, plan.destination);
+    return framebufferToImage(xrgb, width, height, drivers::ScanoutFormat::xrgb8888).value();
+}
+
+class UvcSink final : public pipeline::FrameSink {
+public:
+    UvcSink(std::string spec, UvcGadgetConfig config, std::string device,
+            std::filesystem::path configfs, bool fakeTree, std::filesystem::path captureDir,
+            pipeline::SinkOptions options)
+        : spec_(std::move(spec)), config_(std::move(config)), device_(std::move(device)),
+          configfs_(std::move(configfs)), fakeTree_(fakeTree), captureDir_(std::move(captureDir)),
+          options_(std::move(options))
+    {
+    }
+
+    const std::string& spec() const override { return spec_; }
+
+    Status open(int, int, double) override
+    {
+        if (fakeTree_) {
+            std::error_code ec;
+            std::filesystem::create_directories(configfs_, ec);
+        }
+        if (auto s = setupUvcGadget(configfs_, config_); !s)
+            return fail(s.error().context(spec_ + ": "));
+        gadgetUp_ = true;
+        if (device_.empty()) {
+            auto host = std::make_unique<EmuUvcEndpoint>();
+            emuHost_ = host.get();
+            endpoint_ = std::move(host);
+        } else {
+            auto node = openLinuxUvcEndpoint(device_);
+            if (!node)
+                return fail(node.error().context(spec_ + ": "));
+            endpoint_ = std::move(*node);
+        }
+        streamer_ = std::make_unique<UvcStreamer>(*endpoint_, config_);
+        if (emuHost_) { // the emulated host: probe the default, commit it, stream
+            UvcStreamingControl wanted;
+            wanted.formatIndex = 1;
+            wanted.frameIndex = 1;
+            wanted.frameInterval = config_.formats.front().frames.front().intervals.front();
+            emuHost_->hostSet(0x01, wanted);
+            emuHost_->hostSet(0x02, wanted);
+            UvcEvent on;
+            on.kind = UvcEvent::Kind::streamOn;
+            emuHost_->push(on);
+        }
+        return ok();
+    }
+
+    Status write(const image::Image8& frame, std::uint64_t index) override
+    {
+        if (auto s = streamer_->handleEvents(); !s)
+            return fail(s.error().context(spec_ + ": "));
+        for (; noted_ < streamer_->notes().size(); ++noted_)
+            if (options_.note)
+                options_.note(streamer_->notes()[noted_]);
+        if (!streamer_->streaming())
+            return ok();
+        const auto& c = streamer_->committed();
+        const auto& size = config_.formats.at(c.formatIndex - 1).frames.at(c.frameIndex - 1);
+        if (auto s = streamer_->pushFrame(scaleTo(frame, size.width, size.height)); !s)
+            return fail(s.error().context(spec_ + ": "));
+        if (emuHost_)
+            for (auto& payload : emuHost_->hostReceive()) {
+                last_ = std::move(payload);
+                lastIndex_ = index;
+            }
+        return ok();
+    }
+
+    Status close() override
+    {
+        Status status = ok();
+        if (emuHost_ && !captureDir_.empty() && !last_.empty()) {
+            std::error_code ec;
+            std::filesystem::create_directories(captureDir_, ec);
+            char name[32];
+            std::snprintf(name, sizeof name, "uvc-%04llu.%s", static_cast<unsigned long long>(lastIndex_),
+                          config_.formats.front().format == UvcFormat::mjpeg ? "jpg" : "yuv");
+            const auto file = captureDir_ / name;
+            std::ofstream out(file, std::ios::binary);
+            out.write(reinterpret_cast<const char*>(last_.data()), std::streamsize(last_.size()));
+            if (!out)
+                status = fail(Errc::io, spec_ + ": cannot write " + file.string());
+            else if (options_.note)
+                options_.note("wrote " + file.string() + " (UVC payload as the host received it)");
+        }
+        if (streamer_ && streamer_->streaming() && emuHost_) {
+            UvcEvent off;
+            off.kind = UvcEvent::Kind::streamOff;
+            emuHost_->push(off);
+            (void)streamer_->handleEvents();
+        }
+        streamer_.reset();
+        endpoint_.reset();
+        if (gadgetUp_) {
+            gadgetUp_ = false;
+            if (auto s = teardownUvcGadget(configfs_, config_.name, fakeTree_); !s && status)
+                status = fail(s.error().context(spec_ + ": "));
+            if (fakeTree_) {
+                std::error_code ec;
+                std::filesystem::remove_all(configfs_, ec);
+            }
+        }
+        return status;
+    }
+
+private:
+    std::string spec_;
+    UvcGadgetConfig config_;
+    std::string device_;
+    std::filesystem::path configfs_;
+    bool fakeTree_;
+    std::filesystem::path captureDir_;
+    pipeline::SinkOptions options_;
+    std::unique_ptr<UvcEndpoint> endpoint_;
+    EmuUvcEndpoint* emuHost_ = nullptr;
+    std::unique_ptr<UvcStreamer> streamer_;
+    bool gadgetUp_ = false;
+    std::size_t noted_ = 0;
+    std::vector<std::uint8_t> last_;
+    std::uint64_t lastIndex_ = 0;
+};
+
+} // namespace
+
+Result<std::unique_ptr<pipeline::FrameSink>> makeUvcSink(platform::Platform& platform,
+                                                         const std::string& argument,
+                                                         const pipeline::SinkOptions& options)
+{
+    const std::string spec = argument.empty() ? "uvc" : "uvc:" + argument;
+    UvcGadgetConfig config;
+    UvcFormat format = UvcFormat::mjpeg;
+    std::string device;
+    std::filesystem::path configfs = "/sys/kernel/config";
+    bool configfsGiven = false;
+    std::filesystem::path captureDir;
+    std::size_t start = 0;
+    while (start < argument.size()) {
+        auto end = argument.find(',', start);
+        if (end == std::string::npos)
+            end = argument.size();
+        const std::string item = argument.substr(start, end - start);
+        start = end + 1;
+        if (item == "mjpeg")
+            format = UvcFormat::mjpeg;
+        else if (item == "yuyv")
+            format = UvcFormat::yuyv;
+        else if (item.starts_with("device="))
+            device = item.substr(7);
+        else if (item.starts_with("configfs=")) {
+            configfs = item.substr(9);
+            configfsGiven = true;
+        } else if (item.starts_with("udc="))
+            config.udc = item.substr(4);
+        else if (item.starts_with("capture="))
+            captureDir = item.substr(8);
+        else
+            return fail(Errc::parse, spec + ": \"" + item +
+                                         "\" is not device=, mjpeg, yuyv, configfs=, udc= or capture=");
+    }
+    const bool emulated = platform.emulated() && device.empty();
+    if (!emulated && device.empty())
+        return fail(Errc::invalid_argument,
+                    spec + ": give device=/dev/videoN, the video node of the bound uvc function");
+    if (emulated && !configfsGiven)
+        configfs = std::filesystem::temp_directory_path() /
+                   ("camhead-uvc-configfs-" + std::to_string(::getpid()));
+    config.formats = {{format, {{1280, 720, {333333, 666666}}, {640, 360, {333333, 666666}}}}};
+    return std::unique_ptr<pipeline::FrameSink>(new UvcSink(
+        spec, std::move(config), device, configfs, emulated, std::move(captureDir), options));
+}
+
 Status registerOutputSinks(platform::Platform& platform)
 {
-    return pipeline::registerSink(
+    auto status = pipeline::registerSink(
         "hdmi", "hdmi[:MODE,letterbox|crop,capture=DIR]  HDMI out through the ADV7511 (EDID mode)",
         [&platform](const std::string& argument, const pipeline::SinkOptions& options) {
             return makeHdmiSink(platform, argument, options);
+        });
+    if (!status)
+        return status;
+    return pipeline::registerSink(
+        "uvc", "uvc[:device=/dev/videoN,mjpeg|yuyv,udc=NAME,capture=DIR]  USB webcam (UVC gadget)",
+        [&platform](const std::string& argument, const pipeline::SinkOptions& options) {
+            return makeUvcSink(platform, argument, options);
         });
 }
 

@@ -15,7 +15,19 @@ Result<std::unique_ptr<pipeline::FrameSink>> makeHdmiSink(platform::Platform& pl
                                                           const std::string& argument,
                                                           const pipeline::SinkOptions& options);
 
-// Registers "hdmi" with pipeline::registerSink for this platform; call once
+// "uvc[:ITEM,...]" items: "device=/dev/videoN" (the uvc function's node;
+// absent on emulated boards: an emulated host that probes, commits the
+// first frame size of the chosen format and streams), "mjpeg" or "yuyv",
+// "configfs=DIR" (default /sys/kernel/config; emulated boards: a fresh
+// directory under the system temp dir), "udc=NAME", "capture=DIR"
+// (emulated: the last received payload as DIR/uvc-NNNN.jpg or .yuv). The
+// gadget offers the panorama's 16:9 sizes 1280x720 and 640x360 at 30/15 fps,
+// set up at open() and torn down at close().
+Result<std::unique_ptr<pipeline::FrameSink>> makeUvcSink(platform::Platform& platform,
+                                                         const std::string& argument,
+                                                         const pipeline::SinkOptions& options);
+
+// Registers "hdmi" and "uvc" with pipeline::registerSink for this platform; call once
 // after the platform is open, before --output specs are turned into sinks.
 Status registerOutputSinks(platform::Platform& platform);
 
