@@ -325,3 +325,18 @@ TEST_CASE_METHOD(Flash, "DFU requests out of order are refused with the state na
     CHECK_THAT(big.error().message(), Catch::Contains("image size 0 is not within"));
     requireUntouched(root, k);
 }
+
+TEST_CASE_METHOD(Flash, "a stalled bulk endpoint ends the push; the next push resumes at that block", "[usb][dfu]")
+{
+    const std::string bundle = makeBundle(k, "emu-ring8", "1.1.0", 13);
+    rig.link->arm(EmuTransport::Kind::bulk, 2, EmuTransport::Fault::stall);
+    auto stalled = rig.client->push(bundle, small());
+    REQUIRE_FALSE(stalled);
+    CHECK(stalled.error().code() == Errc::io);
+    CHECK(stalled.error().message() == "DFU block 2: emulated usb link: bulk OUT stalled");
+    requireUntouched(root, k);
+    auto resumed = rig.client->push(bundle, small());
+    REQUIRE(resumed);
+    CHECK(resumed->resumedAt == 2);
+    requireInstalled(root, k, "1.1.0");
+}

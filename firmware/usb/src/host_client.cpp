@@ -144,7 +144,8 @@ Result<PushReport> HostClient::push(std::string_view bundle, const PushOptions& 
     if (options.blockSize == 0 || options.blockSize > maxBlockSize)
         return fail(Errc::invalid_argument, "block size " + std::to_string(options.blockSize) +
                                                 " is not within 1.." + std::to_string(maxBlockSize));
-    if (bundle.empty() || static_cast<std::uint64_t>(bundle.size()) > UINT32_MAX)
+    const std::uint64_t bundleBytes = bundle.size(); // a variable: no always-false warning on 32 bits
+    if (bundle.empty() || bundleBytes > UINT32_MAX)
         return fail(Errc::invalid_argument, "bundle of " + std::to_string(bundle.size()) +
                                                 " bytes cannot be pushed (1 byte .. 4 GiB)");
     const std::span<const std::uint8_t> image(reinterpret_cast<const std::uint8_t*>(bundle.data()),
