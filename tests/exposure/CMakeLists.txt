@@ -2,6 +2,10 @@ camhead_add_test(test_exposure
     SOURCES test_auto_exposure.cpp test_hdr_classes.cpp test_controller.cpp test_response.cpp
     LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu)
 
+# The daemon's exposure modes on the pipeline interface.
+camhead_add_test(test_exposure_pipeline SOURCES test_pipeline_modes.cpp
+    LIBS camhead_exposure_pipeline camhead_lut camhead_calib)
+
 # HDR pairs vs global exposure on the shared HDR maps, through the stitcher model and driver.
 camhead_add_test(test_hdr_maps SOURCES test_hdr_maps.cpp
     LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu camhead_drivers camhead_image

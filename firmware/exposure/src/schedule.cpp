@@ -137,8 +137,9 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
         return next;
     if (config_.hdr == HdrMode::off && config_.ae == AeMode::on) {
         for (int c = 0; c < cameras_; ++c)
-            next[std::size_t(c)].setting =
-                loops_[std::size_t(c)].update(stats[std::size_t(c)], taken[std::size_t(c)].setting);
+            if (stats[std::size_t(c)].pixels() > 0) // cameras without statistics keep their exposure
+                next[std::size_t(c)].setting =
+                    loops_[std::size_t(c)].update(stats[std::size_t(c)], taken[std::size_t(c)].setting);
         return next;
     }
     // One exposure per class: meter the union of the class's cameras. Every
@@ -146,7 +147,7 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
     auto classStats = [&](ExposureClass cls, ExposureSetting& classTaken) -> std::optional<FrameStats> {
         std::vector<FrameStats> members;
         for (int c = 0; c < cameras_; ++c)
-            if (classes_[std::size_t(c)] == cls) {
+            if (classes_[std::size_t(c)] == cls && stats[std::size_t(c)].pixels() > 0) {
                 members.push_back(stats[std::size_t(c)]);
                 classTaken = taken[std::size_t(c)].setting;
             }
