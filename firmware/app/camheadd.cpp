@@ -5,8 +5,10 @@
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/control/server.hpp"
 #include "camhead/image/image.hpp"
+#include "camhead/output/sinks.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure.hpp"
+#include "camhead/exposure/pipeline_modes.hpp"
 #include "camhead/pipeline/frame_sink.hpp"
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
@@ -489,6 +491,7 @@ int stream(Daemon& d, FILE* out)
 
 int main(int argc, char** argv)
 {
+    (void)exposure::registerPipelineModes(); // --ae on, --ae global (firmware/exposure)
     auto parsed = app::parseOptions(argc, argv);
     if (!parsed) {
         std::fprintf(stderr, "camheadd: %s\n(camheadd --help lists the flags)\n", parsed.error().message().c_str());
@@ -552,6 +555,10 @@ int main(int argc, char** argv)
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
         log.error("platform", platform.error().describe());
+        return app::exitFailed;
+    }
+    if (auto s = output::registerOutputSinks(**platform); !s) { // --output hdmi, --output uvc
+        log.error("output", s.error().message());
         return app::exitFailed;
     }
     log.setClock(&(*platform)->clock());
