@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -16,8 +17,18 @@ using namespace camhead::output;
 namespace {
 
 const std::filesystem::path edidDir = std::filesystem::path(CAMHEAD_DATA_DIR) / "edid";
-const char* const edidFiles[] = {"dell-2408wfp-dp.bin", "dell-p2415q-hdmi2.0.bin",
-                                 "acer-xv273k-dp.bin"};
+// Every EDID blob of the shared data (three real monitors today).
+std::vector<std::string> edidFileNames()
+{
+    std::vector<std::string> names;
+    std::error_code ec; // a missing data folder leaves the list empty; the tests then fail
+    for (const auto& entry : std::filesystem::directory_iterator(edidDir, ec))
+        if (entry.path().extension() == ".bin")
+            names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+}
+const std::vector<std::string> edidFiles = edidFileNames();
 
 std::vector<std::uint8_t> readBytes(const std::filesystem::path& path)
 {
@@ -188,7 +199,8 @@ TEST_CASE("every shared EDID gives edid-decode's preferred timing and mode list"
             CHECK(readEdidFile(edidDir / file).value().preferred()->width() == width);
         return;
     }
-    for (const char* file : edidFiles) {
+    REQUIRE(edidFiles.size() >= 3);
+    for (const auto& file : edidFiles) {
         INFO(file);
         std::string preferred;
         const auto reference = edidDecodeModes(edidDir / file, preferred);
@@ -233,7 +245,8 @@ TEST_CASE("short, truncated and headerless blobs are refused by name", "[edid]")
 
 TEST_CASE("every byte flipped in turn is caught, by checksum or by content", "[edid]")
 {
-    for (const char* file : edidFiles) {
+    REQUIRE(edidFiles.size() >= 3);
+    for (const auto& file : edidFiles) {
         const auto original = readBytes(edidDir / file);
         for (std::size_t i = 0; i < original.size(); ++i) {
             auto bytes = original;
