@@ -1,6 +1,8 @@
 // The head's side of the USB control channel: status, register access with the CLI's refusals, DFU.
 #include "camhead/usb/device_service.hpp"
 
+#include <cctype>
+
 namespace camhead::usb {
 
 namespace {
