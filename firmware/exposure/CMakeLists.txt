@@ -16,5 +16,5 @@ target_link_libraries(camhead_exposure
 # The daemon's exposure modes on the pipeline's ExposureController interface.
 add_library(camhead_exposure_pipeline src/pipeline_modes.cpp)
 target_link_libraries(camhead_exposure_pipeline
-    PUBLIC camhead_exposure camhead_pipeline
+    PUBLIC camhead_exposure camhead_pipeline camhead_drivers nlohmann_json::nlohmann_json
     PRIVATE camhead_warnings)

@@ -104,4 +104,19 @@ TEST_CASE("--hdr pairs: classes from the ring8 LUT, long = ratio x short", "[exp
         const double a = requests[c].exposureUs * requests[c].gain, b = requests[c + 1].exposureUs * requests[c + 1].gain;
         CHECK(std::max(a, b) / std::min(a, b) == Approx(8).epsilon(1e-6));
     }
+    drivers::StitcherFrameStats frame;
+    frame.covered = 1000;
+    frame.clipHigh = 20;
+    frame.clipLow = 50;
+    frame.radianceMin = 0.01;
+    frame.radianceMax = 10.24;
+    const auto json = hdrStatsJson(**ctl, frame);
+    CHECK(json["clipped_high_fraction"].get<double>() == Approx(0.02));
+    CHECK(json["clipped_low_fraction"].get<double>() == Approx(0.05));
+    CHECK(json["dynamic_range_stops"].get<double>() == Approx(10));
+    CHECK(json["hdr_ratio"].get<double>() == Approx(8));
+    REQUIRE(json["exposure"].size() == 8);
+    CHECK(json["exposure"][0]["exposure_class"] == "long");
+    CHECK(json["exposure"][1]["exposure_class"] == "short");
+    CHECK(json["exposure"][1]["exposure_us"].get<double>() > 0);
 }

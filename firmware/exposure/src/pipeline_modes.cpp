@@ -95,4 +95,18 @@ Result<std::unique_ptr<PipelineExposure>> makeHdrPairsController(ControllerConfi
     return std::make_unique<PipelineExposure>(config, "pairs:" + ratio, a.classes);
 }
 
+nlohmann::json hdrStatsJson(const PipelineExposure& exposure, const drivers::StitcherFrameStats& frame)
+{
+    nlohmann::json cameras = nlohmann::json::array();
+    for (const auto& cam : exposure.planned())
+        cameras.push_back({{"exposure_class", exposureClassName(cam.cls)},
+                           {"exposure_us", cam.setting.exposureUs},
+                           {"gain", cam.setting.analogGain * cam.setting.digitalGain}});
+    return {{"clipped_high_fraction", frame.clippedHighFraction()},
+            {"clipped_low_fraction", frame.clippedLowFraction()},
+            {"dynamic_range_stops", frame.dynamicRangeStops()},
+            {"hdr_ratio", exposure.ratio()},
+            {"exposure", cameras}};
+}
+
 } // namespace camhead::exposure

@@ -1,8 +1,11 @@
 // The exposure controller behind the daemon's --ae on|global (and --hdr pairs): pipeline stats in, requests out.
 #pragma once
 
+#include "camhead/drivers/stitcher.hpp"
 #include "camhead/exposure/schedule.hpp"
 #include "camhead/pipeline/exposure.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <memory>
 
@@ -46,5 +49,12 @@ Status registerPipelineModes(const ControllerConfig& base = {});
 Result<std::unique_ptr<PipelineExposure>> makeHdrPairsController(ControllerConfig config,
                                                                  const lut::Lut& lut,
                                                                  ClassAssignment* assignment = nullptr);
+
+// The --stats-json additions of issue 6: top-level "clipped_high_fraction",
+// "clipped_low_fraction", "dynamic_range_stops" (from the stitcher's
+// HDR_STAT_* of the last frame) and "hdr_ratio", and per camera (slot
+// order) "exposure_class", "exposure_us", "gain". Merge into the daemon's
+// stats object: for (auto& [k, v] : hdrStatsJson(...).items()) stats[k] = v.
+nlohmann::json hdrStatsJson(const PipelineExposure& exposure, const drivers::StitcherFrameStats& frame);
 
 } // namespace camhead::exposure
