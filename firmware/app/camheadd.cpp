@@ -350,6 +350,21 @@ void progress(Daemon& d, bool tty)
     std::fflush(stderr);
 }
 
+// <build dir>/lut-cache when camheadd runs from a build tree (build/firmware/app),
+// else $XDG_CACHE_HOME/camhead/lut (~/.cache/camhead/lut).
+std::filesystem::path defaultLutCache()
+{
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec && exe.parent_path().filename() == "app" && exe.parent_path().parent_path().filename() == "firmware")
+        return exe.parent_path().parent_path().parent_path() / "lut-cache";
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+        return std::filesystem::path(xdg) / "camhead" / "lut";
+    if (const char* home = std::getenv("HOME"); home && *home)
+        return std::filesystem::path(home) / ".cache" / "camhead" / "lut";
+    return "lut-cache";
+}
+
 // Streams until the frame count, an error or a stop signal; returns the exit code.
 int stream(Daemon& d, FILE* out)
 {
@@ -378,6 +393,8 @@ int stream(Daemon& d, FILE* out)
         d.server = std::move(*server);
         d.log.info("control", "control socket " + options.control);
     }
+    if (!options.noLutCache)
+        options.stream.lutCache = options.lutCache.empty() ? defaultLutCache() : std::filesystem::path(options.lutCache);
     if (auto s = d.streamer->start(options.stream); !s) {
         d.log.error("start", "streaming refused: " + s.error().describe());
         return app::exitFailed;
@@ -393,6 +410,7 @@ int stream(Daemon& d, FILE* out)
                  std::string(lut::blendModeName(cfg.blend)).c_str(), cfg.k, d.streamer->lutBytes(),
                  double(d.streamer->lutBytes()) / (double(cfg.width) * cfg.height),
                  static_cast<unsigned long long>(d.streamer->lutStats().uncoveredPixels));
+    d.log.info("lut", "LUT " + d.streamer->lutSource());
     pipeline::SinkOptions sinkOptions;
     sinkOptions.snapshotEvery = options.snapshotEvery;
     sinkOptions.note = [&d](const std::string& text) { d.log.info("output", text); };

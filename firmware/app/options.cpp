@@ -177,7 +177,8 @@ void printUsage(FILE* out)
                  "  --log-json       log events as JSON lines on stderr\n"
                  "  --control PATH   serve the JSON-lines control socket at PATH\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
-                 "                   (default: lut-cache/ next to the build's firmware/ tree)\n"
+                 "                   (default: <build dir>/lut-cache when run from a build tree,\n"
+                 "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
                  "Outputs:\n");
     for (const auto& line : pipeline::sinkUsage())
         std::fprintf(out, "  %s\n", line.c_str());

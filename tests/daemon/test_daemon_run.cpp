@@ -312,3 +312,35 @@ TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly 
     const auto s = readJson(stats);
     CHECK(s["cameras"][0]["exposure_us"].get<double>() < 5100);
 }
+
+TEST_CASE("camheadd: LUT cache keyed by calibration and grid; a corrupt file is rebuilt with a warning")
+{
+    const auto dir = scratch("lutcache");
+    const std::string cache = (dir / "cache").string();
+    const std::string args = quick + " --frames 1 --lut-cache " + cache;
+    auto first = run(args);
+    REQUIRE(first.code == 0);
+    CHECK(first.out.find("LUT built, cached in") != std::string::npos);
+    auto second = run(args);
+    REQUIRE(second.code == 0);
+    CHECK(second.out.find("LUT cache " + cache) != std::string::npos);
+    // Another grid is another key.
+    auto other = run(quick + " --frames 1 --blend nearest --lut-cache " + cache);
+    CHECK(other.out.find("LUT built, cached in") != std::string::npos);
+    fs::path lutFile;
+    for (const auto& e : fs::directory_iterator(cache))
+        if (e.path().extension() == ".lut" && e.path().string().find("feather") != std::string::npos)
+            lutFile = e.path();
+    REQUIRE(!lutFile.empty());
+    {
+        std::fstream f(lutFile, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(-1, std::ios::end);
+        f.put('\x5a'); // an entry byte: the CRC no longer matches
+    }
+    auto corrupt = run(args + " --stats-json " + (dir / "s.json").string());
+    CHECK(corrupt.code == 0);
+    CHECK(occurrences(corrupt.out, "rebuilding it") == 1);
+    CHECK(readJson(dir / "s.json")["health"]["lut_cache_corrupt"] == 1);
+    auto again = run(args);
+    CHECK(again.out.find("LUT cache " + cache) != std::string::npos);
+}

@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <utility>
 
 namespace camhead::pipeline {
@@ -169,6 +171,20 @@ Status Streamer::buildLut(const StreamConfig& config)
     options.blend = config.blend;
     options.k = config.k;
     options.maxK = maxK();
+    firstSource_ = working.cameras.front();
+    std::filesystem::path cached;
+    if (!config.lutCache.empty()) {
+        const char* projection = config.projection == lut::GridType::cpd        ? "cpd"
+                                 : config.projection == lut::GridType::cylinder ? "cylinder"
+                                                                                : "equirect";
+        char name[160];
+        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d-%s-k%d-of%d.lut",
+                      static_cast<unsigned long long>(working.calibrationHash()), projection, config.width,
+                      config.height, std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK);
+        cached = config.lutCache / name;
+        if (loadCachedLut(cached))
+            return ok();
+    }
     auto built = lut::buildLut(working, *grid, options);
     if (!built)
         return fail(built.error());
@@ -178,8 +194,50 @@ Status Streamer::buildLut(const StreamConfig& config)
         return fail(bytes.error());
     lutFile_ = std::move(*bytes);
     lutBytes_ = lutFile_.size();
-    firstSource_ = working.cameras.front();
+    lutSource_ = "built";
+    if (!cached.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(config.lutCache, ec);
+        const std::string stats = "uncovered_pixels " + std::to_string(lutStats_.uncoveredPixels) + "\n";
+        auto st = lut::writeFileAtomically(cached.string() + ".stats",
+                                           std::span(reinterpret_cast<const std::uint8_t*>(stats.data()), stats.size()));
+        if (st)
+            st = lut::writeFileAtomically(cached, lutFile_);
+        if (!st)
+            event("lut_cache_errors", "LUT cache: " + st.error().message() + " (streaming without caching)");
+        else
+            lutSource_ = "built, cached in " + cached.string();
+    }
     return ok();
+}
+
+// A cached LUT is used only when it parses, its CRC and size hold and its
+// statistics file is there; anything else is a warning and a rebuild.
+bool Streamer::loadCachedLut(const std::filesystem::path& file)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec))
+        return false;
+    auto problem = [&](const std::string& what) {
+        event("lut_cache_corrupt", "LUT cache " + file.string() + ": " + what + "; rebuilding it");
+        return false;
+    };
+    std::ifstream in(file, std::ios::binary);
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+    auto parsed = lut::parseLut(bytes, file.string());
+    if (!parsed)
+        return problem(parsed.error().message());
+    std::ifstream statsIn(file.string() + ".stats");
+    std::string key;
+    unsigned long long uncovered = 0;
+    if (!(statsIn >> key >> uncovered) || key != "uncovered_pixels")
+        return problem("its .stats file is missing or unreadable");
+    lutStats_ = {};
+    lutStats_.uncoveredPixels = uncovered;
+    lutFile_ = std::move(bytes);
+    lutBytes_ = lutFile_.size();
+    lutSource_ = "cache " + file.string();
+    return true;
 }
 
 int Streamer::maxK() const { return int(platform_.design().capability("max_contributions").value_or(1)); }

@@ -11,6 +11,7 @@
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure.hpp"
 
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -26,6 +27,9 @@ struct StreamConfig {
     int k = 2;
     double exposureUs = 10'000; // exposure and gain of the first frame
     double gain = 1.0;
+    // LUTs are cached here by calibration hash (of the cameras that are up)
+    // and grid parameters; empty: always built.
+    std::filesystem::path lutCache;
 };
 
 enum class CameraState { up, failed, absent }; // absent: did not come up at probe
@@ -67,6 +71,8 @@ public:
     const std::vector<StepTiming>& steps() const { return steps_; }
     const lut::BuildStats& lutStats() const { return lutStats_; }
     std::size_t lutBytes() const { return lutBytes_; }
+    // Where the current LUT came from: "built", "built, cached in F" or "cache F".
+    const std::string& lutSource() const { return lutSource_; }
     std::uint64_t frames() const { return frames_; }
     // Per rig camera: the exposure and gain actually set (after clamping).
     const std::vector<double>& exposuresUs() const { return exposures_; }
@@ -88,6 +94,7 @@ private:
     Status startReceivers();
     Status buildAndLoadLut(const StreamConfig& config);
     Status buildLut(const StreamConfig& config);
+    bool loadCachedLut(const std::filesystem::path& file);
     Status uploadLut();
     Status rebuildLut(const std::string& why);
     int maxK() const;
@@ -118,6 +125,7 @@ private:
     std::map<std::string, std::uint64_t> health_;
     StreamConfig config_;
     std::vector<std::uint8_t> lutFile_;
+    std::string lutSource_;
     calib::Camera firstSource_;
     std::vector<std::pair<std::string, std::string>> events_;
 };
