@@ -7,6 +7,7 @@ add_library(camhead_drivers
     common/register_sequence.cpp
     fpga/camrx/camrx.cpp
     fpga/stitcher/stitcher.cpp
+    fpga/flow/flow.cpp
     chips/adv7511/adv7511.cpp
     fpga/vtc/vtc.cpp
     fpga/scanout/scanout.cpp)

@@ -18,7 +18,10 @@ add_library(camhead_hal_emu
     src/vtc_model.cpp
     src/scanout_model.cpp
     src/sysmon_model.cpp
+    src/flow_model.cpp
     src/adv7511_model.cpp
     src/capture_sink.cpp)
 target_include_directories(camhead_hal_emu PUBLIC include)
 target_link_libraries(camhead_hal_emu PUBLIC camhead_hal camhead_regs PRIVATE camhead_warnings)
+# The flow IP model runs the fixed-point golden model of firmware/flow.
+target_link_libraries(camhead_hal_emu PUBLIC camhead_flow)

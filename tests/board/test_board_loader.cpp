@@ -58,7 +58,7 @@ TEST_CASE("zcu104-ring8 maps every IP instance through UIO", "[board]")
     auto board = loadBoard("zcu104-ring8", bspDir);
     REQUIRE(board);
     CHECK_FALSE(board->emulated);
-    CHECK(board->ipWindows.size() == 13);
+    CHECK(board->ipWindows.size() == 14);
     CHECK(board->i2cBuses.at(0).device == "/dev/i2c-3");
     CHECK(board->memory.udmabuf == "udmabuf-camhead");
 }
