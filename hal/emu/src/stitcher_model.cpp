@@ -337,7 +337,7 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                     // Radiance f^-1(Z) / dt as u8.24 (saturating), for the merge and the statistics.
                     auto radiance24 = [&](std::int64_t z) {
                         const std::uint64_t a = inverse[std::size_t(z)], b = invExposure[cam];
-                        return a != 0 && b > (~0ull >> 16) / a ? ~0ull : (a * b) >> 16;
+                        return a != 0 && b > ~0ull / a ? ~0ull >> 16 : (a * b) >> 16;
                     };
                     if (hdr)
                         for (std::size_t ch = 0; ch < 3; ++ch) {
