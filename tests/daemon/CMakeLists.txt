@@ -2,3 +2,4 @@ camhead_add_test(test_daemon_sinks SOURCES test_sinks.cpp LIBS camhead_pipeline 
 camhead_add_test(test_daemon_control SOURCES test_control.cpp LIBS camhead_control)
 camhead_add_test(test_daemon_run SOURCES test_daemon_run.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_daemon_run camheadd)
+camhead_add_test(test_daemon_imx219 SOURCES test_imx219_sequencing.cpp LIBS camhead_drivers camhead_hal_emu)
