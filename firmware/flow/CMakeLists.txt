@@ -4,7 +4,7 @@
 # passes vectorise.
 find_package(Threads REQUIRED)
 
-add_library(camhead_flow src/flow_filter.cpp)
+add_library(camhead_flow src/flow_filter.cpp src/spherepix.cpp)
 target_include_directories(camhead_flow PUBLIC include)
 target_link_libraries(camhead_flow PUBLIC camhead_hal PRIVATE Threads::Threads camhead_warnings)
 target_compile_options(camhead_flow PRIVATE -O3)

@@ -1,5 +1,5 @@
 camhead_add_test(test_flow_filter
-    SOURCES test_flow_filter.cpp test_flow_viz.cpp
+    SOURCES test_flow_filter.cpp test_flow_viz.cpp test_spherepix.cpp
     LIBS camhead_flow camhead_flow_viz camhead_image)
 
 # The flow IP through its driver on the emulated core.
