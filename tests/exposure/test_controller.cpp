@@ -67,8 +67,12 @@ TEST_CASE("global mode: one exposure for every camera; on: one per camera", "[ex
         c.ae = mode;
         auto ctl = ExposureController::create(c, 4);
         REQUIRE(ctl);
-        for (std::uint64_t f = 0; f < 40; ++f)
+        for (std::uint64_t f = 0; f < 40; ++f) {
             REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
+            if (mode == AeMode::global) // while converging too
+                for (const auto& cam : ctl->inEffect(f + 2))
+                    CHECK(cam.setting == ctl->inEffect(f + 2)[0].setting);
+        }
         const auto& e = ctl->inEffect(40);
         if (mode == AeMode::global) {
             for (const auto& cam : e)

@@ -163,9 +163,11 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
     if (config_.hdr == HdrMode::off) {
         ExposureSetting taken0;
         const auto all = classStats(ExposureClass::long_, taken0);
-        if (status && all)
+        if (status && all) {
+            const ExposureSetting setting = loops_.front().update(*all, taken0);
             for (auto& cam : next)
-                cam.setting = loops_.front().update(*all, taken0);
+                cam.setting = setting;
+        }
         return next;
     }
     ExposureSetting longTaken, shortTaken;
