@@ -35,6 +35,7 @@ add_subdirectory(flash)
 add_subdirectory(usb)
 add_subdirectory(flow)
 add_subdirectory(output)
+add_subdirectory(diag)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
 if(CAMHEAD_BENCH)

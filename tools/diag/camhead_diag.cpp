@@ -21,7 +21,7 @@ const char* const mainHelp =
     "  --attach     talk to a running camheadd over its control socket (camheadd --control PATH),\n"
     "               so diagnostics never race the daemon (regs, mem, stream stats, status)\n"
     "  --emu-fault  emulated boards only: inject a fault (sensor-nack:SLOT, sensor-corrupt:SLOT,\n"
-    "               bus-stuck:MUX, ro-value:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG,\n"
+    "               bus-stuck:MUX, hw-set:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG,\n"
     "               lut-corrupt)\n"
     "  --json       one JSON document on stdout instead of text\n"
     "  -y           do not ask before writing (asked only when stdin is a terminal)\n"
@@ -190,8 +190,11 @@ int run(int argc, char** argv)
         return exitUsage;
     }
     auto session = Session::open(options);
-    if (!session)
-        return failWith(session.error());
+    if (!session) {
+        failWith(session.error());
+        // A bad --emu-fault spec is a usage error; a board or device problem is not.
+        return session.error().code() == Errc::invalid_argument ? exitUsage : exitFailed;
+    }
     return handler->second(**session, args);
 }
 

@@ -99,7 +99,7 @@ Status EmuFaults::parse(const std::vector<std::string>& specs, const regs::Desig
         {"sensor-nack", FaultSpec::Kind::sensorNack},
         {"sensor-corrupt", FaultSpec::Kind::sensorCorrupt},
         {"bus-stuck", FaultSpec::Kind::busStuck},
-        {"ro-value", FaultSpec::Kind::roValue},
+        {"hw-set", FaultSpec::Kind::hwSet},
         {"stuck-low", FaultSpec::Kind::stuckLow},
         {"ignore-writes", FaultSpec::Kind::ignoreWrites},
         {"lut-corrupt", FaultSpec::Kind::lutCorrupt},
@@ -113,7 +113,7 @@ Status EmuFaults::parse(const std::vector<std::string>& specs, const regs::Desig
             return fail(Errc::invalid_argument,
                         "--emu-fault " + spec + ": unknown fault '" + kindName +
                             "' (sensor-nack:SLOT, sensor-corrupt:SLOT, bus-stuck:MUX, "
-                            "ro-value:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG, "
+                            "hw-set:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG, "
                             "lut-corrupt)");
         FaultSpec fault{it->second, arg, 0};
         auto needArg = [&]() -> Status {
@@ -135,9 +135,9 @@ Status EmuFaults::parse(const std::vector<std::string>& specs, const regs::Desig
             if (auto s = needArg(); !s)
                 return s;
             break;
-        case FaultSpec::Kind::roValue:
+        case FaultSpec::Kind::hwSet:
         case FaultSpec::Kind::stuckLow: {
-            const char sep = fault.kind == FaultSpec::Kind::roValue ? '=' : ':';
+            const char sep = fault.kind == FaultSpec::Kind::hwSet ? '=' : ':';
             const auto at = arg.rfind(sep);
             auto value = at == std::string::npos ? std::nullopt : number(arg.substr(at + 1));
             if (!value)
@@ -215,7 +215,7 @@ Status EmuFaults::apply(platform::EmuHead& head)
                 return s;
             break;
         }
-        case FaultSpec::Kind::roValue: {
+        case FaultSpec::Kind::hwSet: {
             const auto dot = fault.target.find('.');
             auto* model = head.ipModel(fault.target.substr(0, dot));
             if (!model)

@@ -23,7 +23,7 @@ struct FaultSpec {
         sensorNack,   // sensor-nack:SLOT    the sensor's address is not acknowledged (I2C hook)
         sensorCorrupt,// sensor-corrupt:SLOT reads from the sensor come back inverted (I2C hook)
         busStuck,     // bus-stuck:MUX       SDA held low when the switch is addressed (I2C hook)
-        roValue,      // ro-value:IP.REG=V   a read-only register holds V (model physics side)
+        hwSet,        // hw-set:IP.REG=V     the hardware side sets a register to V, whatever its access
         stuckLow,     // stuck-low:IP.REG:MASK  these bits always read 0 (MMIO decorator)
         ignoreWrites, // ignore-writes:IP.REG   writes to the register are lost (MMIO decorator)
         lutCorrupt,   // lut-corrupt         one LUT byte in DDR flips after upload

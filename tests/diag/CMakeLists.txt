@@ -1,0 +1,18 @@
+# camhead-diag: the control-socket client against a scripted fake daemon, and the real binary
+# against the emulated head (and against camheadd for --attach).
+camhead_add_test(test_diag_client SOURCES test_control_client.cpp LIBS camhead_diag_client)
+
+if(NOT TARGET camhead-diag)
+    return()
+endif()
+camhead_add_test(test_diag_cli SOURCES test_diag_cli.cpp LIBS nlohmann_json::nlohmann_json)
+# The binary under test; in a cross build it runs through the emulator (a list; empty natively).
+list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " diag_emulator)
+target_compile_definitions(test_diag_cli PRIVATE
+    CAMHEAD_DIAG="$<TARGET_FILE:camhead-diag>" CAMHEAD_DIAG_EMULATOR="${diag_emulator}")
+add_dependencies(test_diag_cli camhead-diag)
+# --attach needs a daemon to talk to; natively only (it is forked directly, not through qemu).
+if(TARGET camheadd AND NOT CMAKE_CROSSCOMPILING)
+    target_compile_definitions(test_diag_cli PRIVATE CAMHEAD_DAEMON="$<TARGET_FILE:camheadd>")
+    add_dependencies(test_diag_cli camheadd)
+endif()

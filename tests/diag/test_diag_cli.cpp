@@ -1,0 +1,461 @@
+// camhead-diag end to end against the emulated emu-ring8 head: golden outputs, every refusal,
+// selftest PASS and the right FAIL line under each injected fault, --attach against camheadd.
+#include "../flash/command.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using camhead::test::CommandResult;
+using camhead::test::runCommand;
+using camhead::test::shellQuote;
+
+namespace {
+
+// camhead-diag ARGS (already quoted where needed), through the emulator in a cross build.
+CommandResult diag(const std::string& args)
+{
+    const std::string emulator = CAMHEAD_DIAG_EMULATOR;
+    return runCommand((emulator.empty() ? "" : emulator + " ") + shellQuote(CAMHEAD_DIAG) + " " + args +
+                      " </dev/null");
+}
+
+CommandResult onRing8(const std::string& args) { return diag("--board emu-ring8 " + args); }
+
+bool contains(const CommandResult& run, const std::string& text)
+{
+    return run.output.find(text) != std::string::npos;
+}
+
+std::string golden(const std::string& name)
+{
+    std::ifstream in(fs::path(CAMHEAD_SOURCE_DIR) / "tests" / "diag" / "golden" / name);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// Only stdout: the golden outputs must not depend on stderr notes.
+CommandResult stdoutOf(const std::string& args)
+{
+    const std::string emulator = CAMHEAD_DIAG_EMULATOR;
+    return runCommand((emulator.empty() ? "" : emulator + " ") + shellQuote(CAMHEAD_DIAG) +
+                      " --board emu-ring8 " + args + " 2>/dev/null </dev/null");
+}
+
+} // namespace
+
+TEST_CASE("camhead-diag explains itself and each command, and rejects bad usage with exit 2", "[diag]")
+{
+    auto help = diag("--help");
+    CHECK(help.status == 0);
+    CHECK(contains(help, "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest"));
+    for (const char* command : {"regs", "mem", "i2c", "spi", "gpio", "sensor", "fpga", "sysmon", "lut",
+                                "stream", "selftest"}) {
+        auto run = diag(std::string(command) + " --help");
+        INFO(command);
+        CHECK(run.status == 0);
+        CHECK(contains(run, std::string("usage: camhead-diag ") + command));
+    }
+    CHECK(diag("").status == 2);
+    CHECK(onRing8("frobnicate").status == 2);
+    CHECK(onRing8("regs list --bogus").status == 2);
+    CHECK(diag("regs list sysid").status == 2); // neither --board nor --attach
+    CHECK(diag("--board emu-ring8 --attach /tmp/x regs list").status == 2);
+    CHECK(diag("--attach /tmp/x i2c detect cam-i2c").status == 2);
+    CHECK(onRing8("regs").status == 2);
+    CHECK(onRing8("regs write sysid.SCRATCH").status == 2);
+    CHECK(onRing8("i2c get cam-i2c 0x80").status == 2);
+    CHECK(onRing8("--emu-fault nonsense:1 regs list").status == 2);
+    auto badFault = onRing8("--emu-fault ignore-writes:sysid.NOPE regs list");
+    CHECK(badFault.status == 2);
+    CHECK(contains(badFault, "sysid has no register NOPE"));
+}
+
+TEST_CASE("an unknown board is named in the error", "[diag]")
+{
+    auto run = diag("--board no-such-board regs list");
+    CHECK(run.status == 1);
+    CHECK(contains(run, "no-such-board"));
+}
+
+TEST_CASE("regs list sysid prints one register per line like the golden file", "[diag]")
+{
+    auto run = stdoutOf("regs list sysid");
+    REQUIRE(run.status == 0);
+    CHECK(run.output == golden("regs_list_sysid.txt"));
+}
+
+TEST_CASE("regs list --json carries fields and enum names", "[diag]")
+{
+    auto run = stdoutOf("--json regs list stitcher");
+    REQUIRE(run.status == 0);
+    auto doc = nlohmann::json::parse(run.output);
+    bool found = false;
+    for (const auto& reg : doc["registers"])
+        if (reg["name"] == "stitcher.CTRL")
+            for (const auto& field : reg["fields"])
+                if (field["name"] == "BLEND") {
+                    CHECK(field["enums"]["FEATHER"] == 1);
+                    found = true;
+                }
+    CHECK(found);
+}
+
+TEST_CASE("regs read prints registers in hex and fields with their enum names", "[diag]")
+{
+    CHECK(stdoutOf("regs read sysid.MAGIC").output == "0x43414d48\n");
+    CHECK(stdoutOf("regs read sysid.VERSION.MAJOR").output == "1\n");
+    CHECK(stdoutOf("regs read stitcher.ERR_CODE.CODE").output == "0 (NONE)\n");
+    auto json = nlohmann::json::parse(stdoutOf("--json regs read sysid.CAPS").output);
+    CHECK(json["fields"]["CAMERAS"]["value"] == 8);
+    CHECK(json["address"] == 0x43c00010u);
+}
+
+TEST_CASE("regs write prints the read-back and logs the write on stderr", "[diag]")
+{
+    auto run = onRing8("regs write sysid.SCRATCH 0xdeadbeef -y");
+    CHECK(run.status == 0);
+    CHECK(contains(run, "0xdeadbeef\n"));
+    CHECK(contains(run, "camhead-diag: write sysid.SCRATCH (0x43c00014) = 0xdeadbeef: register 0x00000000 -> "
+                        "wrote 0xdeadbeef, read back 0xdeadbeef"));
+    // A field by enum name, read-modify-write of the other fields.
+    auto field = onRing8("regs write camrx1.PIXEL_FORMAT.FORMAT RAW12 -y");
+    CHECK(field.status == 0);
+    CHECK(contains(field, "2 (RAW12)"));
+}
+
+TEST_CASE("regs write refuses read-only registers, values that do not fit and unknown names", "[diag]")
+{
+    auto ro = onRing8("regs write sysid.MAGIC 0 -y");
+    CHECK(ro.status == 1);
+    CHECK(contains(ro, "refused: sysid.MAGIC is read-only (ro)"));
+    auto roField = onRing8("regs write sysid.VERSION.MAJOR 2 -y");
+    CHECK(roField.status == 1);
+    CHECK(contains(roField, "read-only"));
+    auto wide = onRing8("regs write sysid.CTRL.IRQ_ENABLE 2 -y");
+    CHECK(wide.status == 2);
+    CHECK(contains(wide, "is not a value of sysid.CTRL.IRQ_ENABLE (1 bits)"));
+    auto badEnum = onRing8("regs write camrx0.PIXEL_FORMAT.FORMAT RAW99 -y");
+    CHECK(badEnum.status == 2);
+    CHECK(contains(badEnum, "or one of: RAW8 RAW10 RAW12"));
+    auto unknown = onRing8("regs read camrx9.CTRL");
+    CHECK(unknown.status == 1);
+    CHECK(contains(unknown, "has no instance 'camrx9'"));
+    auto noField = onRing8("regs read sysid.CTRL.NOPE");
+    CHECK(noField.status == 1);
+    CHECK(contains(noField, "sysid.CTRL has no field 'NOPE'"));
+}
+
+TEST_CASE("write-only fields are not read, and writing them reports no false mismatch", "[diag]")
+{
+    auto read = onRing8("regs read sysid.CTRL.SOFT_RESET");
+    CHECK(read.status == 1);
+    CHECK(contains(read, "is write-only"));
+    CHECK(onRing8("regs write sysid.CTRL.SOFT_RESET 1 -y").status == 0);
+}
+
+TEST_CASE("a W1C field write sends only that bit, leaving the other pending bits set", "[diag]")
+{
+    // FRAME_SYNC and STITCH_DONE pending; clearing FRAME_SYNC must leave STITCH_DONE.
+    auto run = onRing8("--emu-fault hw-set:sysid.IRQ_STATUS=0x5 regs write sysid.IRQ_STATUS.FRAME_SYNC 1 -y");
+    CHECK(run.status == 0);
+    CHECK(contains(run, "(write 1 to clear): register 0x00000005 -> wrote 0x00000001, read back 0x00000004"));
+}
+
+TEST_CASE("regs dump decodes every field with enum names and skips read-clear registers", "[diag]")
+{
+    auto sysid = stdoutOf("regs dump sysid");
+    CHECK(sysid.status == 0);
+    CHECK(sysid.output.find("sysid.VERSION              0x0008 0x00010000\n    PATCH              = 0\n"
+                            "    MINOR              = 0\n    MAJOR              = 1\n") != std::string::npos);
+    auto stitcher = stdoutOf("regs dump stitcher");
+    CHECK(stitcher.output.find("    CODE               = 0 (NONE)") != std::string::npos);
+    CHECK(stitcher.output.find("stitcher.RESPONSE_DATA     0x00c4 (write-only)") != std::string::npos);
+    auto scanout = stdoutOf("regs dump scanout");
+    CHECK(scanout.output.find("scanout.UNDERRUN_COUNT     0x001c (read clears it; --all reads it)") !=
+          std::string::npos);
+}
+
+TEST_CASE("regs watch samples on the virtual clock", "[diag]")
+{
+    auto run = stdoutOf("regs watch sysid.FSYNC_COUNT --count 3 --interval 50");
+    CHECK(run.status == 0);
+    CHECK(run.output == "       0 ms  0x00000000\n      50 ms  0x00000000\n     100 ms  0x00000000\n");
+    CHECK(onRing8("regs watch sysid.FSYNC_COUNT --interval 0").status == 2);
+}
+
+TEST_CASE("mem reads and writes inside the declared windows and refuses the rest", "[diag]")
+{
+    CHECK(stdoutOf("mem read 0x43c00000").output == "0x43414d48\n");
+    CHECK(stdoutOf("mem read 0x43c00001 b").output == "0x4d\n");
+    CHECK(stdoutOf("mem read 0x43c00002 h").output == "0x4341\n");
+    auto ddr = onRing8("mem write 0x10000010 h 0xbeef -y");
+    CHECK(ddr.status == 0);
+    CHECK(contains(ddr, "camhead-diag: write 0x10000010 = 0xbeef (h), read back 0xbeef"));
+    auto outside = onRing8("mem read 0x50000000");
+    CHECK(outside.status == 1);
+    CHECK(contains(outside, "is outside the board's declared windows"));
+    auto forced = onRing8("--force mem read 0x50000000");
+    CHECK(forced.status == 1);
+    CHECK(contains(forced, "nothing is there in the emulated head"));
+    auto narrow = onRing8("mem write 0x43c00014 b 1 -y");
+    CHECK(narrow.status == 1);
+    CHECK(contains(narrow, "IP windows take 32-bit writes only"));
+    auto unaligned = onRing8("mem read 0x43c00002");
+    CHECK(unaligned.status == 1);
+    CHECK(contains(unaligned, "is not aligned"));
+    auto dump = stdoutOf("mem dump 0x43c00000 16");
+    CHECK(dump.output == "0x43c00000: 43414d48 50414e01 00010000 00000000  |HMAC.NAP........|\n");
+}
+
+TEST_CASE("i2c detect prints the i2cdetect grid of the bus and of a switch channel", "[diag]")
+{
+    auto root = stdoutOf("i2c detect cam-i2c");
+    REQUIRE(root.status == 0);
+    CHECK(root.output == golden("i2c_detect_root.txt"));
+    auto channel = stdoutOf("--bringup i2c detect cam-i2c --mux 3");
+    REQUIRE(channel.status == 0);
+    CHECK(channel.output == golden("i2c_detect_ch3.txt"));
+    auto json = nlohmann::json::parse(stdoutOf("--json --bringup i2c detect cam-i2c --mux cam-mux:5").output);
+    CHECK(json["bus"] == "cam-i2c/cam-mux.ch5");
+    CHECK(json["addresses"] == nlohmann::json::array({0x10, 0x39, 0x70}));
+    CHECK(onRing8("i2c detect no-bus").status == 1);
+    CHECK(onRing8("i2c detect cam-i2c --mux 9").status == 1);
+}
+
+TEST_CASE("i2c get/set/dump reach a sensor through its switch channel with 16-bit registers", "[diag]")
+{
+    CHECK(stdoutOf("--bringup i2c get cam-i2c 0x10 0x0000 --reg16 --mux 3").output == "0x02\n");
+    CHECK(stdoutOf("--bringup i2c get cam-i2c 0x10 0x0001 --reg16 --mux 3").output == "0x19\n");
+    auto unpowered = onRing8("i2c get cam-i2c 0x10 0x0000 --reg16 --mux 3");
+    CHECK(unpowered.status == 1);
+    CHECK(contains(unpowered, "not acknowledged"));
+    auto set = onRing8("--bringup i2c set cam-i2c 0x10 0x0600 0x02 --reg16 --mux 2 -y");
+    CHECK(set.status == 0);
+    CHECK(contains(set, "camhead-diag: write cam-i2c/cam-mux.ch2@0x10 register 0x0600 = 0x02, read back 0x02"));
+    auto dump = stdoutOf("--bringup i2c dump cam-i2c 0x10 --reg16 --mux 0");
+    CHECK(dump.status == 0);
+    CHECK(dump.output.rfind("       0  1  2  3  4  5  6  7  8  9  a  b  c  d  e  f    0123456789abcdef\n"
+                            "0000: 02 19 ", 0) == 0);
+}
+
+TEST_CASE("gpio lists the board's lines and gets and sets them by name", "[diag]")
+{
+    auto list = stdoutOf("--bringup gpio list");
+    CHECK(list.status == 0);
+    CHECK(list.output.find("CAM0_PWR_EN        emu-gpio                1  [camheadd]") != std::string::npos);
+    CHECK(list.output.find("I2C_MUX_RESET_N    emu-gpio     active-low 0  [camheadd]") != std::string::npos);
+    CHECK(stdoutOf("--bringup gpio get CAM3_XCLR").output == "1\n");
+    CHECK(stdoutOf("gpio get CAM3_XCLR").output == "0\n");
+    auto set = onRing8("gpio set FSYNC_TRIGGER 1 -y");
+    CHECK(set.status == 0);
+    CHECK(contains(set, "camhead-diag: write gpio FSYNC_TRIGGER = 1"));
+    auto unknown = onRing8("gpio get NOPE");
+    CHECK(unknown.status == 1);
+    CHECK(contains(unknown, "has no GPIO line 'NOPE'"));
+    CHECK(onRing8("gpio set CAM0_XCLR 2").status == 2);
+}
+
+TEST_CASE("sensor commands go through the slot's bus, switch channel and address", "[diag]")
+{
+    auto list = stdoutOf("--bringup sensor list");
+    CHECK(list.output.find("slot 3 imx219   cam-i2c/cam-mux.ch3@0x10   camrx3  chip id 0x0219") !=
+          std::string::npos);
+    auto down = stdoutOf("sensor list");
+    CHECK(down.output.find("slot 0 imx219   cam-i2c/cam-mux.ch0@0x10   camrx0  no answer") != std::string::npos);
+    CHECK(stdoutOf("--bringup sensor get 4 0x0000 --bytes 2").output == "0x0219\n");
+    auto info = stdoutOf("--bringup sensor info 1");
+    CHECK(info.output.find("slot 1 imx219 at cam-i2c/cam-mux.ch1@0x10, chip id 0x0219") != std::string::npos);
+    CHECK(info.output.find("standby") != std::string::npos);
+    auto exposure = onRing8("--bringup sensor exposure 2 5000 -y");
+    CHECK(exposure.status == 0);
+    CHECK(contains(exposure, "camhead-diag: write sensor 2 exposure"));
+    auto json = nlohmann::json::parse(stdoutOf("--json --bringup sensor exposure 2").output);
+    CHECK(json["exposure_us"].get<double>() > 0);
+    auto unpowered = onRing8("sensor info 0");
+    CHECK(unpowered.status == 1);
+    CHECK(contains(unpowered, "use --bringup"));
+    CHECK(onRing8("sensor info 9").status == 1);
+}
+
+TEST_CASE("fpga info decodes the identity block and fails on another design", "[diag]")
+{
+    auto info = stdoutOf("fpga info");
+    CHECK(info.status == 0);
+    CHECK(info.output.find("design id   0x50414e01 (panohead)\nversion     1.0.0\n") != std::string::npos);
+    CHECK(info.output.find("expected    panohead 1.0.0: matches") != std::string::npos);
+    auto other = stdoutOf("--emu-fault hw-set:sysid.DESIGN_ID=0x12345678 fpga info");
+    CHECK(other.status == 1);
+    CHECK(other.output.find("0x12345678 (unknown design)") != std::string::npos);
+    CHECK(other.output.find("MISMATCH") != std::string::npos);
+}
+
+TEST_CASE("sysmon converts the XADC codes", "[diag]")
+{
+    auto run = stdoutOf("sysmon");
+    CHECK(run.status == 0);
+    CHECK(run.output.find("temperature   45.0 C") != std::string::npos);
+    CHECK(run.output.find("VCCAUX       1.800 V") != std::string::npos);
+    CHECK(run.output.find("alarms      none") != std::string::npos);
+}
+
+TEST_CASE("spi, lut and stream commands report what the board does not have", "[diag]")
+{
+    auto spi = onRing8("spi xfer cmv-spi 9f00");
+    CHECK(spi.status == 1);
+    CHECK(contains(spi, "has no SPI device 'cmv-spi' (it has none)"));
+    CHECK(onRing8("spi xfer cmv-spi 9f0").status == 1); // the device is checked first
+    auto lut = onRing8("lut verify");
+    CHECK(lut.status == 1);
+    CHECK(contains(lut, "no LUT loaded (LUT_SIZE is 0)"));
+    auto stats = stdoutOf("stream stats");
+    CHECK(stats.status == 0);
+    CHECK(stats.output.find("camrx7             0 idle     -") != std::string::npos);
+    CHECK(stats.output.find("frame sync 0 triggers, stitcher 0 frames, stitcher error NONE") != std::string::npos);
+}
+
+TEST_CASE("selftest passes on a healthy emulated head", "[diag]")
+{
+    auto run = stdoutOf("selftest");
+    INFO(run.output);
+    CHECK(run.status == 0);
+    for (const char* check : {"ro-reset", "scratch", "bus-scan", "sensor-ids", "lut-crc", "frame-counters", "irq"})
+        CHECK(run.output.find(std::string(check) + std::string(15 - std::strlen(check), ' ') + " PASS") !=
+              std::string::npos);
+    CHECK(run.output.find("selftest on emu-ring8: 7 passed, 0 failed") != std::string::npos);
+    auto json = nlohmann::json::parse(stdoutOf("--json selftest").output);
+    CHECK(json["failed"] == 0);
+    CHECK(json["checks"].size() == 7);
+}
+
+TEST_CASE("selftest fails with the right line under each injected fault", "[diag]")
+{
+    struct Case {
+        const char* fault;
+        const char* line;
+    };
+    const Case cases[] = {
+        {"sensor-nack:3", "bus-scan        FAIL   cam-i2c/cam-mux.ch3: no answer at 0x10 ($.sensors[3])"},
+        {"sensor-nack:3", "sensor-ids      FAIL   slot 3 imx219 at cam-i2c/cam-mux.ch3@0x10:"},
+        {"sensor-corrupt:5", "sensor-ids      FAIL   slot 5 imx219 at cam-i2c/cam-mux.ch5@0x10: imx219 at 0x10: chip id 0xfde6, expected 0x0219"},
+        {"bus-stuck:cam-mux", "bus-scan        FAIL   cam-i2c: probe of 0x03: cam-i2c: SDA held low"},
+        {"hw-set:camrx2.FRAME_COUNT=7", "ro-reset        FAIL   camrx2.FRAME_COUNT is 0x00000007, reset value 0x00000000"},
+        {"stuck-low:sysid.SCRATCH:0x10", "scratch         FAIL   sysid.SCRATCH bits 0x00000010 stuck at 0"},
+        {"ignore-writes:sysid.IRQ_MASK", "irq             FAIL   frame-sync interrupt: sysid: no event within 200000 us"},
+        {"ignore-writes:sysid.FSYNC_CTRL", "frame-counters  FAIL   sysid.FSYNC_COUNT stayed at 0 for 200 ms"},
+        {"lut-corrupt", "lut-crc         FAIL   stitcher computed LUT CRC"},
+    };
+    for (const auto& c : cases) {
+        auto run = stdoutOf(std::string("--emu-fault ") + c.fault + " selftest");
+        INFO(c.fault << "\n" << run.output);
+        CHECK(run.status == 1);
+        CHECK(run.output.find(c.line) != std::string::npos);
+    }
+    // Only the faulty check fails.
+    auto one = stdoutOf("--emu-fault stuck-low:sysid.SCRATCH:0x10 selftest");
+    CHECK(one.output.find("selftest on emu-ring8: 6 passed, 1 failed") != std::string::npos);
+}
+
+#ifdef CAMHEAD_DAEMON
+namespace {
+
+// camheadd streaming small panoramas with its control socket until stopped.
+class Daemon {
+public:
+    explicit Daemon(const std::string& socket) : socket_(socket)
+    {
+        log_ = fs::temp_directory_path() / ("camhead-diag-daemon-" + std::to_string(::getpid()) + ".log");
+        pid_ = ::fork();
+        if (pid_ == 0) {
+            const std::string out = log_.string();
+            std::freopen(out.c_str(), "w", stdout);
+            std::freopen(out.c_str(), "a", stderr);
+            ::execl(CAMHEAD_DAEMON, CAMHEAD_DAEMON, "--board", "emu-ring8", "--control", socket.c_str(),
+                    "--frames", "inf", "--size", "64x32", "--no-noise", "--no-lut-cache",
+                    static_cast<char*>(nullptr));
+            std::_Exit(127);
+        }
+    }
+    ~Daemon()
+    {
+        stop();
+        fs::remove(log_);
+    }
+    // SIGTERM and wait: the daemon stops cleanly (exit 4) and flushes its log.
+    int stop()
+    {
+        int status = 0;
+        if (pid_ > 0) {
+            ::kill(pid_, SIGTERM);
+            ::waitpid(pid_, &status, 0);
+            pid_ = -1;
+        }
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+    // Until the socket answers (the daemon is streaming) or about 60 s passed.
+    bool ready() const
+    {
+        for (int i = 0; i < 600; ++i) {
+            if (fs::exists(socket_) && diag("--attach " + shellQuote(socket_) + " status").status == 0)
+                return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        return false;
+    }
+    std::string log() const
+    {
+        std::ifstream in(log_);
+        std::stringstream text;
+        text << in.rdbuf();
+        return text.str();
+    }
+
+private:
+    std::string socket_;
+    fs::path log_;
+    pid_t pid_ = -1;
+};
+
+} // namespace
+
+// The daemon answers between frames (about a second each on the emulated head),
+// so this test keeps to a few requests.
+TEST_CASE("--attach reads and writes registers through a running camheadd", "[diag][daemon]")
+{
+    const std::string socket = (fs::temp_directory_path() / ("camhead-diag-" + std::to_string(::getpid()) + ".sock")).string();
+    Daemon daemon(socket);
+    REQUIRE(daemon.ready());
+    const std::string attach = "--attach " + shellQuote(socket) + " ";
+    CHECK(diag(attach + "regs read sysid.MAGIC").output == "0x43414d48\n");
+    auto write = diag(attach + "regs write sysid.SCRATCH 0x5a5a -y");
+    CHECK(write.status == 0);
+    CHECK(contains(write, "0x00005a5a\n"));
+    CHECK(contains(write, "via " + socket));
+    auto refused = diag(attach + "regs write sysid.MAGIC 1 -y");
+    CHECK(refused.status == 1);
+    CHECK(contains(refused, "read-only"));
+    auto status = diag(attach + "--json status");
+    CHECK(status.status == 0);
+    auto json = nlohmann::json::parse(status.output);
+    CHECK(json["board"] == "emu-ring8");
+    CHECK(json["cameras"].size() == 8);
+    auto stats = diag(attach + "stream stats");
+    CHECK(stats.status == 0);
+    CHECK(nlohmann::json::parse(stats.output).is_object());
+    CHECK(daemon.stop() == 4);
+    INFO(daemon.log());
+    CHECK(daemon.log().find("control: wrote 0x00005a5a to sysid.SCRATCH") != std::string::npos);
+}
+#endif
