@@ -175,7 +175,7 @@ void printUsage(FILE* out)
                  "                   the command line override it\n"
                  "  --stats-json F   write frames, fps, bring-up steps, cameras, health at the end\n"
                  "  --log-json       log events as JSON lines on stderr\n"
-                 "  --control PATH   serve the JSON-lines control socket at PATH\n"
+                 "  --control PATH   serve the JSON-lines control socket at PATH while streaming\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"

@@ -21,7 +21,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string camheadd = std::string(CAMHEAD_BINARY_DIR) + "/firmware/app/camheadd";
+#ifndef CAMHEAD_RUN_PREFIX
+#define CAMHEAD_RUN_PREFIX ""
+#endif
+const std::string camheaddPath = std::string(CAMHEAD_BINARY_DIR) + "/firmware/app/camheadd";
+const std::string camheadd = CAMHEAD_RUN_PREFIX + camheaddPath;
 // Small and noiseless: the emulation cost is the sensors', so few frames.
 const std::string quick = " --board emu-ring8 --size 64x32 --no-noise";
 
@@ -220,8 +224,9 @@ TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly 
         const std::string log = (dir / "log.txt").string();
         std::freopen(log.c_str(), "w", stdout);
         std::freopen(log.c_str(), "a", stderr);
-        execl(camheadd.c_str(), camheadd.c_str(), "--board", "emu-ring8", "--size", "64x32", "--no-noise", "--frames",
-              "inf", "--control", sock.c_str(), "--stats-json", stats.c_str(), static_cast<char*>(nullptr));
+        const std::string command = "exec " + camheadd + " --board emu-ring8 --size 64x32 --no-noise --frames inf" +
+                                    " --control '" + sock + "' --stats-json '" + stats + "'";
+        execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
         _exit(127);
     }
     int fd = -1;

@@ -49,6 +49,10 @@ SmallRing makeSmallRing(const std::string& name)
     std::ifstream in(sourceDir / "bsp/emu-ring8/board.json");
     auto doc = nlohmann::json::parse(in);
     doc["rig"] = "rig.json";
+    // Other files the board names stay where they are (relative to the board's own folder).
+    if (doc.contains("hdmi") && doc["hdmi"].contains("emu_monitor_edid"))
+        doc["hdmi"]["emu_monitor_edid"] =
+            (sourceDir / "bsp/emu-ring8" / doc["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
     std::ofstream(ring.dir / "board.json") << doc.dump(2);
     auto board = board::loadBoardFile(ring.dir / "board.json");
     REQUIRE(board);

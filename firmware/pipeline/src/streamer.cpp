@@ -58,8 +58,10 @@ Status Streamer::startSensors(const StreamConfig& config)
         const auto& probe = bringup_.sensors.at(std::size_t(&slot - board.sensors.data()));
         camera->up = !probe.error;
         camera->state = camera->up ? CameraState::up : CameraState::absent;
-        if (probe.error)
+        if (probe.error) {
             camera->lastError = probe.error->describe();
+            count("sensors_absent"); // logged by bring-up's caller
+        }
         cameras_.push_back(std::move(camera));
     }
     exposures_.assign(cameras_.size(), 0);
