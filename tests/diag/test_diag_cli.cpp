@@ -14,6 +14,7 @@
 #include <string>
 #include <sys/wait.h>
 #include <thread>
+#include <vector>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -366,6 +367,33 @@ TEST_CASE("selftest fails with the right line under each injected fault", "[diag
     // Only the faulty check fails.
     auto one = stdoutOf("--emu-fault stuck-low:sysid.SCRATCH:0x10 selftest");
     CHECK(one.output.find("selftest on emu-ring8: 6 passed, 1 failed") != std::string::npos);
+}
+
+TEST_CASE("edid decodes a file without a board and the live EDID through the transmitter", "[diag]")
+{
+    const std::string file = (fs::path(CAMHEAD_DATA_DIR) / "edid" / "dell-p2415q-hdmi2.0.bin").string();
+    auto run = diag("edid " + shellQuote(file));
+    CHECK(run.status == 0);
+    CHECK(contains(run, "manufacturer DEL, product 0xa0c5, serial 810306626 (G3D7F68O0LLB), name \"DELL P2415Q\""));
+    CHECK(contains(run, "preferred 3840x2160@60.00 Hz, pixel clock 594.000 MHz"));
+    CHECK(contains(run, "    DTD      1    3840x2160@60.00 (4400x2250, 594.000 MHz)"));
+    // The emulated monitor of emu-ring8 is that same EDID.
+    auto live = nlohmann::json::parse(stdoutOf("--json edid --live").output);
+    auto fromFile = nlohmann::json::parse(diag("--json edid " + shellQuote(file) + " 2>/dev/null").output);
+    CHECK(live["modes"] == fromFile["modes"]);
+    CHECK(live["serial_string"] == "G3D7F68O0LLB");
+    // A truncated EDID is refused, naming the file.
+    const fs::path cut = fs::temp_directory_path() / ("camhead-diag-cut-" + std::to_string(::getpid()) + ".bin");
+    {
+        std::ifstream in(file, std::ios::binary);
+        std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+        std::ofstream(cut, std::ios::binary).write(bytes.data(), 100);
+    }
+    auto bad = diag("edid " + shellQuote(cut.string()));
+    fs::remove(cut);
+    CHECK(bad.status == 1);
+    CHECK(contains(bad, cut.string()));
+    CHECK(diag("edid").status == 2);
 }
 
 #ifdef CAMHEAD_DAEMON

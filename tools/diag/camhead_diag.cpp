@@ -26,7 +26,7 @@ const char* const mainHelp =
     "  --json       one JSON document on stdout instead of text\n"
     "  -y           do not ask before writing (asked only when stdin is a terminal)\n"
     "  --force      mem: allow addresses outside the board's declared windows\n"
-    "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest\n"
+    "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest edid\n"
     "  camhead-diag COMMAND --help   explains one command\n"
     "Every write is logged on stderr. Exit codes: 0 ok, 1 a check failed or the device refused,\n"
     "2 usage error.\n";
@@ -88,6 +88,10 @@ const std::map<std::string, const char*> helps = {
                "  the daemon's stats).\n"},
     {"status", "usage: camhead-diag --attach SOCKET status\n"
                "  The daemon's state, board, frame and cameras.\n"},
+    {"edid", "usage: camhead-diag edid FILE | --live\n"
+             "  Decodes an EDID (camhead_edid): manufacturer, product, serial, preferred timing as\n"
+             "  WxH@Hz with pixel clock, and every mode. --live powers the board's HDMI transmitter\n"
+             "  and reads the monitor's EDID over DDC (with --board); a FILE needs no board.\n"},
     {"selftest",
      "usage: camhead-diag selftest [--lut FILE]\n"
      "  Scratch walking ones/zeros, read-only registers at their reset values, bus scan against\n"
@@ -105,6 +109,7 @@ const std::map<std::string, Handler> commands = {
     {"regs", cmdRegs},     {"mem", cmdMem},       {"i2c", cmdI2c},       {"spi", cmdSpi},
     {"gpio", cmdGpio},     {"sensor", cmdSensor}, {"fpga", cmdFpga},     {"sysmon", cmdSysmon},
     {"lut", cmdLut},       {"stream", cmdStream}, {"status", cmdStatus}, {"selftest", cmdSelftest},
+    {"edid", cmdEdid},
 };
 
 // Commands that need a board's HAL (the daemon owns buses and lines).
@@ -176,6 +181,8 @@ int run(int argc, char** argv)
         std::fprintf(stderr, "camhead-diag: unknown command '%s'\n%s", command.c_str(), mainHelp);
         return exitUsage;
     }
+    if (command == "edid" && options.board.empty() && options.attach.empty())
+        return cmdEdidFile(options, args);
     if (options.board.empty() == options.attach.empty()) {
         std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH and --attach SOCKET\n");
         return exitUsage;

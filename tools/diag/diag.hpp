@@ -138,5 +138,8 @@ int cmdLut(Session& session, const Args& args);
 int cmdStream(Session& session, const Args& args);
 int cmdSelftest(Session& session, const Args& args);
 int cmdStatus(Session& session, const Args& args);
+int cmdEdid(Session& session, const Args& args);
+// edid FILE needs no board.
+int cmdEdidFile(const GlobalOptions& options, const Args& args);
 
 } // namespace camhead::diag
