@@ -423,9 +423,13 @@ Result<SensorLink> openSensor(Session& session, const std::string& camText)
     for (const auto& s : board.sensors)
         if (cam && s.slot == int(*cam))
             slot = &s;
-    if (!slot)
-        return fail(Errc::not_found, "board " + board.name + " has no camera slot '" + camText +
-                                         "' (slots 0.." + std::to_string(board.sensors.size() - 1) + ")");
+    if (!slot) {
+        std::string slots;
+        for (const auto& s : board.sensors)
+            slots += " " + std::to_string(s.slot);
+        return fail(Errc::not_found, "board " + board.name + " has no camera slot '" + camText + "'" +
+                                         (slots.empty() ? " (it has no cameras)" : " (slots:" + slots + ")"));
+    }
     if (slot->busKind != board::SensorBus::i2c || slot->part != "imx219")
         return fail(Errc::unsupported, "camera slot " + camText + ": part " + slot->part +
                                            " has no register access in camhead-diag yet (I2C IMX219 only)");
