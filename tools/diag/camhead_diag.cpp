@@ -81,8 +81,8 @@ const std::map<std::string, const char*> helps = {
     {"lut", "usage: camhead-diag lut info FILE\n"
             "       camhead-diag lut verify [FILE]\n"
             "  info: a LUT file's header (fully verified). verify: the LUT the stitcher points at\n"
-            "  (LUT_ADDR/LUT_SIZE, emulated boards) is read back and its CRC checked against\n"
-            "  LUT_CRC_EXPECTED (and against FILE when given).\n"},
+            "  (LUT_ADDR/LUT_SIZE; emulated DDR, or /dev/mem on a board) is read back and its CRC\n"
+            "  checked against LUT_CRC_EXPECTED (and against FILE when given).\n"},
     {"stream", "usage: camhead-diag stream stats\n"
                "  Frame counters and errors of the receivers, frame sync and stitcher (with --attach:\n"
                "  the daemon's stats).\n"},

@@ -1,5 +1,6 @@
 // fpga info, sysmon, lut info|verify, stream stats and the daemon's status.
 #include "diag.hpp"
+#include "phys_mem.hpp"
 
 #include "camhead/drivers/sysid.hpp"
 #include "camhead/hal/crc32.hpp"
@@ -146,8 +147,8 @@ int cmdSysmon(Session& session, const Args& args)
 
 namespace {
 
-// The LUT the stitcher points at, as bytes of the emulated DDR.
-Result<std::span<std::uint8_t>> loadedLut(Session& session, std::uint64_t& address, std::uint32_t& size)
+// The LUT the stitcher points at: bytes of the emulated DDR, or a copy read through /dev/mem.
+Result<std::vector<std::uint8_t>> loadedLut(Session& session, std::uint64_t& address, std::uint32_t& size)
 {
     auto lo = readNamed(session, "stitcher", "LUT_ADDR_LO");
     auto hi = readNamed(session, "stitcher", "LUT_ADDR_HI");
@@ -158,14 +159,22 @@ Result<std::span<std::uint8_t>> loadedLut(Session& session, std::uint64_t& addre
     size = *sz;
     if (size == 0)
         return fail(Errc::not_found, "stitcher: no LUT loaded (LUT_SIZE is 0)");
-    auto* head = session.attached() ? nullptr : dynamic_cast<platform::EmuHead*>(&session.platform());
-    if (!head)
-        return fail(Errc::unsupported, "reading the LUT back from DDR needs an emulated board "
-                                       "(real boards: the u-dma-buf is the daemon's)");
-    auto bytes = head->memory().map(address, size);
-    if (!bytes)
-        return fail(Error(bytes.error()).context("stitcher LUT at " + hex(address, 8)));
-    return bytes;
+    if (session.attached())
+        return fail(Errc::unsupported, "reading the LUT back needs --board (the daemon has no LUT read command)");
+    if (auto* head = dynamic_cast<platform::EmuHead*>(&session.platform())) {
+        auto bytes = head->memory().map(address, size);
+        if (!bytes)
+            return fail(Error(bytes.error()).context("stitcher LUT at " + hex(address, 8)));
+        return std::vector<std::uint8_t>(bytes->begin(), bytes->end());
+    }
+    auto mapping = PhysMapping::map(address, size, false);
+    if (!mapping)
+        return fail(Error(mapping.error()).context("stitcher LUT"));
+    std::vector<std::uint8_t> copy(size);
+    const volatile std::uint8_t* p = mapping->at();
+    for (std::uint32_t i = 0; i < size; ++i)
+        copy[i] = p[i];
+    return copy;
 }
 
 } // namespace

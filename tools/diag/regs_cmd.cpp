@@ -1,13 +1,10 @@
 // regs list|read|write|dump|watch (named registers and fields) and mem read|write|dump (raw addresses).
 #include "diag.hpp"
+#include "phys_mem.hpp"
 
 #include "camhead/platform/emu_head.hpp"
 
 #include <cstdio>
-#include <cstring>
-#include <fcntl.h>
-#include <sys/mman.h>
-#include <unistd.h>
 
 namespace camhead::diag {
 
@@ -368,38 +365,6 @@ Result<MemTarget> locate(Session& session, std::uint64_t address, std::uint64_t 
     return MemTarget{nullptr, address, {}, true};
 }
 
-// One page of /dev/mem around `address` (real boards with --force only).
-class PhysPage {
-public:
-    static Result<PhysPage> map(std::uint64_t address, bool writable)
-    {
-        const int fd = ::open("/dev/mem", (writable ? O_RDWR : O_RDONLY) | O_SYNC | O_CLOEXEC);
-        if (fd < 0)
-            return fail(Errc::io, std::string("/dev/mem: ") + std::strerror(errno));
-        const std::uint64_t page = std::uint64_t(::sysconf(_SC_PAGESIZE));
-        const std::uint64_t base = address & ~(page - 1);
-        void* p = ::mmap(nullptr, page, PROT_READ | (writable ? PROT_WRITE : 0), MAP_SHARED, fd,
-                         off_t(base));
-        ::close(fd);
-        if (p == MAP_FAILED)
-            return fail(Errc::io, "/dev/mem at " + hex(base, 8) + ": mmap: " + std::strerror(errno));
-        return PhysPage(p, page, address - base);
-    }
-    PhysPage(PhysPage&& other) noexcept : p_(std::exchange(other.p_, nullptr)), size_(other.size_), at_(other.at_) {}
-    ~PhysPage()
-    {
-        if (p_)
-            ::munmap(p_, size_);
-    }
-    volatile std::uint8_t* at() const { return static_cast<volatile std::uint8_t*>(p_) + at_; }
-
-private:
-    PhysPage(void* p, std::uint64_t size, std::uint64_t at) : p_(p), size_(size), at_(at) {}
-    void* p_;
-    std::uint64_t size_;
-    std::uint64_t at_;
-};
-
 unsigned widthBytes(const std::string& width) { return width == "b" ? 1 : width == "h" ? 2 : 4; }
 
 Result<std::uint32_t> memRead(Session& session, std::uint64_t address, unsigned bytes)
@@ -416,7 +381,7 @@ Result<std::uint32_t> memRead(Session& session, std::uint64_t address, unsigned 
     }
     std::uint32_t value = 0;
     if (target->physical) {
-        auto page = PhysPage::map(address, false);
+        auto page = PhysMapping::map(address, bytes, false);
         if (!page)
             return fail(page.error());
         const auto* p = page->at();
@@ -482,7 +447,7 @@ int memCommand(Session& session, const Args& args)
         if (target->instance) {
             status = session.write(*target->instance, std::uint32_t(target->offset), std::uint32_t(*value));
         } else if (target->physical) {
-            auto page = PhysPage::map(*address, true);
+            auto page = PhysMapping::map(*address, bytes, true);
             if (!page)
                 return failWith(page.error());
             auto* at = page->at();
