@@ -16,3 +16,8 @@ if(TARGET camheadd AND NOT CMAKE_CROSSCOMPILING)
     target_compile_definitions(test_diag_cli PRIVATE CAMHEAD_DAEMON="$<TARGET_FILE:camheadd>")
     add_dependencies(test_diag_cli camheadd)
 endif()
+# A real LUT file for lut info and selftest --lut comes from camhead-lut.
+if(TARGET camhead-lut)
+    target_compile_definitions(test_diag_cli PRIVATE CAMHEAD_LUT_TOOL="$<TARGET_FILE:camhead-lut>")
+    add_dependencies(test_diag_cli camhead-lut)
+endif()

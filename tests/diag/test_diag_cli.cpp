@@ -396,6 +396,38 @@ TEST_CASE("edid decodes a file without a board and the live EDID through the tra
     CHECK(diag("edid").status == 2);
 }
 
+#ifdef CAMHEAD_LUT_TOOL
+TEST_CASE("lut info reads a LUT file without a board and selftest checks it through the stitcher", "[diag]")
+{
+    const fs::path file = fs::temp_directory_path() / ("camhead-diag-" + std::to_string(::getpid()) + ".lut");
+    const std::string emulator = CAMHEAD_DIAG_EMULATOR;
+    const fs::path rig = fs::path(CAMHEAD_SOURCE_DIR) / "bsp" / "rigs" / "ring8-imx219.json";
+    auto built = runCommand((emulator.empty() ? "" : emulator + " ") + shellQuote(CAMHEAD_LUT_TOOL) + " build --rig " +
+                            shellQuote(rig.string()) + " --projection equirect --width 64 --height 32 --out " +
+                            shellQuote(file.string()));
+    REQUIRE(built.status == 0);
+    auto info = diag("lut info " + shellQuote(file.string()));
+    CHECK(info.status == 0);
+    CHECK(contains(info, ": 64x32, K=2, blend gaussian"));
+    CHECK(contains(info, "8 cameras (CRCs verified)"));
+    auto selftest = stdoutOf("selftest --lut " + shellQuote(file.string()));
+    CHECK(selftest.status == 0);
+    CHECK(selftest.output.find("lut-crc         PASS   " + file.string() + ": stitcher CRC") != std::string::npos);
+    // One flipped entry byte: the file's own CRC check refuses it.
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekg(-1, std::ios::end);
+        const char last = char(f.get());
+        f.seekp(-1, std::ios::end);
+        f.put(char(last ^ 1));
+    }
+    auto corrupt = diag("lut info " + shellQuote(file.string()));
+    fs::remove(file);
+    CHECK(corrupt.status == 1);
+    CHECK(contains(corrupt, "CRC"));
+}
+#endif
+
 #ifdef CAMHEAD_DAEMON
 namespace {
 

@@ -181,8 +181,12 @@ int run(int argc, char** argv)
         std::fprintf(stderr, "camhead-diag: unknown command '%s'\n%s", command.c_str(), mainHelp);
         return exitUsage;
     }
-    if (command == "edid" && options.board.empty() && options.attach.empty())
-        return cmdEdidFile(options, args);
+    if (options.board.empty() && options.attach.empty()) {
+        if (command == "edid")
+            return cmdEdidFile(options, args);
+        if (command == "lut" && !args.positional.empty() && args.positional[0] == "info")
+            return cmdLutInfo(options, args);
+    }
     if (options.board.empty() == options.attach.empty()) {
         std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH and --attach SOCKET\n");
         return exitUsage;

@@ -139,7 +139,8 @@ int cmdStream(Session& session, const Args& args);
 int cmdSelftest(Session& session, const Args& args);
 int cmdStatus(Session& session, const Args& args);
 int cmdEdid(Session& session, const Args& args);
-// edid FILE needs no board.
+// edid FILE and lut info FILE need no board.
 int cmdEdidFile(const GlobalOptions& options, const Args& args);
+int cmdLutInfo(const GlobalOptions& options, const Args& args);
 
 } // namespace camhead::diag

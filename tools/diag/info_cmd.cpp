@@ -190,35 +190,40 @@ std::optional<std::uint32_t> lutEntriesCrc(std::span<const std::uint8_t> bytes)
     return crc32(bytes.subspan(header));
 }
 
+int cmdLutInfo(const GlobalOptions& options, const Args& args)
+{
+    const auto& p = args.positional;
+    if (p.size() != 2)
+        return usageError("lut", "info takes FILE");
+    auto table = lut::readLutFile(p[1]);
+    if (!table)
+        return failWith(table.error());
+    json cameras = json::array();
+    for (const auto& c : table->cameras)
+        cameras.push_back({{"id", c.id}, {"width", c.width}, {"height", c.height}, {"pixels", c.pixels}});
+    json info = {{"file", p[1]}, {"width", table->grid.width}, {"height", table->grid.height},
+                 {"k", table->k}, {"blend", std::string(lut::blendModeName(table->blend))},
+                 {"calibration_hash", hex(table->calibrationHash, 16)}, {"cameras", cameras}};
+    if (options.json) {
+        printJson(info);
+    } else {
+        std::printf("%s: %dx%d, K=%d, blend %s, calibration %s, %zu cameras (CRCs verified)\n",
+                    p[1].c_str(), table->grid.width, table->grid.height, table->k,
+                    std::string(lut::blendModeName(table->blend)).c_str(),
+                    hex(table->calibrationHash, 16).c_str(), table->cameras.size());
+        for (const auto& c : table->cameras)
+            std::printf("  %-20s %ux%u %u pixels\n", c.id.c_str(), c.width, c.height, c.pixels);
+    }
+    return exitOk;
+}
+
 int cmdLut(Session& session, const Args& args)
 {
     const auto& p = args.positional;
     if (p.empty())
         return usageError("lut", "missing subcommand");
-    if (p[0] == "info") {
-        if (p.size() != 2)
-            return usageError("lut", "info takes FILE");
-        auto table = lut::readLutFile(p[1]);
-        if (!table)
-            return failWith(table.error());
-        json cameras = json::array();
-        for (const auto& c : table->cameras)
-            cameras.push_back({{"id", c.id}, {"width", c.width}, {"height", c.height}, {"pixels", c.pixels}});
-        json info = {{"file", p[1]}, {"width", table->grid.width}, {"height", table->grid.height},
-                     {"k", table->k}, {"blend", std::string(lut::blendModeName(table->blend))},
-                     {"calibration_hash", hex(table->calibrationHash, 16)}, {"cameras", cameras}};
-        if (session.options().json) {
-            printJson(info);
-        } else {
-            std::printf("%s: %dx%d, K=%d, blend %s, calibration %s, %zu cameras (CRCs verified)\n",
-                        p[1].c_str(), table->grid.width, table->grid.height, table->k,
-                        std::string(lut::blendModeName(table->blend)).c_str(),
-                        hex(table->calibrationHash, 16).c_str(), table->cameras.size());
-            for (const auto& c : table->cameras)
-                std::printf("  %-20s %ux%u %u pixels\n", c.id.c_str(), c.width, c.height, c.pixels);
-        }
-        return exitOk;
-    }
+    if (p[0] == "info")
+        return cmdLutInfo(session.options(), args);
     if (p[0] == "verify") {
         if (p.size() > 2)
             return usageError("lut", "verify takes [FILE]");
