@@ -5,6 +5,7 @@ add_library(camhead_drivers
     sensors/imx219/imx219.cpp
     sensors/cmv12000/cmv12000.cpp
     common/register_sequence.cpp
+    common/perf_counters.cpp
     fpga/camrx/camrx.cpp
     fpga/stitcher/stitcher.cpp
     fpga/flow/flow.cpp

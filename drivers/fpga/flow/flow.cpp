@@ -182,20 +182,8 @@ Result<FlowFrame> FlowDriver::readFlow()
 
 Result<FlowPerf> FlowDriver::perf()
 {
-    FlowPerf perf;
-    const std::pair<std::uint32_t, std::uint32_t*> reads[] = {
-        {fl::PERF_CYCLES::offset, &perf.cycles},
-        {fl::PERF_DDR_RD_BYTES::offset, &perf.ddrReadBytes},
-        {fl::PERF_DDR_WR_BYTES::offset, &perf.ddrWriteBytes},
-        {fl::PERF_FRAMES::offset, &perf.frames},
-    };
-    for (const auto& [offset, target] : reads) {
-        auto v = window_.read32(offset);
-        if (!v)
-            return fail(v.error());
-        *target = *v;
-    }
-    return perf;
+    return readPerfCounters(window_, {fl::PERF_CYCLES::offset, fl::PERF_DDR_RD_BYTES::offset,
+                                      fl::PERF_DDR_WR_BYTES::offset, fl::PERF_FRAMES::offset});
 }
 
 } // namespace camhead::drivers

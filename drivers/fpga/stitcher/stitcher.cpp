@@ -261,20 +261,8 @@ Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos
 
 Result<StitcherPerf> StitcherDriver::perf()
 {
-    StitcherPerf perf;
-    const std::pair<std::uint32_t, std::uint32_t*> reads[] = {
-        {st::PERF_CYCLES::offset, &perf.cycles},
-        {st::PERF_DDR_RD_BYTES::offset, &perf.ddrReadBytes},
-        {st::PERF_DDR_WR_BYTES::offset, &perf.ddrWriteBytes},
-        {st::PERF_FRAMES::offset, &perf.frames},
-    };
-    for (const auto& [offset, target] : reads) {
-        auto v = window_.read32(offset);
-        if (!v)
-            return fail(v.error());
-        *target = *v;
-    }
-    return perf;
+    return readPerfCounters(window_, {st::PERF_CYCLES::offset, st::PERF_DDR_RD_BYTES::offset,
+                                      st::PERF_DDR_WR_BYTES::offset, st::PERF_FRAMES::offset});
 }
 
 } // namespace camhead::drivers

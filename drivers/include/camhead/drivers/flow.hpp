@@ -1,6 +1,7 @@
 // Driver of the flow IP: pyramid and per-level parameters, input framebuffer, flow buffer, one frame at a time.
 #pragma once
 
+#include "camhead/drivers/perf_counters.hpp"
 #include "camhead/hal/dma.hpp"
 #include "camhead/hal/event.hpp"
 #include "camhead/hal/mmio.hpp"
@@ -36,12 +37,7 @@ struct FlowInput {
     FlowPixel pixel = FlowPixel::rgb888;
 };
 
-struct FlowPerf {
-    std::uint32_t cycles = 0;
-    std::uint32_t ddrReadBytes = 0;
-    std::uint32_t ddrWriteBytes = 0;
-    std::uint32_t frames = 0;
-};
+using FlowPerf = IpPerf;
 
 // Flow decoded from the core's buffer (s9.6 pairs) in pixels per frame, row-major.
 struct FlowFrame {

@@ -1,6 +1,7 @@
 // Driver of the stitcher IP: LUT upload with CRC check, sources, framebuffers, one frame at a time.
 #pragma once
 
+#include "camhead/drivers/perf_counters.hpp"
 #include "camhead/hal/dma.hpp"
 #include "camhead/hal/event.hpp"
 #include "camhead/hal/mmio.hpp"
@@ -62,12 +63,7 @@ struct StitcherSources {
     unsigned bits = 10;
 };
 
-struct StitcherPerf {
-    std::uint32_t cycles = 0;
-    std::uint32_t ddrReadBytes = 0;
-    std::uint32_t ddrWriteBytes = 0;
-    std::uint32_t frames = 0;
-};
+using StitcherPerf = IpPerf;
 
 class StitcherDriver {
 public:
