@@ -9,6 +9,8 @@
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure.hpp"
 #include "camhead/exposure/pipeline_modes.hpp"
+#include "camhead/flow/flow_filter.hpp"
+#include "camhead/flow/flow_viz.hpp"
 #include "camhead/pipeline/frame_sink.hpp"
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
@@ -20,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <unistd.h>
 #include <utility>
@@ -127,6 +130,10 @@ struct Daemon {
     std::unique_ptr<control::Server> server;
     std::string aeSpec;
     int snapshots = 0;
+    // --flow on: the filter over the panorama's grey, and where its pictures go.
+    std::optional<flow::FlowFilter> flow;
+    std::vector<std::filesystem::path> flowDirs; // every png:DIR output
+    std::uint64_t flowWritten = 0;               // frame of the last flow pictures
 
     double wallSeconds() const
     {
@@ -196,6 +203,49 @@ struct Daemon {
                     {"health", health}};
     }
 
+    // --stats-json and "stats" additions of issue 6 (clipped fractions, dynamic
+    // range, per-camera exposure class) and issue 11 (flow magnitudes).
+    void addHdrAndFlow(Json& out)
+    {
+        if (!streamer)
+            return;
+        out["hdr"] = options.stream.hdr ? "pairs" : "off";
+        out["tonemap"] = drivers::tonemapName(streamer->config().tonemap);
+        if (frame > 0) {
+            if (auto fs = streamer->frameStats()) {
+                Json hdr;
+                if (auto* pe = dynamic_cast<const exposure::PipelineExposure*>(streamer->exposureController()))
+                    hdr = exposure::hdrStatsJson(*pe, *fs);
+                else
+                    hdr = Json{{"clipped_high_fraction", fs->clippedHighFraction()},
+                               {"clipped_low_fraction", fs->clippedLowFraction()},
+                               {"dynamic_range_stops", fs->dynamicRangeStops()}};
+                // Per camera: the class the controller planned, next to the
+                // exposure and gain the frame was taken with (already in "cameras").
+                if (hdr.contains("exposure")) {
+                    const Json& planned = hdr["exposure"];
+                    for (std::size_t c = 0; c < out["cameras"].size() && c < planned.size(); ++c)
+                        out["cameras"][c]["exposure_class"] = planned[c]["exposure_class"];
+                    hdr.erase("exposure");
+                }
+                for (auto& [key, value] : hdr.items())
+                    out[key] = value;
+            } else {
+                log.warn("stats", "stitcher statistics: " + fs.error().message());
+            }
+        }
+        if (flow && flow->frames() > 1) {
+            const auto field = flow->flow();
+            constexpr int cols = 4, rows = 2;
+            const auto regions = flow::meanMagnitudePerRegion(field, cols, rows);
+            const auto overall = flow::meanMagnitudePerRegion(field, 1, 1);
+            out["flow"] = {{"frames", flow->frames()},
+                           {"mean_magnitude", overall.empty() ? 0.0f : overall.front()},
+                           {"grid", {cols, rows}},
+                           {"region_mean_magnitude", regions}};
+        }
+    }
+
     Result<std::string> snapshot(const std::string& requested)
     {
         if (panorama.samples.empty())
@@ -239,8 +289,11 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
 {
     if (cmd == "status")
         return Json{{"state", state}, {"board", platform.board().name}, {"frame", frame}, {"cameras", cameras()}};
-    if (cmd == "stats")
-        return Json{{"stats", stats()}};
+    if (cmd == "stats") {
+        Json out = stats();
+        addHdrAndFlow(out);
+        return Json{{"stats", out}};
+    }
     if (cmd == "regs") {
         Json list = Json::array();
         for (const auto& i : platform.design().instances)
@@ -325,7 +378,9 @@ Status writeStats(Daemon& daemon)
     const std::string tmp = daemon.options.statsJson + ".tmp";
     {
         std::ofstream out(tmp);
-        out << daemon.stats().dump(2) << "\n";
+        Json stats = daemon.stats();
+        daemon.addHdrAndFlow(stats);
+        out << stats.dump(2) << "\n";
         if (!out)
             return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": cannot write");
     }
@@ -333,6 +388,40 @@ Status writeStats(Daemon& daemon)
     std::filesystem::rename(tmp, daemon.options.statsJson, ec);
     if (ec)
         return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": " + ec.message());
+    return ok();
+}
+
+// Grey (Rec. 601 luma) of the RGB panorama into the flow-filter.
+Status pushFlow(Daemon& d)
+{
+    const auto& p = d.panorama;
+    std::vector<std::uint8_t> grey(std::size_t(p.width) * std::size_t(p.height));
+    for (std::size_t i = 0; i < grey.size(); ++i) {
+        const std::uint8_t* rgb = p.samples.data() + i * 3;
+        grey[i] = std::uint8_t((299u * rgb[0] + 587u * rgb[1] + 114u * rgb[2] + 500u) / 1000u);
+    }
+    return d.flow->push(grey, std::size_t(p.width));
+}
+
+// flow-NNNN.png (Middlebury colour wheel) and flowmag-NNNN.png (magnitude),
+// both scaled to the filter's 4 px/frame maximum, into every png output directory.
+Status writeFlowPictures(Daemon& d)
+{
+    if (!d.flow || d.flowDirs.empty() || d.flowWritten == d.frame)
+        return ok();
+    d.flowWritten = d.frame;
+    const auto field = d.flow->flow();
+    constexpr float maxMagnitude = 4.0f;
+    const image::Image8 pictures[] = {flow::colourWheel(field, maxMagnitude), flow::magnitudeImage(field, maxMagnitude)};
+    const char* prefixes[] = {"flow", "flowmag"};
+    for (const auto& dir : d.flowDirs)
+        for (int i = 0; i < 2; ++i) {
+            char name[64];
+            std::snprintf(name, sizeof name, "%s-%04llu.png", prefixes[i], static_cast<unsigned long long>(d.frame));
+            if (auto s = image::writePng(dir / name, pictures[i]); !s)
+                return fail(Error(s.error()).context("--flow: "));
+            d.log.info("output", "wrote " + (dir / name).string());
+        }
     return ok();
 }
 
@@ -382,6 +471,12 @@ int stream(Daemon& d, FILE* out)
     }
     d.aeSpec = options.ae;
     d.streamer->setExposureController(std::move(*controller));
+    exposure::ControllerConfig hdrConfig = options.hdr;
+    if (options.stream.hdr)
+        if (auto s = exposure::parseAeMode(options.ae, hdrConfig); !s) {
+            d.log.error("hdr", "--hdr pairs needs --ae on, global or fixed:US, got --ae " + options.ae);
+            return app::exitUsage;
+        }
     if (!options.control.empty()) {
         auto server = control::Server::listen(options.control, [&d](const std::string& cmd, const Json& request) {
             return d.command(cmd, request);
@@ -411,6 +506,36 @@ int stream(Daemon& d, FILE* out)
                  double(d.streamer->lutBytes()) / (double(cfg.width) * cfg.height),
                  static_cast<unsigned long long>(d.streamer->lutStats().uncoveredPixels));
     d.log.info("lut", "LUT " + d.streamer->lutSource());
+    if (options.stream.hdr) {
+        // The classes come from the LUT's overlaps, so the pairs controller
+        // takes over from the --ae one once the LUT is built (from frame 2).
+        auto lut = d.streamer->lut();
+        if (!lut) {
+            d.log.error("hdr", "--hdr pairs: " + lut.error().message());
+            return app::exitFailed;
+        }
+        exposure::ClassAssignment assignment;
+        auto pairs = exposure::makeHdrPairsController(hdrConfig, *lut, &assignment);
+        if (!pairs) {
+            d.log.error("hdr", pairs.error().message());
+            return app::exitFailed;
+        }
+        d.aeSpec = options.ae + " hdr " + (*pairs)->spec();
+        d.streamer->setExposureController(std::move(*pairs));
+        d.log.info("hdr", "HDR pairs: " + assignment.describe() + ", tonemap " +
+                              std::string(drivers::tonemapName(cfg.tonemap)));
+    }
+    if (options.flow) {
+        auto filter = flow::FlowFilter::create(cfg.width, cfg.height, flow::Params::forMaxflow(4, 3));
+        if (!filter) {
+            d.log.error("flow", "--flow on: " + filter.error().message());
+            return app::exitFailed;
+        }
+        d.flow.emplace(std::move(*filter));
+        for (const auto& spec : options.outputs)
+            if (spec.rfind("png:", 0) == 0)
+                d.flowDirs.emplace_back(spec.substr(4));
+    }
     pipeline::SinkOptions sinkOptions;
     sinkOptions.snapshotEvery = options.snapshotEvery;
     sinkOptions.note = [&d](const std::string& text) { d.log.info("output", text); };
@@ -451,6 +576,15 @@ int stream(Daemon& d, FILE* out)
                 d.log.error("output", s.error().message());
                 sinkFailed = true;
             }
+        if (d.flow) {
+            auto s = pushFlow(d);
+            if (s && options.snapshotEvery > 0 && d.frame % std::uint64_t(options.snapshotEvery) == 0)
+                s = writeFlowPictures(d);
+            if (!s) {
+                d.log.error("flow", "frame " + std::to_string(d.frame) + ": " + s.error().message());
+                sinkFailed = true;
+            }
+        }
         if (sinkFailed) {
             code = app::exitFailed;
             break;
@@ -474,6 +608,11 @@ int stream(Daemon& d, FILE* out)
     for (auto& sink : sinks)
         if (auto s = sink->close(); !s) {
             d.log.error("output", s.error().message());
+            code = app::exitFailed;
+        }
+    if (d.frame > 0) // the last frame's flow, like the png sink's last panorama
+        if (auto s = writeFlowPictures(d); !s) {
+            d.log.error("flow", s.error().message());
             code = app::exitFailed;
         }
 

@@ -30,7 +30,8 @@ bool parseCount(const std::string& text, long max, long& out)
 const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache"};
 const std::set<std::string> listKeys = {"output", "inject"};
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
-                                         "blend", "projection", "size", "stats-json", "control", "lut-cache"};
+                                         "blend", "projection", "size", "stats-json", "control", "lut-cache",
+                                         "hdr", "hdr-ratio", "tonemap", "flow"};
 
 // Sets one key; `value` is the flag's text. Errors say what is expected.
 Status setKey(Options& o, const std::string& key, const std::string& value)
@@ -64,6 +65,22 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         if (auto c = pipeline::makeExposureController(value); !c)
             return fail(c.error());
         o.ae = value;
+    } else if (key == "hdr") {
+        if (auto s = exposure::parseHdrMode(value, o.hdr); !s)
+            return bad("off or pairs");
+        o.stream.hdr = o.hdr.hdr == exposure::HdrMode::pairs;
+    } else if (key == "hdr-ratio") {
+        if (auto s = exposure::parseHdrRatio(value, o.hdr); !s)
+            return bad("a ratio 1..256 (4, 8) or adaptive");
+    } else if (key == "tonemap") {
+        auto op = drivers::tonemapFromName(value);
+        if (!op)
+            return bad("clip, reinhard or log");
+        o.stream.tonemap = *op;
+    } else if (key == "flow") {
+        if (value != "on" && value != "off")
+            return bad("on or off");
+        o.flow = value == "on";
     } else if (key == "blend") {
         auto mode = lut::blendModeFromName(value);
         if (!mode)
@@ -165,6 +182,8 @@ void printUsage(FILE* out)
                  "                [--blend nearest|feather|gaussian] [--projection equirect|cpd|cylinder]\n"
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
+                 "                [--hdr off|pairs] [--hdr-ratio 4|8|adaptive] [--tonemap clip|reinhard|log]\n"
+                 "                [--flow on|off]\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
                  "  identity, powers and probes every sensor and prints the inventory. With\n"
@@ -179,6 +198,15 @@ void printUsage(FILE* out)
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
+                 "  --hdr pairs      long/short exposure classes over the LUT's overlaps (the --ae\n"
+                 "                   mode drives the loop) and the stitcher's HDR merge; --hdr-ratio\n"
+                 "                   is long/short (default 4); --tonemap is the stitcher's operator\n"
+                 "                   (default clip); --stats-json adds clipped_high_fraction,\n"
+                 "                   clipped_low_fraction, dynamic_range_stops, per-camera exposure_class\n"
+                 "  --flow on        flow-filter on the panorama's grey: flow-NNNN.png (colour wheel)\n"
+                 "                   and flowmag-NNNN.png (magnitude) in every png output's directory\n"
+                 "                   at --snapshot-every, and \"flow\" (mean magnitude, 4x2 regions)\n"
+                 "                   in --stats-json\n"
                  "Outputs:\n");
     for (const auto& line : pipeline::sinkUsage())
         std::fprintf(out, "  %s\n", line.c_str());

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "camhead/hal/result.hpp"
+#include "camhead/exposure/schedule.hpp"
 #include "camhead/pipeline/streamer.hpp"
 
 #include <string>
@@ -17,6 +18,8 @@ struct Options {
     std::vector<std::string> outputs;
     int snapshotEvery = 0;
     std::string ae = "fixed:10000";
+    exposure::ControllerConfig hdr; // --hdr, --hdr-ratio (hdr.hdr, hdr.hdrRatio); ae from --ae
+    bool flow = false;              // --flow on: flow-filter on the panorama
     pipeline::StreamConfig stream;
     bool noise = true;
     std::string statsJson;

@@ -2,9 +2,12 @@ camhead_add_test(test_daemon_sinks SOURCES test_sinks.cpp LIBS camhead_pipeline 
 camhead_add_test(test_daemon_control SOURCES test_control.cpp LIBS camhead_control)
 camhead_add_test(test_daemon_run SOURCES test_daemon_run.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_daemon_run camheadd)
+camhead_add_test(test_daemon_hdr_flow SOURCES test_daemon_hdr_flow.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_daemon_hdr_flow camheadd)
 camhead_add_test(test_daemon_imx219 SOURCES test_imx219_sequencing.cpp LIBS camhead_drivers camhead_hal_emu)
 # Cross builds run camheadd under the same qemu-user as the test itself.
 if(CMAKE_CROSSCOMPILING_EMULATOR)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " camhead_run_prefix)
     target_compile_definitions(test_daemon_run PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
+    target_compile_definitions(test_daemon_hdr_flow PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
 endif()

@@ -1,4 +1,6 @@
 // camheadd end to end on emu-ring8: faults, bad config and board files, SIGTERM, the control socket, y4m, stats.
+#include "camheadd_run.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -21,47 +23,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-#ifndef CAMHEAD_RUN_PREFIX
-#define CAMHEAD_RUN_PREFIX ""
-#endif
-const std::string camheaddPath = std::string(CAMHEAD_BINARY_DIR) + "/firmware/app/camheadd";
-const std::string camheadd = CAMHEAD_RUN_PREFIX + camheaddPath;
+using namespace camhead::test;
 // Small and noiseless: the emulation cost is the sensors', so few frames.
 const std::string quick = " --board emu-ring8 --size 64x32 --no-noise";
-
-fs::path scratch(const std::string& name)
-{
-    auto dir = fs::path(CAMHEAD_BINARY_DIR) / "tests" / "camheadd" / "scratch" / name;
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-struct Run {
-    int code = -1;
-    std::string out; // stdout and stderr
-};
-
-Run run(const std::string& args)
-{
-    Run r;
-    FILE* pipe = popen((camheadd + " " + args + " 2>&1").c_str(), "r");
-    REQUIRE(pipe);
-    char buf[4096];
-    std::size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0)
-        r.out.append(buf, n);
-    const int status = pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
-Json readJson(const fs::path& file)
-{
-    std::ifstream in(file);
-    REQUIRE(in);
-    return Json::parse(in);
-}
 
 std::size_t occurrences(const std::string& text, const std::string& what)
 {

@@ -275,7 +275,45 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     drivers::StitcherOutput output;
     output.framebuffers = framebuffers_;
     output.stride = stride;
-    return stitcher_->configureOutput(output);
+    output.tonemap = config.tonemap;
+    if (auto s = stitcher_->configureOutput(output); !s)
+        return s;
+    if (!config.hdr)
+        return ok();
+    drivers::StitcherHdr hdr;
+    hdr.enable = true;
+    return stitcher_->configureHdr(hdr);
+}
+
+Result<lut::Lut> Streamer::lut() const
+{
+    if (lutFile_.empty())
+        return fail(Errc::refused, "no LUT loaded (streaming not started)");
+    return lut::parseLut(lutFile_, "the stitcher's LUT");
+}
+
+Result<drivers::StitcherFrameStats> Streamer::frameStats()
+{
+    if (!stitcher_)
+        return fail(Errc::refused, "no stitcher (streaming not started)");
+    return stitcher_->frameStats();
+}
+
+// 1 / (exposure x gain) relative to the reference 10000 us at gain 1 of the
+// cameras in the LUT (the ones up, slot order): the setting this frame was taken with.
+Status Streamer::setInverseExposures()
+{
+    std::vector<double> inverse;
+    for (std::size_t c = 0; c < cameras_.size(); ++c)
+        if (cameras_[c]->up) {
+            const double total = exposures_[c] * gains_[c];
+            if (total <= 0)
+                return fail(Errc::invalid_argument, "camera " + std::to_string(cameras_[c]->slot->slot) +
+                                                        ": exposure x gain " + std::to_string(total) +
+                                                        " is not positive; no HDR scale");
+            inverse.push_back(10'000.0 / total);
+        }
+    return stitcher_->setInverseExposures(inverse);
 }
 
 Status Streamer::rebuildLut(const std::string& why)
@@ -401,6 +439,9 @@ Status Streamer::frame(image::Image8& out)
             return fail(Error(address.error()).context("camera " + std::to_string(camera->slot->slot)));
         sources.push_back(*address);
     }
+    if (config_.hdr)
+        if (auto s = setInverseExposures(); !s)
+            return fail(Error(s.error()).context("HDR exposures: "));
     if (auto s = stitcher_->stitch(sources, framePeriod_); !s) {
         // Errc::mismatch is the stitcher's LUT CRC check: reload and stitch again.
         if (s.error().code() != Errc::mismatch)

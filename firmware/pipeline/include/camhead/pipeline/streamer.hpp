@@ -30,6 +30,10 @@ struct StreamConfig {
     // LUTs are cached here by calibration hash (of the cameras that are up)
     // and grid parameters; empty: always built.
     std::filesystem::path lutCache;
+    // HDR merge in the stitcher (--hdr pairs): each frame is merged with
+    // 1 / (exposure x gain) of every camera relative to 10000 us at gain 1.
+    bool hdr = false;
+    drivers::Tonemap tonemap = drivers::Tonemap::clip; // --tonemap
 };
 
 enum class CameraState { up, failed, absent }; // absent: did not come up at probe
@@ -71,6 +75,10 @@ public:
     const std::vector<StepTiming>& steps() const { return steps_; }
     const lut::BuildStats& lutStats() const { return lutStats_; }
     std::size_t lutBytes() const { return lutBytes_; }
+    // The LUT in use (parsed from the file uploaded to the stitcher).
+    Result<lut::Lut> lut() const;
+    // The stitcher's HDR_STAT_* of the last frame (clipped and radiance range, before tone mapping).
+    Result<drivers::StitcherFrameStats> frameStats();
     // Where the current LUT came from: "built", "built, cached in F" or "cache F".
     const std::string& lutSource() const { return lutSource_; }
     std::uint64_t frames() const { return frames_; }
@@ -100,6 +108,7 @@ private:
     int maxK() const;
     void event(const std::string& name, const std::string& message);
     Status startFrameSync();
+    Status setInverseExposures();
     Status runExposureControl();
     Status checkHealth();
     Status heartbeat(Camera& camera);
