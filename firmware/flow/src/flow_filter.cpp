@@ -336,6 +336,34 @@ void updateRow(const T* __restrict gx, const T* __restrict gy, const T* __restri
         Arith<T>::update(gx[x], gy[x], r[x], gamma, max, u[x], v[x]);
 }
 
+// One pass of the separable 5x5 box filter of the float variant in one sweep
+// per output row: the vertical sum of five rows into a padded line (edges
+// clamp), then the horizontal sum along it. The fixed-point variant keeps the
+// two rounded passes of the IP datapath.
+void boxSmoothFloat(RowPool& pool, const Plane<float>& in, Plane<float>& out)
+{
+    const int w = in.width, h = in.height;
+    pool.run(h, [&](int y0, int y1) {
+        std::vector<float> buffer(std::size_t(w) + 4);
+        for (int y = y0; y < y1; ++y) {
+            const float* __restrict r0 = in.row(std::clamp(y - 2, 0, h - 1));
+            const float* __restrict r1 = in.row(std::clamp(y - 1, 0, h - 1));
+            const float* __restrict r2 = in.row(y);
+            const float* __restrict r3 = in.row(std::min(y + 1, h - 1));
+            const float* __restrict r4 = in.row(std::min(y + 2, h - 1));
+            float* l = buffer.data() + 2;
+            for (int x = 0; x < w; ++x)
+                l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
+            l[-2] = l[-1] = l[0];
+            l[w] = l[w + 1] = l[w - 1];
+            float* __restrict dst = out.row(y);
+            const float* c = buffer.data();
+            for (int x = 0; x < w; ++x)
+                dst[x] = (c[x] + c[x + 1] + c[x + 2] + c[x + 3] + c[x + 4]) * (1.0f / 25.0f);
+        }
+    });
+}
+
 constexpr std::array<int, 5> smoothTaps{1, 4, 6, 4, 1};
 constexpr std::array<int, 5> derivativeTaps{-1, -2, 0, 2, 1};
 constexpr std::array<int, 5> boxTaps{1, 1, 1, 1, 1};
@@ -563,6 +591,13 @@ template <typename T> struct BasicFlowFilter<T>::State {
 
     void smooth(Level& L, Plane<T>& p)
     {
+        if constexpr (std::is_floating_point_v<T>) {
+            for (int i = 0; i < L.params.smoothIterations; ++i) {
+                boxSmoothFloat(pool, p, L.tA);
+                std::swap(p.data, L.tA.data);
+            }
+            return;
+        }
         for (int i = 0; i < L.params.smoothIterations; ++i) {
             horizontal(pool, p, L.tA, boxTaps, [](auto s) { return A::box(T(s)); });
             vertical(pool, L.tA, p, boxTaps, [](auto s) { return A::box(T(s)); });
