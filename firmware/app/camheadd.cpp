@@ -134,6 +134,7 @@ struct Daemon {
     std::optional<flow::FlowFilter> flow;
     std::vector<std::filesystem::path> flowDirs; // every png:DIR output
     std::uint64_t flowWritten = 0;               // frame of the last flow pictures
+    std::string exposureError;                   // last exposure controller error logged
 
     double wallSeconds() const
     {
@@ -520,8 +521,19 @@ int stream(Daemon& d, FILE* out)
             d.log.error("hdr", pairs.error().message());
             return app::exitFailed;
         }
+        // The LUT holds the cameras that are up (slot order); the controller
+        // takes one class per rig camera, so cameras that are down get one too
+        // (their requests are ignored).
+        std::vector<exposure::ExposureClass> classes;
+        std::size_t next = 0;
+        for (const auto& c : d.streamer->cameraStatus())
+            classes.push_back(c.state == pipeline::CameraState::up && next < assignment.classes.size()
+                                  ? assignment.classes[next++]
+                                  : exposure::ExposureClass::long_);
+        hdrConfig.hdr = exposure::HdrMode::pairs;
         d.aeSpec = options.ae + " hdr " + (*pairs)->spec();
-        d.streamer->setExposureController(std::move(*pairs));
+        d.streamer->setExposureController(
+            std::make_unique<exposure::PipelineExposure>(hdrConfig, (*pairs)->spec(), std::move(classes)));
         d.log.info("hdr", "HDR pairs: " + assignment.describe() + ", tonemap " +
                               std::string(drivers::tonemapName(cfg.tonemap)));
     }
@@ -570,6 +582,13 @@ int stream(Daemon& d, FILE* out)
         ++d.frame;
         for (auto& event : d.streamer->takeEvents())
             d.log.warn(event.first, event.second);
+        // The exposure interface has no error path: its controller keeps the last error.
+        if (auto* pe = dynamic_cast<const exposure::PipelineExposure*>(d.streamer->exposureController()))
+            if (pe->lastError() != d.exposureError) {
+                d.exposureError = pe->lastError();
+                if (!d.exposureError.empty())
+                    d.log.warn("exposure", "exposure " + pe->spec() + ": " + d.exposureError);
+            }
         bool sinkFailed = false;
         for (auto& sink : sinks)
             if (auto s = sink->write(d.panorama, d.frame); !s) {

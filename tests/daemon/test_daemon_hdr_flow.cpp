@@ -141,6 +141,19 @@ TEST_CASE("camheadd --hdr pairs against --ae global --hdr off on an HDR map: cli
     CHECK(longTotal / shortTotal == Approx(8).epsilon(0.1));
     for (const auto& c : a["cameras"])
         CHECK(c["exposure_class"] == "long");
+
+    // A camera absent at probe is left out of the LUT; the others keep both classes.
+    auto degraded = run(common + " --frames 3 --hdr pairs --inject sensor-nack:2 --stats-json " +
+                        (dir / "degraded.json").string());
+    INFO(degraded.out);
+    CHECK(degraded.code == 3);
+    CHECK(degraded.out.find("warning: exposure") == std::string::npos);
+    const Json d = readJson(dir / "degraded.json");
+    std::set<std::string> upClasses;
+    for (const auto& c : d["cameras"])
+        if (c["state"] == "up")
+            upClasses.insert(c["exposure_class"].get<std::string>());
+    CHECK(upClasses == std::set<std::string>{"long", "short"});
 }
 
 TEST_CASE("camheadd --flow on: flow pictures next to the panoramas and near-zero magnitude on a static scene")
