@@ -364,6 +364,44 @@ void boxSmoothFloat(RowPool& pool, const Plane<float>& in, Plane<float>& out)
     });
 }
 
+// The float image model in one sweep per output row: the vertical smoothing
+// and derivative of five input rows into two padded lines (edges clamp), then
+// the horizontal filters along them: A0 = Sx(Sy I), Ax = Dx(Sy I), Ay = Sx(Dy I).
+void imageModelFloat(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Plane<float>& ax, Plane<float>& ay)
+{
+    const int w = in.width, h = in.height;
+    pool.run(h, [&](int y0, int y1) {
+        std::vector<float> smoothLine(std::size_t(w) + 4), derivLine(std::size_t(w) + 4);
+        for (int y = y0; y < y1; ++y) {
+            const float* __restrict r0 = in.row(std::clamp(y - 2, 0, h - 1));
+            const float* __restrict r1 = in.row(std::clamp(y - 1, 0, h - 1));
+            const float* __restrict r2 = in.row(y);
+            const float* __restrict r3 = in.row(std::min(y + 1, h - 1));
+            const float* __restrict r4 = in.row(std::min(y + 2, h - 1));
+            float* __restrict sl = smoothLine.data() + 2;
+            float* __restrict dl = derivLine.data() + 2;
+            for (int x = 0; x < w; ++x) {
+                sl[x] = (r0[x] + r4[x]) + 4.0f * (r1[x] + r3[x]) + 6.0f * r2[x];
+                dl[x] = (r4[x] - r0[x]) + 2.0f * (r3[x] - r1[x]);
+            }
+            sl[-2] = sl[-1] = sl[0];
+            sl[w] = sl[w + 1] = sl[w - 1];
+            dl[-2] = dl[-1] = dl[0];
+            dl[w] = dl[w + 1] = dl[w - 1];
+            const float* s = smoothLine.data();
+            const float* d = derivLine.data();
+            float* __restrict o0 = a0.row(y);
+            float* __restrict ox = ax.row(y);
+            float* __restrict oy = ay.row(y);
+            for (int x = 0; x < w; ++x) {
+                o0[x] = ((s[x] + s[x + 4]) + 4.0f * (s[x + 1] + s[x + 3]) + 6.0f * s[x + 2]) * (1.0f / 256.0f);
+                ox[x] = ((s[x + 4] - s[x]) + 2.0f * (s[x + 3] - s[x + 1])) * (1.0f / 128.0f);
+                oy[x] = ((d[x] + d[x + 4]) + 4.0f * (d[x + 1] + d[x + 3]) + 6.0f * d[x + 2]) * (1.0f / 128.0f);
+            }
+        }
+    });
+}
+
 constexpr std::array<int, 5> smoothTaps{1, 4, 6, 4, 1};
 constexpr std::array<int, 5> derivativeTaps{-1, -2, 0, 2, 1};
 constexpr std::array<int, 5> boxTaps{1, 1, 1, 1, 1};
@@ -501,6 +539,10 @@ template <typename T> struct BasicFlowFilter<T>::State {
     void imageModel(Level& L)
     {
         // A0 = Sx Sy I, Ax = Dx Sy I, Ay = Dy Sx I
+        if constexpr (std::is_floating_point_v<T>) {
+            imageModelFloat(pool, L.intensity, L.a0, L.ax, L.ay);
+            return;
+        }
         horizontal(pool, L.intensity, L.tA, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
         vertical(pool, L.intensity, L.tB, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
         vertical(pool, L.tA, L.a0, smoothTaps, [](auto s) { return A::smoothSecond(T(s)); });
