@@ -16,7 +16,11 @@
 // Ours uses Params::forMaxflow with levels down to a ~30-row coarsest image
 // (4 at 320x240, 5 at 640x480 and 1024x544).
 // Everything runs on one thread (ours with Params::threads = 1, OpenCV with
-// cv::setNumThreads(1)) so the comparison does not depend on the machine's load.
+// cv::setNumThreads(1)) so the comparison does not depend on the machine's load;
+// that is the like-for-like comparison. Two more rows use every core:
+//   flow.640x480.maxflow<2|4>.allcores   ours with Params::threads = the machine's
+//                           hardware threads vs DIS ULTRAFAST with OpenCV's default
+//                           threading
 #include "bench_pair.hpp"
 
 #include "camhead/flow/flow_filter.hpp"
@@ -26,11 +30,13 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <thread>
 
 namespace {
 
@@ -120,9 +126,13 @@ int levelsFor(int h)
     return levels;
 }
 
-std::unique_ptr<flow::FlowFilter> makeFilter(int w, int h, float maxflow)
+int allCores() { return int(std::clamp(std::thread::hardware_concurrency(), 1u, 64u)); }
+
+std::unique_ptr<flow::FlowFilter> makeFilter(int w, int h, float maxflow, int threads = 1)
 {
-    auto f = flow::FlowFilter::create(w, h, flow::Params::forMaxflow(maxflow, levelsFor(h)));
+    flow::Params params = flow::Params::forMaxflow(maxflow, levelsFor(h));
+    params.threads = threads;
+    auto f = flow::FlowFilter::create(w, h, params);
     if (!f) {
         std::fprintf(stderr, "bench_flow: %s\n", f.error().describe().c_str());
         std::exit(1);
@@ -136,10 +146,10 @@ void push(flow::FlowFilter& f, const cv::Mat& frame)
         std::exit(1);
 }
 
-double oursError(int w, int h, float maxflow)
+double oursError(int w, int h, float maxflow, int threads)
 {
     const Sequence& s = sequence(w, h);
-    auto f = makeFilter(w, h, maxflow);
+    auto f = makeFilter(w, h, maxflow, threads);
     double sum = 0;
     for (int k = 0; k < kFrames; ++k) {
         push(*f, s.frames[std::size_t(k)]);
@@ -166,10 +176,10 @@ template <typename Method> double pairError(int w, int h, Method&& method)
     return sum / (kFrames - kFirstScored);
 }
 
-void runOurs(benchmark::State& state, int w, int h, float maxflow)
+void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads = 1)
 {
     const Sequence& s = sequence(w, h);
-    auto f = makeFilter(w, h, maxflow);
+    auto f = makeFilter(w, h, maxflow, threads);
     std::size_t k = 0;
     for (auto _ : state) {
         push(*f, s.frames[k]);
@@ -177,11 +187,15 @@ void runOurs(benchmark::State& state, int w, int h, float maxflow)
         k = (k + 1) % s.frames.size();
     }
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
-    state.counters["epe"] = oursError(w, h, maxflow);
+    state.counters["epe"] = oursError(w, h, maxflow, threads);
+    state.counters["threads"] = threads;
 }
 
-template <typename Method> void runPairs(benchmark::State& state, int w, int h, Method method)
+// OpenCV runs on `threads` threads (-1: its default) for one benchmark, one
+// thread again afterwards.
+template <typename Method> void runPairs(benchmark::State& state, int w, int h, Method method, int threads = 1)
 {
+    cv::setNumThreads(threads);
     const Sequence& s = sequence(w, h);
     cv::Mat fl;
     std::size_t k = 1;
@@ -192,6 +206,8 @@ template <typename Method> void runPairs(benchmark::State& state, int w, int h, 
     }
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
     state.counters["epe"] = pairError(w, h, method);
+    state.counters["threads"] = cv::getNumThreads();
+    cv::setNumThreads(1);
 }
 
 auto dis(int preset)
@@ -223,6 +239,12 @@ void registerAll()
             res + ".farneback", "OpenCV Farneback", [=](benchmark::State& st) { runOurs(st, w, h, 4.0f); },
             [=](benchmark::State& st) { runPairs(st, w, h, farneback); }, benchmark::kMicrosecond);
     }
+    for (float maxflow : {2.0f, 4.0f})
+        bench::registerPair(
+            "flow.640x480.maxflow" + std::to_string(int(maxflow)) + ".allcores", "OpenCV DIS ULTRAFAST, default threads",
+            [=](benchmark::State& st) { runOurs(st, 640, 480, maxflow, allCores()); },
+            [=](benchmark::State& st) { runPairs(st, 640, 480, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST), -1); },
+            benchmark::kMicrosecond);
 }
 
 } // namespace
