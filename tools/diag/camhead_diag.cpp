@@ -1,9 +1,15 @@
 // camhead-diag: register-level diagnostics of a camera head, directly on its HAL or through camheadd.
 #include "diag.hpp"
 
+#ifdef CAMHEAD_DIAG_USB
+#include "camhead/usb/libusb_transport.hpp"
+#include "usb_cmd.hpp"
+#endif
+
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <set>
 
@@ -13,13 +19,16 @@ namespace {
 
 const char* const mainHelp =
     "usage: camhead-diag [--board NAME|PATH [--bsp-dir DIR] [--bringup] [--emu-fault F]...\n"
-    "                    | --attach SOCKET] [--json] [-y] [--force] COMMAND ...\n"
+    "                    | --attach SOCKET | --usb [VID:PID|SERIAL] [--timeout-ms MS]]\n"
+    "                    [--json] [-y] [--force] COMMAND ...\n"
     "  --board      a board from the bsp folder (or a board.json path): an emulated board gets an\n"
     "               in-process emulated head (powered, reset state), a real one its UIO//dev/mem\n"
     "               windows, i2c-dev, spidev and GPIO lines\n"
     "  --bringup    run the normal bring-up first (design check, sensors powered and probed)\n"
     "  --attach     talk to a running camheadd over its control socket (camheadd --control PATH),\n"
     "               so diagnostics never race the daemon (regs, mem, stream stats, status)\n"
+    "  --usb        talk to a head over its USB control interface (libusb-1.0), matched by hex\n"
+    "               VID:PID or serial: status, regs read|write, fpga info (camhead-diag --usb --help)\n"
     "  --emu-fault  emulated boards only: inject a fault (sensor-nack:SLOT, sensor-corrupt:SLOT,\n"
     "               bus-stuck:MUX, hw-set:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG,\n"
     "               lut-corrupt)\n"
@@ -30,6 +39,19 @@ const char* const mainHelp =
     "  camhead-diag COMMAND --help   explains one command\n"
     "Every write is logged on stderr. Exit codes: 0 ok, 1 a check failed or the device refused,\n"
     "2 usage error.\n";
+
+const char* const usbHelp =
+    "usage: camhead-diag --usb [VID:PID|SERIAL] [--timeout-ms MS] [--json] COMMAND\n"
+    "       COMMAND: status | regs read IP.REG[.FIELD] | regs write IP.REG[.FIELD] VALUE [-y]\n"
+    "                | fpga info\n"
+    "  Talks to a head's camhead USB interface (class ff/43/01) with libusb-1.0; the device is\n"
+    "  matched by hex VID:PID or serial number (none: the only head attached). Requests time out\n"
+    "  after MS (default 2000). status: the head's INFO and STATUS as key=value lines. regs: the\n"
+    "  head resolves the name and refuses as camhead-diag does (read-only, write-only); a write\n"
+    "  unlocks the head first, is confirmed and logged like every write, prints the read-back\n"
+    "  and locks again; enum names are resolved here from the design the head reports. fpga\n"
+    "  info: the sysid block read over USB against the design the head reports.\n"
+    "  Exit codes: 0 ok, 1 refused / not found / unplugged / timed out / stalled, 2 usage.\n";
 
 const std::map<std::string, const char*> helps = {
     {"regs",
@@ -115,9 +137,52 @@ const std::map<std::string, Handler> commands = {
 // Commands that need a board's HAL (the daemon owns buses and lines).
 const std::set<std::string> directOnly = {"i2c", "spi", "gpio", "sensor", "sysmon", "selftest"};
 
+// The commands --usb knows; any other word after --usb is the device to match.
+const std::set<std::string> usbCommands = {"status", "regs", "fpga"};
+
+int runOverUsb(const GlobalOptions& options, const std::string& match, const std::string& timeout,
+               const std::string& command, const Args& args)
+{
+    if (!options.board.empty() || !options.attach.empty() || options.bringup || !options.faults.empty() ||
+        !options.bspDir.empty() || options.force || !args.options.empty()) {
+        std::fprintf(stderr, "camhead-diag: --usb takes no --board, --attach, --bsp-dir, --bringup, "
+                             "--emu-fault, --force or command options\n%s", usbHelp);
+        return exitUsage;
+    }
+    auto timeoutMs = parseNumber(timeout.empty() ? "2000" : timeout, 600000);
+    if (!timeoutMs || *timeoutMs == 0) {
+        std::fprintf(stderr, "camhead-diag: --timeout-ms '%s' is not 1..600000 ms\n", timeout.c_str());
+        return exitUsage;
+    }
+#ifdef CAMHEAD_DIAG_USB
+    auto device = usb::DeviceMatch::parse(match);
+    if (!device)
+        return usageError("--usb", device.error().message());
+    auto link = usb::LibusbTransport::open(*device, static_cast<unsigned>(*timeoutMs));
+    if (!link) {
+        failWith(link.error());
+        return link.error().code() == Errc::invalid_argument ? exitUsage : exitFailed;
+    }
+    std::vector<std::string> words{command};
+    words.insert(words.end(), args.positional.begin(), args.positional.end());
+    UsbIo io{std::cout, std::cerr, options.json,
+             [&options](const std::string& what) { return confirmOnTerminal(options.yes, what); }};
+    const int code = runUsb(**link, words, io);
+    std::cout.flush();
+    return code;
+#else
+    (void)match;
+    (void)command;
+    return failWith("this camhead-diag was built without libusb-1.0 (libusb-1.0-0-dev): --usb is unavailable");
+#endif
+}
+
 int run(int argc, char** argv)
 {
     GlobalOptions options;
+    bool usb = false;
+    std::string usbMatch;
+    std::string usbTimeout;
     std::string command;
     Args args;
     bool help = false;
@@ -142,6 +207,12 @@ int run(int argc, char** argv)
             std::string spec;
             okValue = value(spec);
             options.faults.push_back(spec);
+        } else if (arg == "--usb") {
+            usb = true;
+            if (i + 1 < argc && argv[i + 1][0] != '-' && !usbCommands.count(argv[i + 1]))
+                usbMatch = argv[++i];
+        } else if (arg == "--timeout-ms") {
+            okValue = value(usbTimeout);
         } else if (arg == "--json") {
             options.json = true;
         } else if (arg == "--bringup") {
@@ -167,6 +238,10 @@ int run(int argc, char** argv)
             return exitUsage;
         }
     }
+    if (help && usb) {
+        std::printf("%s", usbHelp);
+        return exitOk;
+    }
     if (help) {
         auto it = helps.find(command);
         std::printf("%s", it != helps.end() ? it->second : mainHelp);
@@ -174,6 +249,12 @@ int run(int argc, char** argv)
     }
     if (command.empty()) {
         std::fprintf(stderr, "camhead-diag: missing command\n%s", mainHelp);
+        return exitUsage;
+    }
+    if (usb)
+        return runOverUsb(options, usbMatch, usbTimeout, command, args);
+    if (!usbTimeout.empty()) {
+        std::fprintf(stderr, "camhead-diag: --timeout-ms needs --usb\n");
         return exitUsage;
     }
     auto handler = commands.find(command);

@@ -8,6 +8,7 @@
 #include "camhead/regs/regmap.hpp"
 #include "control_client.hpp"
 #include "emu_faults.hpp"
+#include "regref.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -44,16 +45,6 @@ struct GlobalOptions {
     bool yes = false;
     bool force = false;
     std::vector<std::string> faults; // --emu-fault KIND[:ARG]
-};
-
-// A register of a design instance resolved from "camrx0.CTRL.ENABLE".
-struct RegisterRef {
-    const regs::Instance* instance = nullptr;
-    const regs::Register* reg = nullptr;
-    const regs::Field* field = nullptr; // null: the whole register
-
-    std::string name() const; // "camrx0.CTRL.ENABLE"
-    std::uint64_t address() const { return instance->base + reg->offset; }
 };
 
 // Where the commands run: a board's HAL (emulated head or Linux devices) or a daemon's socket.
@@ -110,14 +101,14 @@ private:
     EmuFaults faults_;
 };
 
+// Asks on the terminal unless yes or stdin is not a tty (then: true); false: the user declined.
+bool confirmOnTerminal(bool yes, const std::string& what);
+
 // Output helpers: plain text or one JSON document on stdout; errors on stderr.
 void printJson(const nlohmann::json& value);
 int failWith(const Error& error);
 int failWith(const std::string& message);
 int usageError(const std::string& command, const std::string& message);
-
-// Numbers as the tools take them: 0x.., 0.., decimal; nullopt when not a number or above max.
-std::optional<std::uint64_t> parseNumber(const std::string& text, std::uint64_t max = UINT64_MAX);
 
 // CRC-32 of a LUT image's entries (what the stitcher checks against LUT_CRC_EXPECTED);
 // nullopt when the bytes are too short for a header.

@@ -63,13 +63,7 @@ int cmdFpga(Session& session, const Args& args)
     json caps = json::object();
     for (const auto& field : expected.findInstance("sysid")->ip->findRegister("CAPS")->fields)
         caps[std::string(field.name)] = field.extract(id.caps);
-    std::string build = "not recorded";
-    if (id.buildTimestamp) {
-        const std::time_t t = std::time_t(id.buildTimestamp);
-        char text[32];
-        std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
-        build = text;
-    }
+    const std::string build = buildTimeText(id.buildTimestamp);
     if (session.options().json) {
         printJson({{"magic", id.magic}, {"magic_ok", magicOk}, {"design_id", id.designId},
                    {"design", loaded ? json(std::string(loaded->name)) : json()},

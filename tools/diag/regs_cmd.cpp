@@ -14,15 +14,6 @@ namespace {
 
 std::string accessText(regs::Access access) { return std::string(regs::accessName(access)); }
 
-// "2 (RAW10)" for a field with that enum value, "2" otherwise.
-std::string fieldText(const regs::Field& field, std::uint32_t value)
-{
-    std::string text = std::to_string(value);
-    if (const auto* e = field.findEnum(value))
-        text += " (" + std::string(e->name) + ")";
-    return text;
-}
-
 json fieldJson(const regs::Field& field, std::uint32_t value)
 {
     json out = {{"value", value}};
@@ -37,20 +28,6 @@ json fieldsJson(const regs::Register& reg, std::uint32_t value)
     for (const auto& field : reg.fields)
         fields[std::string(field.name)] = fieldJson(field, field.extract(value));
     return fields;
-}
-
-// Bits whose read-back must equal what was written: rw fields (or the whole rw register).
-std::uint32_t readBackMask(const regs::Register& reg)
-{
-    if (reg.access != regs::Access::rw)
-        return 0;
-    if (reg.fields.empty())
-        return 0xffffffffu;
-    std::uint32_t mask = 0;
-    for (const auto& field : reg.fields)
-        if (field.access == regs::Access::rw)
-            mask |= field.mask();
-    return mask;
 }
 
 Result<RegisterRef> resolveArg(Session& session, const std::string& text)
@@ -139,16 +116,6 @@ int regsRead(Session& session, const Args& args)
         std::printf("0x%08x\n", *value);
     }
     return exitOk;
-}
-
-// A field value: a number that fits, or one of its enum names.
-std::optional<std::uint32_t> fieldValue(const regs::Field& field, const std::string& text)
-{
-    if (const auto* e = field.findEnum(text))
-        return e->value;
-    const std::uint64_t max = field.width >= 32 ? 0xffffffffu : (1ull << field.width) - 1;
-    auto value = parseNumber(text, max);
-    return value ? std::optional<std::uint32_t>(std::uint32_t(*value)) : std::nullopt;
 }
 
 int regsWrite(Session& session, const Args& args)

@@ -13,14 +13,6 @@
 
 namespace camhead::diag {
 
-std::string RegisterRef::name() const
-{
-    std::string text = std::string(instance->name) + "." + std::string(reg->name);
-    if (field)
-        text += "." + std::string(field->name);
-    return text;
-}
-
 Result<std::unique_ptr<Session>> Session::open(const GlobalOptions& options)
 {
     std::unique_ptr<Session> session(new Session(options));
@@ -133,39 +125,7 @@ Status Session::write(const regs::Instance& instance, std::uint32_t offset, std:
     return (*window)->write32(offset, value);
 }
 
-Result<RegisterRef> Session::resolve(const std::string& text) const
-{
-    std::vector<std::string> parts;
-    std::size_t start = 0;
-    for (;;) {
-        const auto dot = text.find('.', start);
-        parts.push_back(text.substr(start, dot - start));
-        if (dot == std::string::npos)
-            break;
-        start = dot + 1;
-    }
-    if (parts.size() < 2 || parts.size() > 3)
-        return fail(Errc::invalid_argument, "'" + text + "' is not INSTANCE.REGISTER[.FIELD]");
-    RegisterRef ref;
-    ref.instance = design_->findInstance(parts[0]);
-    if (!ref.instance) {
-        std::string names;
-        for (const auto& instance : design_->instances)
-            names += (names.empty() ? "" : " ") + std::string(instance.name);
-        return fail(Errc::not_found, "design " + std::string(design_->name) + " has no instance '" +
-                                         parts[0] + "' (instances: " + names + ")");
-    }
-    ref.reg = ref.instance->ip->findRegister(parts[1]);
-    if (!ref.reg)
-        return fail(Errc::not_found, std::string(ref.instance->ip->name) + " (" + parts[0] +
-                                         ") has no register '" + parts[1] + "'");
-    if (parts.size() == 3) {
-        ref.field = ref.reg->findField(parts[2]);
-        if (!ref.field)
-            return fail(Errc::not_found, parts[0] + "." + parts[1] + " has no field '" + parts[2] + "'");
-    }
-    return ref;
-}
+Result<RegisterRef> Session::resolve(const std::string& text) const { return resolveRegister(*design_, text); }
 
 Result<const pipeline::BringupReport*> Session::ensureBringup()
 {
@@ -208,9 +168,11 @@ Result<hal::GpioLine*> Session::gpioLine(const std::string& name, hal::GpioDirec
     return raw;
 }
 
-bool Session::confirm(const std::string& what) const
+bool Session::confirm(const std::string& what) const { return confirmOnTerminal(options_.yes, what); }
+
+bool confirmOnTerminal(bool yes, const std::string& what)
 {
-    if (options_.yes || !::isatty(STDIN_FILENO))
+    if (yes || !::isatty(STDIN_FILENO))
         return true;
     std::fprintf(stderr, "camhead-diag: %s? [y/N] ", what.c_str());
     std::fflush(stderr);
@@ -251,21 +213,6 @@ int usageError(const std::string& command, const std::string& message)
     if (const char* help = commandHelp(command); help && *help)
         std::fprintf(stderr, "%s", help);
     return exitUsage;
-}
-
-std::optional<std::uint64_t> parseNumber(const std::string& text, std::uint64_t max)
-{
-    std::string_view digits = text;
-    int base = 10;
-    if (digits.size() > 2 && digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
-        digits.remove_prefix(2);
-        base = 16;
-    }
-    std::uint64_t value = 0;
-    auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value, base);
-    if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size() || value > max)
-        return std::nullopt;
-    return value;
 }
 
 } // namespace camhead::diag
