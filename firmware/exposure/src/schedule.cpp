@@ -182,7 +182,20 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
     if (config_.ae == AeMode::fixed) {
         shortTotal = config_.fixedExposureUs / ratio_;
     } else if (shortStats) {
-        shortTotal = loops_.front().update(*shortStats, shortTaken).total();
+        // The pair brackets what one exposure would meter: the short class
+        // aims half the ratio's stops below the mean target (and stays under
+        // the highlight bound), the long class sits the other half above. An
+        // adaptive ratio follows the shadows from the short class, so there
+        // the short class sits a fixed stop under (no loop between the two).
+        const double below = config_.hdrRatio > 0 ? std::sqrt(ratio_) : 2.0;
+        const SensorLimits& lim = p.limits;
+        const double maxTotal = lim.maxExposureUs * lim.maxAnalogGain * lim.maxDigitalGain;
+        const double ideal = std::clamp(
+            AutoExposure::idealTotal(*shortStats, shortTaken.total(), p.targetMean / below,
+                                     p.highlightPercentile, p.highlightBound, p.saturatedStep),
+            lim.minExposureUs, maxTotal);
+        shortTotal = dampedTotal(shortTotal, ideal, p.damping, p.fastStartStops,
+                                 frames_ < p.fastStartFrames, p.deadbandStops);
     }
     if (config_.hdrRatio == 0 && longStats) {
         // Adaptive: the long class lifts its shadow percentile to the shadow
