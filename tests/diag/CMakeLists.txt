@@ -1,9 +1,10 @@
 # camhead-diag: the control-socket client against a scripted fake daemon, and the real binary
 # against the emulated head (and against camheadd for --attach).
 camhead_add_test(test_diag_client SOURCES test_control_client.cpp LIBS camhead_diag_client)
-# camhead-diag --usb: the command layer over the emulated USB link against the head's service.
+# camhead-diag --usb: the command layer over the emulated USB link against the head's service
+# (a hidden [hw] case runs it over libusb against CAMHEAD_USB_DEVICE=VID:PID|SERIAL).
 if(TARGET camhead_diag_usb)
-    camhead_add_test(test_diag_usb SOURCES test_diag_usb.cpp LIBS camhead_diag_usb camhead_hal_emu)
+    camhead_add_test(test_diag_usb SOURCES test_diag_usb.cpp LIBS camhead_diag_usb camhead_usb_libusb camhead_hal_emu)
 endif()
 
 if(NOT TARGET camhead-diag)

@@ -1,10 +1,12 @@
 // camhead-diag --usb: the command layer over the emulated USB link against the head's service
 // on an emulated head's register windows (status golden, reads, writes, refusals, faults).
 #include "../usb/usb_fixture.hpp"
+#include "camhead/usb/libusb_transport.hpp"
 #include "usb_cmd.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -261,4 +263,34 @@ TEST_CASE("diag --usb reports a stall, a timeout and an unplug mid-command clean
         CHECK(run.err.find("unplugged") != std::string::npos);
         CHECK(hwRead(rig, "camrx0", pixelFormat(rig).offset) != 0x12);
     }
+}
+
+TEST_CASE("diag --usb commands against a real head over libusb", "[.][diag][usb][hw]")
+{
+    const char* match = std::getenv("CAMHEAD_USB_DEVICE");
+    if (!match) {
+        WARN("CAMHEAD_USB_DEVICE=VID:PID|SERIAL not set; skipped");
+        return;
+    }
+    auto parsed = camhead::usb::DeviceMatch::parse(match);
+    REQUIRE(parsed);
+    auto link = camhead::usb::LibusbTransport::open(*parsed);
+    REQUIRE(link);
+    auto command = [&](std::vector<std::string> args) {
+        std::ostringstream out, err;
+        UsbIo io{out, err, false, [](const std::string&) { return true; }};
+        Run run;
+        run.code = runUsb(**link, args, io);
+        run.out = out.str();
+        run.err = err.str();
+        return run;
+    };
+    Run run = command({"status"});
+    INFO(run.err);
+    CHECK(run.code == 0);
+    CHECK(run.out.find("pl_design_id=") != std::string::npos);
+    CHECK(command({"fpga", "info"}).code == 0);
+    run = command({"regs", "write", "sysid.DESIGN_ID", "0"});
+    CHECK(run.code == 1);
+    CHECK(run.err.find("read-only") != std::string::npos);
 }
