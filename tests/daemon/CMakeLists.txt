@@ -10,4 +10,6 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " camhead_run_prefix)
     target_compile_definitions(test_daemon_run PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
     target_compile_definitions(test_daemon_hdr_flow PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
+    # Every case starts the daemon under qemu-user: about ten times the native time.
+    set_tests_properties(test_daemon_run test_daemon_hdr_flow PROPERTIES TIMEOUT 1200)
 endif()
