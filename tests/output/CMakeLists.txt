@@ -1,4 +1,7 @@
 camhead_add_test(test_edid SOURCES test_edid.cpp LIBS camhead_edid)
+# GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function
+# moves in the NFA) when the sanitizers are on; the test parses edid-decode's output with it.
+target_compile_options(test_edid PRIVATE -Wno-maybe-uninitialized)
 camhead_add_test(test_mode_select SOURCES test_mode_select.cpp LIBS camhead_output)
 camhead_add_test(test_adv7511 SOURCES test_adv7511.cpp LIBS camhead_drivers camhead_hal_emu camhead_edid)
 camhead_add_test(test_hdmi_output SOURCES test_hdmi_output.cpp
