@@ -34,7 +34,7 @@ void Cmv12000Model::resetRegisters()
 
 bool Cmv12000Model::ready() const
 {
-    return powered_ && resetHigh_ && clock_.now() >= readyAt_;
+    return pins_.ready(clock_.now());
 }
 
 Status Cmv12000Model::spiCheckConfig(const SpiConfig& config)
@@ -68,7 +68,7 @@ Status Cmv12000Model::access(std::span<const std::uint8_t> tx, std::span<std::ui
         if (!write)
             return ok(); // nobody drives MISO: the master reads 0xffff
         return fail(Errc::refused, "write of register " + std::to_string(address) + " while " +
-                                       (!powered_ ? "unpowered" : "held in reset or starting"));
+                                       pins_.notReady());
     }
     if (!write) {
         const std::uint16_t value = registers_[address];
@@ -85,23 +85,14 @@ Status Cmv12000Model::access(std::span<const std::uint8_t> tx, std::span<std::ui
 
 void Cmv12000Model::setPowerPin(int level)
 {
-    powered_ = level != 0;
-    if (!powered_) {
+    if (pins_.setPower(level))
         resetRegisters();
-        readyAt_ = Nanos::max();
-    }
 }
 
 void Cmv12000Model::setResetPin(int level)
 {
-    const bool high = level != 0;
-    if (high && !resetHigh_)
-        readyAt_ = clock_.now() + resetDelay;
-    if (!high) {
+    if (pins_.setReset(level, clock_.now(), resetDelay))
         resetRegisters();
-        readyAt_ = Nanos::max();
-    }
-    resetHigh_ = high;
 }
 
 void Cmv12000Model::setFrameRequestPin(int level)
@@ -160,7 +151,7 @@ Result<std::uint16_t> Cmv12000Model::idleWord() const
 {
     if (!ready())
         return fail(Errc::refused, modelName() + ": no LVDS output while " +
-                                       (!powered_ ? "unpowered" : "held in reset or starting"));
+                                       pins_.notReady());
     const unsigned bits = bitDepth() ? bitDepth() : 12;
     return static_cast<std::uint16_t>(registers_[regTrainingPattern] & 0x0fffu &
                                       ((1u << bits) - 1));
@@ -171,7 +162,7 @@ Status Cmv12000Model::checkFrameConfig() const
     const std::string who = modelName() + ": ";
     if (!ready())
         return fail(Errc::refused, who + "frame requested while " +
-                                       (!powered_ ? "unpowered" : "held in reset or starting"));
+                                       pins_.notReady());
     if (framesPending_ == 0)
         return fail(Errc::refused, who + "no frame requested (FRAME_REQ has not risen since the "
                                          "last Number_frames frames)");

@@ -57,7 +57,7 @@ Status Imx219Model::checkStreamingConfig() const
     const std::string who = modelName() + ": ";
     if (!ready())
         return fail(Errc::refused, who + "frame requested while " +
-                                       (!powered_ ? "unpowered" : "held in reset or starting"));
+                                       pins_.notReady());
     if (!streaming())
         return fail(Errc::refused, who + "frame requested in standby (MODE_SELECT is 0)");
     if (!optics_)
@@ -115,7 +115,7 @@ Result<RawFrame> Imx219Model::captureFrame()
     return frame;
 }
 
-bool Imx219Model::ready() const { return powered_ && xclrHigh_ && clock_.now() >= readyAt_; }
+bool Imx219Model::ready() const { return pins_.ready(clock_.now()); }
 
 bool Imx219Model::i2cAddressAck(I2cMessage::Direction) { return ready(); }
 
@@ -149,23 +149,14 @@ Status Imx219Model::i2cRead(std::span<std::uint8_t> buffer)
 
 void Imx219Model::setPowerPin(int level)
 {
-    powered_ = level != 0;
-    if (!powered_) {
+    if (pins_.setPower(level))
         resetRegisters();
-        readyAt_ = Nanos::max();
-    }
 }
 
 void Imx219Model::setXclrPin(int level)
 {
-    const bool high = level != 0;
-    if (high && !xclrHigh_)
-        readyAt_ = clock_.now() + xclrDelay;
-    if (!high) {
+    if (pins_.setReset(level, clock_.now(), xclrDelay))
         resetRegisters();
-        readyAt_ = Nanos::max();
-    }
-    xclrHigh_ = high;
 }
 
 } // namespace camhead::hal::emu

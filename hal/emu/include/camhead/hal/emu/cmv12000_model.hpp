@@ -1,6 +1,7 @@
 // Bus side and physics of a CMOSIS CMV12000-like SPI image sensor.
 #pragma once
 
+#include "camhead/hal/emu/sensor_pins.hpp"
 #include "camhead/hal/emu/optics.hpp"
 #include "camhead/hal/emu/sensor_renderer.hpp"
 #include "camhead/hal/emu/spi_model.hpp"
@@ -69,7 +70,7 @@ public:
     void setFrameRequestPin(int level);
 
     std::uint16_t reg(std::uint8_t address) const { return registers_.at(address & 0x7fu); }
-    bool powered() const { return powered_; }
+    bool powered() const { return pins_.powered(); }
     bool ready() const;
     std::uint32_t framesPending() const { return framesPending_; }
     bool streaming() const { return ready() && framesPending_ > 0; }
@@ -108,10 +109,8 @@ private:
     VirtualClock& clock_;
     ArrayGeometry array_;
     std::array<std::uint16_t, 128> registers_{};
-    bool powered_ = false;
-    bool resetHigh_ = false;
     bool frameRequestHigh_ = false;
-    Nanos readyAt_{Nanos::max()};
+    SensorPins pins_;
     std::uint32_t framesPending_ = 0;
 
     std::shared_ptr<const SensorOptics> optics_;

@@ -1,6 +1,7 @@
 // Bus side of a Sony IMX219-like image sensor (register file, power, XCLR).
 #pragma once
 
+#include "camhead/hal/emu/sensor_pins.hpp"
 #include "camhead/hal/emu/i2c_model.hpp"
 #include "camhead/hal/emu/optics.hpp"
 #include "camhead/hal/emu/sensor_renderer.hpp"
@@ -62,7 +63,7 @@ public:
     void setScene(std::shared_ptr<const RadianceMap> scene) { scene_ = std::move(scene); }
     void setPhysics(const SensorPhysics& physics) { physics_ = physics; }
     void setBayer(bool bayer) { bayer_ = bayer; }
-    bool powered() const { return powered_; }
+    bool powered() const { return pins_.powered(); }
 
     double exposureUs() const;
     double analogGain() const;
@@ -83,9 +84,7 @@ private:
     VirtualClock& clock_;
     std::array<std::uint8_t, 0x10000> registers_{};
     std::uint16_t pointer_ = 0;
-    bool powered_ = false;
-    bool xclrHigh_ = false;
-    Nanos readyAt_{Nanos::max()};
+    SensorPins pins_;
 
     std::shared_ptr<const SensorOptics> optics_;
     std::shared_ptr<const RadianceMap> scene_;
