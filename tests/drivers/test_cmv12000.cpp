@@ -4,6 +4,8 @@
 #include "camhead/hal/emu/cmv12000_model.hpp"
 #include "camhead/hal/emu/gpio_sim.hpp"
 
+#include "../hal_emu/tiny_optics.hpp"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -14,19 +16,8 @@ using namespace std::chrono_literals;
 
 namespace {
 
-class TinyPinhole final : public SensorOptics {
-public:
-    int width() const override { return 64; }
-    int height() const override { return 48; }
-    bool pixelRay(double px, double py, Direction& d) const override
-    {
-        const double x = 32.0, y = -(px - 32.0), z = -(py - 24.0);
-        const double n = std::sqrt(x * x + y * y + z * z);
-        d = {x / n, y / n, z / n};
-        return true;
-    }
-    double vignetting(double, double) const override { return 1.0; }
-};
+using test::TinyPinhole;
+
 
 // One sensor on spi1.0 with its three pins on a simulated GPIO chip.
 struct Head {

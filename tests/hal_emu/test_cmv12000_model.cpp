@@ -2,6 +2,8 @@
 #include "camhead/hal/emu/cmv12000_model.hpp"
 
 #include <array>
+#include "tiny_optics.hpp"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -12,25 +14,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-// A pinhole looking along +x over a reduced 64-column array, 48 lines, f = 32 px.
-class TinyPinhole final : public SensorOptics {
-public:
-    int width() const override { return 64; }
-    int height() const override { return 48; }
-    bool pixelRay(double px, double py, Direction& d) const override
-    {
-        const double x = 32.0, y = -(px - 32.0), z = -(py - 24.0);
-        const double n = std::sqrt(x * x + y * y + z * z);
-        d = {x / n, y / n, z / n};
-        return true;
-    }
-    double vignetting(double, double) const override { return 1.0; }
-};
+using test::TinyPinhole;
+using test::uniformScene;
 
-std::shared_ptr<RadianceMap> uniformScene(float level)
-{
-    return std::make_shared<RadianceMap>(8, 4, std::vector<float>(8 * 4 * 3, level));
-}
 
 struct Bench {
     VirtualClock clock;

@@ -4,6 +4,8 @@
 #include "camhead/regs/panohead/camrx.hpp"
 #include "camhead/regs/regmap.hpp"
 
+#include "tiny_optics.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -14,26 +16,9 @@ namespace camrx = camhead::regs::panohead::camrx;
 
 namespace {
 
-// A tiny pinhole looking along +x: 64x48 pixels, f = 32 px.
-class TinyPinhole final : public SensorOptics {
-public:
-    int width() const override { return 64; }
-    int height() const override { return 48; }
-    bool pixelRay(double px, double py, Direction& d) const override
-    {
-        const double x = 32.0, y = -(px - 32.0), z = -(py - 24.0);
-        const double n = std::sqrt(x * x + y * y + z * z);
-        d = {x / n, y / n, z / n};
-        return true;
-    }
-    double vignetting(double, double) const override { return 1.0; }
-};
+using test::TinyPinhole;
+using test::uniformScene;
 
-// A uniform grey scene of linear value `level`.
-std::shared_ptr<RadianceMap> uniformScene(float level)
-{
-    return std::make_shared<RadianceMap>(8, 4, std::vector<float>(8 * 4 * 3, level));
-}
 
 struct Rig {
     VirtualClock clock;
