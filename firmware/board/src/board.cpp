@@ -336,16 +336,10 @@ const GpioLineDesc* Board::findGpio(const std::string& lineName) const
 
 Result<Board> parseBoard(const std::string& text, const fs::path& file)
 {
-    json root;
-    try {
-        root = json::parse(text);
-    } catch (const json::parse_error& e) {
-        // what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
-        std::string what = e.what();
-        if (auto bracket = what.find("] "); bracket != std::string::npos)
-            what.erase(0, bracket + 2);
-        return fail(Errc::parse, file.string() + ": not valid JSON: " + what);
-    }
+    auto parsed = parseJsonDocument(text, file.string());
+    if (!parsed)
+        return fail(parsed.error());
+    const json& root = *parsed;
     Reader r(file.string());
     Board board;
     board.file = file;

@@ -117,12 +117,10 @@ std::string describe(const Error& error, const std::string& source)
 
 Result<Rig> parseCamheadRig(const std::string& text, const std::string& source)
 {
-    json root;
-    try {
-        root = json::parse(text);
-    } catch (const json::parse_error& e) {
-        return fail(Errc::parse, source + ": not valid JSON: " + e.what());
-    }
+    auto parsed = parseJsonDocument(text, source);
+    if (!parsed)
+        return fail(parsed.error());
+    const json& root = *parsed;
     JsonReader r(source);
     r.onlyKeys(root, "$", {"schema", "name", "description", "cameras"});
     const auto schema = r.string(root, "$", "schema", true);

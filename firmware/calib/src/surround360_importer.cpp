@@ -77,12 +77,10 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
 
 Result<Rig> parseSurround360Rig(const std::string& text, const std::string& source)
 {
-    json root;
-    try {
-        root = json::parse(text);
-    } catch (const json::parse_error& e) {
-        return fail(Errc::parse, source + ": not valid JSON: " + e.what());
-    }
+    auto parsed = parseJsonDocument(text, source);
+    if (!parsed)
+        return fail(parsed.error());
+    const json& root = *parsed;
     JsonReader r(source);
     Rig rig;
     rig.name = std::filesystem::path(source).stem().string();

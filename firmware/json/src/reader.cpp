@@ -7,6 +7,19 @@ namespace camhead {
 
 using nlohmann::json;
 
+Result<json> parseJsonDocument(const std::string& text, const std::string& source)
+{
+    try {
+        return json::parse(text);
+    } catch (const json::parse_error& e) {
+        // what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+        std::string what = e.what();
+        if (auto bracket = what.find("] "); bracket != std::string::npos)
+            what.erase(0, bracket + 2);
+        return fail(Errc::parse, source + ": not valid JSON: " + what);
+    }
+}
+
 void JsonReader::problem(const std::string& path, const std::string& what)
 {
     if (!error_)

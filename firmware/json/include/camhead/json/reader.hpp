@@ -14,6 +14,10 @@
 
 namespace camhead {
 
+// Parses a whole JSON document; a syntax error reads "<source>: not valid JSON: parse
+// error at line L, column C: ..." (nlohmann's exception id prefix removed).
+Result<nlohmann::json> parseJsonDocument(const std::string& text, const std::string& source);
+
 // A long sequence of reads is checked once at the end: the first problem is
 // kept as "<source>: <path>: <what>", later reads return their fallback.
 class JsonReader {
