@@ -5,7 +5,9 @@
 // with exact inline equivalents). This file keeps the plain per-pixel
 // algorithm (every camera, every direction, Camera::project, std::sort,
 // quantizeUnitySum, std::lround) and checks entry for entry, camera count for
-// camera count and statistic for statistic that the two agree.
+// camera count and statistic for statistic that the two agree (with
+// exactProjection), and that the default, interpolated build stays within
+// its documented position error of it.
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/unity_weights.hpp"
@@ -176,8 +178,9 @@ Reference referenceBuild(const calib::Rig& rig, const PanoramaGrid& grid, const 
     return out;
 }
 
-void requireSame(const calib::Rig& rig, const PanoramaGrid& grid, const BuildOptions& o)
+void requireSame(const calib::Rig& rig, const PanoramaGrid& grid, BuildOptions o)
 {
+    o.exactProjection = true;
     INFO("grid " << gridTypeName(grid.params().type) << " " << grid.width() << "x" << grid.height()
                  << ", blend " << blendModeName(o.blend) << ", K " << o.k << ", overlap "
                  << o.recordOverlap << ", threads " << o.threads);
@@ -201,6 +204,60 @@ void requireSame(const calib::Rig& rig, const PanoramaGrid& grid, const BuildOpt
     // The error statistics use hypot here and sqrt(dx^2 + dy^2) in the builder.
     CHECK(built->stats.positionErrorMax == Approx(ref.errorMax).epsilon(1e-12));
     CHECK(built->stats.positionErrorMean == Approx(ref.errorMean).epsilon(1e-9));
+}
+
+// The default build interpolates source positions along rows: against the
+// reference, every stored position is within kMaxPositionError of the exact
+// projection of its direction and the reported maximum error is not below the
+// true one. Gaussian and nearest weights depend on omega . t alone, so they
+// keep the reference's cameras, weights and range flags exactly, with
+// positions and gains at most one step of u12.4 and u2.8 away; feather
+// weights follow the positions, so there only the coverage must agree.
+void requireClose(const calib::Rig& rig, const PanoramaGrid& grid, const BuildOptions& o)
+{
+    INFO("grid " << gridTypeName(grid.params().type) << " " << grid.width() << "x" << grid.height()
+                 << ", blend " << blendModeName(o.blend) << ", K " << o.k);
+    REQUIRE_FALSE(o.exactProjection);
+    auto built = buildLut(rig, grid, o);
+    REQUIRE(built);
+    const auto ref = referenceBuild(rig, grid, o);
+    const Lut& lut = built->lut;
+    REQUIRE(lut.entries.size() == ref.entries.size());
+    double trueMax = 0;
+    std::size_t farOff = 0, unlike = 0;
+    for (int v = 0; v < grid.height(); ++v)
+        for (int u = 0; u < grid.width(); ++u)
+            for (int slot = 0; slot < o.k; ++slot) {
+                const std::size_t i = (std::size_t(v) * std::size_t(grid.width()) + std::size_t(u)) *
+                                          std::size_t(o.k) + std::size_t(slot);
+                const auto c = Contribution::unpack(lut.entries[i]);
+                const auto r = Contribution::unpack(ref.entries[i]);
+                if (!c.empty()) {
+                    const auto exact = rig.cameras[c.camera].project(grid.direction(u, v));
+                    REQUIRE(exact);
+                    const double error = std::hypot(c.sourceX() - exact->x(), c.sourceY() - exact->y());
+                    trueMax = std::max(trueMax, error);
+                    if (!(error <= kMaxPositionError))
+                        ++farOff;
+                }
+                if (o.blend == BlendMode::feather)
+                    continue;
+                const bool same = c.camera == r.camera && c.weight == r.weight && c.rangeTerm == r.rangeTerm &&
+                                  std::abs(int(c.x) - int(r.x)) <= 1 && std::abs(int(c.y) - int(r.y)) <= 1 &&
+                                  std::abs(int(c.gain) - int(r.gain)) <= 1;
+                if (!same)
+                    ++unlike;
+            }
+    CHECK(farOff == 0);
+    CHECK(unlike == 0);
+    CHECK(trueMax <= built->stats.positionErrorMax + 1e-12);
+    CHECK(built->stats.positionErrorMax <= kMaxPositionError);
+    CHECK(built->stats.uncoveredPixels == ref.uncovered);
+    if (o.blend != BlendMode::feather) {
+        CHECK(built->stats.contributions == ref.contributions);
+        for (std::size_t i = 0; i < rig.cameras.size(); ++i)
+            CHECK(lut.cameras[i].pixels == ref.pixels[i]);
+    }
 }
 
 std::vector<PanoramaGrid> smallGrids()
@@ -244,6 +301,38 @@ TEST_CASE("the builder gives the reference's bytes for the shipped rigs, every g
                     requireSame(rig, grid, o);
                 }
     }
+}
+
+TEST_CASE("interpolated source positions stay within 1/16 pixel of the exact projection", "[lut][reference]")
+{
+    for (const char* name : {"ring8-imx219.json", "hemisphere49-vga.json"}) {
+        INFO(name);
+        const auto rig = loadShipped(name);
+        for (const auto& grid : smallGrids())
+            for (auto blend : {BlendMode::nearest, BlendMode::feather, BlendMode::gaussian}) {
+                BuildOptions o;
+                o.blend = blend;
+                o.k = 2;
+                requireClose(rig, grid, o);
+            }
+    }
+}
+
+TEST_CASE("most positions of the shipped ring are interpolated", "[lut][reference]")
+{
+    // The interpolation is what the default build is fast by: it must not
+    // silently fall back to projecting every pixel.
+    auto p = PanoramaGrid::defaults(GridType::equirect, 1024, 512);
+    auto grid = PanoramaGrid::create(p);
+    REQUIRE(grid);
+    auto built = buildLut(loadShipped("ring8-imx219.json"), *grid, {});
+    REQUIRE(built);
+    CHECK(built->stats.interpolatedContributions > built->stats.contributions * 9 / 10);
+    BuildOptions exact;
+    exact.exactProjection = true;
+    auto reference = buildLut(loadShipped("ring8-imx219.json"), *grid, exact);
+    REQUIRE(reference);
+    CHECK(reference->stats.interpolatedContributions == 0);
 }
 
 TEST_CASE("the builder gives the reference's bytes when more than 16 cones hold a direction", "[lut][reference]")
@@ -291,4 +380,5 @@ TEST_CASE("the builder gives the reference's bytes for a lens that folds back in
     BuildOptions o;
     o.blend = BlendMode::feather;
     requireSame(rig, smallGrids()[1], o);
+    requireClose(rig, smallGrids()[1], o); // where the lens folds, nodes fail: exact there
 }

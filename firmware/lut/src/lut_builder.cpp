@@ -35,6 +35,7 @@ struct CameraTerms {
     const calib::Camera* camera = nullptr;
     Eigen::Vector3d axis;
     double cosHalfFov = 0;
+    double sinHalfFov = 0;
     double halfFov = 0;
     double focal = 0;
     std::array<SensorPlane, 4> planes{}; // image right, left, down, up; limit infinite: no bound
@@ -176,6 +177,33 @@ struct Candidate {
     Eigen::Vector2d position;
     double confidence = 0; // omega . t
     double weight = 0;     // raw, before normalization
+    double bound = 0;      // estimated interpolation error of position (0: exact)
+    bool interpolated = false;
+};
+
+// The cubic through four nodes at -1, 0, 1, 2 (Lagrange), evaluated at t = j / step.
+struct CubicWeights {
+    std::array<std::array<double, 4>, kInterpolationStep> at{};
+    constexpr CubicWeights()
+    {
+        for (int j = 0; j < kInterpolationStep; ++j) {
+            const double t = double(j) / kInterpolationStep;
+            at[std::size_t(j)] = {-t * (t - 1) * (t - 2) / 6, (t + 1) * (t - 1) * (t - 2) / 2,
+                                  -(t + 1) * t * (t - 2) / 2, (t + 1) * t * (t - 1) / 6};
+        }
+    }
+};
+constexpr CubicWeights kCubic;
+static_assert(kInterpolationStep % 2 == 0, "the midpoint check needs a whole midpoint column");
+
+// One worker's interpolation state for the row it builds, per camera: the
+// exact projections at the segment nodes (column (i - 1) * step for node i)
+// and each segment's verdict. Filled lazily: only what the row asks for.
+struct RowScratch {
+    enum : std::uint8_t { unknown = 0, valid = 1, invalid = 2 };     // nodes
+    enum : std::uint8_t { undecided = 0, interpolated = 1, exact = 2 }; // segments
+    std::vector<double> nodeX, nodeY, segmentBound;
+    std::vector<std::uint8_t> nodeState, segmentState;
 };
 
 double quantizeTo(double value, int fracBits)
@@ -188,6 +216,7 @@ double quantizeTo(double value, int fracBits)
 struct RowStats {
     std::uint32_t uncovered = 0;
     std::uint32_t contributions = 0;
+    std::uint32_t interpolated = 0;
     double errorMax = 0;
     double errorSum = 0;
 };
@@ -206,6 +235,7 @@ public:
             terms.axis = camera.opticalAxis();
             terms.halfFov = camera.fovRadians / 2;
             terms.cosHalfFov = std::cos(terms.halfFov);
+            terms.sinHalfFov = std::sin(terms.halfFov);
             terms.focal = 0.5 * (camera.fx + camera.fy);
             cameras_.push_back(terms);
         }
@@ -223,6 +253,9 @@ public:
         }
         rows_.resize(std::size_t(grid.height()));
         perThreadCounts_.clear();
+        interpolate_ = !options.exactProjection;
+        segments_ = (grid.width() + kInterpolationStep - 1) / kInterpolationStep;
+        nodes_ = segments_ + 2;
     }
 
     void run(int threads)
@@ -245,13 +278,23 @@ public:
         perThreadCounts_.assign(std::size_t(threads), std::vector<std::uint32_t>(cameras_.size(), 0));
         auto worker = [&](int index) {
             auto& counts = perThreadCounts_[std::size_t(index)];
+            RowScratch scratch;
+            if (interpolate_) {
+                const std::size_t nodes = cameras_.size() * std::size_t(nodes_);
+                const std::size_t segments = cameras_.size() * std::size_t(segments_);
+                scratch.nodeX.resize(nodes);
+                scratch.nodeY.resize(nodes);
+                scratch.nodeState.resize(nodes);
+                scratch.segmentBound.resize(segments);
+                scratch.segmentState.resize(segments);
+            }
             for (;;) {
                 const int first = nextRow.fetch_add(kRowsPerTask);
                 if (first >= grid_.height())
                     break;
                 const int last = std::min(first + kRowsPerTask, grid_.height());
                 for (int v = first; v < last; ++v)
-                    buildRow(v, counts);
+                    buildRow(v, counts, scratch);
             }
         };
         std::vector<std::thread> pool;
@@ -273,6 +316,89 @@ private:
         return Eigen::Vector3d(rowCos_[std::size_t(v)] * columnCos_[std::size_t(u)],
                                rowCos_[std::size_t(v)] * columnSin_[std::size_t(u)],
                                rowSin_[std::size_t(v)]);
+    }
+
+    // The direction of column u (any integer, also off the grid) of row v.
+    Eigen::Vector3d nodeDirection(int u, int v) const
+    {
+        if (u >= 0 && u < grid_.width())
+            return directionOf(u, v);
+        return grid_.directionAt(u + 0.5, v + 0.5);
+    }
+
+    // Whether segment `segment` of row v interpolates camera `camera`: its four
+    // nodes project and the cubic through them is within the tolerance of the
+    // exact projection at the segment's midpoint.
+    std::uint8_t decideSegment(int camera, int segment, int v, RowScratch& s) const
+    {
+        const auto& cam = *cameras_[std::size_t(camera)].camera;
+        const std::size_t base = std::size_t(camera) * std::size_t(nodes_) + std::size_t(segment);
+        for (std::size_t i = base; i < base + 4; ++i) {
+            if (s.nodeState[i] == RowScratch::unknown) {
+                const int column = (segment - 1 + int(i - base)) * kInterpolationStep;
+                const auto p = cam.project(nodeDirection(column, v));
+                s.nodeState[i] = p ? RowScratch::valid : RowScratch::invalid;
+                if (p) {
+                    s.nodeX[i] = p->x();
+                    s.nodeY[i] = p->y();
+                }
+            }
+            if (s.nodeState[i] != RowScratch::valid)
+                return RowScratch::exact;
+        }
+        const auto mid = cam.project(nodeDirection(segment * kInterpolationStep + kInterpolationStep / 2, v));
+        if (!mid)
+            return RowScratch::exact;
+        const auto& w = kCubic.at[kInterpolationStep / 2];
+        const double dx = w[0] * s.nodeX[base] + w[1] * s.nodeX[base + 1] + w[2] * s.nodeX[base + 2] +
+                          w[3] * s.nodeX[base + 3] - mid->x();
+        const double dy = w[0] * s.nodeY[base] + w[1] * s.nodeY[base + 1] + w[2] * s.nodeY[base + 2] +
+                          w[3] * s.nodeY[base + 3] - mid->y();
+        const double error = std::sqrt(dx * dx + dy * dy);
+        if (!(error <= kInterpolationTolerance))
+            return RowScratch::exact;
+        s.segmentBound[std::size_t(camera) * std::size_t(segments_) + std::size_t(segment)] = 2 * error;
+        return RowScratch::interpolated;
+    }
+
+    // Whether omega (column u of row v) lands on the sensor of camera
+    // c.camera; if so, sets c's position, interpolated flag and error bound.
+    bool locate(Candidate& c, int u, int v, const Eigen::Vector3d& omega, RowScratch& s) const
+    {
+        const int camera = c.camera;
+        const auto& cam = *cameras_[std::size_t(camera)].camera;
+        c.bound = 0;
+        c.interpolated = false;
+        if (interpolate_) {
+            const int segment = u / kInterpolationStep;
+            const std::size_t si = std::size_t(camera) * std::size_t(segments_) + std::size_t(segment);
+            if (s.segmentState[si] == RowScratch::undecided)
+                s.segmentState[si] = decideSegment(camera, segment, v, s);
+            if (s.segmentState[si] == RowScratch::interpolated) {
+                const auto& w = kCubic.at[std::size_t(u - segment * kInterpolationStep)];
+                const std::size_t n = std::size_t(camera) * std::size_t(nodes_) + std::size_t(segment);
+                const double x = w[0] * s.nodeX[n] + w[1] * s.nodeX[n + 1] + w[2] * s.nodeX[n + 2] +
+                                 w[3] * s.nodeX[n + 3];
+                const double y = w[0] * s.nodeY[n] + w[1] * s.nodeY[n + 1] + w[2] * s.nodeY[n + 2] +
+                                 w[3] * s.nodeY[n + 3];
+                constexpr double m = kBorderMargin;
+                const double right = cam.width - 1, bottom = cam.height - 1;
+                if (x >= m && y >= m && x <= right - m && y <= bottom - m) {
+                    c.position = Eigen::Vector2d(x, y);
+                    c.bound = s.segmentBound[si];
+                    c.interpolated = true;
+                    return true;
+                }
+                if (x < -m || y < -m || x > right + m || y > bottom + m)
+                    return false; // clearly off the sensor
+                // Near the border: decided exactly below.
+            }
+        }
+        const auto position = cam.project(omega);
+        if (!position || !cam.inSensor(*position))
+            return false;
+        c.position = *position;
+        return true;
     }
 
     double rawWeight(const CameraTerms& terms, const Candidate& c) const
@@ -350,7 +476,32 @@ private:
         return n;
     }
 
-    void buildRow(int v, std::vector<std::uint32_t>& counts)
+    // Of the row's cameras, in their order, those whose cone can reach a pixel
+    // of columns [first, last] of row v: the pixels lie within rho of the
+    // middle one (a row is an arc of a latitude circle or of a great circle,
+    // so the ends are the farthest), and a cone of half-angle alpha holds one
+    // of them only if it reaches within alpha + rho of the middle.
+    int segmentCameras(int v, int first, int last, const std::array<RowCamera, 64>& active,
+                       int activeCount, std::array<std::uint8_t, 64>& out) const
+    {
+        const Eigen::Vector3d middle = directionOf((first + last) / 2, v);
+        const double cosRho = std::clamp(std::min(middle.dot(directionOf(first, v)),
+                                                  middle.dot(directionOf(last, v))), -1.0, 1.0);
+        const double sinRho = std::sqrt(1 - cosRho * cosRho);
+        constexpr double kSlack = 1e-9; // far above the rounding of these few operations
+        int n = 0;
+        for (int a = 0; a < activeCount; ++a) {
+            const auto& terms = cameras_[std::size_t(active[std::size_t(a)].index)];
+            const bool reaches =
+                terms.halfFov + std::acos(cosRho) >= std::numbers::pi ||
+                middle.dot(terms.axis) + kSlack > terms.cosHalfFov * cosRho - terms.sinHalfFov * sinRho;
+            if (reaches)
+                out[std::size_t(n++)] = static_cast<std::uint8_t>(a);
+        }
+        return n;
+    }
+
+    void buildRow(int v, std::vector<std::uint32_t>& counts, RowScratch& scratch)
     {
         RowStats& row = rows_[std::size_t(v)];
         std::array<Candidate, kMaxCandidates> candidates;
@@ -366,6 +517,14 @@ private:
         bool anyOnSensor = false;
         for (int i = 0; i < activeCount; ++i)
             anyOnSensor = anyOnSensor || !active[std::size_t(i)].offSensor;
+        if (interpolate_) // forget the previous row's nodes and verdicts
+            for (int i = 0; i < activeCount; ++i) {
+                const std::size_t camera = std::size_t(active[std::size_t(i)].index);
+                std::fill_n(scratch.nodeState.begin() + std::ptrdiff_t(camera * std::size_t(nodes_)), nodes_,
+                            RowScratch::unknown);
+                std::fill_n(scratch.segmentState.begin() + std::ptrdiff_t(camera * std::size_t(segments_)),
+                            segments_, RowScratch::undecided);
+            }
         if (!anyOnSensor) { // no camera can image this row: all of it uncovered
             std::fill(rowSlots, rowSlots + std::size_t(width) * std::size_t(k), empty);
             if (rowOverlap)
@@ -380,13 +539,19 @@ private:
         const bool weightBeforeProjection = options_.blend != BlendMode::feather;
         const int wanted = options_.recordOverlap ? kMaxCandidates
                            : options_.blend == BlendMode::nearest ? 1 : k;
+        std::array<std::uint8_t, 64> near{}; // the active cameras that can reach this segment
+        int nearCount = 0;
         for (int u = 0; u < width; ++u) {
+            if (u % kInterpolationStep == 0)
+                nearCount = segmentCameras(v, u, std::min(u + kInterpolationStep, width) - 1, active,
+                                           activeCount, near);
             const Eigen::Vector3d omega = directionOf(u, v);
             int found = 0;
             int inCone = 0; // cameras whose cone holds omega, on or off their sensor
-            for (int a = 0; a < activeCount; ++a) {
+            for (int n = 0; n < nearCount; ++n) {
                 if ((weightBeforeProjection ? inCone : found) >= kMaxCandidates)
                     break;
+                const int a = near[std::size_t(n)];
                 const auto& terms = cameras_[std::size_t(active[std::size_t(a)].index)];
                 const double confidence = omega.dot(terms.axis);
                 if (confidence <= terms.cosHalfFov)
@@ -403,10 +568,8 @@ private:
                     ++found;
                     continue;
                 }
-                const auto position = terms.camera->project(omega);
-                if (!position || !terms.camera->inSensor(*position))
+                if (!locate(c, u, v, omega, scratch))
                     continue;
-                c.position = *position;
                 c.weight = rawWeight(terms, c);
                 ++found;
             }
@@ -428,14 +591,10 @@ private:
             if (weightBeforeProjection) {
                 int seen = 0;
                 for (int j = 0; j < found && seen < wanted; ++j) {
-                    const Candidate& c = candidates[std::size_t(j)];
-                    const auto& camera = *cameras_[std::size_t(c.camera)].camera;
-                    const auto position = camera.project(omega);
-                    if (!position || !camera.inSensor(*position))
+                    Candidate c = candidates[std::size_t(j)];
+                    if (!locate(c, u, v, omega, scratch))
                         continue;
-                    candidates[std::size_t(seen)] = c;
-                    candidates[std::size_t(seen)].position = *position;
-                    ++seen;
+                    candidates[std::size_t(seen++)] = c;
                 }
                 found = seen;
             }
@@ -495,10 +654,12 @@ private:
                 slots[slot++] = out.pack();
                 const double dx = out.sourceX() - c.position.x();
                 const double dy = out.sourceY() - c.position.y();
-                const double error = std::sqrt(dx * dx + dy * dy);
+                const double error = std::sqrt(dx * dx + dy * dy) + c.bound;
                 row.errorMax = std::max(row.errorMax, error);
                 row.errorSum += error;
                 ++row.contributions;
+                if (c.interpolated)
+                    ++row.interpolated;
                 ++counts[std::size_t(c.camera)];
             }
         }
@@ -511,6 +672,7 @@ private:
         for (const auto& row : rows_) {
             stats.uncoveredPixels += row.uncovered;
             stats.contributions += row.contributions;
+            stats.interpolatedContributions += row.interpolated;
             stats.positionErrorMax = std::max(stats.positionErrorMax, row.errorMax);
             errorSum += row.errorSum;
         }
@@ -529,6 +691,9 @@ private:
     std::vector<double> columnCos_, columnSin_, rowCos_, rowSin_;
     std::vector<RowStats> rows_;
     std::vector<std::vector<std::uint32_t>> perThreadCounts_;
+    bool interpolate_ = true;
+    int segments_ = 0; // interpolation segments per row
+    int nodes_ = 0;    // their nodes per row and camera
 };
 
 Status checkInputs(const calib::Rig& rig, const BuildOptions& options)

@@ -20,15 +20,29 @@ struct BuildOptions {
     double confidenceThreshold = 0.9; // range term applies where max omega . t is below it
     int threads = 0;           // 0: one per core
     bool recordOverlap = false; // keep the number of cameras that see each pixel
+    // Project every contribution exactly instead of interpolating along the
+    // row between exact projections (see buildLut): slower, the reference.
+    bool exactProjection = false;
 };
 
 struct BuildStats {
     std::uint64_t uncoveredPixels = 0;
     std::uint64_t contributions = 0; // stored non-empty slots
-    double positionErrorMax = 0;     // source pixels, stored u12.4 against the exact projection
+    // Source pixels, stored u12.4 against the exact projection: the
+    // quantization error plus, for interpolated positions, twice the
+    // interpolation error measured at the midpoint of their row segment (an
+    // upper estimate; below kMaxPositionError).
+    double positionErrorMax = 0;
     double positionErrorMean = 0;
+    std::uint64_t interpolatedContributions = 0; // of contributions, positions interpolated
     std::vector<std::uint8_t> overlap; // W x H, cameras seeing each pixel (recordOverlap)
 };
+
+inline constexpr int kInterpolationStep = 16;                  // output columns per segment
+inline constexpr double kInterpolationTolerance = 1.0 / 128;    // source pixels, at the midpoint
+inline constexpr double kBorderMargin = 1.0 / 32;               // source pixels
+// What positionErrorMax stays below: u12.4 rounding (sqrt(2) / 32) plus twice the tolerance.
+inline constexpr double kMaxPositionError = 1.0 / 16;
 
 struct BuildResult {
     Lut lut;
@@ -47,6 +61,15 @@ struct BuildResult {
 // The k strongest are kept, normalized and quantized to sum to exactly 1.0.
 // The header records sigma_d, sigma_r and the threshold quantized, and the
 // build uses those quantized values, so `verify` reproduces the bytes.
+// Source positions: unless exactProjection, each row is cut into segments of
+// kInterpolationStep columns; per camera, the exact projections at the
+// segment nodes give a cubic (Lagrange, four nodes) in the column, checked
+// against an exact projection at the segment's midpoint, where that cubic's
+// error peaks. Segments whose check exceeds kInterpolationTolerance, whose
+// nodes do not project, and positions within kBorderMargin of the sensor
+// border (where the in-sensor decision could flip) are projected exactly.
+// Camera selection (omega . t) and the Gaussian and nearest weights stay
+// exact; feather weights use the position.
 // Deterministic: the bytes do not depend on the thread count.
 Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
                              const BuildOptions& options);
