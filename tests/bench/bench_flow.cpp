@@ -128,10 +128,11 @@ int levelsFor(int h)
 
 int allCores() { return int(std::clamp(std::thread::hardware_concurrency(), 1u, 64u)); }
 
-std::unique_ptr<flow::FlowFilter> makeFilter(int w, int h, float maxflow, int threads = 1)
+std::unique_ptr<flow::FlowFilter> makeFilter(int w, int h, float maxflow, int threads = 1, int finest = 0)
 {
     flow::Params params = flow::Params::forMaxflow(maxflow, levelsFor(h));
     params.threads = threads;
+    params.finestLevel = finest;
     auto f = flow::FlowFilter::create(w, h, params);
     if (!f) {
         std::fprintf(stderr, "bench_flow: %s\n", f.error().describe().c_str());
@@ -146,10 +147,10 @@ void push(flow::FlowFilter& f, const cv::Mat& frame)
         std::exit(1);
 }
 
-double oursError(int w, int h, float maxflow, int threads)
+double oursError(int w, int h, float maxflow, int threads, int finest)
 {
     const Sequence& s = sequence(w, h);
-    auto f = makeFilter(w, h, maxflow, threads);
+    auto f = makeFilter(w, h, maxflow, threads, finest);
     double sum = 0;
     for (int k = 0; k < kFrames; ++k) {
         push(*f, s.frames[std::size_t(k)]);
@@ -176,10 +177,10 @@ template <typename Method> double pairError(int w, int h, Method&& method)
     return sum / (kFrames - kFirstScored);
 }
 
-void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads = 1)
+void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads = 1, int finest = 0)
 {
     const Sequence& s = sequence(w, h);
-    auto f = makeFilter(w, h, maxflow, threads);
+    auto f = makeFilter(w, h, maxflow, threads, finest);
     std::size_t k = 0;
     for (auto _ : state) {
         push(*f, s.frames[k]);
@@ -187,8 +188,9 @@ void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads =
         k = (k + 1) % s.frames.size();
     }
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
-    state.counters["epe"] = oursError(w, h, maxflow, threads);
+    state.counters["epe"] = oursError(w, h, maxflow, threads, finest);
     state.counters["threads"] = threads;
+    state.counters["finest"] = finest;
 }
 
 // OpenCV runs on `threads` threads (-1: its default) for one benchmark, one
@@ -239,6 +241,16 @@ void registerAll()
             res + ".farneback", "OpenCV Farneback", [=](benchmark::State& st) { runOurs(st, w, h, 4.0f); },
             [=](benchmark::State& st) { runPairs(st, w, h, farneback); }, benchmark::kMicrosecond);
     }
+    // Like DIS ULTRAFAST (finest_scale 2), the update stops above the input
+    // resolution: finest level 1, the input's flow up-sampled from it.
+    for (auto [w, h] : {std::pair{320, 240}, {640, 480}, {1024, 544}})
+        for (float maxflow : {1.0f, 2.0f, 4.0f, 8.0f})
+            bench::registerPair(
+                "flow." + std::to_string(w) + "x" + std::to_string(h) + ".maxflow" + std::to_string(int(maxflow)) +
+                    ".finest1",
+                "OpenCV DIS ULTRAFAST", [=](benchmark::State& st) { runOurs(st, w, h, maxflow, 1, 1); },
+                [=](benchmark::State& st) { runPairs(st, w, h, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST)); },
+                benchmark::kMicrosecond);
     for (float maxflow : {2.0f, 4.0f})
         bench::registerPair(
             "flow.640x480.maxflow" + std::to_string(int(maxflow)) + ".allcores", "OpenCV DIS ULTRAFAST, default threads",

@@ -222,6 +222,40 @@ TEST_CASE("The fixed-point datapath agrees with the float reference", "[flow]")
     CHECK(FixedFlowFilter::flowFractionBits == 10);
 }
 
+TEST_CASE("Stopping the update above the input resolution (finestLevel) converges, float and fixed", "[flow]")
+{
+    Params p = Params::forMaxflow(4, 3);
+    p.finestLevel = 3;
+    auto bad = FlowFilter::create(W, H, p);
+    REQUIRE_FALSE(bad);
+    CHECK(bad.error().message().find("finestLevel must be 0 to 2 for 3 levels, got 3") != std::string::npos);
+    p.finestLevel = 1;
+    auto ref = FlowFilter::create(W, H, p);
+    auto fix = FixedFlowFilter::create(W, H, p);
+    auto full = FlowFilter::create(W, H, Params::forMaxflow(4, 3));
+    REQUIRE(ref);
+    REQUIRE(fix);
+    REQUIRE(full);
+    const Texture tex(9);
+    const auto refErr = runTranslation(*ref, tex, 1.3, -0.8, 21);
+    const auto fixErr = runTranslation(*fix, tex, 1.3, -0.8, 21);
+    const auto fullErr = runTranslation(*full, tex, 1.3, -0.8, 21);
+    INFO("finest level 1: float EPE " << refErr.back() << ", fixed " << fixErr.back() << "; finest 0: "
+                                      << fullErr.back());
+    CHECK(refErr.back() < 0.1);
+    CHECK(fixErr.back() < 0.1);
+    // Not the full filter: the input level is not updated, and the same flow
+    // comes out of both datapaths.
+    CHECK(ref->flowU().data != full->flowU().data);
+    const FlowField a = ref->flow(), b = fix->flow();
+    double meanDiff = 0;
+    for (std::size_t i = 0; i < a.u.data.size(); ++i)
+        meanDiff += std::hypot(a.u.data[i] - b.u.data[i], a.v.data[i] - b.v.data[i]);
+    meanDiff /= double(a.u.data.size());
+    INFO("mean |float - fixed| " << meanDiff);
+    CHECK(meanDiff < 0.02);
+}
+
 TEST_CASE("Real frame pairs: the photometric residual drops after warping", "[flow][data]")
 {
     const std::filesystem::path dir = std::filesystem::path(CAMHEAD_DATA_DIR) / "flow";

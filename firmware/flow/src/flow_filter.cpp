@@ -260,30 +260,42 @@ void upwindRow(const T* __restrict qu, const T* __restrict qv, const T* __restri
     }
 }
 
-// Scratch of residualRow.
+// Scratch of updateRowFloat, one row long.
 struct GatherRows {
     explicit GatherRows(int w)
-        : ix(std::size_t(w)), iy(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)), q(4 * std::size_t(w))
+        : ix(std::size_t(w)), iy(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)), pu(std::size_t(w)),
+          pv(std::size_t(w)), q(4 * std::size_t(w))
     {
     }
     std::vector<int> ix, iy;
-    std::vector<float> fx, fy, q;
+    std::vector<float> fx, fy, pu, pv, q;
 };
 
-// r = A0_old(x - u, y - v) - a0 for one row of the float variant, in three
-// passes so two of them vectorise: positions and weights, the scalar gather
-// of the four neighbours (edges clamp), the bilinear blend.
-void residualRow(const Plane<float>& old, int y, const float* __restrict u, const float* __restrict v,
-                 const float* __restrict a0, float* __restrict r, GatherRows& g)
+// The float update of one row in three sweeps, two of them vectorised: the
+// prior (base + delta on finer levels) with the fetch positions and bilinear
+// weights; the scalar gather of the four neighbours of A0_old (edges clamp);
+// the blend, the closed form and the delta (or flow) written back. Without
+// Delta, (u, v) is the flow itself and the base is not read.
+template <bool Delta>
+void updateRowFloat(const Plane<float>& old, int y, const float* __restrict a0, const float* __restrict gx,
+                    const float* __restrict gy, const float* __restrict baseU, const float* __restrict baseV,
+                    float* __restrict u, float* __restrict v, float gamma, float max, GatherRows& g)
 {
     const int w = old.width, h = old.height;
     int* __restrict index = g.ix.data();
     int* __restrict iys = g.iy.data();
     float* __restrict fx = g.fx.data();
     float* __restrict fy = g.fy.data();
+    float* __restrict pu = g.pu.data();
+    float* __restrict pv = g.pv.data();
     float* __restrict q = g.q.data();
+    const float fy0 = float(y);
     for (int x = 0; x < w; ++x) {
-        const float sx = float(x) - u[x], sy = float(y) - v[x];
+        pu[x] = Delta ? baseU[x] + u[x] : u[x];
+        pv[x] = Delta ? baseV[x] + v[x] : v[x];
+    }
+    for (int x = 0; x < w; ++x) {
+        const float sx = float(x) - pu[x], sy = fy0 - pv[x];
         const int ix = int(sx + 256.0f) - 256, iy = int(sy + 256.0f) - 256; // floor: |flow| < 256
         fx[x] = sx - float(ix);
         fy[x] = sy - float(iy);
@@ -294,7 +306,7 @@ void residualRow(const Plane<float>& old, int y, const float* __restrict u, cons
     for (int x = 0; x < w; ++x) {
         const int ix = index[x], iy = iys[x];
         float* d = q + 4 * std::size_t(x);
-        if (ix >= 0 && iy >= 0 && ix < w - 1 && iy < h - 1) {
+        if (ix >= 0 && iy >= 0 && ix < w - 1 && iy < h - 1) [[likely]] {
             const float* p = base + std::size_t(iy) * w + ix;
             d[0] = p[0];
             d[1] = p[1];
@@ -312,7 +324,11 @@ void residualRow(const Plane<float>& old, int y, const float* __restrict u, cons
     for (int x = 0; x < w; ++x) {
         const float* d = q + 4 * std::size_t(x);
         const float top = d[0] + fx[x] * (d[1] - d[0]), bottom = d[2] + fx[x] * (d[3] - d[2]);
-        r[x] = top + fy[x] * (bottom - top) - a0[x];
+        const float r = top + fy[x] * (bottom - top) - a0[x];
+        float nu = pu[x], nv = pv[x];
+        Arith<float>::update(gx[x], gy[x], r, gamma, max, nu, nv);
+        u[x] = Delta ? nu - baseU[x] : nu;
+        v[x] = Delta ? nv - baseV[x] : nv;
     }
 }
 
@@ -336,30 +352,36 @@ void updateRow(const T* __restrict gx, const T* __restrict gy, const T* __restri
         Arith<T>::update(gx[x], gy[x], r[x], gamma, max, u[x], v[x]);
 }
 
-// One pass of the separable 5x5 box filter of the float variant in one sweep
-// per output row: the vertical sum of five rows into a padded line (edges
-// clamp), then the horizontal sum along it. The fixed-point variant keeps the
-// two rounded passes of the IP datapath.
-void boxSmoothFloat(RowPool& pool, const Plane<float>& in, Plane<float>& out)
+// One pass of the separable 5x5 box filter of the float variant over both
+// flow components in one sweep per output row: the vertical sum of five rows
+// into a padded line (edges clamp), then the horizontal sum along it. The
+// fixed-point variant keeps the two rounded passes of the IP datapath.
+void boxSmoothFloat(RowPool& pool, const Plane<float>& inU, const Plane<float>& inV, Plane<float>& outU,
+                    Plane<float>& outV)
 {
-    const int w = in.width, h = in.height;
+    const int w = inU.width, h = inU.height;
     pool.run(h, [&](int y0, int y1) {
         std::vector<float> buffer(std::size_t(w) + 4);
         for (int y = y0; y < y1; ++y) {
-            const float* __restrict r0 = in.row(std::clamp(y - 2, 0, h - 1));
-            const float* __restrict r1 = in.row(std::clamp(y - 1, 0, h - 1));
-            const float* __restrict r2 = in.row(y);
-            const float* __restrict r3 = in.row(std::min(y + 1, h - 1));
-            const float* __restrict r4 = in.row(std::min(y + 2, h - 1));
-            float* l = buffer.data() + 2;
-            for (int x = 0; x < w; ++x)
-                l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
-            l[-2] = l[-1] = l[0];
-            l[w] = l[w + 1] = l[w - 1];
-            float* __restrict dst = out.row(y);
-            const float* c = buffer.data();
-            for (int x = 0; x < w; ++x)
-                dst[x] = (c[x] + c[x + 1] + c[x + 2] + c[x + 3] + c[x + 4]) * (1.0f / 25.0f);
+            const int ya = std::max(y - 2, 0), yb = std::max(y - 1, 0), yc = std::min(y + 1, h - 1),
+                      yd = std::min(y + 2, h - 1);
+            for (int c = 0; c < 2; ++c) {
+                const Plane<float>& in = c ? inV : inU;
+                const float* __restrict r0 = in.row(ya);
+                const float* __restrict r1 = in.row(yb);
+                const float* __restrict r2 = in.row(y);
+                const float* __restrict r3 = in.row(yc);
+                const float* __restrict r4 = in.row(yd);
+                float* __restrict l = buffer.data() + 2;
+                for (int x = 0; x < w; ++x)
+                    l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
+                l[-2] = l[-1] = l[0];
+                l[w] = l[w + 1] = l[w - 1];
+                float* __restrict dst = (c ? outV : outU).row(y);
+                const float* __restrict b = buffer.data();
+                for (int x = 0; x < w; ++x)
+                    dst[x] = (b[x] + b[x + 1] + b[x + 2] + b[x + 3] + b[x + 4]) * (1.0f / 25.0f);
+            }
         }
     });
 }
@@ -486,6 +508,11 @@ Status validate(const Params& params, int width, int height)
     if (params.iterations < 1 || params.iterations > 32)
         return fail(Errc::invalid_argument, "flow: iterations must be 1 to 32, got " +
                                                 std::to_string(params.iterations));
+    if (params.finestLevel < 0 || params.finestLevel >= int(params.levels.size()))
+        return fail(Errc::invalid_argument, "flow: finestLevel must be 0 to " +
+                                                std::to_string(params.levels.size() - 1) + " for " +
+                                                std::to_string(params.levels.size()) + " levels, got " +
+                                                std::to_string(params.finestLevel));
     if (params.border < 0 || params.border > 16)
         return fail(Errc::invalid_argument, "flow: border must be 0 to 16 pixels, got " +
                                                 std::to_string(params.border));
@@ -602,8 +629,17 @@ template <typename T> struct BasicFlowFilter<T>::State {
         // per row: the prior, the residuals by bilinear fetch (a gather), then
         // the closed form over the row (vectorised)
         pool.run(L.h, [&](int y0, int y1) {
+            if constexpr (std::is_floating_point_v<T>) {
+                GatherRows rows(L.w);
+                for (int y = y0; y < y1; ++y)
+                    if (baseU)
+                        updateRowFloat<true>(L.a0Old, y, L.a0.row(y), L.ax.row(y), L.ay.row(y), baseU->row(y),
+                                             baseV->row(y), u.row(y), v.row(y), L.gamma, L.maxflow, rows);
+                    else
+                        updateRowFloat<false>(L.a0Old, y, L.a0.row(y), L.ax.row(y), L.ay.row(y), nullptr, nullptr,
+                                              u.row(y), v.row(y), L.gamma, L.maxflow, rows);
+            } else {
             std::vector<T> residual(std::size_t(L.w)), rowU(std::size_t(L.w)), rowV(std::size_t(L.w));
-            GatherRows rows(L.w);
             for (int y = y0; y < y1; ++y) {
                 T* du = u.row(y);
                 T* dv = v.row(y);
@@ -617,33 +653,33 @@ template <typename T> struct BasicFlowFilter<T>::State {
                 }
                 const T* a0 = L.a0.row(y);
                 T* r = residual.data();
-                if constexpr (std::is_floating_point_v<T>)
-                    residualRow(L.a0Old, y, pu, pv, a0, r, rows);
-                else
-                    for (int x = 0; x < L.w; ++x)
-                        r[x] = A::bilinear(L.a0Old, x, y, pu[x], pv[x]) - a0[x];
+                for (int x = 0; x < L.w; ++x)
+                    r[x] = A::bilinear(L.a0Old, x, y, pu[x], pv[x]) - a0[x];
                 updateRow(L.ax.row(y), L.ay.row(y), r, pu, pv, L.w, L.gamma, L.maxflow);
                 if (baseU) {
                     subtractRow(pu, baseU->row(y), du, L.w);
                     subtractRow(pv, baseV->row(y), dv, L.w);
                 }
             }
+            }
         });
     }
 
-    void smooth(Level& L, Plane<T>& p)
+    void smooth(Level& L, Plane<T>& u, Plane<T>& v)
     {
         if constexpr (std::is_floating_point_v<T>) {
             for (int i = 0; i < L.params.smoothIterations; ++i) {
-                boxSmoothFloat(pool, p, L.tA);
-                std::swap(p.data, L.tA.data);
+                boxSmoothFloat(pool, u, v, L.tA, L.tB);
+                std::swap(u.data, L.tA.data);
+                std::swap(v.data, L.tB.data);
             }
             return;
         }
-        for (int i = 0; i < L.params.smoothIterations; ++i) {
-            horizontal(pool, p, L.tA, boxTaps, [](auto s) { return A::box(T(s)); });
-            vertical(pool, L.tA, p, boxTaps, [](auto s) { return A::box(T(s)); });
-        }
+        for (Plane<T>* p : {&u, &v})
+            for (int i = 0; i < L.params.smoothIterations; ++i) {
+                horizontal(pool, *p, L.tA, boxTaps, [](auto s) { return A::box(T(s)); });
+                vertical(pool, L.tA, *p, boxTaps, [](auto s) { return A::box(T(s)); });
+            }
     }
 
     void runCoarsest(Level& L, bool newFrame)
@@ -651,8 +687,7 @@ template <typename T> struct BasicFlowFilter<T>::State {
         if (newFrame)
             propagate(L, L.flowU, L.flowV, nullptr, nullptr);
         update(L, L.flowU, L.flowV, nullptr, nullptr);
-        smooth(L, L.flowU);
-        smooth(L, L.flowV);
+        smooth(L, L.flowU, L.flowV);
     }
 
     void runFiner(Level& L, const Level& coarse, bool newFrame)
@@ -662,8 +697,7 @@ template <typename T> struct BasicFlowFilter<T>::State {
         if (newFrame && params.propagateDeltas)
             propagate(L, L.du, L.dv, &L.baseU, &L.baseV);
         update(L, L.du, L.dv, &L.baseU, &L.baseV);
-        smooth(L, L.du);
-        smooth(L, L.dv);
+        smooth(L, L.du, L.dv);
         const std::size_t n = L.baseU.data.size();
         const T* bu = L.baseU.data.data();
         const T* bv = L.baseV.data.data();
@@ -728,13 +762,19 @@ template <typename T> Status BasicFlowFilter<T>::push(std::span<const std::uint8
     }
     for (std::size_t l = 1; l < s.levels.size(); ++l)
         downsample(s.pool, s.levels[l - 1].intensity, s.levels[l].intensity);
-    for (auto& L : s.levels)
-        s.imageModel(L);
+    const std::size_t finest = std::size_t(s.params.finestLevel);
+    for (std::size_t l = finest; l < s.levels.size(); ++l)
+        s.imageModel(s.levels[l]);
 
     for (int it = 0; s.frames > 0 && it < s.params.iterations; ++it) {
         s.runCoarsest(s.levels.back(), it == 0);
-        for (std::size_t l = s.levels.size() - 1; l-- > 0;)
+        for (std::size_t l = s.levels.size() - 1; l-- > finest;)
             s.runFiner(s.levels[l], s.levels[l + 1], it == 0);
+    }
+    for (std::size_t l = finest; s.frames > 0 && l-- > 0;) { // below the finest level: up-sampled only
+        auto& L = s.levels[l];
+        upsampleFlow(s.pool, s.levels[l + 1].flowU, L.flowU, L.maxflow);
+        upsampleFlow(s.pool, s.levels[l + 1].flowV, L.flowV, L.maxflow);
     }
     for (auto& L : s.levels)
         std::swap(L.a0Old, L.a0);

@@ -58,6 +58,11 @@ struct Params {
     // sub-steps at that level). Off keeps the delta in place between frames:
     // cheaper, and the delta is small and smooth (the default).
     bool propagateDeltas = false;
+    // The finest level that runs the update (0: the input resolution). The
+    // levels below it only up-sample the flow of the level above (x2,
+    // bilinear), like OpenCV DIS's finest_scale: each skipped level saves
+    // about three quarters of the work, the flow is smoother.
+    int finestLevel = 0;
     // Rows are split over this many threads (1: the calling thread only).
     int threads = 1;
 
