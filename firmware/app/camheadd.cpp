@@ -755,6 +755,8 @@ int main(int argc, char** argv)
         if (s.error)
             std::fprintf(out, "  slot %d %-8s %-26s DOWN: %s\n", s.slot, s.part.c_str(), s.where.c_str(),
                          s.error->describe().c_str());
+        else if (!s.chipId) // kernel-driven: opened, not probed over I2C
+            std::fprintf(out, "  slot %d %-8s %-26s up (kernel driver)\n", s.slot, s.part.c_str(), s.where.c_str());
         else
             std::fprintf(out, "  slot %d %-8s %-26s chip id 0x%04x\n", s.slot, s.part.c_str(), s.where.c_str(),
                          *s.chipId);

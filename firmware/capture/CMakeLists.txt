@@ -5,7 +5,8 @@ add_library(camhead_capture STATIC
     src/sensor_controls.cpp
     src/v4l2_source.cpp
     src/linux_v4l2_io.cpp
-    src/open_source.cpp)
+    src/open_source.cpp
+    src/frame_import.cpp)
 target_include_directories(camhead_capture PUBLIC include)
 target_link_libraries(camhead_capture PUBLIC camhead_hal camhead_board PRIVATE camhead_warnings)
 

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 namespace camhead::capture {
 
@@ -37,7 +38,7 @@ double latchedAt(const auto& history, std::uint64_t sequence, auto member)
 
 } // namespace
 
-EmuV4l2::EmuV4l2(EmuCameraSpec spec) : spec_(std::move(spec))
+EmuV4l2::EmuV4l2(EmuCameraSpec spec) : spec_(std::move(spec)), nextFd_(spec_.firstFd)
 {
     if (spec_.fourccs.empty())
         spec_.fourccs = {V4L2_PIX_FMT_SRGGB10};
@@ -332,6 +333,20 @@ void EmuV4l2::munmap(void*, std::size_t) { mapped_ = std::max(0, mapped_ - 1); }
 
 void EmuV4l2::fill(Buffer& buffer, double lines, double gain) const
 {
+    if (spec_.renderer && fourcc_ == V4L2_PIX_FMT_SRGGB10) {
+        std::vector<std::uint16_t> codes(std::size_t(width_) * std::size_t(height_));
+        const double lineTimeUs = double(width_ + spec_.hblank) / double(spec_.pixelRate) * 1e6;
+        spec_.renderer(codes, width_, height_, lines * lineTimeUs, gain, started_ - 2);
+        for (int y = 0; y < height_; ++y) {
+            auto* line = buffer.memory.data() + std::size_t(y) * std::size_t(stride_);
+            for (int x = 0; x < width_; ++x) {
+                const std::uint16_t v = codes[std::size_t(y) * std::size_t(width_) + std::size_t(x)];
+                line[2 * x] = std::uint8_t(v);
+                line[2 * x + 1] = std::uint8_t(v >> 8);
+            }
+        }
+        return;
+    }
     const std::uint16_t level = levelOf(lines, gain);
     auto* words = reinterpret_cast<std::uint16_t*>(buffer.memory.data());
     std::fill(words, words + buffer.memory.size() / 2, level);
@@ -376,6 +391,10 @@ Result<bool> EmuV4l2::pollReadable(int fd, hal::Nanos timeout)
     if (gone_)
         return fail(Errc::device_gone, "capture device reported an error or hang-up");
     auto ready = [&] { return std::any_of(buffers_.begin(), buffers_.end(), [](const Buffer& b) { return b.done; }); };
+    if (std::exchange(stall_, false)) {
+        nowNs_ += timeout.count(); // the wait runs out with no frame start
+        return ready();
+    }
     std::int64_t waited = 0;
     while (!ready()) {
         if (!streaming_ || waited + spec_.framePeriodNs > timeout.count())
@@ -384,6 +403,73 @@ Result<bool> EmuV4l2::pollReadable(int fd, hal::Nanos timeout)
         waited += spec_.framePeriodNs;
     }
     return true;
+}
+
+EmuV4l2& EmuV4l2Hub::add(EmuCameraSpec spec)
+{
+    spec.firstFd = fdsPerCamera * int(cameras_.size() + 1);
+    cameras_.push_back(std::make_unique<EmuV4l2>(std::move(spec)));
+    return *cameras_.back();
+}
+
+EmuV4l2* EmuV4l2Hub::camera(const std::string& path)
+{
+    for (auto& camera : cameras_)
+        if (camera->hasNode(path))
+            return camera.get();
+    return nullptr;
+}
+
+EmuV4l2* EmuV4l2Hub::owner(int fd)
+{
+    const int index = fd / fdsPerCamera - 1;
+    return index >= 0 && std::size_t(index) < cameras_.size() ? cameras_[std::size_t(index)].get() : nullptr;
+}
+
+Result<int> EmuV4l2Hub::open(const std::string& path)
+{
+    if (auto* c = camera(path))
+        return c->open(path);
+    return fail(Errc::not_found, path + ": No such file or directory");
+}
+
+void EmuV4l2Hub::close(int fd)
+{
+    if (auto* c = owner(fd))
+        c->close(fd);
+}
+
+int EmuV4l2Hub::ioctl(int fd, unsigned long request, void* argument)
+{
+    auto* c = owner(fd);
+    return c ? c->ioctl(fd, request, argument) : -EBADF;
+}
+
+Result<void*> EmuV4l2Hub::mmap(int fd, std::size_t length, std::int64_t offset)
+{
+    auto* c = owner(fd);
+    if (!c)
+        return fail(Errc::io, "mmap: Bad file descriptor");
+    auto address = c->mmap(fd, length, offset);
+    if (address)
+        mappings_[*address] = c;
+    return address;
+}
+
+void EmuV4l2Hub::munmap(void* address, std::size_t length)
+{
+    if (auto it = mappings_.find(address); it != mappings_.end()) {
+        it->second->munmap(address, length);
+        mappings_.erase(it);
+    }
+}
+
+Result<bool> EmuV4l2Hub::pollReadable(int fd, hal::Nanos timeout)
+{
+    auto* c = owner(fd);
+    if (!c)
+        return fail(Errc::io, "poll: Bad file descriptor");
+    return c->pollReadable(fd, timeout);
 }
 
 } // namespace camhead::capture

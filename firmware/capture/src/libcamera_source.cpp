@@ -53,6 +53,7 @@ public:
     }
 
     std::string describe() const override { return "libcamera " + id_; }
+    Status open() override { return openCamera(); }
 
     Result<StreamFormat> configure(const StreamRequest& request) override
     {

@@ -13,6 +13,7 @@ class OwnedV4l2Source final : public Source {
 public:
     OwnedV4l2Source(V4l2Io& io, V4l2SourceConfig config) : source_(io, std::move(config)) {}
     std::string describe() const override { return source_.describe(); }
+    Status open() override { return source_.open(); }
     Result<StreamFormat> configure(const StreamRequest& r) override { return source_.configure(r); }
     Status start() override { return source_.start(); }
     Result<Frame> waitFrame(hal::Nanos timeout) override { return source_.waitFrame(timeout); }

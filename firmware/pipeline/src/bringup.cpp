@@ -1,6 +1,7 @@
 // Bring-up sequence shared by camheadd and camhead-diag --bringup.
 #include "camhead/pipeline/bringup.hpp"
 
+#include "camhead/capture/open_source.hpp"
 #include "camhead/drivers/imx219.hpp"
 #include "camhead/drivers/pca9548.hpp"
 
@@ -89,6 +90,21 @@ Result<BringupReport> bringUp(platform::Platform& platform)
         Pending p;
         p.probe.slot = slot.slot;
         p.probe.part = slot.part;
+        if (slot.capture.backend != board::CaptureDesc::Backend::fpga) {
+            p.probe.where = slot.capture.backend == board::CaptureDesc::Backend::v4l2 ? "v4l2 " + slot.capture.video
+                                                                                       : "libcamera " + slot.capture.camera;
+            auto source = capture::openSource(slot, platform.v4l2()); // its errors name the slot
+            if (!source) {
+                p.probe.error = source.error();
+            } else if (auto opened = (*source)->open(); !opened) {
+                p.probe.error = Error(opened.error()).context("camera slot " + std::to_string(slot.slot) + ": ");
+            } else {
+                p.probe.where = (*source)->describe();
+                p.probe.source = std::move(*source);
+            }
+            pending.push_back(std::move(p));
+            continue;
+        }
         p.probe.where = slot.bus +
                         (slot.mux.empty() ? "" : "/" + slot.mux + ".ch" +
                                                      std::to_string(slot.muxChannel)) +

@@ -1,6 +1,7 @@
 // Streaming pipeline: sensor modes, receiver rings, LUT build and upload, frame-sync loop.
 #include "camhead/pipeline/streamer.hpp"
 
+#include "camhead/capture/frame_import.hpp"
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <utility>
 
 namespace camhead::pipeline {
@@ -28,6 +30,14 @@ struct Streamer::Camera {
     int stalls = 0; // consecutive frames without a new frame from the receiver
     std::string lastError;
     ExposureRequest requested{-1, -1}; // last request written (the driver may have clamped it)
+    // Kernel-driven slots: frames from the Source into the slot's ring.
+    std::shared_ptr<capture::Source> source;
+    capture::StreamFormat format;
+    std::array<hal::DmaBuffer*, 3> ring{};
+    std::size_t ringNext = 0;
+    std::optional<std::uint64_t> lastAddress; // bus address of the last imported frame
+    std::optional<capture::ImportStatistics> statistics; // of the last imported frame
+    capture::Exposure applied; // what the Source will apply to coming frames
 };
 
 Streamer::Streamer(platform::Platform& platform, BringupReport& bringup, calib::Rig rig)
@@ -57,6 +67,7 @@ Status Streamer::startSensors(const StreamConfig& config)
         camera->slot = &slot;
         const auto& probe = bringup_.sensors.at(std::size_t(&slot - board.sensors.data()));
         camera->up = !probe.error;
+        camera->source = probe.source;
         camera->state = camera->up ? CameraState::up : CameraState::absent;
         if (probe.error) {
             camera->lastError = probe.error->describe();
@@ -87,6 +98,13 @@ Status Streamer::startSensors(const StreamConfig& config)
         if (slot.slot >= int(rig_.cameras.size()))
             return fail(Errc::mismatch, "camera slot " + std::to_string(slot.slot) + " is not in the rig");
         const auto& calibrated = rig_.cameras[std::size_t(slot.slot)];
+        const std::string who = "camera " + std::to_string(slot.slot) + ": ";
+        const auto& request = initial[std::size_t(&camera - cameras_.data())];
+        if (camera->source) {
+            if (auto s = configureSource(*camera, std::size_t(&camera - cameras_.data()), request); !s)
+                return fail(Error(s.error()).context(who));
+            continue;
+        }
         drivers::Imx219Wiring wiring;
         auto bus = platform_.i2c(slot.bus);
         if (!bus)
@@ -106,10 +124,8 @@ Status Streamer::startSensors(const StreamConfig& config)
         mode.width = calibrated.width;
         mode.height = calibrated.height;
         mode.binning2x2 = calibrated.width * 2 <= 3280;
-        const std::string who = "camera " + std::to_string(slot.slot) + ": ";
         if (auto s = camera->sensor->configure(mode); !s)
             return fail(Error(s.error()).context(who));
-        const auto& request = initial[std::size_t(&camera - cameras_.data())];
         auto exposure = camera->sensor->setExposureUs(request.exposureUs);
         if (!exposure)
             return fail(Error(exposure.error()).context(who));
@@ -121,6 +137,124 @@ Status Streamer::startSensors(const StreamConfig& config)
         gains_[std::size_t(slot.slot)] = *gain;
         framePeriod_ = std::max(framePeriod_, hal::Nanos(std::int64_t(camera->sensor->frameTimeUs() * 1000)));
     }
+    if (framePeriod_ <= hal::Nanos::zero())
+        framePeriod_ = 33'333'333ns; // kernel-driven cameras only: a 30 Hz trigger (their own rate paces the waits)
+    return ok();
+}
+
+// The sensor mode is the rig's calibrated size in 10-bit Bayer; the driver
+// may adjust it, and a size other than the calibrated one is refused (the
+// rig's intrinsics hold only for it). Another pixel format is converted on import.
+Status Streamer::configureSource(Camera& camera, std::size_t index, const ExposureRequest& request)
+{
+    auto& source = *camera.source;
+    const auto& calibrated = rig_.cameras[std::size_t(camera.slot->slot)];
+    auto format = source.configure({calibrated.width, calibrated.height, capture::PixelFormat::srggb10, 4});
+    if (!format)
+        return fail(format.error());
+    if (format->width != calibrated.width || format->height != calibrated.height)
+        return fail(Errc::mismatch, source.describe() + " delivers " + std::to_string(format->width) + "x" +
+                                        std::to_string(format->height) + ", the rig calibrates this camera at " +
+                                        std::to_string(calibrated.width) + "x" + std::to_string(calibrated.height));
+    camera.format = *format;
+    auto applied = source.setExposure({request.exposureUs, request.gain});
+    if (!applied)
+        return fail(applied.error());
+    camera.requested = request;
+    camera.applied = *applied;
+    // Set before streaming: the first frame is exposed with it.
+    exposures_[index] = applied->exposureUs;
+    gains_[index] = applied->analogueGain;
+    return ok();
+}
+
+Status Streamer::startSource(Camera& camera)
+{
+    const auto& calibrated = rig_.cameras[std::size_t(camera.slot->slot)];
+    const std::size_t slotBytes = std::size_t(drivers::CamrxDriver::minimumStride(calibrated.width, true)) *
+                                  std::size_t(calibrated.height);
+    for (std::size_t i = 0; i < camera.ring.size(); ++i) {
+        auto buffer = platform_.dma().allocate(slotBytes, "cam" + std::to_string(camera.slot->slot) + ".capture.ring" +
+                                                              std::to_string(i));
+        if (!buffer)
+            return fail(buffer.error());
+        camera.ring[i] = buffer->get();
+        buffers_.push_back(std::move(*buffer));
+    }
+    if (auto s = camera.source->start(); !s)
+        return fail(Error(s.error()).context("camera " + std::to_string(camera.slot->slot) + ": "));
+    return ok();
+}
+
+// The Source's next frame into the next ring slot (copied and converted:
+// see capture/frame_import.hpp for why not zero-copy).
+Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
+{
+    constexpr int maxStalls = 3;
+    const std::string who = "camera " + std::to_string(camera.slot->slot);
+    auto frame = camera.source->waitFrame(framePeriod_ * 3);
+    if (!frame) {
+        if (frame.error().code() == Errc::device_gone) {
+            dropCamera(camera, frame.error().message(), lost);
+            return ok();
+        }
+        if (frame.error().code() != Errc::timeout)
+            return fail(Error(frame.error()).context(who + ": "));
+        ++camera.errors;
+        camera.lastError = frame.error().message();
+        if (++camera.stalls >= maxStalls) {
+            dropCamera(camera, "no frames for " + std::to_string(maxStalls) + " frame syncs", lost);
+            return ok();
+        }
+        event("frame_timeouts", who + ": " + camera.source->describe() + " delivered no frame at frame " +
+                                    std::to_string(frames_ + 1) + "; stitching its previous frame");
+        return ok();
+    }
+    camera.stalls = 0;
+    hal::DmaBuffer& slot = *camera.ring[camera.ringNext];
+    const std::size_t stride = drivers::CamrxDriver::minimumStride(camera.format.width, true);
+    auto statistics = capture::importFrame(*frame, camera.format, slot.bytes(), stride);
+    auto released = camera.source->release(*frame);
+    if (!statistics)
+        return fail(Error(statistics.error()).context(who + ": "));
+    if (!released)
+        return fail(Error(released.error()).context(who + ": "));
+    if (auto s = slot.syncForDevice(0, slot.size()); !s)
+        return s;
+    camera.ringNext = (camera.ringNext + 1) % camera.ring.size();
+    camera.lastAddress = slot.busAddress();
+    camera.statistics = *statistics;
+    ++camera.frames;
+    // What this frame was really exposed with (the sensor's control delays).
+    exposures_[index] = frame->exposure.exposureUs;
+    gains_[index] = frame->exposure.analogueGain;
+    return ok();
+}
+
+void Streamer::dropCamera(Camera& camera, const std::string& why, std::string& lost)
+{
+    camera.up = false;
+    camera.state = CameraState::failed;
+    ++camera.errors;
+    camera.lastError = why;
+    if (camera.receiver)
+        (void)camera.receiver->enable(false);
+    if (camera.source)
+        (void)camera.source->stop();
+    lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
+    event("sensor_failures", "camera " + std::to_string(camera.slot->slot) + " failed after frame " +
+                                 std::to_string(frames_) + ": " + why + "; dropped from the panorama");
+}
+
+Status Streamer::rebuildWithout(const std::string& lost)
+{
+    const double before = coverage();
+    if (auto s = rebuildLut("without camera " + lost); !s)
+        return s;
+    char text[160];
+    std::snprintf(text, sizeof text, "LUT rebuilt without camera %s: coverage %.4f -> %.4f", lost.c_str(), before,
+                  coverage());
+    event("lut_rebuilds", text);
     return ok();
 }
 
@@ -129,6 +263,11 @@ Status Streamer::startReceivers()
     for (auto& camera : cameras_) {
         if (!camera->up)
             continue;
+        if (camera->source) {
+            if (auto s = startSource(*camera); !s)
+                return s;
+            continue;
+        }
         const auto& calibrated = rig_.cameras[std::size_t(camera->slot->slot)];
         auto window = platform_.window(camera->slot->receiver);
         if (!window)
@@ -359,7 +498,7 @@ Status Streamer::startFrameSync()
     // The trigger period must leave every sensor time for a whole frame.
     const auto ticks = std::uint64_t(framePeriod_.count()) * hz / 1'000'000'000 + 1000;
     for (auto& camera : cameras_)
-        if (camera->up)
+        if (camera->up && camera->sensor)
             if (auto s = camera->sensor->setStreaming(true); !s)
                 return s;
     const std::pair<std::uint32_t, std::uint32_t> writes[] = {
@@ -430,11 +569,27 @@ Status Streamer::frame(image::Image8& out)
     auto sys = platform_.window("sysid");
     if (auto s = (*sys)->write32(sysid::IRQ_STATUS::offset, sysid::IRQ_STATUS::FRAME_SYNC::mask); !s)
         return s;
+    std::string lost;
+    for (std::size_t c = 0; c < cameras_.size(); ++c)
+        if (cameras_[c]->up && cameras_[c]->source)
+            if (auto s = acquire(*cameras_[c], c, lost); !s)
+                return s;
+    if (!lost.empty())
+        if (auto s = rebuildWithout(lost); !s)
+            return s;
     std::vector<std::uint64_t> sources;
     for (auto& camera : cameras_) {
         if (!camera->up)
             continue;
-        auto address = camera->receiver->lastFrameAddress();
+        Result<std::uint64_t> address = fail(Errc::not_found, camera->source ? camera->source->describe() +
+                                                                                   ": no frame imported yet"
+                                                                             : std::string());
+        if (camera->source) {
+            if (camera->lastAddress)
+                address = *camera->lastAddress;
+        } else {
+            address = camera->receiver->lastFrameAddress();
+        }
         if (!address)
             return fail(Error(address.error()).context("camera " + std::to_string(camera->slot->slot)));
         sources.push_back(*address);
@@ -523,8 +678,8 @@ Status Streamer::checkHealth()
     std::string lost;
     for (auto& cameraPtr : cameras_) {
         auto& camera = *cameraPtr;
-        if (!camera.up)
-            continue;
+        if (!camera.up || camera.source)
+            continue; // kernel-driven cameras are checked as their frames are waited for (acquire)
         const std::string who = "camera " + std::to_string(camera.slot->slot);
         if (auto s = heartbeat(camera); !s) {
             if (s.error().code() == Errc::timeout || s.error().code() == Errc::not_found)
@@ -570,15 +725,8 @@ Status Streamer::checkHealth()
         }
         camera.lastFrameCount = *count;
     }
-    if (!lost.empty()) {
-        const double before = coverage();
-        if (auto s = rebuildLut("without camera " + lost); !s)
-            return s;
-        char text[160];
-        std::snprintf(text, sizeof text, "LUT rebuilt without camera %s: coverage %.4f -> %.4f", lost.c_str(),
-                      before, coverage());
-        event("lut_rebuilds", text);
-    }
+    if (!lost.empty())
+        return rebuildWithout(lost);
     return ok();
 }
 
@@ -601,6 +749,18 @@ Status Streamer::runExposureControl()
             continue;
         st.exposureUs = exposures_[c];
         st.gain = gains_[c];
+        if (camera.source) {
+            st.frameCount = camera.frames;
+            if (camera.statistics) {
+                st.statsValid = true;
+                st.statFrame = camera.frames;
+                st.mean = camera.statistics->mean;
+                st.clipHigh = camera.statistics->clipHigh;
+                st.clipLow = camera.statistics->clipLow;
+                st.histogram = camera.statistics->histogram;
+            }
+            continue;
+        }
         if (auto count = camera.receiver->frameCount())
             camera.frames = st.frameCount = *count;
         if (auto flags = camera.receiver->takeErrors(); flags && *flags) {
@@ -631,6 +791,17 @@ Status Streamer::runExposureControl()
         if (!camera.up)
             continue;
         const std::string who = "camera " + std::to_string(camera.slot->slot) + ": ";
+        if (camera.source) {
+            // The Source clamps and rounds; its frames report what they got.
+            if (requests[c].exposureUs != camera.requested.exposureUs || requests[c].gain != camera.requested.gain) {
+                camera.requested = requests[c];
+                auto set = camera.source->setExposure({requests[c].exposureUs, requests[c].gain});
+                if (!set)
+                    return fail(Error(set.error()).context(who));
+                camera.applied = *set;
+            }
+            continue;
+        }
         if (requests[c].exposureUs != camera.requested.exposureUs) {
             camera.requested.exposureUs = requests[c].exposureUs;
             auto set = camera.sensor->setExposureUs(requests[c].exposureUs);
@@ -652,10 +823,14 @@ Status Streamer::runExposureControl()
 Status Streamer::stop()
 {
     Status first = ok();
-    for (auto& camera : cameras_)
+    for (auto& camera : cameras_) {
         if (camera->up && camera->sensor)
             if (auto s = camera->sensor->setStreaming(false); !s && first)
                 first = s;
+        if (camera->up && camera->source)
+            if (auto s = camera->source->stop(); !s && first)
+                first = s;
+    }
     return first;
 }
 

@@ -168,6 +168,8 @@ Status EmuHead::buildI2c()
 Status EmuHead::buildSensors()
 {
     for (const auto& slot : board().sensors) {
+        if (slot.capture.backend != board::CaptureDesc::Backend::fpga)
+            continue; // a kernel-driven camera: built with its optics (buildKernelCamera)
         if (slot.part != "imx219")
             return fail(Errc::unsupported, "camera slot " + std::to_string(slot.slot) + ": part " +
                                                slot.part + " has no emulated model yet");
@@ -278,6 +280,8 @@ Status EmuHead::applyFaults()
                           fault.kind == EmuFault::Kind::frameTimeout))
                 return fail(Errc::not_found, "--inject " + fault.spec + ": no camera slot " +
                                                  std::to_string(fault.camera) + " on the board");
+            if (slot && slot->capture.backend != board::CaptureDesc::Backend::fpga)
+                continue; // kernel cameras play their faults themselves (buildKernelCamera, deliverFrame)
         }
         auto segmentOf = [this](const board::SensorSlot& s) -> I2cSegment& {
             if (s.mux.empty())
@@ -363,6 +367,11 @@ Status EmuHead::attachOptics()
                                             " has no camera in rig " + board().rig.string() +
                                             " (" + std::to_string(rig->cameras.size()) +
                                             " cameras)");
+        if (slot.capture.backend != board::CaptureDesc::Backend::fpga) {
+            if (auto s = buildKernelCamera(slot, rig->cameras[std::size_t(slot.slot)]); !s)
+                return s;
+            continue;
+        }
         auto& sensor = *sensors_.at(slot.slot);
         sensor.setOptics(std::make_shared<CalibratedOptics>(rig->cameras[std::size_t(slot.slot)]));
         sensor.setScene(options_.scene);
@@ -373,6 +382,52 @@ Status EmuHead::attachOptics()
     }
     scheduleFrame();
     return ok();
+}
+
+// A v4l2 slot's camera: an emulated video node and sensor sub-device with the
+// IMX219's controls, rendering the scene through the slot's rig camera with
+// the same renderer (and noise seed) as a PL-received IMX219. Its lines are
+// 3448 pixels long like the imx219 driver's modes, so an exposure becomes
+// the same number of lines on either path. libcamera slots are not emulated.
+Status EmuHead::buildKernelCamera(const board::SensorSlot& slot, const calib::Camera& calibrated)
+{
+    if (slot.capture.backend != board::CaptureDesc::Backend::v4l2)
+        return ok(); // bring-up reports what libcamera says
+    for (const auto& f : options_.faults)
+        if (f.kind == EmuFault::Kind::sensorNack && f.camera == slot.slot)
+            return ok(); // the driver did not bind: no nodes
+    auto controls = capture::SensorControlModel::forPart(slot.capture.controls.empty() ? slot.part : slot.capture.controls);
+    if (!controls)
+        return fail(controls.error().context("camera slot " + std::to_string(slot.slot) + ": "));
+    constexpr int lineLength = 3448;
+    if (calibrated.width >= lineLength)
+        return fail(Errc::unsupported, "camera slot " + std::to_string(slot.slot) + ": emulated v4l2 camera of " +
+                                           std::to_string(calibrated.width) + " pixels per line exceeds the line length");
+    capture::EmuCameraSpec spec;
+    spec.video = slot.capture.video;
+    spec.subdev = slot.capture.subdev;
+    spec.sizes = {{calibrated.width, calibrated.height}};
+    spec.hblank = lineLength - calibrated.width;
+    spec.controls = *controls;
+    auto renderer = std::make_shared<SensorRenderer>();
+    auto optics = std::make_shared<CalibratedOptics>(calibrated);
+    auto physics = options_.physics;
+    physics.seed = options_.physics.seed * 1000 + std::uint64_t(slot.slot);
+    spec.renderer = [renderer, optics, scene = options_.scene, physics](std::span<std::uint16_t> codes, int, int,
+                                                                         double exposureUs, double gain,
+                                                                         std::uint64_t sequence) {
+        renderer->prepare(*optics, scene.get(), true);
+        const double relative = exposureUs / Imx219Model::referenceExposureUs;
+        renderer->render(physics, sequence, [relative](int) { return relative; }, gain, nullptr, codes);
+    };
+    kernelCameras_[slot.slot] = &v4l2_.add(std::move(spec));
+    return ok();
+}
+
+capture::EmuV4l2* EmuHead::emuCamera(int slot)
+{
+    auto it = kernelCameras_.find(slot);
+    return it == kernelCameras_.end() ? nullptr : it->second;
 }
 
 void EmuHead::scheduleFrame()
@@ -406,7 +461,15 @@ void EmuHead::deliverFrame()
     // in slot order.
     const auto& slots = board().sensors;
     std::vector<std::optional<Result<RawFrame>>> frames(slots.size());
+    for (const auto& [slot, camera] : kernelCameras_) { // they run on their own; faults reach them here
+        if (sensorDead(slot, framesDelivered_ + 1))
+            camera->unplug();
+        if (frameLost(slot, framesDelivered_ + 1))
+            camera->stallNextPoll();
+    }
     auto render = [&](std::size_t i) {
+        if (!sensors_.count(slots[i].slot))
+            return; // kernel-driven
         auto& sensor = *sensors_.at(slots[i].slot);
         if (!sensor.streaming() || !sensor.powered() || sensorDead(slots[i].slot, framesDelivered_ + 1))
             return;

@@ -77,6 +77,9 @@ public:
 
     // "v4l2 /dev/video0" or "libcamera /base/soc/.../imx219@10".
     virtual std::string describe() const = 0;
+    // Opens the camera without streaming (bring-up's check that it is there
+    // and is a capture device); configure() opens it too when this was not called.
+    virtual Status open() = 0;
     virtual Result<StreamFormat> configure(const StreamRequest& request) = 0;
     virtual Status start() = 0;
     // The next frame; timeout when none arrived within `timeout`.

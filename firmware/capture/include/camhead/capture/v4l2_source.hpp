@@ -42,6 +42,7 @@ public:
     ~V4l2Source() override;
 
     std::string describe() const override;
+    Status open() override { return openNodes(); }
     Result<StreamFormat> configure(const StreamRequest& request) override;
     Status start() override;
     Result<Frame> waitFrame(hal::Nanos timeout) override;

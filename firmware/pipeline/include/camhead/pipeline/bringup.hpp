@@ -1,6 +1,7 @@
 // Bring-up of a camera head: design identity, power/reset sequencing, sensor probing.
 #pragma once
 
+#include "camhead/capture/source.hpp"
 #include "camhead/drivers/sysid.hpp"
 #include "camhead/hal/clock.hpp"
 #include "camhead/platform/platform.hpp"
@@ -12,12 +13,17 @@
 
 namespace camhead::pipeline {
 
+// A kernel-driven slot (capture backend v4l2 or libcamera) is not probed over
+// I2C: the kernel driver owns the sensor. It is opened as a capture::Source
+// instead; `where` is the Source ("v4l2 /dev/video2"), there is no chip id,
+// and the open Source goes on to the streamer.
 struct SensorProbe {
     int slot = 0;
     std::string part;
-    std::string where; // "cam-i2c/cam-mux.ch3@0x10"
-    std::optional<std::uint16_t> chipId;
+    std::string where; // "cam-i2c/cam-mux.ch3@0x10" or "v4l2 /dev/video2"
+    std::optional<std::uint16_t> chipId; // I2C-probed slots
     std::optional<Error> error; // set when the sensor did not come up
+    std::shared_ptr<capture::Source> source; // kernel-driven slots that came up
 };
 
 struct StepTiming {

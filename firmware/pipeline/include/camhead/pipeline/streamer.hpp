@@ -1,4 +1,16 @@
 // Streaming: sensors, receivers and the stitcher programmed from the rig; one panorama per frame sync.
+//
+// A camera slot reaches the stitcher one of two ways, and nothing past the
+// streamer knows which. A PL-received slot has its IMX219 driven over I2C and
+// its camrx receiver writing RGB48 into a DDR ring. A kernel-driven slot (board
+// capture backend v4l2 or libcamera) is a capture::Source opened at bring-up.
+// Its frames are waited for after each frame sync, then converted (demosaiced)
+// into the slot's own DmaBuffer ring in the receiver's layout, with the
+// receiver's statistics computed in software. Its exposure requests go to the
+// Source, and the exposure each frame reports is the one its statistics and
+// the HDR merge use. A Source that times out counts a frame timeout, and its
+// previous frame is stitched again. A Source that is gone (unplugged) is
+// dropped from the panorama like a failed I2C sensor.
 #pragma once
 
 #include "camhead/calib/rig.hpp"
@@ -112,6 +124,11 @@ private:
     Status runExposureControl();
     Status checkHealth();
     Status heartbeat(Camera& camera);
+    Status configureSource(Camera& camera, std::size_t index, const ExposureRequest& request);
+    Status startSource(Camera& camera);
+    Status acquire(Camera& camera, std::size_t index, std::string& lost);
+    void dropCamera(Camera& camera, const std::string& why, std::string& lost);
+    Status rebuildWithout(const std::string& lost);
     Status recoverBus(const std::string& bus);
 
     platform::Platform& platform_;

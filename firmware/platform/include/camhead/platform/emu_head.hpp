@@ -1,6 +1,8 @@
 // The emulated camera head: every model of an emu-* board, wired as the board says.
 #pragma once
 
+#include "camhead/calib/camera.hpp"
+#include "camhead/capture/emu_v4l2.hpp"
 #include "camhead/hal/emu/adv7511_model.hpp"
 #include "camhead/hal/emu/camrx_model.hpp"
 #include "camhead/hal/emu/capture_sink.hpp"
@@ -35,6 +37,9 @@ struct EmuFault {
 
 // "sensor-nack:CAM", "sensor-die:CAM@FRAME", "i2c-stuck:BUS@FRAME", "lut-crc",
 // "frame-timeout:CAM@FRAME", "design-mismatch"; errors name the spec.
+// On a kernel-driven (v4l2) slot the camera's nodes are missing (sensor-nack),
+// the device is unplugged (sensor-die: every call answers ENODEV) or its next
+// wait for a frame runs out (frame-timeout).
 Result<EmuFault> parseFault(std::string_view spec);
 
 // What the emulated sensors look at and how they behave.
@@ -66,6 +71,7 @@ public:
     hal::GpioProvider& gpio() override { return gpio_; }
     hal::DmaAllocator& dma() override { return *dma_; }
     hal::Clock& clock() override { return clock_; }
+    capture::V4l2Io& v4l2() override { return v4l2_; }
 
     // Emulation-only access for tests and inventories.
     hal::emu::VirtualClock& virtualClock() { return clock_; }
@@ -73,6 +79,8 @@ public:
     hal::emu::EmuI2cBus* emuI2c(const std::string& bus);
     hal::emu::RegisterFileModel* ipModel(const std::string& instance);
     hal::emu::Imx219Model* sensorModel(int slot);
+    // The emulated kernel camera of a v4l2 slot (null for PL-received slots).
+    capture::EmuV4l2* emuCamera(int slot);
     hal::emu::EmuMemory& memory() { return *memory_; }
     hal::emu::CamrxModel* receiverModel(const std::string& instance);
     hal::emu::StitcherModel* stitcherModel() { return stitcher_; }
@@ -98,11 +106,14 @@ private:
     Status buildIpCores();
     Status buildI2c();
     Status buildSensors();
+    Status buildKernelCamera(const board::SensorSlot& slot, const calib::Camera& calibrated);
     Status applyFaults();
     bool sensorDead(int slot, std::uint64_t frame) const;
     bool frameLost(int slot, std::uint64_t frame) const;
 
     hal::emu::VirtualClock clock_;
+    capture::EmuV4l2Hub v4l2_;
+    std::map<int, capture::EmuV4l2*> kernelCameras_;
     hal::emu::GpioSim gpio_;
     std::unique_ptr<hal::emu::EmuMemory> memory_;
     std::unique_ptr<hal::emu::EmuDmaAllocator> dma_;

@@ -21,6 +21,7 @@ public:
     hal::GpioProvider& gpio() override { return *gpio_; }
     hal::DmaAllocator& dma() override { return *dma_; }
     hal::Clock& clock() override { return clock_; }
+    capture::V4l2Io& v4l2() override { return *v4l2_; }
 
 private:
     LinuxPlatform(board::Board board, const regs::Design& design);
@@ -30,6 +31,7 @@ private:
     hal::SystemClock clock_;
     std::unique_ptr<hal::GpioProvider> gpio_;
     std::unique_ptr<hal::DmaAllocator> dma_;
+    std::unique_ptr<capture::V4l2Io> v4l2_ = capture::makeLinuxV4l2Io();
     std::map<std::string, std::unique_ptr<hal::MmioWindow>> windows_;
     std::map<std::string, std::unique_ptr<hal::EventSource>> irqs_;
     std::map<std::string, std::unique_ptr<hal::I2cBus>> i2cBuses_;

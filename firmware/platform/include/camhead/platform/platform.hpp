@@ -2,6 +2,7 @@
 #pragma once
 
 #include "camhead/board/board.hpp"
+#include "camhead/capture/v4l2_io.hpp"
 #include "camhead/hal/clock.hpp"
 #include "camhead/hal/dma.hpp"
 #include "camhead/hal/event.hpp"
@@ -36,6 +37,9 @@ public:
     virtual hal::GpioProvider& gpio() = 0;
     virtual hal::DmaAllocator& dma() = 0;
     virtual hal::Clock& clock() = 0;
+    // The V4L2 system calls for kernel-driven camera slots (capture backend
+    // v4l2): the kernel's on a board, emulated cameras on an emu-* board.
+    virtual capture::V4l2Io& v4l2() = 0;
 
     // Names of every window, for inventories and diagnostics.
     std::vector<std::string> windowNames() const;
