@@ -77,9 +77,11 @@ Reference referenceBuild(const calib::Rig& rig, const PanoramaGrid& grid, const 
             const double cone = focal * (halfFov - std::acos(std::clamp(c.confidence, -1.0, 1.0)));
             return std::max(0.0, std::min(border, cone));
         }
-        case BlendMode::gaussian: {
-            const double sine = std::sqrt(std::max(0.0, 1 - c.confidence * c.confidence));
-            const double r = focal * (c.confidence >= 0 ? sine : 2 - sine);
+        case BlendMode::gaussian: { // r^2 = f^2 sin^2 within 90 degrees of the axis
+            const double sine2 = std::max(0.0, 1 - c.confidence * c.confidence);
+            if (c.confidence >= 0)
+                return -sine2 * (focal * focal / (2 * sigmaD * sigmaD));
+            const double r = focal * (2 - std::sqrt(sine2));
             return -r * r / (2 * sigmaD * sigmaD);
         }
         }

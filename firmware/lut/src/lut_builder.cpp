@@ -38,6 +38,7 @@ struct CameraTerms {
     double sinHalfFov = 0;
     double halfFov = 0;
     double focal = 0;
+    double gaussianScale = 0; // focal^2 / (2 sigma_d^2)
     std::array<SensorPlane, 4> planes{}; // image right, left, down, up; limit infinite: no bound
 };
 
@@ -178,6 +179,7 @@ struct Candidate {
     double confidence = 0; // omega . t
     double weight = 0;     // raw, before normalization
     double bound = 0;      // estimated interpolation error of position (0: exact)
+    double gain = 0;       // vignetting gain at position, when interpolated
     bool interpolated = false;
 };
 
@@ -202,7 +204,7 @@ static_assert(kInterpolationStep % 2 == 0, "the midpoint check needs a whole mid
 struct RowScratch {
     enum : std::uint8_t { unknown = 0, valid = 1, invalid = 2 };     // nodes
     enum : std::uint8_t { undecided = 0, interpolated = 1, exact = 2 }; // segments
-    std::vector<double> nodeX, nodeY, segmentBound;
+    std::vector<double> nodeX, nodeY, nodeGain, segmentBound;
     std::vector<std::uint8_t> nodeState, segmentState;
 };
 
@@ -237,6 +239,7 @@ public:
             terms.cosHalfFov = std::cos(terms.halfFov);
             terms.sinHalfFov = std::sin(terms.halfFov);
             terms.focal = 0.5 * (camera.fx + camera.fy);
+            terms.gaussianScale = sigmaD > 0 ? terms.focal * terms.focal / (2 * sigmaD * sigmaD) : 0;
             cameras_.push_back(terms);
         }
         if (grid.separable()) {
@@ -284,6 +287,7 @@ public:
                 const std::size_t segments = cameras_.size() * std::size_t(segments_);
                 scratch.nodeX.resize(nodes);
                 scratch.nodeY.resize(nodes);
+                scratch.nodeGain.resize(nodes);
                 scratch.nodeState.resize(nodes);
                 scratch.segmentBound.resize(segments);
                 scratch.segmentState.resize(segments);
@@ -341,6 +345,7 @@ private:
                 if (p) {
                     s.nodeX[i] = p->x();
                     s.nodeY[i] = p->y();
+                    s.nodeGain[i] = cam.vignettingGain(*p);
                 }
             }
             if (s.nodeState[i] != RowScratch::valid)
@@ -356,6 +361,11 @@ private:
                           w[3] * s.nodeY[base + 3] - mid->y();
         const double error = std::sqrt(dx * dx + dy * dy);
         if (!(error <= kInterpolationTolerance))
+            return RowScratch::exact;
+        const double gainError = w[0] * s.nodeGain[base] + w[1] * s.nodeGain[base + 1] +
+                                 w[2] * s.nodeGain[base + 2] + w[3] * s.nodeGain[base + 3] -
+                                 cam.vignettingGain(*mid);
+        if (!(std::abs(gainError) <= kGainTolerance))
             return RowScratch::exact;
         s.segmentBound[std::size_t(camera) * std::size_t(segments_) + std::size_t(segment)] = 2 * error;
         return RowScratch::interpolated;
@@ -385,6 +395,8 @@ private:
                 const double right = cam.width - 1, bottom = cam.height - 1;
                 if (x >= m && y >= m && x <= right - m && y <= bottom - m) {
                     c.position = Eigen::Vector2d(x, y);
+                    c.gain = w[0] * s.nodeGain[n] + w[1] * s.nodeGain[n + 1] + w[2] * s.nodeGain[n + 2] +
+                             w[3] * s.nodeGain[n + 3];
                     c.bound = s.segmentBound[si];
                     c.interpolated = true;
                     return true;
@@ -414,10 +426,12 @@ private:
                 terms.focal * (terms.halfFov - std::acos(std::clamp(c.confidence, -1.0, 1.0)));
             return std::max(0.0, std::min(border, cone));
         }
-        case BlendMode::gaussian: {
-            const double sine = std::sqrt(std::max(0.0, 1 - c.confidence * c.confidence));
-            const double r = terms.focal * (c.confidence >= 0 ? sine : 2 - sine);
-            return -r * r / (2 * sigmaD_ * sigmaD_); // log weight; exponentiated after ranking
+        case BlendMode::gaussian: { // log weight -r^2 / 2 sigma_d^2; exponentiated after ranking
+            const double sine2 = std::max(0.0, 1 - c.confidence * c.confidence);
+            if (c.confidence >= 0) // r^2 = f^2 sin^2: no square root
+                return -sine2 * terms.gaussianScale;
+            const double r = terms.focal * (2 - std::sqrt(sine2));
+            return -r * r / (2 * sigmaD_ * sigmaD_);
         }
         }
         return 0;
@@ -477,26 +491,49 @@ private:
     }
 
     // Of the row's cameras, in their order, those whose cone can reach a pixel
-    // of columns [first, last] of row v: the pixels lie within rho of the
-    // middle one (a row is an arc of a latitude circle or of a great circle,
-    // so the ends are the farthest), and a cone of half-angle alpha holds one
-    // of them only if it reaches within alpha + rho of the middle.
+    // of columns [first, last] of row v, with their sensor planes narrowed to
+    // the segment. The pixels lie within rho of the middle one (a row is an
+    // arc of a latitude circle or of a great circle, so the ends are the
+    // farthest); over that cap a unit normal at angle beta from the middle
+    // takes the values cos(beta +- rho), and a cone of half-angle alpha holds
+    // one of them only if it reaches within alpha + rho of the middle. A
+    // camera off its sensor over the whole segment is dropped unless it could
+    // still count towards kMaxCandidates for the Gaussian and nearest ranking.
     int segmentCameras(int v, int first, int last, const std::array<RowCamera, 64>& active,
-                       int activeCount, std::array<std::uint8_t, 64>& out) const
+                       int activeCount, bool countsOffSensor, std::array<RowCamera, 64>& out) const
     {
         const Eigen::Vector3d middle = directionOf((first + last) / 2, v);
         const double cosRho = std::clamp(std::min(middle.dot(directionOf(first, v)),
                                                   middle.dot(directionOf(last, v))), -1.0, 1.0);
         const double sinRho = std::sqrt(1 - cosRho * cosRho);
+        const double rho = std::acos(cosRho);
         constexpr double kSlack = 1e-9; // far above the rounding of these few operations
         int n = 0;
         for (int a = 0; a < activeCount; ++a) {
-            const auto& terms = cameras_[std::size_t(active[std::size_t(a)].index)];
+            const RowCamera& entry = active[std::size_t(a)];
+            const auto& terms = cameras_[std::size_t(entry.index)];
             const bool reaches =
-                terms.halfFov + std::acos(cosRho) >= std::numbers::pi ||
+                terms.halfFov + rho >= std::numbers::pi ||
                 middle.dot(terms.axis) + kSlack > terms.cosHalfFov * cosRho - terms.sinHalfFov * sinRho;
-            if (reaches)
-                out[std::size_t(n++)] = static_cast<std::uint8_t>(a);
+            if (!reaches)
+                continue;
+            RowCamera narrowed;
+            narrowed.index = entry.index;
+            narrowed.offSensor = entry.offSensor;
+            for (int j = 0; j < entry.planeCount && !narrowed.offSensor; ++j) {
+                const auto& p = entry.planes[std::size_t(j)];
+                const double d = std::clamp(middle.x() * p.nx + middle.y() * p.ny + middle.z() * p.nz, -1.0, 1.0);
+                const double side = std::sqrt(1 - d * d) * sinRho;
+                const double highest = d >= cosRho ? 1.0 : d * cosRho + side;
+                const double lowest = -d >= cosRho ? -1.0 : d * cosRho - side;
+                if (lowest - kSlack > p.limit)
+                    narrowed.offSensor = true; // the plane rules out the whole segment
+                else if (highest + kSlack > p.limit)
+                    narrowed.planes[std::size_t(narrowed.planeCount++)] = p;
+            }
+            if (narrowed.offSensor && !countsOffSensor)
+                continue;
+            out[std::size_t(n++)] = narrowed;
         }
         return n;
     }
@@ -539,29 +576,32 @@ private:
         const bool weightBeforeProjection = options_.blend != BlendMode::feather;
         const int wanted = options_.recordOverlap ? kMaxCandidates
                            : options_.blend == BlendMode::nearest ? 1 : k;
-        std::array<std::uint8_t, 64> near{}; // the active cameras that can reach this segment
+        // The ranking stops at kMaxCandidates cameras in their cones: where
+        // fewer reach the row, cameras off their sensors cannot matter.
+        const bool countsOffSensor = weightBeforeProjection && activeCount > kMaxCandidates;
+        std::array<RowCamera, 64> near; // the active cameras that can reach this segment
         int nearCount = 0;
         for (int u = 0; u < width; ++u) {
             if (u % kInterpolationStep == 0)
                 nearCount = segmentCameras(v, u, std::min(u + kInterpolationStep, width) - 1, active,
-                                           activeCount, near);
+                                           activeCount, countsOffSensor, near);
             const Eigen::Vector3d omega = directionOf(u, v);
             int found = 0;
             int inCone = 0; // cameras whose cone holds omega, on or off their sensor
             for (int n = 0; n < nearCount; ++n) {
                 if ((weightBeforeProjection ? inCone : found) >= kMaxCandidates)
                     break;
-                const int a = near[std::size_t(n)];
-                const auto& terms = cameras_[std::size_t(active[std::size_t(a)].index)];
+                const RowCamera& entry = near[std::size_t(n)];
+                const auto& terms = cameras_[std::size_t(entry.index)];
                 const double confidence = omega.dot(terms.axis);
                 if (confidence <= terms.cosHalfFov)
                     continue;
                 ++inCone;
                 // Off the sensor for certain: its projection would fail.
-                if (active[std::size_t(a)].offSensor || !insidePlanes(active[std::size_t(a)], omega))
+                if (entry.offSensor || !insidePlanes(entry, omega))
                     continue;
                 Candidate& c = candidates[std::size_t(found)];
-                c.camera = active[std::size_t(a)].index;
+                c.camera = entry.index;
                 c.confidence = confidence;
                 if (weightBeforeProjection) {
                     c.weight = rawWeight(terms, c);
@@ -573,31 +613,33 @@ private:
                 c.weight = rawWeight(terms, c);
                 ++found;
             }
-            // Strongest first; the camera index breaks ties so the order is
-            // deterministic (a strict total order: any sort gives the same).
-            for (int i = 1; i < found; ++i) {
-                const Candidate moving = candidates[std::size_t(i)];
-                int j = i;
-                for (; j > 0; --j) {
-                    const Candidate& before = candidates[std::size_t(j - 1)];
-                    const bool stronger = moving.weight != before.weight ? moving.weight > before.weight
-                                                                         : moving.camera < before.camera;
-                    if (!stronger)
-                        break;
-                    candidates[std::size_t(j)] = before;
-                }
-                candidates[std::size_t(j)] = moving;
+            // Strongest first; the camera index breaks ties, a strict total
+            // order, so taking the strongest remaining one at a time gives
+            // the sorted order (and stops as soon as enough are taken).
+            auto stronger = [&](std::uint8_t a, std::uint8_t b) {
+                const Candidate& x = candidates[a];
+                const Candidate& y = candidates[b];
+                return x.weight != y.weight ? x.weight > y.weight : x.camera < y.camera;
+            };
+            std::array<std::uint8_t, kMaxCandidates> order;
+            for (int i = 0; i < found; ++i)
+                order[std::size_t(i)] = static_cast<std::uint8_t>(i);
+            std::array<Candidate*, kMaxCandidates> ranked;
+            const int picks = weightBeforeProjection ? wanted : std::min(found, k);
+            int seen = 0;
+            for (int remaining = found; seen < picks && remaining > 0;) {
+                int best = 0;
+                for (int i = 1; i < remaining; ++i)
+                    if (stronger(order[std::size_t(i)], order[std::size_t(best)]))
+                        best = i;
+                Candidate& c = candidates[order[std::size_t(best)]];
+                order[std::size_t(best)] = order[std::size_t(--remaining)];
+                if (weightBeforeProjection && !locate(c, u, v, omega, scratch))
+                    continue;
+                ranked[std::size_t(seen++)] = &c;
             }
-            if (weightBeforeProjection) {
-                int seen = 0;
-                for (int j = 0; j < found && seen < wanted; ++j) {
-                    Candidate c = candidates[std::size_t(j)];
-                    if (!locate(c, u, v, omega, scratch))
-                        continue;
-                    candidates[std::size_t(seen++)] = c;
-                }
+            if (weightBeforeProjection)
                 found = seen;
-            }
             if (rowOverlap)
                 rowOverlap[u] = static_cast<std::uint8_t>(std::min(found, 255));
             std::uint64_t* slots = rowSlots + std::size_t(u) * std::size_t(k);
@@ -608,16 +650,16 @@ private:
             }
             int kept = options_.blend == BlendMode::nearest ? 1 : std::min(k, found);
             std::array<double, kMaxK> weights{};
-            double bestConfidence = candidates[0].confidence;
+            double bestConfidence = ranked[0]->confidence;
             for (int j = 0; j < kept; ++j) // the kept ones only: independent of recordOverlap
-                bestConfidence = std::max(bestConfidence, candidates[std::size_t(j)].confidence);
+                bestConfidence = std::max(bestConfidence, ranked[std::size_t(j)]->confidence);
             for (int j = 0; j < kept; ++j) {
-                const auto& c = candidates[std::size_t(j)];
+                const auto& c = *ranked[std::size_t(j)];
                 switch (options_.blend) {
                 case BlendMode::nearest: weights[std::size_t(j)] = 1; break;
                 case BlendMode::feather: weights[std::size_t(j)] = c.weight; break;
                 case BlendMode::gaussian: // exp(0) is exactly 1: no call for the strongest
-                    weights[std::size_t(j)] = j == 0 ? 1.0 : std::exp(c.weight - candidates[0].weight);
+                    weights[std::size_t(j)] = j == 0 ? 1.0 : std::exp(c.weight - ranked[0]->weight);
                     break;
                 }
             }
@@ -640,7 +682,7 @@ private:
             for (int j = 0; j < kept; ++j) {
                 if (quantized[std::size_t(j)] == 0)
                     continue; // a weight that rounds to nothing is not fetched
-                const auto& c = candidates[std::size_t(j)];
+                const auto& c = *ranked[std::size_t(j)];
                 const auto& cam = *cameras_[std::size_t(c.camera)].camera;
                 Contribution out;
                 out.camera = static_cast<std::uint8_t>(c.camera);
@@ -648,8 +690,9 @@ private:
                 out.y = static_cast<std::uint16_t>(roundHalfAway(c.position.y() * 16));
                 out.weight = static_cast<std::uint16_t>(quantized[std::size_t(j)]);
                 out.rangeTerm = rangeTerm;
+                const double gain = c.interpolated ? c.gain : cam.vignettingGain(c.position);
                 out.gain = static_cast<std::uint16_t>(std::min<long>(
-                    roundHalfAway(cam.vignettingGain(c.position) * (1 << Contribution::kGainFracBits)),
+                    roundHalfAway(gain * (1 << Contribution::kGainFracBits)),
                     long(Contribution::kMaxGain)));
                 slots[slot++] = out.pack();
                 const double dx = out.sourceX() - c.position.x();

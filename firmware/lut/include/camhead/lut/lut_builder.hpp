@@ -41,6 +41,7 @@ struct BuildStats {
 inline constexpr int kInterpolationStep = 16;                  // output columns per segment
 inline constexpr double kInterpolationTolerance = 1.0 / 128;    // source pixels, at the midpoint
 inline constexpr double kBorderMargin = 1.0 / 32;               // source pixels
+inline constexpr double kGainTolerance = 1.0 / 4096;            // vignetting gain, at the midpoint
 // What positionErrorMax stays below: u12.4 rounding (sqrt(2) / 32) plus twice the tolerance.
 inline constexpr double kMaxPositionError = 1.0 / 16;
 
@@ -69,7 +70,8 @@ struct BuildResult {
 // nodes do not project, and positions within kBorderMargin of the sensor
 // border (where the in-sensor decision could flip) are projected exactly.
 // Camera selection (omega . t) and the Gaussian and nearest weights stay
-// exact; feather weights use the position.
+// exact; feather weights use the position. The vignetting gain is
+// interpolated alike (its midpoint check: kGainTolerance, 1/16 of its step).
 // Deterministic: the bytes do not depend on the thread count.
 Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
                              const BuildOptions& options);
