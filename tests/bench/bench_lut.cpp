@@ -9,6 +9,14 @@
 // Counters: bytes_per_pixel of the LUT (ours) and of OpenCV's CV_32F x/y maps plus
 // CV_32F weight maps over every camera's ROI (baseline). OpenCV's warper knows no
 // lens distortion, so its maps are pinhole-only; the LUT uses the full camera model.
+// Position accuracy, both against the full camera model (Camera::project of the
+// pixel's direction, in double): error_max_px / error_mean_px. Ours is the
+// builder's own estimate (u12.4 rounding plus twice each interpolated segment's
+// measured midpoint error; tests/lut checks it bounds the true error). The
+// baseline's is measured outside the timed loop at every 4th map pixel that both
+// OpenCV and the model put on the sensor; its pinhole_error_*_px compare its maps
+// with the distortion-free pinhole of the same K and R, i.e. its float arithmetic
+// alone.
 #include "bench_pair.hpp"
 
 #include "camhead/calib/rig_import.hpp"
@@ -18,6 +26,8 @@
 #include <opencv2/stitching/detail/blenders.hpp>
 #include <opencv2/stitching/detail/warpers.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <string>
 
@@ -40,7 +50,7 @@ calib::Rig loadRigOrDie(const std::string& name)
 void ours(benchmark::State& state, const calib::Rig& rig, lut::GridParams params)
 {
     auto grid = lut::PanoramaGrid::create(params);
-    double bytesPerPixel = 0;
+    double bytesPerPixel = 0, errorMax = 0, errorMean = 0;
     for (auto _ : state) {
         auto built = lut::buildLut(rig, *grid, {});
         if (!built) {
@@ -48,9 +58,13 @@ void ours(benchmark::State& state, const calib::Rig& rig, lut::GridParams params
             break;
         }
         bytesPerPixel = double(built->lut.entries.size() * 8) / double(built->lut.pixelCount());
+        errorMax = built->stats.positionErrorMax;
+        errorMean = built->stats.positionErrorMean;
         benchmark::DoNotOptimize(built->lut.entries.data());
     }
     state.counters["bytes_per_pixel"] = bytesPerPixel;
+    state.counters["error_max_px"] = errorMax;
+    state.counters["error_mean_px"] = errorMean;
 }
 
 // OpenCV's stitching world is x right, y down, z forward; ours is z up, x forward.
@@ -64,6 +78,45 @@ cv::Mat opencvRotation(const calib::Camera& camera)
         for (int j = 0; j < 3; ++j)
             out.at<float>(i, j) = static_cast<float>(r(i, j));
     return out;
+}
+
+// OpenCV's maps against the camera model: SphericalProjector::mapBackward's
+// direction of each sampled map pixel, in double, projected by Camera::project
+// (full model) and by the distortion-free pinhole of the same K and R.
+struct MapAccuracy {
+    double fullMax = 0, fullSum = 0, pinholeMax = 0, pinholeSum = 0;
+    std::size_t count = 0;
+};
+
+void measureMaps(const calib::Camera& camera, const cv::Rect& roi, const cv::Mat& xmap,
+                 const cv::Mat& ymap, double scale, MapAccuracy& out)
+{
+    Eigen::Matrix3d toOpencv;
+    toOpencv << 0, -1, 0, 0, 0, -1, 1, 0, 0;
+    for (int i = 0; i < xmap.rows; i += 4)
+        for (int j = 0; j < xmap.cols; j += 4) {
+            const double mx = xmap.at<float>(i, j), my = ymap.at<float>(i, j);
+            if (!(mx >= 0 && my >= 0 && mx <= camera.width - 1 && my <= camera.height - 1))
+                continue;
+            const double u = (roi.x + j) / scale, v = (roi.y + i) / scale;
+            const double sinv = std::sin(std::numbers::pi - v);
+            const Eigen::Vector3d opencvDirection(sinv * std::sin(u), std::cos(std::numbers::pi - v),
+                                                  sinv * std::cos(u));
+            const Eigen::Vector3d omega = toOpencv.transpose() * opencvDirection;
+            const auto full = camera.project(omega);
+            const Eigen::Vector3d ray = camera.rotation.transpose() * omega;
+            if (!full || !camera.inSensor(*full) || !(ray.z() > 0))
+                continue;
+            const double px = camera.fx * ray.x() / ray.z() + camera.cx;
+            const double py = camera.fy * ray.y() / ray.z() + camera.cy;
+            const double fullError = std::hypot(mx - full->x(), my - full->y());
+            const double pinholeError = std::hypot(mx - px, my - py);
+            out.fullMax = std::max(out.fullMax, fullError);
+            out.fullSum += fullError;
+            out.pinholeMax = std::max(out.pinholeMax, pinholeError);
+            out.pinholeSum += pinholeError;
+            ++out.count;
+        }
 }
 
 void baseline(benchmark::State& state, const calib::Rig& rig, int panoramaWidth)
@@ -87,6 +140,20 @@ void baseline(benchmark::State& state, const calib::Rig& rig, int panoramaWidth)
         }
     }
     state.counters["bytes_per_pixel"] = bytes / (double(panoramaWidth) * panoramaWidth / 2);
+    MapAccuracy accuracy; // untimed: the maps once more, sampled
+    for (const auto& camera : rig.cameras) {
+        cv::Mat k = (cv::Mat_<float>(3, 3) << float(camera.fx), 0, float(camera.cx), 0, float(camera.fy),
+                     float(camera.cy), 0, 0, 1);
+        cv::Mat xmap, ymap;
+        const cv::Rect roi =
+            warper.buildMaps(cv::Size(camera.width, camera.height), k, opencvRotation(camera), xmap, ymap);
+        measureMaps(camera, roi, xmap, ymap, scale, accuracy);
+    }
+    const double samples = double(std::max<std::size_t>(accuracy.count, 1));
+    state.counters["error_max_px"] = accuracy.fullMax;
+    state.counters["error_mean_px"] = accuracy.fullSum / samples;
+    state.counters["pinhole_error_max_px"] = accuracy.pinholeMax;
+    state.counters["pinhole_error_mean_px"] = accuracy.pinholeSum / samples;
 }
 
 const int registered = [] {
