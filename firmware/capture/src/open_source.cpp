@@ -45,7 +45,7 @@ Result<std::unique_ptr<Source>> openSource(const board::SensorSlot& slot, V4l2Io
     case Backend::v4l2: {
         auto controls = SensorControlModel::forPart(slot.capture.controls.empty() ? slot.part : slot.capture.controls);
         if (!controls)
-            return fail(controls.error().context(where + ": "));
+            return fail(controls.error().context(where));
         return std::unique_ptr<Source>(
             std::make_unique<OwnedV4l2Source>(io, V4l2SourceConfig{slot.capture.video, slot.capture.subdev, *controls}));
     }

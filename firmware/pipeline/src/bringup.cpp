@@ -97,7 +97,7 @@ Result<BringupReport> bringUp(platform::Platform& platform)
             if (!source) {
                 p.probe.error = source.error();
             } else if (auto opened = (*source)->open(); !opened) {
-                p.probe.error = Error(opened.error()).context("camera slot " + std::to_string(slot.slot) + ": ");
+                p.probe.error = Error(opened.error()).context("camera slot " + std::to_string(slot.slot));
             } else {
                 p.probe.where = (*source)->describe();
                 p.probe.source = std::move(*source);

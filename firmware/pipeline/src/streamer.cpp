@@ -98,7 +98,7 @@ Status Streamer::startSensors(const StreamConfig& config)
         if (slot.slot >= int(rig_.cameras.size()))
             return fail(Errc::mismatch, "camera slot " + std::to_string(slot.slot) + " is not in the rig");
         const auto& calibrated = rig_.cameras[std::size_t(slot.slot)];
-        const std::string who = "camera " + std::to_string(slot.slot) + ": ";
+        const std::string who = "camera " + std::to_string(slot.slot);
         const auto& request = initial[std::size_t(&camera - cameras_.data())];
         if (camera->source) {
             if (auto s = configureSource(*camera, std::size_t(&camera - cameras_.data()), request); !s)
@@ -182,7 +182,7 @@ Status Streamer::startSource(Camera& camera)
         buffers_.push_back(std::move(*buffer));
     }
     if (auto s = camera.source->start(); !s)
-        return fail(Error(s.error()).context("camera " + std::to_string(camera.slot->slot) + ": "));
+        return fail(Error(s.error()).context("camera " + std::to_string(camera.slot->slot)));
     return ok();
 }
 
@@ -199,7 +199,7 @@ Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
             return ok();
         }
         if (frame.error().code() != Errc::timeout)
-            return fail(Error(frame.error()).context(who + ": "));
+            return fail(Error(frame.error()).context(who));
         ++camera.errors;
         camera.lastError = frame.error().message();
         if (++camera.stalls >= maxStalls) {
@@ -216,9 +216,9 @@ Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
     auto statistics = capture::importFrame(*frame, camera.format, slot.bytes(), stride);
     auto released = camera.source->release(*frame);
     if (!statistics)
-        return fail(Error(statistics.error()).context(who + ": "));
+        return fail(Error(statistics.error()).context(who));
     if (!released)
-        return fail(Error(released.error()).context(who + ": "));
+        return fail(Error(released.error()).context(who));
     if (auto s = slot.syncForDevice(0, slot.size()); !s)
         return s;
     camera.ringNext = (camera.ringNext + 1) % camera.ring.size();
@@ -596,17 +596,17 @@ Status Streamer::frame(image::Image8& out)
     }
     if (config_.hdr)
         if (auto s = setInverseExposures(); !s)
-            return fail(Error(s.error()).context("HDR exposures: "));
+            return fail(Error(s.error()).context("HDR exposures"));
     if (auto s = stitcher_->stitch(sources, framePeriod_); !s) {
         // Errc::mismatch is the stitcher's LUT CRC check: reload and stitch again.
         if (s.error().code() != Errc::mismatch)
             return s;
         event("lut_crc_errors", s.error().message() + "; reloading the LUT");
         if (auto r = uploadLut(); !r)
-            return fail(Error(r.error()).context("LUT reload: "));
+            return fail(Error(r.error()).context("LUT reload"));
         count("lut_reloads");
         if (auto again = stitcher_->stitch(sources, framePeriod_); !again)
-            return fail(Error(again.error()).context("after reloading the LUT: "));
+            return fail(Error(again.error()).context("after reloading the LUT"));
     }
     const auto* fb = framebuffers_[stitcher_->lastFramebuffer()];
     if (auto s = const_cast<hal::DmaBuffer*>(fb)->syncForCpu(0, fb->size()); !s)
@@ -635,7 +635,7 @@ Status Streamer::recoverBus(const std::string& bus)
     auto line = platform_.gpio().request({desc->chip, desc->line, hal::GpioDirection::output, desc->activeLow, 1,
                                           "camheadd-i2c-recovery"});
     if (!line)
-        return fail(Error(line.error()).context("I2C recovery: "));
+        return fail(Error(line.error()).context("I2C recovery"));
     for (int pulse = 0; pulse < 9; ++pulse) {
         if (auto s = (*line)->set(0); !s)
             return s;
@@ -669,7 +669,7 @@ Status Streamer::heartbeat(Camera& camera)
         if (id || id.error().code() != Errc::timeout)
             return id ? ok() : fail(id.error());
     }
-    return fail(Error(id.error()).context("I2C bus " + bus + " still stuck after 4 recoveries: "));
+    return fail(Error(id.error()).context("I2C bus " + bus + " still stuck after 4 recoveries"));
 }
 
 Status Streamer::checkHealth()
@@ -683,7 +683,7 @@ Status Streamer::checkHealth()
         const std::string who = "camera " + std::to_string(camera.slot->slot);
         if (auto s = heartbeat(camera); !s) {
             if (s.error().code() == Errc::timeout || s.error().code() == Errc::not_found)
-                return fail(Error(s.error()).context(who + ": "));
+                return fail(Error(s.error()).context(who));
             // The sensor stopped answering: it is dropped from the panorama.
             camera.up = false;
             camera.state = CameraState::failed;
@@ -697,7 +697,7 @@ Status Streamer::checkHealth()
         }
         auto count = camera.receiver->frameCount();
         if (!count)
-            return fail(Error(count.error()).context(who + ": "));
+            return fail(Error(count.error()).context(who));
         if (*count == camera.lastFrameCount && ++camera.stalls >= maxStalls) {
             // Answers on I2C but sends nothing even after restarts: dropped.
             camera.up = false;
@@ -790,7 +790,7 @@ Status Streamer::runExposureControl()
         auto& camera = *cameras_[c];
         if (!camera.up)
             continue;
-        const std::string who = "camera " + std::to_string(camera.slot->slot) + ": ";
+        const std::string who = "camera " + std::to_string(camera.slot->slot);
         if (camera.source) {
             // The Source clamps and rounds; its frames report what they got.
             if (requests[c].exposureUs != camera.requested.exposureUs || requests[c].gain != camera.requested.gain) {

@@ -398,7 +398,7 @@ Status EmuHead::buildKernelCamera(const board::SensorSlot& slot, const calib::Ca
             return ok(); // the driver did not bind: no nodes
     auto controls = capture::SensorControlModel::forPart(slot.capture.controls.empty() ? slot.part : slot.capture.controls);
     if (!controls)
-        return fail(controls.error().context("camera slot " + std::to_string(slot.slot) + ": "));
+        return fail(controls.error().context("camera slot " + std::to_string(slot.slot)));
     constexpr int lineLength = 3448;
     if (calibrated.width >= lineLength)
         return fail(Errc::unsupported, "camera slot " + std::to_string(slot.slot) + ": emulated v4l2 camera of " +
