@@ -244,6 +244,11 @@ struct Daemon {
                            {"mean_magnitude", overall.empty() ? 0.0f : overall.front()},
                            {"grid", {cols, rows}},
                            {"region_mean_magnitude", regions}};
+            // latitudes within +-30 deg of an equirect panorama, 1/16 of the width off each edge
+            const int w = field.u.width, h = field.u.height;
+            const auto band = flow::meanFlow(field, w / 16, h / 3, w - w / 16, h - h / 3);
+            out["flow"]["equator"] = {{"window", {w / 16, h / 3, w - w / 16, h - h / 3}},
+                                      {"mean_u", band.u}, {"mean_v", band.v}, {"mean_magnitude", band.magnitude}};
         }
     }
 
@@ -716,6 +721,11 @@ int main(int argc, char** argv)
         emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height, std::move(scene->samples));
     }
     emu.physics.noise = options.noise;
+    emu.sceneYawRateDegPerS = options.sceneYawRate;
+    if (options.sceneYawRate != 0.0 && !desc.emulated) {
+        log.error("scene", "--scene-yaw-rate works on emulated boards only; " + desc.name + " is hardware");
+        return app::exitUsage;
+    }
     for (const auto& spec : options.injects) {
         auto fault = platform::parseFault(spec);
         if (!fault) {

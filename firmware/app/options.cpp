@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -31,7 +32,8 @@ const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache"
 const std::set<std::string> listKeys = {"output", "inject"};
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
                                          "blend", "projection", "size", "stats-json", "control", "lut-cache",
-                                         "hdr", "hdr-ratio", "tonemap", "flow"};
+                                         "hdr", "hdr-ratio", "tonemap", "flow",
+                                         "scene-yaw-rate"};
 
 // Sets one key; `value` is the flag's text. Errors say what is expected.
 Status setKey(Options& o, const std::string& key, const std::string& value)
@@ -45,7 +47,13 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.bspDir = value;
     else if (key == "scene")
         o.scene = value;
-    else if (key == "stats-json")
+    else if (key == "scene-yaw-rate") {
+        char* end = nullptr;
+        const double rate = std::strtod(value.c_str(), &end);
+        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(rate) || std::abs(rate) > 3600.0)
+            return bad("degrees per second within -3600..3600");
+        o.sceneYawRate = rate;
+    } else if (key == "stats-json")
         o.statsJson = value;
     else if (key == "control")
         o.control = value;
@@ -150,6 +158,8 @@ Status loadConfig(const std::string& path, Options& o)
                 texts.push_back(v.get<std::string>());
             else if (v.is_number_integer())
                 texts.push_back(std::to_string(v.get<long long>()));
+            else if (v.is_number_float()) // "scene-yaw-rate": 84.375
+                texts.push_back(v.dump());
             else
                 return false;
             return true;
@@ -183,7 +193,7 @@ void printUsage(FILE* out)
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
                  "                [--hdr off|pairs] [--hdr-ratio 4|8|adaptive] [--tonemap clip|reinhard|log]\n"
-                 "                [--flow on|off]\n"
+                 "                [--flow on|off] [--scene-yaw-rate DEG_PER_S]\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
                  "  identity, powers and probes every sensor and prints the inventory. With\n"
@@ -205,8 +215,11 @@ void printUsage(FILE* out)
                  "                   clipped_low_fraction, dynamic_range_stops, per-camera exposure_class\n"
                  "  --flow on        flow-filter on the panorama's grey: flow-NNNN.png (colour wheel)\n"
                  "                   and flowmag-NNNN.png (magnitude) in every png output's directory\n"
-                 "                   at --snapshot-every, and \"flow\" (mean magnitude, 4x2 regions)\n"
-                 "                   in --stats-json\n"
+                 "                   at --snapshot-every, and \"flow\" (mean magnitude, 4x2 regions,\n"
+                 "                   mean u, v within 30 deg of the equator) in --stats-json\n"
+                 "  --scene-yaw-rate R  emulated boards: the scene turns about the vertical at R\n"
+                 "                   degrees per second of virtual time, counter-clockwise seen\n"
+                 "                   from above (the panorama moves left, negative flow u)\n"
                  "Outputs:\n");
     for (const auto& line : pipeline::sinkUsage())
         std::fprintf(out, "  %s\n", line.c_str());

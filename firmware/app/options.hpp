@@ -14,6 +14,7 @@ struct Options {
     std::string board;
     std::string bspDir;
     std::string scene;
+    double sceneYawRate = 0; // --scene-yaw-rate: emulated scene turning, deg/s of virtual time
     long frames = 0;        // -1: until a signal (--frames inf)
     std::vector<std::string> outputs;
     int snapshotEvery = 0;

@@ -111,4 +111,24 @@ std::vector<float> meanMagnitudePerRegion(const FlowField& flow, int cols, int r
     return mean;
 }
 
+MeanFlow meanFlow(const FlowField& flow, int x0, int y0, int x1, int y1)
+{
+    x0 = std::clamp(x0, 0, flow.u.width);
+    x1 = std::clamp(x1, x0, flow.u.width);
+    y0 = std::clamp(y0, 0, flow.u.height);
+    y1 = std::clamp(y1, y0, flow.u.height);
+    double su = 0, sv = 0, sm = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+            const float u = flow.u.at(x, y), v = flow.v.at(x, y);
+            su += u;
+            sv += v;
+            sm += std::hypot(u, v);
+        }
+    const double n = double(x1 - x0) * double(y1 - y0);
+    if (n == 0)
+        return {};
+    return {float(su / n), float(sv / n), float(sm / n)};
+}
+
 } // namespace camhead::flow

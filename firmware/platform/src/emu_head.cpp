@@ -9,6 +9,7 @@
 #include "camhead/hal/emu/flow_model.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
+#include <numbers>
 #include <optional>
 #include <thread>
 
@@ -22,6 +23,12 @@ namespace sysid = regs::panohead::sysid;
 EmuHead::EmuHead(board::Board board, const regs::Design& design, EmuOptions options)
     : Platform(std::move(board), design), options_(std::move(options))
 {
+    if (options_.scene && options_.sceneYawRateDegPerS != 0.0) { // the world turns in virtual time
+        auto turning = std::make_shared<RadianceMap>(*options_.scene);
+        const double radPerNs = options_.sceneYawRateDegPerS * (std::numbers::pi / 180.0) * 1e-9;
+        turning->setYaw([this, radPerNs] { return radPerNs * double(clock_.now().count()); });
+        options_.scene = std::move(turning);
+    }
 }
 
 Result<std::unique_ptr<EmuHead>> EmuHead::create(const board::Board& board,

@@ -37,12 +37,28 @@ Radiance RadianceMap::texel(int u, int v) const
     return {p[0], p[1], p[2]};
 }
 
+double RadianceMap::yawToU(double yaw) const
+{
+    // u = (1 - phi / pi) W / 2: a point now at phi + yaw was at phi, i.e. the
+    // direction at u sees the unturned map at u + yaw W / (2 pi).
+    return yaw * width_ / (2.0 * std::numbers::pi);
+}
+
 Radiance RadianceMap::sample(const Direction& direction) const
 {
     if (empty())
         return {};
     double u = 0, v = 0;
     directionToMap(direction, width_, height_, u, v);
+    if (yaw_)
+        u += yawToU(yaw_());
+    return sampleMap(u, v);
+}
+
+Radiance RadianceMap::sampleMap(double u, double v) const
+{
+    if (empty())
+        return {};
     // Texel centres sit at +0.5.
     const double x = u - 0.5, y = v - 0.5;
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));

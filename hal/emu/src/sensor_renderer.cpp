@@ -7,6 +7,16 @@
 
 namespace camhead::hal::emu {
 
+namespace {
+
+// What a pixel behind colour filter channel c (-1 mono) sees of a radiance.
+float filtered(const Radiance& r, int c)
+{
+    return c < 0 ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b : c == 0 ? r.r : c == 3 ? r.b : r.g;
+}
+
+} // namespace
+
 double SensorPhysics::respond(double x) const
 {
     const double c = std::clamp(x, 0.0, 1.0);
@@ -21,11 +31,67 @@ double SensorPhysics::inverseRespond(double codeFraction) const
 
 void SensorRenderer::prepare(const SensorOptics& optics, const RadianceMap* scene, bool bayer)
 {
-    if (tableOptics_ == &optics && tableScene_ == scene && bayer_ == bayer &&
-        width_ == optics.width() && height_ == optics.height())
+    const bool same = tableOptics_ == &optics && tableScene_ == scene && bayer_ == bayer &&
+                      width_ == optics.width() && height_ == optics.height();
+    if (scene && scene->turning()) {
+        if (!same) {
+            bayer_ = bayer;
+            buildMapTable(optics, *scene);
+        }
+        const double yaw = scene->yaw();
+        if (!same || yaw != tableYaw_)
+            turnTable(*scene, yaw);
+        return;
+    }
+    if (same)
         return;
     bayer_ = bayer;
     buildTable(optics, scene);
+}
+
+void SensorRenderer::buildMapTable(const SensorOptics& optics, const RadianceMap& scene)
+{
+    width_ = optics.width();
+    height_ = optics.height();
+    const std::size_t n = std::size_t(width_) * std::size_t(height_);
+    mapU_.assign(n, -1.0f);
+    mapV_.assign(n, 0.0f);
+    vignetting_.assign(n, 0.0f);
+    for (int y = 0; y < height_; ++y)
+        for (int x = 0; x < width_; ++x) {
+            const double px = x + 0.5, py = y + 0.5;
+            Direction ray;
+            if (!optics.pixelRay(px, py, ray))
+                continue;
+            double u = 0, v = 0;
+            RadianceMap::directionToMap(ray, scene.width(), scene.height(), u, v);
+            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+            mapU_[i] = static_cast<float>(u);
+            mapV_[i] = static_cast<float>(v);
+            vignetting_[i] = static_cast<float>(optics.vignetting(px, py));
+        }
+    tableOptics_ = &optics;
+    tableScene_ = &scene;
+}
+
+void SensorRenderer::turnTable(const RadianceMap& scene, double yaw)
+{
+    irradiance_.assign(mapU_.size(), 0.0f);
+    // the shift kept within one turn so float map coordinates stay exact enough
+    const double w = scene.width();
+    double shift = std::fmod(scene.yawToU(yaw), w);
+    if (shift < 0)
+        shift += w;
+    for (int y = 0; y < height_; ++y)
+        for (int x = 0; x < width_; ++x) {
+            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+            if (mapU_[i] < 0)
+                continue;
+            const Radiance r = scene.sampleMap(mapU_[i] + shift, mapV_[i]);
+            const float value = filtered(r, channel(x, y));
+            irradiance_[i] = value * vignetting_[i];
+        }
+    tableYaw_ = yaw;
 }
 
 void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* scene)
@@ -40,11 +106,7 @@ void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* s
             if (!scene || !optics.pixelRay(px, py, ray))
                 continue;
             const Radiance r = scene->sample(ray);
-            const int c = channel(x, y);
-            const float value = c < 0    ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b
-                                : c == 0 ? r.r
-                                : c == 3 ? r.b
-                                         : r.g;
+            const float value = filtered(r, channel(x, y));
             irradiance_[std::size_t(y) * std::size_t(width_) + std::size_t(x)] =
                 value * static_cast<float>(optics.vignetting(px, py));
         }

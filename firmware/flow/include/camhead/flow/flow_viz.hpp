@@ -22,4 +22,11 @@ image::Image8 magnitudeImage(const FlowField& flow, float maxMagnitude = 0.0f);
 // 1..the field's width/height.
 std::vector<float> meanMagnitudePerRegion(const FlowField& flow, int cols, int rows);
 
+// Mean flow u, v and |w| in pixels per frame over the window [x0, x1) x
+// [y0, y1), clamped to the field (all zero when the window is empty).
+struct MeanFlow {
+    float u = 0, v = 0, magnitude = 0;
+};
+MeanFlow meanFlow(const FlowField& flow, int x0, int y0, int x1, int y1);
+
 } // namespace camhead::flow

@@ -45,6 +45,9 @@ Result<EmuFault> parseFault(std::string_view spec);
 // What the emulated sensors look at and how they behave.
 struct EmuOptions {
     std::shared_ptr<const hal::emu::RadianceMap> scene; // null: darkness
+    // The scene turns about the world z axis (up) at this rate in degrees per
+    // second of virtual time, counter-clockwise seen from above (0: static).
+    double sceneYawRateDegPerS = 0;
     hal::emu::SensorPhysics physics;
     bool bayer = true;
     std::vector<EmuFault> faults;

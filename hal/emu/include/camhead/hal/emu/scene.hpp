@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace camhead::hal::emu {
@@ -28,7 +29,21 @@ public:
     int height() const { return height_; }
     bool empty() const { return width_ == 0; }
 
+    // Radiance along a world direction (the scene turned by yaw()).
     Radiance sample(const Direction& direction) const;
+    // Bilinear sample at continuous map coordinates of the unturned map
+    // (centres at +0.5; wraps in u, clamps in v).
+    Radiance sampleMap(double u, double v) const;
+
+    // A scene turning about the world z axis (up): `yaw` returns the angle in
+    // radians the world has turned by now, counter-clockwise seen from above
+    // (every scene point's longitude phi grows by it). Unset: a static scene.
+    void setYaw(std::function<double()> yaw) { yaw_ = std::move(yaw); }
+    bool turning() const { return bool(yaw_); }
+    double yaw() const { return yaw_ ? yaw_() : 0.0; }
+    // How far the map moves in u for a turn of `yaw` radians: sampling at
+    // u + yawToU(yaw) sees what the unturned map shows at u.
+    double yawToU(double yaw) const;
     // Continuous map coordinates (u, v in pixels, centres at +0.5) of a direction.
     static void directionToMap(const Direction& direction, int width, int height, double& u,
                                double& v);
@@ -40,6 +55,7 @@ private:
     int width_ = 0;
     int height_ = 0;
     std::vector<float> rgb_;
+    std::function<double()> yaw_;
 };
 
 } // namespace camhead::hal::emu

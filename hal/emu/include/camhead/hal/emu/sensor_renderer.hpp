@@ -34,7 +34,9 @@ public:
     using Pattern = std::function<double(int x, int y)>;
 
     // Rebuilds the per-pixel irradiance table when the optics, the scene or
-    // the colour filter changed (both are static while streaming).
+    // the colour filter changed (both are static while streaming), and when
+    // a turning scene (RadianceMap::turning) has turned since the last frame:
+    // then from a table of each pixel's map coordinates, built once.
     void prepare(const SensorOptics& optics, const RadianceMap* scene, bool bayer);
 
     int width() const { return width_; }
@@ -52,6 +54,8 @@ public:
 
 private:
     void buildTable(const SensorOptics& optics, const RadianceMap* scene);
+    void buildMapTable(const SensorOptics& optics, const RadianceMap& scene);
+    void turnTable(const RadianceMap& scene, double yaw);
 
     int width_ = 0;
     int height_ = 0;
@@ -60,6 +64,10 @@ private:
     std::vector<float> irradiance_;
     const SensorOptics* tableOptics_ = nullptr;
     const RadianceMap* tableScene_ = nullptr;
+    // Turning scenes: per pixel its ray's map coordinates and vignetting
+    // (u < 0: no ray), and the yaw the irradiance table was built for.
+    std::vector<float> mapU_, mapV_, vignetting_;
+    double tableYaw_ = 0;
 };
 
 } // namespace camhead::hal::emu
