@@ -203,9 +203,11 @@ void requireSame(const calib::Rig& rig, const PanoramaGrid& grid, BuildOptions o
     CHECK(built->stats.overlap == ref.overlap);
     CHECK(built->stats.uncoveredPixels == ref.uncovered);
     CHECK(built->stats.contributions == ref.contributions);
-    // The error statistics use hypot here and sqrt(dx^2 + dy^2) in the builder.
-    CHECK(built->stats.positionErrorMax == Approx(ref.errorMax).epsilon(1e-12));
-    CHECK(built->stats.positionErrorMean == Approx(ref.errorMean).epsilon(1e-9));
+    // The error statistics use hypot here and, in the builder, a single-precision
+    // square root rounded up by 2^-20: the builder's are not below, and close.
+    CHECK(built->stats.positionErrorMax >= ref.errorMax);
+    CHECK(built->stats.positionErrorMax == Approx(ref.errorMax).epsilon(1e-5));
+    CHECK(built->stats.positionErrorMean == Approx(ref.errorMean).epsilon(1e-5));
 }
 
 // The default build interpolates source positions along rows: against the

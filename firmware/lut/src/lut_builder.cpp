@@ -154,7 +154,14 @@ void quantizePair(double w0, double w1, std::array<std::uint32_t, kMaxK>& quanti
     quantized[0] = static_cast<std::uint32_t>(floor0);
     quantized[1] = static_cast<std::uint32_t>(floor1);
     double remainder0 = exact0 - floor0, remainder1 = exact1 - floor1;
-    for (std::uint32_t total = quantized[0] + quantized[1]; total < Contribution::kWeightOne; ++total) {
+    const std::uint32_t floors = quantized[0] + quantized[1];
+    if (floors + 1 == Contribution::kWeightOne) { // the usual case, without a branch to mispredict
+        const std::uint32_t toSecond = remainder1 > remainder0 ? 1 : 0;
+        quantized[1] += toSecond;
+        quantized[0] += 1 - toSecond;
+        return;
+    }
+    for (std::uint32_t total = floors; total < Contribution::kWeightOne; ++total) {
         if (remainder1 > remainder0) {
             ++quantized[1];
             remainder1 = -1;
@@ -697,7 +704,10 @@ private:
                 slots[slot++] = out.pack();
                 const double dx = out.sourceX() - c.position.x();
                 const double dy = out.sourceY() - c.position.y();
-                const double error = std::sqrt(dx * dx + dy * dy) + c.bound;
+                // Single precision is plenty for a statistic (and faster); the
+                // factor covers its rounding, so the estimate stays an upper bound.
+                constexpr double kRoundingUp = 1 + 1.0 / (1 << 20);
+                const double error = double(std::sqrt(float(dx * dx + dy * dy))) * kRoundingUp + c.bound;
                 row.errorMax = std::max(row.errorMax, error);
                 row.errorSum += error;
                 ++row.contributions;
