@@ -148,7 +148,8 @@ void quantizePair(double w0, double w1, std::array<std::uint32_t, kMaxK>& quanti
     constexpr double unity = Contribution::kWeightOne;
     const double a = std::max(w0, 0.0), b = std::max(w1, 0.0);
     const double sum = 0.0 + a + b;
-    const double exact0 = a / sum * unity, exact1 = b / sum * unity;
+    const double scale = unity / sum;
+    const double exact0 = a * scale, exact1 = b * scale;
     const double floor0 = double(static_cast<std::uint32_t>(exact0));
     const double floor1 = double(static_cast<std::uint32_t>(exact1));
     quantized[0] = static_cast<std::uint32_t>(floor0);
@@ -628,13 +629,35 @@ private:
                 const Candidate& y = candidates[b];
                 return x.weight != y.weight ? x.weight > y.weight : x.camera < y.camera;
             };
-            std::array<std::uint8_t, kMaxCandidates> order;
-            for (int i = 0; i < found; ++i)
-                order[std::size_t(i)] = static_cast<std::uint8_t>(i);
             std::array<Candidate*, kMaxCandidates> ranked;
             const int picks = weightBeforeProjection ? wanted : std::min(found, k);
             int seen = 0;
-            for (int remaining = found; seen < picks && remaining > 0;) {
+            // The usual case first: one or two wanted, and the strongest land
+            // on their sensors. One pass finds both; any miss redoes it in full.
+            if (weightBeforeProjection && picks <= 2 && found > 0) {
+                std::uint8_t first = 0, second = 0;
+                for (int i = 1; i < found; ++i) {
+                    const auto index = static_cast<std::uint8_t>(i);
+                    if (stronger(index, first)) {
+                        second = first;
+                        first = index;
+                    } else if (second == first || stronger(index, second)) {
+                        second = index;
+                    }
+                }
+                const int needed = std::min(picks, found);
+                if (locate(candidates[first], u, v, omega, scratch) &&
+                    (needed == 1 || locate(candidates[second], u, v, omega, scratch))) {
+                    ranked[0] = &candidates[first];
+                    ranked[1] = &candidates[second];
+                    seen = needed;
+                }
+            }
+            std::array<std::uint8_t, kMaxCandidates> order;
+            if (seen == 0)
+                for (int i = 0; i < found; ++i)
+                    order[std::size_t(i)] = static_cast<std::uint8_t>(i);
+            for (int remaining = seen == 0 ? found : 0; seen < picks && remaining > 0;) {
                 int best = 0;
                 for (int i = 1; i < remaining; ++i)
                     if (stronger(order[std::size_t(i)], order[std::size_t(best)]))

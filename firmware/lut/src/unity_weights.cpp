@@ -20,8 +20,9 @@ void quantizeUnitySum(std::span<const double> weights, std::uint32_t unity,
     std::array<double, kMax> remainder; // the first n are written below
     const std::size_t n = std::min(weights.size(), kMax);
     std::uint32_t total = 0;
+    const double scale = unity / sum; // one division for all
     for (std::size_t i = 0; i < n; ++i) {
-        const double exact = std::max(weights[i], 0.0) / sum * unity;
+        const double exact = std::max(weights[i], 0.0) * scale;
         // 0 <= exact <= unity: truncation is floor, without a libm call.
         const double floored = double(static_cast<std::uint32_t>(exact));
         quantized[i] = static_cast<std::uint32_t>(floored);
