@@ -39,6 +39,8 @@ struct CameraTerms {
     double halfFov = 0;
     double focal = 0;
     double gaussianScale = 0; // focal^2 / (2 sigma_d^2)
+    // The last pixel centre, less and plus kBorderMargin.
+    double innerRight = 0, innerBottom = 0, outerRight = 0, outerBottom = 0;
     std::array<SensorPlane, 4> planes{}; // image right, left, down, up; limit infinite: no bound
 };
 
@@ -212,8 +214,14 @@ static_assert(kInterpolationStep % 2 == 0, "the midpoint check needs a whole mid
 struct RowScratch {
     enum : std::uint8_t { unknown = 0, valid = 1, invalid = 2 };     // nodes
     enum : std::uint8_t { undecided = 0, interpolated = 1, exact = 2 }; // segments
-    std::vector<double> nodeX, nodeY, nodeGain, segmentBound;
+    // An interpolated segment's four nodes, side by side for the inner loop.
+    struct Fit {
+        std::array<double, 4> x, y, gain;
+        double bound; // twice the midpoint error
+    };
+    std::vector<double> nodeX, nodeY, nodeGain;
     std::vector<std::uint8_t> nodeState, segmentState;
+    std::vector<Fit> fits;
 };
 
 double quantizeTo(double value, int fracBits)
@@ -248,6 +256,10 @@ public:
             terms.sinHalfFov = std::sin(terms.halfFov);
             terms.focal = 0.5 * (camera.fx + camera.fy);
             terms.gaussianScale = sigmaD > 0 ? terms.focal * terms.focal / (2 * sigmaD * sigmaD) : 0;
+            terms.innerRight = camera.width - 1 - kBorderMargin;
+            terms.innerBottom = camera.height - 1 - kBorderMargin;
+            terms.outerRight = camera.width - 1 + kBorderMargin;
+            terms.outerBottom = camera.height - 1 + kBorderMargin;
             cameras_.push_back(terms);
         }
         if (grid.separable()) {
@@ -297,7 +309,7 @@ public:
                 scratch.nodeY.resize(nodes);
                 scratch.nodeGain.resize(nodes);
                 scratch.nodeState.resize(nodes);
-                scratch.segmentBound.resize(segments);
+                scratch.fits.resize(segments);
                 scratch.segmentState.resize(segments);
             }
             for (;;) {
@@ -375,16 +387,24 @@ private:
                                  cam.vignettingGain(*mid);
         if (!(std::abs(gainError) <= kGainTolerance))
             return RowScratch::exact;
-        s.segmentBound[std::size_t(camera) * std::size_t(segments_) + std::size_t(segment)] = 2 * error;
+        auto& fit = s.fits[std::size_t(camera) * std::size_t(segments_) + std::size_t(segment)];
+        for (std::size_t j = 0; j < 4; ++j) {
+            fit.x[j] = s.nodeX[base + j];
+            fit.y[j] = s.nodeY[base + j];
+            fit.gain[j] = s.nodeGain[base + j];
+        }
+        fit.bound = 2 * error;
         return RowScratch::interpolated;
     }
 
     // Whether omega (column u of row v) lands on the sensor of camera
     // c.camera; if so, sets c's position, interpolated flag and error bound.
-    bool locate(Candidate& c, int u, int v, const Eigen::Vector3d& omega, RowScratch& s) const
+    [[gnu::always_inline]] bool locate(Candidate& c, int u, int v, const Eigen::Vector3d& omega,
+                                       RowScratch& s) const
     {
         const int camera = c.camera;
-        const auto& cam = *cameras_[std::size_t(camera)].camera;
+        const auto& terms = cameras_[std::size_t(camera)];
+        const auto& cam = *terms.camera;
         c.bound = 0;
         c.interpolated = false;
         if (interpolate_) {
@@ -394,22 +414,18 @@ private:
                 s.segmentState[si] = decideSegment(camera, segment, v, s);
             if (s.segmentState[si] == RowScratch::interpolated) {
                 const auto& w = kCubic.at[std::size_t(u - segment * kInterpolationStep)];
-                const std::size_t n = std::size_t(camera) * std::size_t(nodes_) + std::size_t(segment);
-                const double x = w[0] * s.nodeX[n] + w[1] * s.nodeX[n + 1] + w[2] * s.nodeX[n + 2] +
-                                 w[3] * s.nodeX[n + 3];
-                const double y = w[0] * s.nodeY[n] + w[1] * s.nodeY[n + 1] + w[2] * s.nodeY[n + 2] +
-                                 w[3] * s.nodeY[n + 3];
+                const auto& fit = s.fits[si];
+                const double x = w[0] * fit.x[0] + w[1] * fit.x[1] + w[2] * fit.x[2] + w[3] * fit.x[3];
+                const double y = w[0] * fit.y[0] + w[1] * fit.y[1] + w[2] * fit.y[2] + w[3] * fit.y[3];
                 constexpr double m = kBorderMargin;
-                const double right = cam.width - 1, bottom = cam.height - 1;
-                if (x >= m && y >= m && x <= right - m && y <= bottom - m) {
+                if (x >= m && y >= m && x <= terms.innerRight && y <= terms.innerBottom) {
                     c.position = Eigen::Vector2d(x, y);
-                    c.gain = w[0] * s.nodeGain[n] + w[1] * s.nodeGain[n + 1] + w[2] * s.nodeGain[n + 2] +
-                             w[3] * s.nodeGain[n + 3];
-                    c.bound = s.segmentBound[si];
+                    c.gain = w[0] * fit.gain[0] + w[1] * fit.gain[1] + w[2] * fit.gain[2] + w[3] * fit.gain[3];
+                    c.bound = fit.bound;
                     c.interpolated = true;
                     return true;
                 }
-                if (x < -m || y < -m || x > right + m || y > bottom + m)
+                if (x < -m || y < -m || x > terms.outerRight || y > terms.outerBottom)
                     return false; // clearly off the sensor
                 // Near the border: decided exactly below.
             }
