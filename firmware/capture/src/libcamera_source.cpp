@@ -32,6 +32,24 @@ std::optional<libcamera::PixelFormat> libcameraFormat(PixelFormat format)
     return std::nullopt;
 }
 
+// libcamera allows one CameraManager per process: every slot's source shares
+// it (a board with several libcamera slots opens them all at bring-up).
+Result<std::shared_ptr<CameraManager>> sharedManager()
+{
+    static std::weak_ptr<CameraManager> shared;
+    if (auto manager = shared.lock())
+        return manager;
+    auto started = std::make_unique<CameraManager>();
+    if (const int rc = started->start(); rc < 0)
+        return fail(Errc::io, "libcamera: camera manager: " + std::string(std::strerror(-rc)));
+    std::shared_ptr<CameraManager> manager(started.release(), [](CameraManager* m) {
+        m->stop();
+        delete m;
+    });
+    shared = manager;
+    return manager;
+}
+
 class LibcameraSource final : public Source {
 public:
     explicit LibcameraSource(std::string id) : id_(std::move(id)) {}
@@ -48,8 +66,7 @@ public:
             camera_->release();
             camera_.reset();
         }
-        if (manager_)
-            manager_->stop();
+        manager_.reset(); // the last source of the process stops the manager
     }
 
     std::string describe() const override { return "libcamera " + id_; }
@@ -187,9 +204,10 @@ private:
     {
         if (camera_)
             return ok();
-        manager_ = std::make_unique<CameraManager>();
-        if (const int rc = manager_->start(); rc < 0)
-            return fail(Errc::io, "libcamera: camera manager: " + std::string(std::strerror(-rc)));
+        auto manager = sharedManager();
+        if (!manager)
+            return fail(manager.error());
+        manager_ = std::move(*manager);
         camera_ = manager_->get(id_);
         if (!camera_) {
             std::string known;
@@ -246,7 +264,7 @@ private:
     }
 
     std::string id_;
-    std::unique_ptr<CameraManager> manager_;
+    std::shared_ptr<CameraManager> manager_;
     std::shared_ptr<Camera> camera_;
     std::unique_ptr<CameraConfiguration> config_;
     Stream* stream_ = nullptr;
