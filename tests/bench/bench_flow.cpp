@@ -13,12 +13,19 @@
 //   epe  average endpoint error in pixels over frames 30..39 of that sequence
 //        (the filter has converged by then; the baselines see each pair afresh),
 //        16 pixels from the edges ignored
+//   clamp_floor  (ours) the EPE of the ground truth clamped to +-maxflow: what
+//        the clamp alone costs; the corners move up to ~2.2 px per frame at VGA,
+//        so maxflow 1 cannot represent them
+//   flow.640x480.maxflow1[.finest1].slow  the same motion at 0.4x (under 1 px
+//        per frame), where maxflow 1 is not clamped
+//   finest  (ours) Params::finestLevel; the .finest1 rows stop the update one
+//        level above the input resolution, as DIS ULTRAFAST (finest_scale 2) does
 // Ours uses Params::forMaxflow with levels down to a ~30-row coarsest image
 // (4 at 320x240, 5 at 640x480 and 1024x544).
 // Everything runs on one thread (ours with Params::threads = 1, OpenCV with
 // cv::setNumThreads(1)) so the comparison does not depend on the machine's load;
 // that is the like-for-like comparison. Two more rows use every core:
-//   flow.640x480.maxflow<2|4>.allcores   ours with Params::threads = the machine's
+//   flow.640x480.maxflow<2|4>[.finest1].allcores   ours with Params::threads = the machine's
 //                           hardware threads vs DIS ULTRAFAST with OpenCV's default
 //                           threading
 #include "bench_pair.hpp"
@@ -37,6 +44,7 @@
 #include <map>
 #include <memory>
 #include <thread>
+#include <tuple>
 
 namespace {
 
@@ -72,10 +80,10 @@ cv::Mat baseImage()
 
 // Frame k samples the base at c + zoom^-k R(-k turn) (x - c): the camera turns
 // and zooms in, so the samples never leave the image.
-const Sequence& sequence(int w, int h)
+const Sequence& sequence(int w, int h, double speed = 1.0)
 {
-    static std::map<std::pair<int, int>, Sequence> cache;
-    auto [it, fresh] = cache.try_emplace({w, h});
+    static std::map<std::tuple<int, int, double>, Sequence> cache;
+    auto [it, fresh] = cache.try_emplace({w, h, speed});
     if (!fresh)
         return it->second;
     Sequence& s = it->second;
@@ -83,7 +91,7 @@ const Sequence& sequence(int w, int h)
     cv::resize(baseImage(), base, cv::Size(w, h), 0, 0, cv::INTER_AREA);
     const double cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
     auto inverseMap = [&](int k) {
-        const double a = -kTurn * k, z = std::pow(kZoom, -k);
+        const double a = -kTurn * speed * k, z = std::pow(kZoom, -speed * k);
         const double c = z * std::cos(a), si = z * std::sin(a);
         return cv::Matx23d(c, -si, cx - c * cx + si * cy, si, c, cy - si * cx - c * cy);
     };
@@ -114,6 +122,17 @@ double endpointError(const cv::Mat& u, const cv::Mat& v, const Sequence& s)
             ++n;
         }
     return sum / double(n);
+}
+
+// The error a flow clamped to +-maxflow per component cannot go below: the
+// ground truth against itself clamped, over the scored window. Non-zero where
+// the sequence moves faster than maxflow (its corners at maxflow 1).
+double clampFloor(const Sequence& s, float maxflow)
+{
+    cv::Mat u, v;
+    cv::min(cv::max(s.gtU, -maxflow), maxflow, u);
+    cv::min(cv::max(s.gtV, -maxflow), maxflow, v);
+    return endpointError(u, v, s);
 }
 
 // Levels down to a coarsest image about 30 rows high (the coarsest level
@@ -147,9 +166,9 @@ void push(flow::FlowFilter& f, const cv::Mat& frame)
         std::exit(1);
 }
 
-double oursError(int w, int h, float maxflow, int threads, int finest)
+double oursError(int w, int h, float maxflow, int threads, int finest, double speed)
 {
-    const Sequence& s = sequence(w, h);
+    const Sequence& s = sequence(w, h, speed);
     auto f = makeFilter(w, h, maxflow, threads, finest);
     double sum = 0;
     for (int k = 0; k < kFrames; ++k) {
@@ -164,9 +183,9 @@ double oursError(int w, int h, float maxflow, int threads, int finest)
     return sum / (kFrames - kFirstScored);
 }
 
-template <typename Method> double pairError(int w, int h, Method&& method)
+template <typename Method> double pairError(int w, int h, Method&& method, double speed)
 {
-    const Sequence& s = sequence(w, h);
+    const Sequence& s = sequence(w, h, speed);
     double sum = 0;
     for (int k = kFirstScored; k < kFrames; ++k) {
         cv::Mat fl, uv[2];
@@ -177,9 +196,9 @@ template <typename Method> double pairError(int w, int h, Method&& method)
     return sum / (kFrames - kFirstScored);
 }
 
-void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads = 1, int finest = 0)
+void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads = 1, int finest = 0, double speed = 1.0)
 {
-    const Sequence& s = sequence(w, h);
+    const Sequence& s = sequence(w, h, speed);
     auto f = makeFilter(w, h, maxflow, threads, finest);
     std::size_t k = 0;
     for (auto _ : state) {
@@ -188,17 +207,19 @@ void runOurs(benchmark::State& state, int w, int h, float maxflow, int threads =
         k = (k + 1) % s.frames.size();
     }
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
-    state.counters["epe"] = oursError(w, h, maxflow, threads, finest);
+    state.counters["epe"] = oursError(w, h, maxflow, threads, finest, speed);
     state.counters["threads"] = threads;
     state.counters["finest"] = finest;
+    state.counters["clamp_floor"] = clampFloor(s, maxflow);
 }
 
 // OpenCV runs on `threads` threads (-1: its default) for one benchmark, one
 // thread again afterwards.
-template <typename Method> void runPairs(benchmark::State& state, int w, int h, Method method, int threads = 1)
+template <typename Method>
+void runPairs(benchmark::State& state, int w, int h, Method method, int threads = 1, double speed = 1.0)
 {
     cv::setNumThreads(threads);
-    const Sequence& s = sequence(w, h);
+    const Sequence& s = sequence(w, h, speed);
     cv::Mat fl;
     std::size_t k = 1;
     for (auto _ : state) {
@@ -207,7 +228,7 @@ template <typename Method> void runPairs(benchmark::State& state, int w, int h, 
         k = k + 1 < s.frames.size() ? k + 1 : 1;
     }
     state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
-    state.counters["epe"] = pairError(w, h, method);
+    state.counters["epe"] = pairError(w, h, method, speed);
     state.counters["threads"] = cv::getNumThreads();
     cv::setNumThreads(1);
 }
@@ -251,12 +272,24 @@ void registerAll()
                 "OpenCV DIS ULTRAFAST", [=](benchmark::State& st) { runOurs(st, w, h, maxflow, 1, 1); },
                 [=](benchmark::State& st) { runPairs(st, w, h, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST)); },
                 benchmark::kMicrosecond);
-    for (float maxflow : {2.0f, 4.0f})
+    // maxflow 1 on the same motion at 0.4x (0.1 deg turn, 0.16 % zoom per
+    // frame: below 1 px per frame everywhere at VGA), which it can represent.
+    for (int finest : {0, 1})
         bench::registerPair(
-            "flow.640x480.maxflow" + std::to_string(int(maxflow)) + ".allcores", "OpenCV DIS ULTRAFAST, default threads",
-            [=](benchmark::State& st) { runOurs(st, 640, 480, maxflow, allCores()); },
-            [=](benchmark::State& st) { runPairs(st, 640, 480, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST), -1); },
+            "flow.640x480.maxflow1" + std::string(finest ? ".finest1" : "") + ".slow", "OpenCV DIS ULTRAFAST",
+            [=](benchmark::State& st) { runOurs(st, 640, 480, 1.0f, 1, finest, 0.4); },
+            [=](benchmark::State& st) {
+                runPairs(st, 640, 480, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST), 1, 0.4);
+            },
             benchmark::kMicrosecond);
+    for (float maxflow : {2.0f, 4.0f})
+        for (int finest : {0, 1})
+            bench::registerPair(
+                "flow.640x480.maxflow" + std::to_string(int(maxflow)) + (finest ? ".finest1" : "") + ".allcores",
+                "OpenCV DIS ULTRAFAST, default threads",
+                [=](benchmark::State& st) { runOurs(st, 640, 480, maxflow, allCores(), finest); },
+                [=](benchmark::State& st) { runPairs(st, 640, 480, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST), -1); },
+                benchmark::kMicrosecond);
 }
 
 } // namespace
