@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -155,6 +156,38 @@ TEST_CASE("the LUT does not depend on the number of threads", "[lut]")
     two.threads = 3;
     const auto g = grid(GridType::equirect, 256, 128);
     CHECK(build(ring8(), g, one).lut.entries == build(ring8(), g, two).lut.entries);
+}
+
+TEST_CASE("a LUT built into a reused table has the same bytes", "[lut]")
+{
+    // 1024 x 512 at K = 2 is 8 MB: a big table, which a later build of the
+    // same size gets back with the previous LUT's words still in it.
+    const auto g = grid(GridType::equirect, 1024, 512);
+    const auto first = build(ring8(), g, {});
+    const std::vector<std::uint64_t> expected(first.lut.entries.begin(), first.lut.entries.end());
+    const void* firstBlock = first.lut.entries.data();
+    {
+        BuildOptions other;
+        other.blend = BlendMode::feather;
+        const auto garbage = build(ring8(), g, other); // different words in a table of the same size
+        CHECK(garbage.lut.entries.size() == expected.size());
+    }
+    const auto again = build(ring8(), g, {});
+    CHECK(again.lut.entries.data() != firstBlock); // first is still alive: not its table
+    CHECK(std::equal(again.lut.entries.begin(), again.lut.entries.end(), expected.begin(), expected.end()));
+}
+
+TEST_CASE("a freed big table is handed to the next allocation of its size", "[lut]")
+{
+    const std::size_t bytes = std::size_t(8) << 20;
+    void* block = allocateTable(bytes);
+    freeTable(block, bytes);
+    void* again = allocateTable(bytes);
+    CHECK(again == block);
+    void* other = allocateTable(bytes); // nothing cached any more: a new block
+    CHECK(other != again);
+    freeTable(other, bytes);
+    freeTable(again, bytes);
 }
 
 TEST_CASE("vignetting gain is stored per contribution", "[lut]")
