@@ -110,12 +110,12 @@ TEST_CASE("camheadd --hdr pairs against --ae global --hdr off on an HDR map: cli
                 clipLdr, clipHdr, a["clipped_low_fraction"].get<double>(), b["clipped_low_fraction"].get<double>(),
                 stopsLdr, stopsHdr);
     CHECK(clipLdr > 0);
-    // Issue 6 wants fewer saturated pixels with pairs. The pairs controller
-    // (firmware/exposure) meters the short class like --ae global (mean
-    // target), so the short cameras sit at or above the LDR exposure and the
-    // highlights stay clipped (0.0109 -> 0.0224 here): reported, not failed,
-    // until the short class is metered for the highlights.
-    CHECK_NOFAIL(clipHdr < clipLdr);
+    // Issue 6 wants fewer saturated pixels with pairs: the short class holds
+    // the highlights for the whole head (0.0109 -> 0.0018 here). Metered on
+    // the usual percentile of its own cameras it sat above the LDR exposure,
+    // and the highlights the long cameras saw beside it clipped in both
+    // (0.0213).
+    CHECK(clipHdr < 0.5 * clipLdr);
     // What pairs does deliver: the shadows come out of the noise floor and
     // more stops are captured.
     CHECK(b["clipped_low_fraction"].get<double>() < 0.5 * a["clipped_low_fraction"].get<double>());

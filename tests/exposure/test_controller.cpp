@@ -132,7 +132,9 @@ TEST_CASE("adaptive HDR ratio: short class protects highlights, long class lifts
     ControllerConfig c;
     c.hdr = HdrMode::pairs;
     c.hdrRatio = 0;
-    c.maxAdaptiveRatio = 64;
+    // The shadows' 1st percentile at 0.1 and the short class a stop under the
+    // mean target want a ratio of about 80 here.
+    c.maxAdaptiveRatio = 256;
     auto ctl = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
     REQUIRE(ctl);
     for (std::uint64_t f = 0; f < 60; ++f)
@@ -141,5 +143,5 @@ TEST_CASE("adaptive HDR ratio: short class protects highlights, long class lifts
     const auto st = head.frame(60, ctl->inEffect(60));
     CHECK(st[1].percentileLevel(0.99) <= c.params.highlightBound * 1.1);
     CHECK(st[0].percentileLevel(c.shadowPercentile) == Approx(c.shadowLevel).epsilon(0.15));
-    CHECK(ctl->ratio() < 64); // not pinned at the maximum
+    CHECK(ctl->ratio() < 256); // not pinned at the maximum
 }

@@ -84,6 +84,19 @@ Result<ExposureController> ExposureController::create(const ControllerConfig& co
         if (config.hdrRatio != 0 && config.hdrRatio < 1)
             return fail(Errc::invalid_argument, "exposure: HDR ratio " +
                                                     std::to_string(config.hdrRatio) + " below 1");
+        if (!(config.shortHighlightPercentile > 0 && config.shortHighlightPercentile <= 1))
+            return fail(Errc::invalid_argument, "exposure: short-class highlight percentile " +
+                                                    std::to_string(config.shortHighlightPercentile) +
+                                                    " is not in (0, 1]");
+        if (!(config.shortHighlightMaxStops >= 0))
+            return fail(Errc::invalid_argument, "exposure: short-class highlight limit of " +
+                                                    std::to_string(config.shortHighlightMaxStops) +
+                                                    " stops is negative");
+        if (config.hdrRatio == 0 && !(config.shadowPercentile > 0 && config.shadowPercentile < 1 &&
+                                      config.shadowLevel > 0 && config.shadowLevel < 1))
+            return fail(Errc::invalid_argument, "exposure: adaptive HDR shadow percentile " +
+                                                    std::to_string(config.shadowPercentile) + " / level " +
+                                                    std::to_string(config.shadowLevel) + " not in (0, 1)");
         if (config.hdrRatio == 0 && config.maxAdaptiveRatio < 2)
             return fail(Errc::invalid_argument, "exposure: adaptive HDR ratio maximum " +
                                                     std::to_string(config.maxAdaptiveRatio) + " below 2");
@@ -183,17 +196,27 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
         shortTotal = config_.fixedExposureUs / ratio_;
     } else if (shortStats) {
         // The pair brackets what one exposure would meter: the short class
-        // aims half the ratio's stops below the mean target (and stays under
-        // the highlight bound), the long class sits the other half above. An
-        // adaptive ratio follows the shadows from the short class, so there
-        // the short class sits a fixed stop under (no loop between the two).
+        // aims half the ratio's stops below the mean target, the long class
+        // sits the other half above (an adaptive ratio follows the shadows
+        // from the long class, so there the short class sits a fixed stop
+        // under: no loop between the two). The short class holds the
+        // highlights for the whole head: its cameras are only part of it, so
+        // it keeps a higher percentile (shortHighlightPercentile) under the
+        // bound than one exposure does, else the highlights the long cameras
+        // see beside them clip in both. Light sources no bracket can hold
+        // would drive that towards zero and sink the long class's shadows:
+        // the short class goes at most shortHighlightMaxStops under what the
+        // usual percentile asks.
         const double below = config_.hdrRatio > 0 ? std::sqrt(ratio_) : 2.0;
         const SensorLimits& lim = p.limits;
         const double maxTotal = lim.maxExposureUs * lim.maxAnalogGain * lim.maxDigitalGain;
-        const double ideal = std::clamp(
-            AutoExposure::idealTotal(*shortStats, shortTaken.total(), p.targetMean / below,
-                                     p.highlightPercentile, p.highlightBound, p.saturatedStep),
-            lim.minExposureUs, maxTotal);
+        const double strict = AutoExposure::idealTotal(*shortStats, shortTaken.total(), p.targetMean / below,
+                                                       config_.shortHighlightPercentile, p.highlightBound,
+                                                       p.saturatedStep);
+        const double usual = AutoExposure::idealTotal(*shortStats, shortTaken.total(), p.targetMean / below,
+                                                      p.highlightPercentile, p.highlightBound, p.saturatedStep);
+        const double ideal = std::clamp(std::max(strict, usual / std::exp2(config_.shortHighlightMaxStops)),
+                                        lim.minExposureUs, maxTotal);
         shortTotal = dampedTotal(shortTotal, ideal, p.damping, p.fastStartStops,
                                  frames_ < p.fastStartFrames, p.deadbandStops);
     }

@@ -20,8 +20,16 @@ struct ControllerConfig {
     HdrMode hdr = HdrMode::off;
     double hdrRatio = 4;          // long / short total exposure; 0: adaptive
     double maxAdaptiveRatio = 32; // adaptive ratio range [2, max]
-    double shadowPercentile = 0.25; // adaptive: this percentile of the long class ...
-    double shadowLevel = 0.1;       // ... is lifted to this level
+    // Adaptive ratio: the long class lifts this percentile of its pixels to
+    // this level (the noise floor of the statistics is at ~0.017), so the
+    // darkest percent of the scene is captured above it.
+    double shadowPercentile = 0.01;
+    double shadowLevel = 0.1;
+    // HDR pairs: the short class keeps this percentile of its pixels under
+    // params.highlightBound (one exposure keeps params.highlightPercentile),
+    // but goes at most this many stops under what that usual percentile asks.
+    double shortHighlightPercentile = 0.999;
+    double shortHighlightMaxStops = 1.5;
     int latencyFrames = 2;        // plans made after frame N apply from frame N + latency
     AeParams params;
 };
