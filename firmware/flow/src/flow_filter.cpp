@@ -372,13 +372,13 @@ void boxSmoothFloat(RowPool& pool, const Plane<float>& inU, const Plane<float>& 
                 const float* __restrict r2 = in.row(y);
                 const float* __restrict r3 = in.row(yc);
                 const float* __restrict r4 = in.row(yd);
-                float* __restrict l = buffer.data() + 2;
+                float* l = buffer.data() + 2;
                 for (int x = 0; x < w; ++x)
                     l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
                 l[-2] = l[-1] = l[0];
                 l[w] = l[w + 1] = l[w - 1];
                 float* __restrict dst = (c ? outV : outU).row(y);
-                const float* __restrict b = buffer.data();
+                const float* b = buffer.data(); // the line l wrote: not restrict
                 for (int x = 0; x < w; ++x)
                     dst[x] = (b[x] + b[x + 1] + b[x + 2] + b[x + 3] + b[x + 4]) * (1.0f / 25.0f);
             }
