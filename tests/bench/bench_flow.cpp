@@ -4,6 +4,10 @@
 //                           vs DIS ULTRAFAST, per frame
 //   flow.<WxH>.dis_fast     ours at maxflow 4 vs DIS FAST
 //   flow.<WxH>.farneback    ours at maxflow 4 vs Farneback (pyr 0.5, 3 levels, win 15)
+//   flow.<WxH>.maxflow<M>.finest1  ours with Params::finestLevel 1 vs DIS ULTRAFAST
+//                           (every M at 640x480, M = 4 at the other sizes)
+//   flow.640x480.maxflow1[.finest1].slow  the same motion at 0.4x (under 1 px
+//                           per frame), where maxflow 1 is not clamped, vs DIS ULTRAFAST
 //
 // at 320x240, 640x480 and 1024x544. Frames: a real image (Middlebury basketball
 // frame 1 from the shared data, resized) seen by a camera that turns by 0.25 deg
@@ -16,15 +20,13 @@
 //   clamp_floor  (ours) the EPE of the ground truth clamped to +-maxflow: what
 //        the clamp alone costs; the corners move up to ~2.2 px per frame at VGA,
 //        so maxflow 1 cannot represent them
-//   flow.640x480.maxflow1[.finest1].slow  the same motion at 0.4x (under 1 px
-//        per frame), where maxflow 1 is not clamped
 //   finest  (ours) Params::finestLevel; the .finest1 rows stop the update one
 //        level above the input resolution, as DIS ULTRAFAST (finest_scale 2) does
 // Ours uses Params::forMaxflow with levels down to a ~30-row coarsest image
 // (4 at 320x240, 5 at 640x480 and 1024x544).
 // Everything runs on one thread (ours with Params::threads = 1, OpenCV with
 // cv::setNumThreads(1)) so the comparison does not depend on the machine's load;
-// that is the like-for-like comparison. Two more rows use every core:
+// that is the like-for-like comparison. Four more rows use every core:
 //   flow.640x480.maxflow<2|4>[.finest1].allcores   ours with Params::threads = the machine's
 //                           hardware threads vs DIS ULTRAFAST with OpenCV's default
 //                           threading
@@ -264,14 +266,18 @@ void registerAll()
     }
     // Like DIS ULTRAFAST (finest_scale 2), the update stops above the input
     // resolution: finest level 1, the input's flow up-sampled from it.
+    // Every maxflow at VGA (the goal's resolution), maxflow 4 at the others.
     for (auto [w, h] : {std::pair{320, 240}, {640, 480}, {1024, 544}})
-        for (float maxflow : {1.0f, 2.0f, 4.0f, 8.0f})
+        for (float maxflow : {1.0f, 2.0f, 4.0f, 8.0f}) {
+            if (w != 640 && maxflow != 4.0f)
+                continue;
             bench::registerPair(
                 "flow." + std::to_string(w) + "x" + std::to_string(h) + ".maxflow" + std::to_string(int(maxflow)) +
                     ".finest1",
                 "OpenCV DIS ULTRAFAST", [=](benchmark::State& st) { runOurs(st, w, h, maxflow, 1, 1); },
                 [=](benchmark::State& st) { runPairs(st, w, h, dis(cv::DISOpticalFlow::PRESET_ULTRAFAST)); },
                 benchmark::kMicrosecond);
+        }
     // maxflow 1 on the same motion at 0.4x (0.1 deg turn, 0.16 % zoom per
     // frame: below 1 px per frame everywhere at VGA), which it can represent.
     for (int finest : {0, 1})
