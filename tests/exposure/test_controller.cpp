@@ -145,3 +145,53 @@ TEST_CASE("adaptive HDR ratio: short class protects highlights, long class lifts
     CHECK(st[0].percentileLevel(c.shadowPercentile) == Approx(c.shadowLevel).epsilon(0.15));
     CHECK(ctl->ratio() < 256); // not pinned at the maximum
 }
+
+TEST_CASE("HDR pairs: the short class holds highlights a few of its pixels see, but not light sources", "[exposure]")
+{
+    ControllerConfig c;
+    c.hdr = HdrMode::pairs;
+    c.hdrRatio = 4;
+    const double median = 1.0 / 40000.0;
+    // Median of the short camera's levels after 40 frames on `scene`.
+    auto settle = [&](const std::vector<double>& scene, double& brightLevel) {
+        Head head;
+        head.scenes = {scene, scene};
+        auto ctl = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
+        REQUIRE(ctl);
+        for (std::uint64_t f = 0; f < 40; ++f)
+            REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
+        const double total = ctl->inEffect(40)[1].setting.total();
+        CHECK(ctl->inEffect(40)[0].setting.total() == Approx(4 * total));
+        brightLevel = scene.back() * total;
+        return median * total;
+    };
+    auto scene = test::logNormalScene(2048, median, 0.2, 7);
+    double bright = 0;
+    // Without highlights the short class sits a stop (half the ratio) under the mean target.
+    const double plain = settle(scene, bright);
+    CHECK(plain == Approx(c.params.targetMean / 2).epsilon(0.1));
+    // 0.5% of the pixels 20x the median: above the 99th percentile, so one
+    // exposure would saturate them; the short class keeps them under the bound.
+    for (std::size_t i = scene.size() - 10; i < scene.size(); ++i)
+        scene[i] = 20 * median;
+    const double held = settle(scene, bright);
+    CHECK(held < 0.6 * plain);
+    CHECK(bright <= c.params.highlightBound * 1.05);
+    // The same pixels 1000x the median (a lamp): about 1.5 stops under (the
+    // saturated lamp also lifts the mean a little), not down to the lamp.
+    for (std::size_t i = scene.size() - 10; i < scene.size(); ++i)
+        scene[i] = 1000 * median;
+    const double lamp = settle(scene, bright);
+    const double limit = plain / std::exp2(c.shortHighlightMaxStops);
+    CHECK(lamp > 0.8 * limit);
+    CHECK(lamp < 1.1 * limit);
+    CHECK(bright > 1);
+    // Bad parameters are refused by name.
+    c.shortHighlightPercentile = 1.5;
+    auto bad = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
+    REQUIRE_FALSE(bad);
+    CHECK(bad.error().message().find("short-class highlight percentile") != std::string::npos);
+    c.shortHighlightPercentile = 0.999;
+    c.shortHighlightMaxStops = -1;
+    CHECK_FALSE(ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_}));
+}
