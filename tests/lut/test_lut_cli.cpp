@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -95,6 +96,12 @@ TEST_CASE("camhead-lut build, info and verify round trip", "[lut][cli]")
     CHECK(contains(built, "64x32 equirect, gaussian, K=2"));
     REQUIRE(fs::exists(s.dir / "ring.lut"));
     CHECK(fs::file_size(s.dir / "ring.lut") == 384u + 64u * 32u * 2u * 8u); // header (8 cameras) + entries
+    {
+        std::ifstream in(s.dir / "ring.json");
+        const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        CHECK(report.find("\"position_error_px\"") != std::string::npos);
+        CHECK(report.find("\"interpolated_contributions\"") != std::string::npos);
+    }
 
     const auto info = lutTool("info " + s.q("ring.lut"));
     INFO(info.output);

@@ -285,6 +285,7 @@ int runBuild(int argc, char** argv)
         {"ddr_read_bytes_per_frame", bytes->size()},
         {"position_error_px", {{"max", stats.positionErrorMax}, {"mean", stats.positionErrorMean}}},
         {"contributions", stats.contributions},
+        {"interpolated_contributions", stats.interpolatedContributions},
         {"calibration_hash", hex(table.calibrationHash, 16)},
         {"build_ms", buildMs},
     };

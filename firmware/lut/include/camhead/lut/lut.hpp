@@ -16,7 +16,9 @@ namespace camhead::lut {
 
 // Storage for big tables: blocks from 4 MiB up are 2 MiB aligned and, on
 // Linux, advised onto transparent huge pages, so that first touching a
-// 134 MB LUT takes 64 page faults rather than 32768.
+// 134 MB LUT takes 64 page faults rather than 32768. The last such block
+// freed is kept (its pages advised MADV_FREE) and handed to the next
+// allocation of the same size, so that a rebuild does not fault it in again.
 void* allocateTable(std::size_t bytes);
 void freeTable(void* block, std::size_t bytes) noexcept;
 
