@@ -211,6 +211,17 @@ Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
         return ok();
     }
     camera.stalls = 0;
+    // A camera that runs ahead of the frame sync has newer frames queued:
+    // the newest is stitched, the older ones go straight back.
+    for (;;) {
+        auto newer = camera.source->waitFrame(hal::Nanos::zero());
+        if (!newer)
+            break; // none (a gone device shows at the next wait)
+        if (auto s = camera.source->release(*frame); !s)
+            return fail(Error(s.error()).context(who));
+        frame = std::move(newer);
+        count("capture_frames_skipped");
+    }
     hal::DmaBuffer& slot = *camera.ring[camera.ringNext];
     const std::size_t stride = drivers::CamrxDriver::minimumStride(camera.format.width, true);
     auto statistics = capture::importFrame(*frame, camera.format, slot.bytes(), stride);
@@ -577,19 +588,16 @@ Status Streamer::frame(image::Image8& out)
     if (!lost.empty())
         if (auto s = rebuildWithout(lost); !s)
             return s;
+    auto imported = [](const Camera& camera) -> Result<std::uint64_t> {
+        if (camera.lastAddress)
+            return *camera.lastAddress;
+        return fail(Errc::not_found, camera.source->describe() + ": no frame imported yet");
+    };
     std::vector<std::uint64_t> sources;
     for (auto& camera : cameras_) {
         if (!camera->up)
             continue;
-        Result<std::uint64_t> address = fail(Errc::not_found, camera->source ? camera->source->describe() +
-                                                                                   ": no frame imported yet"
-                                                                             : std::string());
-        if (camera->source) {
-            if (camera->lastAddress)
-                address = *camera->lastAddress;
-        } else {
-            address = camera->receiver->lastFrameAddress();
-        }
+        auto address = camera->source ? imported(*camera) : camera->receiver->lastFrameAddress();
         if (!address)
             return fail(Error(address.error()).context("camera " + std::to_string(camera->slot->slot)));
         sources.push_back(*address);
