@@ -437,7 +437,7 @@ private:
         return true;
     }
 
-    double rawWeight(const CameraTerms& terms, const Candidate& c) const
+    [[gnu::always_inline]] double rawWeight(const CameraTerms& terms, const Candidate& c) const
     {
         switch (options_.blend) {
         case BlendMode::nearest: return c.confidence;
