@@ -278,7 +278,7 @@ public:
         perThreadCounts_.clear();
         interpolate_ = !options.exactProjection;
         segments_ = (grid.width() + kInterpolationStep - 1) / kInterpolationStep;
-        nodes_ = segments_ + 2;
+        nodes_ = segments_ + 3; // segment s uses nodes s .. s + 3 (columns (s - 1) * step .. (s + 2) * step)
     }
 
     void run(int threads)
