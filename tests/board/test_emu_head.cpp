@@ -1,6 +1,8 @@
 // The emulated head built from emu-ring8, brought up by the real bring-up code.
+#include "camhead/drivers/camrx.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/platform/emu_head.hpp"
+#include "camhead/regs/panohead/camrx.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -98,4 +100,36 @@ TEST_CASE("bring-up leaves the sensors powered and out of reset", "[emu][head][b
     CHECK(*head->gpioSim().level("emu-gpio", "I2C_MUX_RESET_N") == 1);
     report->lines.clear();
     CHECK(head->gpioSim().request({"", "CAM0_XCLR", hal::GpioDirection::output, false, 1, "diag"}));
+}
+
+TEST_CASE("the receiver driver programs 10-bit clip thresholds and refuses inverted ones",
+          "[emu][head][camrx]")
+{
+    namespace camrx = regs::panohead::camrx;
+    auto head = emuRing8();
+    auto window = head->window("camrx0");
+    REQUIRE(window);
+    drivers::CamrxDriver driver(**window);
+    drivers::CamrxConfig config;
+    config.width = 64;
+    config.height = 32;
+    std::vector<std::unique_ptr<hal::DmaBuffer>> ring;
+    for (std::size_t i = 0; i < 3; ++i) {
+        auto buffer = head->dma().allocate(drivers::CamrxDriver::minimumStride(64, true) * 32, "ring");
+        REQUIRE(buffer);
+        config.ring[i] = buffer->get();
+        ring.push_back(std::move(*buffer));
+    }
+    REQUIRE(driver.configure(config));
+    auto thresholds = (*window)->read32(camrx::STAT_CLIP_THRESH::offset);
+    REQUIRE(thresholds);
+    // The register's reset (16/4080) would never count a saturated 10-bit pixel.
+    CHECK(camrx::STAT_CLIP_THRESH::LOW::get(*thresholds) == 80);
+    CHECK(camrx::STAT_CLIP_THRESH::HIGH::get(*thresholds) == 1015);
+
+    config.clipLow = 1015;
+    auto refused = driver.configure(config);
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().message() ==
+          "camrx0: clip thresholds: LOW 1015 must be below HIGH 1015, at most 1023 (10-bit codes)");
 }

@@ -34,6 +34,10 @@ Status CamrxDriver::configure(const CamrxConfig& config)
                             std::to_string(slotBytes) + " bytes below 4 GiB");
         slots_[i] = slot->busAddress();
     }
+    if (config.clipLow >= config.clipHigh || config.clipHigh > 1023)
+        return fail(Errc::invalid_argument, who + "clip thresholds: LOW " + std::to_string(config.clipLow) +
+                                                " must be below HIGH " + std::to_string(config.clipHigh) +
+                                                ", at most 1023 (10-bit codes)");
     if (auto s = enable(false); !s)
         return s;
     struct Write {
@@ -50,6 +54,8 @@ Status CamrxDriver::configure(const CamrxConfig& config)
         {camrx::RING_ADDR::offset(1), std::uint32_t(slots_[1])},
         {camrx::RING_ADDR::offset(2), std::uint32_t(slots_[2])},
         {camrx::RING_STRIDE::offset, stride},
+        {camrx::STAT_CLIP_THRESH::offset, camrx::STAT_CLIP_THRESH::LOW::make(config.clipLow) |
+                                              camrx::STAT_CLIP_THRESH::HIGH::make(config.clipHigh)},
         {camrx::ERR_FLAGS::offset, 0xffffffffu},
     };
     for (const auto& w : writes)

@@ -224,7 +224,8 @@ Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
     }
     hal::DmaBuffer& slot = *camera.ring[camera.ringNext];
     const std::size_t stride = drivers::CamrxDriver::minimumStride(camera.format.width, true);
-    auto statistics = capture::importFrame(*frame, camera.format, slot.bytes(), stride);
+    auto statistics = capture::importFrame(*frame, camera.format, slot.bytes(), stride,
+                                            {drivers::CamrxConfig{}.clipLow, drivers::CamrxConfig{}.clipHigh});
     auto released = camera.source->release(*frame);
     if (!statistics)
         return fail(Error(statistics.error()).context(who));

@@ -14,6 +14,12 @@ struct CamrxConfig {
     bool bayer = true; // RAW10 Bayer RGGB (demosaiced to RGB48) or MONO10
     std::array<const hal::DmaBuffer*, 3> ring{};
     std::uint32_t stride = 0; // bytes per line in a slot; 0: the smallest multiple of 64
+    // STAT_CLIP_THRESH in 10-bit codes: at or below `clipLow` a pixel is at the noise floor
+    // (black level 64 plus noise), at or above `clipHigh` it is saturated. The same codes
+    // as the stitcher's HDR_CLIP defaults, so receiver and panorama statistics agree. (The
+    // register's reset, 16/4080, suits 12-bit codes: a 10-bit pixel would never count.)
+    std::uint32_t clipLow = 80;
+    std::uint32_t clipHigh = 1015;
 };
 
 struct CamrxStats {

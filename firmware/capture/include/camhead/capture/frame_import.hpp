@@ -35,11 +35,11 @@ struct ImportStatistics {
     std::array<std::uint32_t, 64> histogram{}; // six most significant bits of the 10-bit codes
 };
 
-// The receiver's clip thresholds (STAT_CLIP_THRESH reset values, which the
-// camrx driver keeps), so both paths give the exposure controller the same numbers.
+// The receiver's clip thresholds (the STAT_CLIP_THRESH the camrx driver programs by
+// default, drivers::CamrxConfig), so both paths give the exposure controller the same numbers.
 struct ClipThresholds {
-    std::uint32_t low = 16;
-    std::uint32_t high = 4080;
+    std::uint32_t low = 80;
+    std::uint32_t high = 1015;
 };
 
 // Bytes of one RGB48 line of `width` pixels, rounded up to 64 (the receiver's minimum stride).
