@@ -331,9 +331,10 @@ Status Streamer::buildLut(const StreamConfig& config)
                                  : config.projection == lut::GridType::cylinder ? "cylinder"
                                                                                 : "equirect";
         char name[160];
-        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d-%s-k%d-of%d.lut",
+        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d-%s-k%d-of%d-b%d.lut",
                       static_cast<unsigned long long>(working.calibrationHash()), projection, config.width,
-                      config.height, std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK);
+                      config.height, std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK,
+                      lut::kBuilderRevision);
         cached = config.lutCache / name;
         if (loadCachedLut(cached))
             return ok();

@@ -11,6 +11,11 @@
 
 namespace camhead::lut {
 
+// Revision of the builder's output: bumped whenever the same rig, grid and options give
+// other bytes (2: positions interpolated along rows between exact projections). LUT
+// caches key on it, so a cached LUT is always what this builder would write.
+inline constexpr int kBuilderRevision = 2;
+
 struct BuildOptions {
     BlendMode blend = BlendMode::gaussian;
     int k = 2;                 // contributions kept per output pixel, 1..maxK
