@@ -1,4 +1,4 @@
-// emu-ring8 at a quarter of its sensor resolution for daemon tests that stream (seconds, not minutes).
+// emu-ring8 boards at a quarter of their sensor resolution for daemon tests that stream (seconds, not minutes).
 #pragma once
 
 #include "camheadd_run.hpp"
@@ -7,13 +7,17 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 
 namespace camhead::test {
 
-// emu-ring8 with its rig at a quarter of the resolution (8 x 410 x 308
-// pixels per frame), the same geometry; returns the board file.
-inline std::filesystem::path smallRing(const std::filesystem::path& dir)
+// bsp/NAME/board.json with the ring8 rig at a quarter of the resolution (8 x 410 x 308
+// pixels to render per frame instead of 8 x 1640 x 1232, the same geometry), written
+// as DIR/NAME.json next to DIR/rig.json; `edit` changes the board before it is written.
+// Other files the board names stay where they are.
+inline std::filesystem::path smallBoard(const std::filesystem::path& dir, const std::string& name = "emu-ring8",
+                                        const std::function<void(nlohmann::json&)>& edit = {})
 {
     const std::filesystem::path source = CAMHEAD_SOURCE_DIR;
     nlohmann::json rig = readJson(source / "bsp/rigs/ring8-imx219.json");
@@ -25,14 +29,18 @@ inline std::filesystem::path smallRing(const std::filesystem::path& dir)
             camera[c] = (camera[c].get<double>() + 0.5) / 4 - 0.5;
     }
     std::ofstream(dir / "rig.json") << rig.dump(2);
-    nlohmann::json board = readJson(source / "bsp/emu-ring8/board.json");
+    nlohmann::json board = readJson(source / "bsp" / name / "board.json");
     board["rig"] = "rig.json";
     if (board.contains("hdmi") && board["hdmi"].contains("emu_monitor_edid"))
-        board["hdmi"]["emu_monitor_edid"] = (source / "bsp/emu-ring8" / board["hdmi"]["emu_monitor_edid"].get<std::string>())
-                                                .lexically_normal()
-                                                .string(); // other files the board names stay where they are
-    std::ofstream(dir / "board.json") << board.dump(2);
-    return dir / "board.json";
+        board["hdmi"]["emu_monitor_edid"] =
+            (source / "bsp" / name / board["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
+    if (edit)
+        edit(board);
+    const auto file = dir / (name + ".json");
+    std::ofstream(file) << board.dump(2);
+    return file;
 }
+
+inline std::filesystem::path smallRing(const std::filesystem::path& dir) { return smallBoard(dir); }
 
 } // namespace camhead::test

@@ -1,7 +1,7 @@
 // camheadd on a board whose slots 2 and 5 are kernel-driven (V4L2, emulated
 // video node + sensor sub-device) against the all-PL emu-ring8 (issue 10).
 // Small rig (quarter resolution), small panorama, few frames: seconds per run.
-#include "camheadd_run.hpp"
+#include "small_ring.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -23,31 +23,6 @@ namespace {
 
 const fs::path sourceDir = CAMHEAD_SOURCE_DIR;
 const std::string scene = (fs::path(CAMHEAD_DATA_DIR) / "hdr" / "courtyard.exr").string();
-
-// bsp/NAME/board.json with the ring8 rig at a quarter of the resolution (same
-// geometry). `edit` changes the board before it is written.
-fs::path smallBoard(const fs::path& dir, const std::string& name, const std::function<void(Json&)>& edit = {})
-{
-    Json rig = readJson(sourceDir / "bsp/rigs/ring8-imx219.json");
-    for (auto& camera : rig["cameras"]) {
-        camera["resolution"] = {camera["resolution"][0].get<int>() / 4, camera["resolution"][1].get<int>() / 4};
-        for (const char* f : {"fx", "fy"})
-            camera[f] = camera[f].get<double>() / 4;
-        for (const char* c : {"cx", "cy"})
-            camera[c] = (camera[c].get<double>() + 0.5) / 4 - 0.5;
-    }
-    std::ofstream(dir / "rig.json") << rig.dump(2);
-    Json board = readJson(sourceDir / "bsp" / name / "board.json");
-    board["rig"] = "rig.json";
-    if (board.contains("hdmi") && board["hdmi"].contains("emu_monitor_edid"))
-        board["hdmi"]["emu_monitor_edid"] =
-            (sourceDir / "bsp" / name / board["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
-    if (edit)
-        edit(board);
-    const auto file = dir / (name + ".json");
-    std::ofstream(file) << board.dump(2);
-    return file;
-}
 
 std::string common(const fs::path& dir, int frames)
 {

@@ -1,5 +1,5 @@
 // camheadd --hdr/--hdr-ratio/--tonemap (issue 6) and --flow (issue 11) end to end on a small emu-ring8.
-#include "camheadd_run.hpp"
+#include "small_ring.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -20,29 +20,6 @@ namespace {
 const fs::path sourceDir = CAMHEAD_SOURCE_DIR;
 const fs::path hdrDir = fs::path(CAMHEAD_DATA_DIR) / "hdr";
 
-// emu-ring8 with its rig at a quarter of the resolution (8 x 410 x 308
-// pixels to render per frame instead of 8 x 1640 x 1232, same geometry), so
-// a run of a dozen frames takes seconds. Returns the board file.
-fs::path smallRing(const fs::path& dir)
-{
-    Json rig = readJson(sourceDir / "bsp/rigs/ring8-imx219.json");
-    for (auto& camera : rig["cameras"]) {
-        camera["resolution"] = {camera["resolution"][0].get<int>() / 4, camera["resolution"][1].get<int>() / 4};
-        for (const char* f : {"fx", "fy"})
-            camera[f] = camera[f].get<double>() / 4;
-        for (const char* c : {"cx", "cy"})
-            camera[c] = (camera[c].get<double>() + 0.5) / 4 - 0.5;
-    }
-    std::ofstream(dir / "rig.json") << rig.dump(2);
-    Json board = readJson(sourceDir / "bsp/emu-ring8/board.json");
-    board["rig"] = "rig.json";
-    // Other files the board names stay where they are.
-    if (board.contains("hdmi") && board["hdmi"].contains("emu_monitor_edid"))
-        board["hdmi"]["emu_monitor_edid"] =
-            (sourceDir / "bsp/emu-ring8" / board["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
-    std::ofstream(dir / "board.json") << board.dump(2);
-    return dir / "board.json";
-}
 
 // Width and height from a PNG's IHDR.
 std::pair<int, int> pngSize(const fs::path& file)
