@@ -236,6 +236,9 @@ void printUsage(FILE* out)
                  "  lut-crc                  the first LUT upload is corrupted; the CRC check reloads it\n"
                  "  frame-timeout:CAM@FRAME  the receiver of CAM loses FRAME; its receive path restarts\n"
                  "  design-mismatch          the PL reports another design id; bring-up is refused\n"
+                 "On a kernel-driven (v4l2) slot: sensor-nack = no video node, sensor-die = the device\n"
+                 "is unplugged at FRAME, frame-timeout = the wait for FRAME runs out (the last frame is\n"
+                 "stitched again).\n"
                  "Exit codes: 0 ok, 1 refused or failed, 2 usage or config error, 3 some sensors down\n"
                  "(at probe or mid-stream), 4 stopped by SIGINT/SIGTERM (sensors in standby),\n"
                  "5 the PL design does not match the board.\n");
