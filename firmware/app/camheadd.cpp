@@ -126,6 +126,7 @@ struct Daemon {
     std::uint64_t frame = 0;
     std::chrono::steady_clock::time_point wallStart = std::chrono::steady_clock::now();
     hal::Nanos virtualStart{0};
+    hal::Nanos firstFrameDone{0}, lastFrameDone{0}; // virtual time each came out of the stitcher
     image::Image8 panorama;
     std::unique_ptr<control::Server> server;
     std::string aeSpec;
@@ -141,6 +142,14 @@ struct Daemon {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - wallStart).count();
     }
     double virtualSeconds() { return double((platform.clock().now() - virtualStart).count()) / 1e9; }
+    // Frames per second of virtual time between the first and the last panorama (the first
+    // frame was already being exposed when streaming started, so frames / virtualSeconds()
+    // would overstate the rate); 0 before the second frame.
+    double virtualFps() const
+    {
+        const auto span = lastFrameDone - firstFrameDone;
+        return frame >= 2 && span.count() > 0 ? double(frame - 1) * 1e9 / double(span.count()) : 0.0;
+    }
 
     Json cameras()
     {
@@ -193,7 +202,7 @@ struct Daemon {
                     {"frames", frame},
                     {"wall_s", wall},
                     {"virtual_s", virt},
-                    {"fps", {{"wall", wall > 0 ? double(frame) / wall : 0.0}, {"virtual", virt > 0 ? double(frame) / virt : 0.0}}},
+                    {"fps", {{"wall", wall > 0 ? double(frame) / wall : 0.0}, {"virtual", virtualFps()}}},
                     {"bringup", {{"ms", millis(bringup.elapsed)}, {"sensors_up", bringup.sensorsUp()},
                                  {"sensors", bringup.sensors.size()}}},
                     {"steps", steps},
@@ -585,6 +594,9 @@ int stream(Daemon& d, FILE* out)
             break;
         }
         ++d.frame;
+        d.lastFrameDone = d.platform.clock().now();
+        if (d.frame == 1)
+            d.firstFrameDone = d.lastFrameDone;
         for (auto& event : d.streamer->takeEvents())
             d.log.warn(event.first, event.second);
         // The exposure interface has no error path: its controller keeps the last error.
@@ -659,7 +671,7 @@ int stream(Daemon& d, FILE* out)
     std::fprintf(out, "  %-28s %.4f\n", "coverage", d.streamer->coverage());
     std::fprintf(out, "\ncamheadd: %llu frames in %.2f s wall (%.2f fps), %.3f s virtual (%.2f fps)\n",
                  static_cast<unsigned long long>(d.frame), wall, wall > 0 ? double(d.frame) / wall : 0.0, virt,
-                 virt > 0 ? double(d.frame) / virt : 0.0);
+                 d.virtualFps());
     std::fflush(out);
     if (code == app::exitOk)
         for (const auto& c : d.streamer->cameraStatus())
@@ -680,7 +692,7 @@ int main(int argc, char** argv)
     }
     app::Options& options = *parsed;
     if (options.help) {
-        app::printUsage(stdout);
+        app::printUsage(stdout, output::outputSinkUsage());
         return app::exitOk;
     }
     // Text goes to stderr when a sink streams to stdout.

@@ -184,7 +184,7 @@ Status loadConfig(const std::string& path, Options& o)
 
 } // namespace
 
-void printUsage(FILE* out)
+void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
 {
     std::fprintf(out,
                  "usage: camheadd --board NAME|PATH [--config FILE] [--bsp-dir DIR] [--scene FILE]\n"
@@ -222,6 +222,8 @@ void printUsage(FILE* out)
                  "                   from above (the panorama moves left, negative flow u)\n"
                  "Outputs:\n");
     for (const auto& line : pipeline::sinkUsage())
+        std::fprintf(out, "  %s\n", line.c_str());
+    for (const auto& line : platformOutputs)
         std::fprintf(out, "  %s\n", line.c_str());
     std::fprintf(out, "Exposure modes (--ae):\n");
     for (const auto& line : pipeline::exposureUsage())

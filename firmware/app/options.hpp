@@ -46,6 +46,7 @@ enum ExitCode : int {
 // the flag or the file and key.
 Result<Options> parseOptions(int argc, char** argv);
 
-void printUsage(FILE* out);
+// `platformOutputs`: usage lines of the output kinds registered only once a platform is open.
+void printUsage(FILE* out, const std::vector<std::string>& platformOutputs = {});
 
 } // namespace camhead::app

@@ -175,6 +175,11 @@ TEST_CASE("camheadd: y4m on stdout reads back in ffprobe, text goes to stderr")
     std::ifstream log(dir / "log.txt");
     const std::string logText((std::istreambuf_iterator<char>(log)), {});
     CHECK(logText.find("bring-up done") != std::string::npos);
+    // The summary's virtual rate is the sensors' (about 30 fps), measured between the
+    // first and the last panorama, not overstated by the frame already under way at start.
+    const auto at = logText.find(" s virtual (");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(logText.substr(at + 12)) == Approx(30.0).margin(0.1));
 }
 
 TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly with exit 4")

@@ -345,17 +345,24 @@ Result<std::unique_ptr<pipeline::FrameSink>> makeUvcSink(platform::Platform& pla
         spec, std::move(config), device, configfs, emulated, std::move(captureDir), options));
 }
 
+namespace {
+const char* const hdmiUsage = "hdmi[:MODE,letterbox|crop,capture=DIR]  HDMI out through the ADV7511 (EDID mode)";
+const char* const uvcUsage = "uvc[:device=/dev/videoN,mjpeg|yuyv,udc=NAME,capture=DIR]  USB webcam (UVC gadget)";
+} // namespace
+
+std::vector<std::string> outputSinkUsage() { return {hdmiUsage, uvcUsage}; }
+
 Status registerOutputSinks(platform::Platform& platform)
 {
     auto status = pipeline::registerSink(
-        "hdmi", "hdmi[:MODE,letterbox|crop,capture=DIR]  HDMI out through the ADV7511 (EDID mode)",
+        "hdmi", hdmiUsage,
         [&platform](const std::string& argument, const pipeline::SinkOptions& options) {
             return makeHdmiSink(platform, argument, options);
         });
     if (!status)
         return status;
     return pipeline::registerSink(
-        "uvc", "uvc[:device=/dev/videoN,mjpeg|yuyv,udc=NAME,capture=DIR]  USB webcam (UVC gadget)",
+        "uvc", uvcUsage,
         [&platform](const std::string& argument, const pipeline::SinkOptions& options) {
             return makeUvcSink(platform, argument, options);
         });

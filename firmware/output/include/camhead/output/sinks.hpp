@@ -30,5 +30,7 @@ Result<std::unique_ptr<pipeline::FrameSink>> makeUvcSink(platform::Platform& pla
 // Registers "hdmi" and "uvc" with pipeline::registerSink for this platform; call once
 // after the platform is open, before --output specs are turned into sinks.
 Status registerOutputSinks(platform::Platform& platform);
+// Their --help lines, for a usage text printed before any platform is open.
+std::vector<std::string> outputSinkUsage();
 
 } // namespace camhead::output
