@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -397,7 +398,8 @@ Status writeStats(Daemon& daemon)
         daemon.addHdrAndFlow(stats);
         out << stats.dump(2) << "\n";
         if (!out)
-            return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": cannot write");
+            return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": cannot write " + tmp + ": " +
+                                      std::strerror(errno));
     }
     std::error_code ec;
     std::filesystem::rename(tmp, daemon.options.statsJson, ec);
@@ -701,6 +703,17 @@ int main(int argc, char** argv)
         if (spec == "y4m:-" || spec == "y4m444:-")
             out = stderr;
     Log log(options.logJson, out);
+    // The stats file is written at the end: its directory is made (like png:DIR's) or
+    // refused now, not after the whole run.
+    if (const auto parent = std::filesystem::path(options.statsJson).parent_path(); !parent.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(parent, ec);
+        if (ec) {
+            log.error("config", "--stats-json " + options.statsJson + ": cannot create " + parent.string() + ": " +
+                                    ec.message());
+            return app::exitUsage;
+        }
+    }
 
     struct sigaction action{};
     action.sa_handler = onStopSignal;

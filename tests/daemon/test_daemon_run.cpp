@@ -76,6 +76,15 @@ TEST_CASE("camheadd: bad flags and config files are usage errors naming the key"
     r = run("--config " + good2 + " --board emu-ring8");
     CHECK(r.code == 0);
     CHECK(fs::exists(dir / "from-config.json"));
+    // A stats file whose directory cannot exist is refused before streaming; a missing
+    // directory is made.
+    r = run("--board emu-ring8 --frames 0 --stats-json " + (fs::path(good) / "stats.json").string());
+    CHECK(r.code == 2);
+    CHECK(r.out.find("good.json/stats.json: cannot create") != std::string::npos);
+    CHECK(r.out.find("bring-up") == std::string::npos);
+    r = run("--board emu-ring8 --frames 0 --stats-json " + (dir / "made" / "stats.json").string());
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir / "made" / "stats.json"));
 }
 
 TEST_CASE("camheadd: bad board files are refused naming the file")
