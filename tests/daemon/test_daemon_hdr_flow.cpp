@@ -57,7 +57,7 @@ TEST_CASE("camheadd: bad --hdr, --hdr-ratio, --tonemap and --flow values are usa
     std::ofstream(dir / "good.json") << R"({"board": "emu-ring8", "hdr": "pairs", "hdr-ratio": 8, "tonemap": "log", "flow": "on"})";
     r = run("--config " + (dir / "good.json").string() + " --help");
     CHECK(r.code == 0);
-    for (const char* flag : {"--hdr off|pairs", "--hdr-ratio 4|8|adaptive", "--tonemap clip|reinhard|log", "--flow on|off"})
+    for (const char* flag : {"--hdr off|pairs", "--hdr-ratio N|adaptive", "--tonemap clip|reinhard|log", "--flow on|off"})
         CHECK(r.out.find(flag) != std::string::npos);
 }
 

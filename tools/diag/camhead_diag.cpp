@@ -269,7 +269,7 @@ int run(int argc, char** argv)
             return cmdLutInfo(options, args);
     }
     if (options.board.empty() == options.attach.empty()) {
-        std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH and --attach SOCKET\n");
+        std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH, --attach SOCKET or --usb [VID:PID|SERIAL]\n");
         return exitUsage;
     }
     if (!options.attach.empty() && (options.bringup || !options.faults.empty() || !options.bspDir.empty())) {
