@@ -497,7 +497,8 @@ TEST_CASE("--attach reads and writes registers through a running camheadd", "[di
     const std::string socket = (fs::temp_directory_path() / ("camhead-diag-" + std::to_string(::getpid()) + ".sock")).string();
     Daemon daemon(socket);
     REQUIRE(daemon.ready());
-    const std::string attach = "--attach " + shellQuote(socket) + " ";
+    // Generous: under ASan on a loaded machine one emulated frame can take seconds.
+    const std::string attach = "--attach " + shellQuote(socket) + " --timeout-ms 120000 ";
     CHECK(diag(attach + "regs read sysid.MAGIC").output == "0x43414d48\n");
     auto write = diag(attach + "regs write sysid.SCRATCH 0x5a5a -y");
     CHECK(write.status == 0);
@@ -514,6 +515,12 @@ TEST_CASE("--attach reads and writes registers through a running camheadd", "[di
     auto stats = diag(attach + "stream stats");
     CHECK(stats.status == 0);
     CHECK(nlohmann::json::parse(stats.output).is_object());
+    auto badTimeout = diag("--attach " + shellQuote(socket) + " --timeout-ms 0 status");
+    CHECK(badTimeout.status == 2);
+    CHECK(contains(badTimeout, "--timeout-ms '0' is not 1..600000 ms"));
+    auto noTarget = diag("--board emu-ring8 --timeout-ms 100 fpga info");
+    CHECK(noTarget.status == 2);
+    CHECK(contains(noTarget, "--timeout-ms needs --usb or --attach"));
     CHECK(daemon.stop() == 4);
     INFO(daemon.log());
     CHECK(daemon.log().find("control: wrote 0x00005a5a to sysid.SCRATCH") != std::string::npos);

@@ -19,14 +19,15 @@ namespace {
 
 const char* const mainHelp =
     "usage: camhead-diag [--board NAME|PATH [--bsp-dir DIR] [--bringup] [--emu-fault F]...\n"
-    "                    | --attach SOCKET | --usb [VID:PID|SERIAL] [--timeout-ms MS]]\n"
+    "                    | --attach SOCKET | --usb [VID:PID|SERIAL]] [--timeout-ms MS]\n"
     "                    [--json] [-y] [--force] COMMAND ...\n"
     "  --board      a board from the bsp folder (or a board.json path): an emulated board gets an\n"
     "               in-process emulated head (powered, reset state), a real one its UIO//dev/mem\n"
     "               windows, i2c-dev, spidev and GPIO lines\n"
     "  --bringup    run the normal bring-up first (design check, sensors powered and probed)\n"
     "  --attach     talk to a running camheadd over its control socket (camheadd --control PATH),\n"
-    "               so diagnostics never race the daemon (regs, mem, stream stats, status)\n"
+    "               so diagnostics never race the daemon (regs, mem, stream stats, status); it\n"
+    "               answers between frames, --timeout-ms (default 5000) is how long to wait\n"
     "  --usb        talk to a head over its USB control interface (libusb-1.0), matched by hex\n"
     "               VID:PID or serial: status, regs read|write, fpga info (camhead-diag --usb --help)\n"
     "  --emu-fault  emulated boards only: inject a fault (sensor-nack:SLOT, sensor-corrupt:SLOT,\n"
@@ -254,8 +255,16 @@ int run(int argc, char** argv)
     if (usb)
         return runOverUsb(options, usbMatch, usbTimeout, command, args);
     if (!usbTimeout.empty()) {
-        std::fprintf(stderr, "camhead-diag: --timeout-ms needs --usb\n");
-        return exitUsage;
+        if (options.attach.empty()) {
+            std::fprintf(stderr, "camhead-diag: --timeout-ms needs --usb or --attach\n");
+            return exitUsage;
+        }
+        const auto ms = parseNumber(usbTimeout, 600000);
+        if (!ms || *ms == 0) {
+            std::fprintf(stderr, "camhead-diag: --timeout-ms '%s' is not 1..600000 ms\n", usbTimeout.c_str());
+            return exitUsage;
+        }
+        options.attachTimeoutMs = static_cast<unsigned>(*ms);
     }
     auto handler = commands.find(command);
     if (handler == commands.end()) {

@@ -40,6 +40,7 @@ struct GlobalOptions {
     std::string board;
     std::string bspDir;
     std::string attach;
+    unsigned attachTimeoutMs = 5000; // --timeout-ms with --attach: how long to wait for a reply
     bool json = false;
     bool bringup = false;
     bool yes = false;

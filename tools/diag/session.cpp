@@ -57,7 +57,7 @@ Status Session::openDirect()
 
 Status Session::openAttached()
 {
-    auto client = ControlClient::connect(options_.attach, std::chrono::milliseconds(5000));
+    auto client = ControlClient::connect(options_.attach, std::chrono::milliseconds(options_.attachTimeoutMs));
     if (!client)
         return fail(client.error());
     client_ = std::move(*client);
