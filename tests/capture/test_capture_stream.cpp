@@ -8,6 +8,8 @@
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
 
+#include "../daemon/small_ring.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -126,19 +128,10 @@ struct SmallHead {
         const std::filesystem::path source = CAMHEAD_SOURCE_DIR;
         const auto dir = std::filesystem::path(CAMHEAD_BINARY_DIR) / "tests" / "capture" / "scratch" / tag;
         std::filesystem::create_directories(dir);
-        std::ifstream in(source / "bsp/rigs/ring8-imx219.json");
-        auto json = nlohmann::json::parse(in);
-        for (auto& camera : json["cameras"]) {
-            camera["resolution"] = {camera["resolution"][0].get<int>() / 4, camera["resolution"][1].get<int>() / 4};
-            for (const char* f : {"fx", "fy"})
-                camera[f] = camera[f].get<double>() / 4;
-            for (const char* c : {"cx", "cy"})
-                camera[c] = (camera[c].get<double>() + 0.5) / 4 - 0.5;
-        }
-        std::ofstream(dir / "rig.json") << json.dump(2);
+        const auto rigFile = camhead::test::writeQuarterRig(dir);
         auto board = board::loadBoard("emu-ring8-v4l2", source / "bsp");
         REQUIRE(board);
-        board->rig = dir / "rig.json";
+        board->rig = rigFile;
         platform::EmuOptions options;
         options.scene = std::make_shared<hal::emu::RadianceMap>(8, 4, std::vector<float>(8 * 4 * 3, 0.1f));
         options.physics.noise = false;
