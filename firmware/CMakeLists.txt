@@ -1,3 +1,4 @@
+add_subdirectory(version)
 add_subdirectory(json)
 add_subdirectory(calib)
 add_subdirectory(lut)

@@ -7,7 +7,8 @@ add_library(camhead_hal
     src/spi.cpp
     src/gpio.cpp
     src/dma.cpp
-    src/crc32.cpp)
+    src/crc32.cpp
+    src/file_io.cpp)
 target_include_directories(camhead_hal PUBLIC include)
 target_link_libraries(camhead_hal PRIVATE camhead_warnings)
 

@@ -1,0 +1,142 @@
+#include "camhead/hal/file_io.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace camhead {
+
+namespace {
+
+std::string sysError(const std::string& path, const char* what)
+{
+    return path + ": " + what + ": " + std::strerror(errno);
+}
+
+struct Fd {
+    int fd = -1;
+    ~Fd()
+    {
+        if (fd >= 0)
+            ::close(fd);
+    }
+};
+
+std::string directoryOf(const std::string& path)
+{
+    const auto slash = path.rfind('/');
+    if (slash == std::string::npos)
+        return ".";
+    if (slash == 0)
+        return "/";
+    return path.substr(0, slash);
+}
+
+} // namespace
+
+Result<std::vector<std::uint8_t>> readFileLimited(const std::string& path, std::size_t maxBytes)
+{
+    Fd file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};
+    if (file.fd < 0)
+        return fail(errno == ENOENT ? Errc::not_found : Errc::io, sysError(path, "cannot open"));
+    struct stat st {};
+    if (::fstat(file.fd, &st) != 0)
+        return fail(Errc::io, sysError(path, "cannot stat"));
+    if (S_ISDIR(st.st_mode))
+        return fail(Errc::invalid_argument, path + ": is a directory, not a file");
+    // Back to blocking reads now that open() cannot hang on a FIFO without a writer.
+    ::fcntl(file.fd, F_SETFL, ::fcntl(file.fd, F_GETFL) & ~O_NONBLOCK);
+    if (S_ISREG(st.st_mode) && static_cast<std::uint64_t>(st.st_size) > maxBytes)
+        return fail(Errc::refused, path + ": " + std::to_string(st.st_size) +
+                                       " bytes, larger than the limit of " +
+                                       std::to_string(maxBytes) + " bytes");
+    std::vector<std::uint8_t> bytes;
+    bytes.reserve(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 4096);
+    std::uint8_t chunk[65536];
+    for (;;) {
+        const std::size_t want = std::min(sizeof chunk, maxBytes + 1 - bytes.size());
+        const ssize_t got = ::read(file.fd, chunk, want);
+        if (got < 0) {
+            if (errno == EINTR)
+                continue;
+            if (errno == EAGAIN)
+                return fail(Errc::io, path + ": no data (a FIFO or device without a writer)");
+            return fail(Errc::io, sysError(path, "read failed"));
+        }
+        if (got == 0)
+            break;
+        bytes.insert(bytes.end(), chunk, chunk + got);
+        if (bytes.size() > maxBytes)
+            return fail(Errc::refused, path + ": larger than the limit of " +
+                                           std::to_string(maxBytes) + " bytes");
+    }
+    return bytes;
+}
+
+Result<std::string> readTextFileLimited(const std::string& path, std::size_t maxBytes)
+{
+    auto bytes = readFileLimited(path, maxBytes);
+    if (!bytes)
+        return fail(bytes.error());
+    return std::string(bytes->begin(), bytes->end());
+}
+
+Status writeFileAtomic(const std::string& path, std::span<const std::uint8_t> data, bool exclusive)
+{
+    const std::string dir = directoryOf(path);
+    std::string tmpl = path + ".XXXXXX";
+    std::vector<char> name(tmpl.begin(), tmpl.end());
+    name.push_back('\0');
+    Fd file{::mkostemp(name.data(), O_CLOEXEC)};
+    if (file.fd < 0)
+        return fail(Errc::io, sysError(path, "cannot create a temporary file next to it"));
+    const std::string tmp(name.data());
+    auto discard = [&](Error error) -> Status {
+        ::unlink(tmp.c_str());
+        return fail(std::move(error));
+    };
+    // mkstemp makes 0600; outputs are meant to be read by others (less the umask).
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    if (::fchmod(file.fd, 0644 & ~mask) != 0)
+        return discard(Error(Errc::io, sysError(tmp, "cannot chmod")));
+    std::size_t done = 0;
+    while (done < data.size()) {
+        const ssize_t put = ::write(file.fd, data.data() + done, data.size() - done);
+        if (put < 0) {
+            if (errno == EINTR)
+                continue;
+            return discard(Error(Errc::io, sysError(path, "write failed")));
+        }
+        done += static_cast<std::size_t>(put);
+    }
+    if (::fsync(file.fd) != 0)
+        return discard(Error(Errc::io, sysError(path, "fsync failed")));
+    if (exclusive) {
+        if (::link(tmp.c_str(), path.c_str()) != 0) {
+            const bool exists = errno == EEXIST;
+            Error error(exists ? Errc::busy : Errc::io,
+                        exists ? path + ": exists already (not overwritten)"
+                               : sysError(path, "cannot create"));
+            return discard(std::move(error));
+        }
+        ::unlink(tmp.c_str());
+    } else if (::rename(tmp.c_str(), path.c_str()) != 0) {
+        return discard(Error(Errc::io, sysError(path, "cannot rename the temporary file onto it")));
+    }
+    Fd directory{::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)};
+    if (directory.fd >= 0)
+        ::fsync(directory.fd);
+    return ok();
+}
+
+Status writeFileAtomic(const std::string& path, const std::string& text, bool exclusive)
+{
+    return writeFileAtomic(
+        path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), exclusive);
+}
+
+} // namespace camhead

@@ -1,0 +1,82 @@
+// readFileLimited / writeFileAtomic: the capped reads and crash-safe writes every input and
+// output file goes through.
+#include "camhead/hal/file_io.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+using namespace camhead;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratchDir()
+{
+    fs::path dir = fs::temp_directory_path() / ("camhead-file-io-" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    return dir;
+}
+
+} // namespace
+
+TEST_CASE("readFileLimited reads a file up to the cap and refuses a larger one")
+{
+    const fs::path dir = scratchDir();
+    const std::string path = (dir / "ten.bin").string();
+    std::ofstream(path) << "0123456789";
+    auto whole = readFileLimited(path, 10);
+    REQUIRE(whole);
+    CHECK(whole->size() == 10);
+    auto over = readFileLimited(path, 9);
+    REQUIRE_FALSE(over);
+    CHECK(over.error().code() == Errc::refused);
+    CHECK(over.error().message().find("ten.bin") != std::string::npos);
+    fs::remove_all(dir);
+}
+
+TEST_CASE("readFileLimited stops an endless device at the cap instead of filling memory")
+{
+    auto zero = readFileLimited("/dev/zero", 1 << 16);
+    REQUIRE_FALSE(zero);
+    CHECK(zero.error().code() == Errc::refused);
+    auto missing = readFileLimited("/nonexistent/camhead", 16);
+    REQUIRE_FALSE(missing);
+    CHECK(missing.error().code() == Errc::not_found);
+    // The path is named once, not twice.
+    const std::string& text = missing.error().message();
+    CHECK(text.find("/nonexistent/camhead") == text.rfind("/nonexistent/camhead"));
+    auto directory = readFileLimited("/", 16);
+    REQUIRE_FALSE(directory);
+    CHECK(directory.error().code() == Errc::invalid_argument);
+}
+
+TEST_CASE("writeFileAtomic replaces a file, leaves no temporary, and refuses in exclusive mode")
+{
+    const fs::path dir = scratchDir();
+    const std::string path = (dir / "out.txt").string();
+    REQUIRE(writeFileAtomic(path, std::string("first")));
+    REQUIRE(writeFileAtomic(path, std::string("second")));
+    auto text = readTextFileLimited(path);
+    REQUIRE(text);
+    CHECK(*text == "second");
+    auto again = writeFileAtomic(path, std::string("third"), true);
+    REQUIRE_FALSE(again);
+    CHECK(again.error().code() == Errc::busy);
+    CHECK(*readTextFileLimited(path) == "second");
+    std::size_t entries = 0;
+    for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir))
+        ++entries;
+    CHECK(entries == 1);
+    // A symlink at the destination is not followed in exclusive mode.
+    const std::string victim = (dir / "victim").string();
+    std::ofstream(victim) << "keep";
+    fs::create_symlink(victim, dir / "link");
+    CHECK_FALSE(writeFileAtomic((dir / "link").string(), std::string("x"), true));
+    CHECK(*readTextFileLimited(victim) == "keep");
+    CHECK_FALSE(writeFileAtomic((dir / "no-such-dir" / "f").string(), std::string("x")));
+    fs::remove_all(dir);
+}
