@@ -1,0 +1,10 @@
+// Rig, opencv format: camhead::calib::parseOpencvCalibration.
+#include "fuzz_common.hpp"
+
+#include "camhead/calib/rig_import.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
+{
+    (void)camhead::calib::parseOpencvCalibration(camhead::fuzz::text(data, size), "fuzz/rig");
+    return 0;
+}
