@@ -1,5 +1,7 @@
 // Board files: the shipped boards load; every malformed one names file, path and problem.
 #include "camhead/board/board.hpp"
+#include "camhead/hal/file_io.hpp"
+#include "camhead/json/reader.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -164,4 +166,57 @@ TEST_CASE("a missing rig file is refused", "[board]")
     auto doc = emuRing8();
     doc["rig"] = "nowhere.json";
     CHECK(errorOf(doc).find("$.rig: rig file ") != std::string::npos);
+}
+
+TEST_CASE("a number that overflows a double is a JSON error, not an abort", "[board]")
+{
+    auto doc = emuRing8();
+    std::string text = doc.dump();
+    const std::string clock = "\"clock_hz\":400000";
+    REQUIRE(text.find(clock) != std::string::npos);
+    text.replace(text.find(clock), clock.size(), "\"clock_hz\":1e999");
+    auto board = parseBoard(text, "x.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().code() == Errc::parse);
+    CHECK(board.error().message().find("x.json: not valid JSON: number overflow parsing '1e999'") == 0);
+}
+
+TEST_CASE("a string that is not UTF-8 in a wrong-type error is quoted, not thrown", "[board]")
+{
+    // The parser refuses ill-formed UTF-8 (and keeps its message ASCII); values built in
+    // code can still hold it, and quoting them in an error must not throw.
+    auto board = parseBoard("{\"schema\": \"y\xff\"}", "x.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message().find("x.json: not valid JSON: ") == 0);
+    CHECK(board.error().message().find('\xff') == std::string::npos);
+    JsonReader r("x.json");
+    const json object = {{"emulated", std::string("y\xff")}};
+    CHECK(r.boolean(object, "$", "emulated", false) == false);
+    REQUIRE(r.failed());
+    CHECK(r.error().message() == "x.json: $.emulated: expected true or false, got \"y\xef\xbf\xbd\"");
+}
+
+TEST_CASE("board numbers outside their physical range are refused", "[board]")
+{
+    auto doc = emuRing8();
+    doc["i2c"][0]["clock_hz"] = 1e300;
+    CHECK(errorOf(doc) == prefix + "$.i2c[0].clock_hz: expected a non-negative integer, got 1e+300");
+    doc = emuRing8();
+    doc["spi"] = {{{"name", "s"}, {"speed_hz", 0}}};
+    CHECK(errorOf(doc) == prefix + "$.spi[0].speed_hz: 0 Hz is below the minimum 1000 Hz");
+    doc = emuRing8();
+    doc["spi"] = {{{"name", "s"}, {"bits_per_word", 0}}};
+    CHECK(errorOf(doc) == prefix + "$.spi[0].bits_per_word: 0 is not a word size (1 to 32)");
+    doc = emuRing8();
+    doc["memory"]["emu_base"] = "0xfffffffffff00000";
+    CHECK(errorOf(doc).find(prefix + "$.memory.emu_base: 0xfffffffffff00000 + emu_size") == 0);
+}
+
+TEST_CASE("a board file that never ends is refused at the text file cap", "[board]")
+{
+    auto board = loadBoardFile("/dev/zero");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().code() == Errc::refused);
+    CHECK(board.error().message() == "/dev/zero: larger than the limit of " +
+                                         std::to_string(kMaxTextFileBytes) + " bytes");
 }

@@ -244,8 +244,61 @@ TEST_CASE("a Surround 360 rig maps forward/up/right and the focal signs onto the
     CHECK(above->y() < side.cy);
     const auto& top = rig->cameras[1];
     CHECK(top.model == LensModel::ftheta);
-    CHECK(top.fovRadians == Approx(3.14159));
+    CHECK(top.fovRadians == Approx(2 * 1.9)); // Surround 360's fov is from the axis
     CHECK(near(top.opticalAxis(), Eigen::Vector3d::UnitZ()));
+}
+
+TEST_CASE("a Surround 360 FTHETA camera covers the directions up to fov off its axis", "[calib][import]")
+{
+    auto rig = loadRig(fixtures / "surround360_rig.json", RigFormat::surround360);
+    REQUIRE(rig);
+    const auto& top = rig->cameras[1]; // fov 1.9 rad, f 620 px on 2048x2048: circle radius 1178 px
+    const Eigen::Vector3d diagonal = (top.rotation.col(0) + top.rotation.col(1)).normalized();
+    auto offAxis = [&](double angle) {
+        return Eigen::Vector3d(std::cos(angle) * top.opticalAxis() + std::sin(angle) * diagonal);
+    };
+    for (double angle : {0.5, 1.2, 1.85}) {
+        CAPTURE(angle);
+        CHECK(top.inFieldOfView(offAxis(angle)));
+        const auto pixel = top.project(offAxis(angle));
+        REQUIRE(pixel);
+        CHECK(top.inSensor(*pixel));
+    }
+    // Past fov the direction is still on the sensor (the corners reach 2.34 rad) but not seen.
+    const auto beyond = top.project(offAxis(1.95));
+    REQUIRE(beyond);
+    CHECK(top.inSensor(*beyond));
+    CHECK_FALSE(top.inFieldOfView(offAxis(1.95)));
+}
+
+TEST_CASE("a Surround 360 fov wider than the sensor images is the sensor's", "[calib][import]")
+{
+    std::ifstream in(fixtures / "surround360_rig.json");
+    json doc = json::parse(in);
+    doc["cameras"][1]["fov"] = std::numbers::pi; // Surround 360: sees every direction
+    doc["cameras"][0]["fov"] = std::numbers::pi / 2; // every direction in front
+    auto rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE(rig);
+    CHECK(rig->cameras[1].fovRadians == Approx(rig->cameras[1].sensorFieldOfView()));
+    CHECK(rig->cameras[0].fovRadians == Approx(rig->cameras[0].sensorFieldOfView()));
+}
+
+TEST_CASE("a Surround 360 fov past what its lens type can see is refused", "[calib][import]")
+{
+    std::ifstream in(fixtures / "surround360_rig.json");
+    const json fixture = json::parse(in);
+    json doc = fixture;
+    doc["cameras"][0]["fov"] = 1.7;
+    auto rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "rig.json: $.cameras[0].fov: 1.7 is not an angle from the optical "
+                                   "axis in (0, pi/2] radians for a RECTILINEAR camera");
+    doc = fixture;
+    doc["cameras"][1]["fov"] = 1e300;
+    rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "rig.json: $.cameras[1].fov: 1e+300 is not an angle from the optical "
+                                   "axis in (0, pi] radians for an FTHETA camera");
 }
 
 TEST_CASE("a Surround 360 camera with a mirrored axis is refused", "[calib][import]")
@@ -258,14 +311,81 @@ TEST_CASE("a Surround 360 camera with a mirrored axis is refused", "[calib][impo
     CHECK(rig.error().message().find("rig.json: $.cameras[0].focal: the signs of focal") == 0);
 }
 
-TEST_CASE("a Surround 360 FTHETA camera needs its fov", "[calib][import]")
+TEST_CASE("a Surround 360 camera without fov sees its whole sensor, as in Surround 360", "[calib][import]")
 {
     std::ifstream in(fixtures / "surround360_rig.json");
     json doc = json::parse(in);
     doc["cameras"][1].erase("fov");
     auto rig = parseSurround360Rig(doc.dump(), "rig.json");
+    REQUIRE(rig);
+    CHECK(rig->cameras[1].fovRadians == Approx(rig->cameras[1].sensorFieldOfView()));
+    CHECK(rig->cameras[1].fovRadians > 2 * 1.9);
+}
+
+TEST_CASE("rig values no lens has are refused in every format", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][2]["fx"] = 1e300;
+    CHECK(camheadError(doc).find("variant.json: camera \"cam2\" (cameras[2]): fx: 1e+300 pixels is outside") == 0);
+    doc = ring8();
+    doc["cameras"][2]["distortion"] = {1e300, 0, 0, 0};
+    CHECK(camheadError(doc).find("variant.json: camera \"cam2\" (cameras[2]): distortion[0]: 1e+300 is outside") == 0);
+    doc = ring8();
+    doc["cameras"][2]["position_m"] = {1e300, 0, 0};
+    CHECK(camheadError(doc).find("variant.json: camera \"cam2\" (cameras[2]): position: 1e+300 m") == 0);
+    doc = ring8();
+    doc["cameras"][2]["vignetting"] = json::array({-1e300});
+    CHECK(camheadError(doc).find("variant.json: camera \"cam2\" (cameras[2]): vignetting[0]: -1e+300 is outside") == 0);
+
+    std::ifstream in(fixtures / "surround360_rig.json");
+    json surround = json::parse(in);
+    surround["cameras"][0]["resolution"] = {1e300, 2048};
+    auto rig = parseSurround360Rig(surround.dump(), "rig.json");
     REQUIRE_FALSE(rig);
-    CHECK(rig.error().message() == "rig.json: $.cameras[1].fov: missing");
+    CHECK(rig.error().message() == "rig.json: $.cameras[0].resolution: sides must be integers from 1 to 65535");
+
+    rig = parseKalibrCamchain(
+        "cam0:\n  camera_model: pinhole\n  intrinsics: [400, 400, 320, 240]\n"
+        "  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [1e300, 480]\n",
+        "chain.yaml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "chain.yaml: $.cam0.resolution: sides must be integers from 1 to 65535");
+    rig = parseKalibrCamchain(
+        "cam0:\n  camera_model: pinhole\n  intrinsics: [1e300, 400, 320, 240]\n"
+        "  distortion_model: radtan\n  distortion_coeffs: [0, 0, 0, 0]\n  resolution: [640, 480]\n",
+        "chain.yaml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("chain.yaml: camera \"cam0\" (cameras[0]): fx: 1e+300 pixels") == 0);
+
+    rig = parseOpencvCalibration("image_width: 1e300\nimage_height: 480\n"
+                                 "camera_matrix: [[500, 0, 320], [0, 500, 240], [0, 0, 1]]\n",
+                                 "cam.yml");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message() == "cam.yml: $.image_width: must be an integer from 1 to 65535");
+}
+
+TEST_CASE("a number that overflows a double in a rig is a JSON error, not an abort", "[calib][import]")
+{
+    std::string text = ring8().dump();
+    const auto fx = text.find("\"fx\":");
+    REQUIRE(fx != std::string::npos);
+    text.insert(fx + 5, "1e999,\"fx_was\":");
+    auto rig = parseCamheadRig(text, "big.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("big.json: not valid JSON: number overflow parsing '1e999'") == 0);
+    rig = parseSurround360Rig("{\"cameras\": [{\"fov\": -1e999}]}", "s.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("s.json: not valid JSON: number overflow") == 0);
+}
+
+TEST_CASE("a rig file that never ends is refused at the text file cap", "[calib][import]")
+{
+    for (auto format : {RigFormat::camhead, RigFormat::opencv, RigFormat::kalibr, RigFormat::surround360}) {
+        auto rig = loadRig("/dev/zero", format);
+        REQUIRE_FALSE(rig);
+        CHECK(rig.error().code() == Errc::refused);
+        CHECK(rig.error().message().find("/dev/zero: larger than the limit of") == 0);
+    }
 }
 
 TEST_CASE("format names map to formats and back", "[calib][import]")

@@ -4,7 +4,9 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <fstream>
+#include <iterator>
 
 using namespace camhead;
 
@@ -76,5 +78,132 @@ TEST_CASE("a written PNG reads back identically and leaves no temporary", "[imag
     auto back = image::readPng8(path);
     REQUIRE(back);
     CHECK(back->samples == picture.samples);
+    std::filesystem::remove(path);
+}
+
+namespace {
+
+std::uint32_t crc32(const std::string& bytes)
+{
+    std::uint32_t crc = 0xffffffffu;
+    for (unsigned char byte : bytes) {
+        crc ^= byte;
+        for (int bit = 0; bit < 8; ++bit)
+            crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+
+std::string bigEndian32(std::uint32_t value)
+{
+    return {static_cast<char>(value >> 24), static_cast<char>(value >> 16),
+            static_cast<char>(value >> 8), static_cast<char>(value)};
+}
+
+std::string pngChunk(const std::string& type, const std::string& body)
+{
+    return bigEndian32(static_cast<std::uint32_t>(body.size())) + type + body +
+           bigEndian32(crc32(type + body));
+}
+
+// A tiny PNG whose IHDR claims width x height 8-bit RGB pixels (CRCs correct).
+std::filesystem::path craftedPng(const char* name, std::uint32_t width, std::uint32_t height)
+{
+    const std::string ihdr = bigEndian32(width) + bigEndian32(height) + std::string("\x08\x02\x00\x00\x00", 5);
+    const std::string file = std::string("\x89PNG\r\n\x1a\n", 8) + pngChunk("IHDR", ihdr) +
+                             pngChunk("IDAT", "") +
+                             pngChunk("IEND", "");
+    const auto path = std::filesystem::temp_directory_path() / name;
+    std::ofstream(path, std::ios::binary) << file;
+    return path;
+}
+
+std::string readAll(const std::filesystem::path& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::filesystem::path writeTemp(const char* name, const std::string& bytes)
+{
+    const auto path = std::filesystem::temp_directory_path() / name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+}
+
+} // namespace
+
+TEST_CASE("a PNG header claiming 60000x60000 pixels is refused before any allocation", "[image]")
+{
+    const auto path = craftedPng("camhead-huge.png", 60000, 60000);
+    CHECK(std::filesystem::file_size(path) == 57);
+    const std::string expected =
+        path.string() + ": 60000x60000 pixels is outside the decodable 1x1 to 16384x16384";
+    auto linear = image::readLinear(path);
+    REQUIRE_FALSE(linear);
+    CHECK(linear.error().code() == Errc::refused);
+    CHECK(linear.error().message() == expected);
+    auto encoded = image::readPng8(path);
+    REQUIRE_FALSE(encoded);
+    CHECK(encoded.error().message() == expected);
+    auto raw = image::readPng16(path);
+    REQUIRE_FALSE(raw);
+    CHECK(raw.error().message() == expected);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("an image within the side limit but over the byte budget is refused", "[image]")
+{
+    // 16384 x 16384 RGB: within the side limit, but 3 GiB as floats and 1.5 GiB as 16-bit samples.
+    const auto path = craftedPng("camhead-budget.png", 16384, 16384);
+    auto linear = image::readLinear(path);
+    REQUIRE_FALSE(linear);
+    CHECK(linear.error().code() == Errc::refused);
+    CHECK(linear.error().message() == path.string() + ": 16384x16384 pixels would take 3072 MiB "
+                                                      "decoded, more than the 1024 MiB maximum");
+    auto raw = image::readPng16(path); // 2 bytes a sample
+    REQUIRE_FALSE(raw);
+    CHECK(raw.error().message() == path.string() + ": 16384x16384 pixels would take 1536 MiB "
+                                                   "decoded, more than the 1024 MiB maximum");
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("a JPEG whose frame header is patched to 60000x60000 is refused", "[image]")
+{
+    std::string bytes = readAll(data / "scenes" / "pannellum_examplepano.jpg");
+    // Walk the marker segments to the start of frame (SOF0..SOF2): FF Cn, length, precision, height, width.
+    std::size_t at = 2;
+    while (at + 4 < bytes.size()) {
+        REQUIRE(static_cast<unsigned char>(bytes[at]) == 0xff);
+        const auto marker = static_cast<unsigned char>(bytes[at + 1]);
+        if (marker >= 0xc0 && marker <= 0xc2)
+            break;
+        at += 2 + std::size_t(static_cast<unsigned char>(bytes[at + 2]) << 8 |
+                              static_cast<unsigned char>(bytes[at + 3]));
+    }
+    REQUIRE(at + 9 < bytes.size());
+    bytes.replace(at + 5, 4, std::string("\xea\x60\xea\x60", 4));
+    const auto path = writeTemp("camhead-huge.jpg", bytes);
+    auto result = image::readLinear(path);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().code() == Errc::refused);
+    CHECK(result.error().message() == path.string() +
+                                          ": 60000x60000 pixels is outside the decodable 1x1 to 16384x16384");
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("an OpenEXR data window patched to 60000 pixels wide is refused", "[image]")
+{
+    std::string bytes = readAll(data / "hdr" / "studio.exr");
+    const std::string attribute("dataWindow\0box2i\0", 17);
+    const auto at = bytes.find(attribute);
+    REQUIRE(at != std::string::npos);
+    // size (4 bytes), then xMin yMin xMax yMax, little-endian int32.
+    bytes.replace(at + attribute.size() + 4 + 8, 4, std::string("\x5f\xea\x00\x00", 4)); // 59999
+    const auto path = writeTemp("camhead-wide.exr", bytes);
+    auto result = image::readLinear(path);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().code() == Errc::refused);
+    CHECK(result.error().message().find(path.string() + ": 60000x512 pixels is outside") == 0);
     std::filesystem::remove(path);
 }

@@ -1,15 +1,14 @@
 // Board file loader: JSON to Board, with path-precise validation errors.
 #include "camhead/board/board.hpp"
 
+#include "camhead/hal/file_io.hpp"
 #include "camhead/json/reader.hpp"
 #include "camhead/regs/regmap.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdlib>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #ifndef CAMHEAD_DEFAULT_BSP_DIR
 #define CAMHEAD_DEFAULT_BSP_DIR "bsp"
@@ -82,6 +81,11 @@ void readSpi(Reader& r, const json& root, Board& board)
             r.integer(item, path, "speed_hz", false, 10'000'000, 100'000'000));
         spi.bitsPerWord =
             static_cast<std::uint8_t>(r.integer(item, path, "bits_per_word", false, 8, 32));
+        if (!r.failed() && spi.speedHz < 1'000)
+            r.problem(path + ".speed_hz", std::to_string(spi.speedHz) +
+                                              " Hz is below the minimum 1000 Hz");
+        if (!r.failed() && spi.bitsPerWord == 0)
+            r.problem(path + ".bits_per_word", "0 is not a word size (1 to 32)");
         board.spiDevices.push_back(spi);
     }
 }
@@ -270,6 +274,10 @@ void readMemory(Reader& r, const json& root, Board& board)
         board.memory.emuSize = r.integer(*memory, "$.memory", "emu_size", true, 0, 1ull << 34);
         if (!r.failed() && board.memory.emuSize < (1u << 20))
             r.problem("$.memory.emu_size", "emulated DDR must be at least 1 MiB");
+        if (!r.failed() && board.memory.emuBase > ~0ull - board.memory.emuSize)
+            r.problem("$.memory.emu_base", hex(board.memory.emuBase) + " + emu_size " +
+                                               hex(board.memory.emuSize) +
+                                               " runs past the end of the 64-bit address space");
     } else {
         board.memory.udmabuf = r.string(*memory, "$.memory", "udmabuf", true);
     }
@@ -385,12 +393,11 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
 
 Result<Board> loadBoardFile(const fs::path& file)
 {
-    std::ifstream in(file);
-    if (!in)
-        return fail(Errc::not_found, file.string() + ": cannot open board file");
-    std::stringstream text;
-    text << in.rdbuf();
-    return parseBoard(text.str(), file);
+    // Capped (kMaxTextFileBytes): --board /dev/zero is refused instead of read forever.
+    auto text = readTextFileLimited(file.string());
+    if (!text)
+        return fail(text.error());
+    return parseBoard(*text, file);
 }
 
 Result<Board> loadBoard(const std::string& nameOrPath, const fs::path& bspDir)

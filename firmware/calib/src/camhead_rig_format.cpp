@@ -78,7 +78,7 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
     const auto resolution = r.numbers(item, path, "resolution", true, 2, 2);
     if (resolution.size() == 2) {
         for (double side : resolution)
-            if (side != std::floor(side) || side < 1 || side > Rig::kMaxSensorSide)
+            if (!Rig::isSensorSide(side))
                 r.problem(path + ".resolution", "sides must be integers from 1 to 65535");
         if (!r.failed()) {
             camera.width = static_cast<int>(resolution[0]);

@@ -42,6 +42,10 @@ Camera readCamera(YamlReader& r, const YAML::Node& map, const std::string& path,
     }
     const auto resolution = r.numbers(map, path, "resolution", true, 2, 2);
     if (resolution.size() == 2) {
+        if (!Rig::isSensorSide(resolution[0]) || !Rig::isSensorSide(resolution[1])) {
+            r.problem(path + ".resolution", "sides must be integers from 1 to 65535");
+            return camera;
+        }
         camera.width = static_cast<int>(resolution[0]);
         camera.height = static_cast<int>(resolution[1]);
     }

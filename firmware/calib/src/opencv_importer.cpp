@@ -1,13 +1,12 @@
 // OpenCV FileStorage calibrations (YAML or JSON): camera_matrix, distortion_coefficients, R/T or rvec/tvec.
 #include "camhead/calib/rig_import.hpp"
 
+#include "camhead/hal/file_io.hpp"
 #include "yaml_reader.hpp"
 
 #include <Eigen/Geometry>
 
-#include <fstream>
 #include <numbers>
-#include <sstream>
 
 namespace camhead::calib {
 
@@ -91,24 +90,20 @@ Camera readCamera(YamlReader& r, const YAML::Node& map, const std::string& path,
                               (used == 4 ? "k1 k2 k3 k4" : "k1 k2 p1 p2 k3") + ") are modelled");
         }
     }
-    camera.width = static_cast<int>(r.number(map, path, "image_width", true));
-    camera.height = static_cast<int>(r.number(map, path, "image_height", true));
+    for (auto [key, side] : {std::pair{"image_width", &camera.width},
+                             std::pair{"image_height", &camera.height}}) {
+        const double value = r.number(map, path, key, true);
+        if (!r.failed() && !Rig::isSensorSide(value))
+            r.problem(path + "." + key, "must be an integer from 1 to 65535");
+        if (!r.failed())
+            *side = static_cast<int>(value);
+    }
     readPose(r, map, path, camera);
     if (!r.failed())
         camera.fovRadians = map["fov_deg"] ? r.number(map, path, "fov_deg", true) *
                                                  std::numbers::pi / 180
                                            : camera.sensorFieldOfView();
     return camera;
-}
-
-Result<std::string> readText(const std::filesystem::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, file.string() + ": cannot open");
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
 }
 
 } // namespace
@@ -128,9 +123,10 @@ Result<Rig> parseOpencvCalibration(const std::string& text, const std::string& s
             if (!(*root)[i].IsScalar())
                 return fail(Errc::parse, source + ": " + where + ": expected a file name");
             const auto file = baseDir / (*root)[i].Scalar();
-            auto cameraText = readText(file);
+            auto cameraText = readTextFileLimited(file.string());
             if (!cameraText)
-                return fail(Errc::not_found, source + ": " + where + ": " + cameraText.error().message());
+                return fail(cameraText.error().code(),
+                            source + ": " + where + ": " + cameraText.error().message());
             auto cameraRoot = YamlReader::parse(*cameraText, file.string());
             if (!cameraRoot)
                 return fail(cameraRoot.error());

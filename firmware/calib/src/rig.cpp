@@ -3,8 +3,10 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <set>
 
@@ -36,6 +38,14 @@ public:
 private:
     std::uint64_t hash_ = 0xcbf29ce484222325ULL;
 };
+
+// A number in an error message: 6 significant digits ("1e+300", not 300 digits).
+std::string text(double value)
+{
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%g", value);
+    return buffer;
+}
 
 std::string cameraLabel(const Camera& camera, std::size_t index)
 {
@@ -69,16 +79,35 @@ Status validateCamera(const Camera& c, const std::string& label)
         c.height > Rig::kMaxSensorSide)
         return bad("resolution", std::to_string(c.width) + "x" + std::to_string(c.height) +
                                      " is not between 1 and 65535 on each side");
-    if (c.fx <= 0)
-        return bad("fx", std::to_string(c.fx) + " is not a positive focal length");
-    if (c.fy <= 0)
-        return bad("fy", std::to_string(c.fy) + " is not a positive focal length");
+    const double longerSide = std::max(c.width, c.height);
+    const double minFocal = Rig::kMinFocalPerSide * longerSide;
+    const double maxFocal = Rig::kMaxFocalPerSide * longerSide;
+    for (const auto& [field, value] : {std::pair{"fx", c.fx}, std::pair{"fy", c.fy}}) {
+        if (value <= 0)
+            return bad(field, text(value) + " is not a positive focal length");
+        if (value < minFocal || value > maxFocal)
+            return bad(field, text(value) + " pixels is outside " + text(minFocal) + " to " +
+                                  text(maxFocal) + " (" + text(Rig::kMinFocalPerSide) + " to " +
+                                  text(Rig::kMaxFocalPerSide) + " times the sensor's " +
+                                  text(longerSide) + " pixels)");
+    }
     if (c.cx < 0 || c.cx > c.width)
-        return bad("cx", std::to_string(c.cx) + " is off the sensor (0.." +
-                             std::to_string(c.width) + ")");
+        return bad("cx", text(c.cx) + " is off the sensor (0.." + std::to_string(c.width) + ")");
     if (c.cy < 0 || c.cy > c.height)
-        return bad("cy", std::to_string(c.cy) + " is off the sensor (0.." +
-                             std::to_string(c.height) + ")");
+        return bad("cy", text(c.cy) + " is off the sensor (0.." + std::to_string(c.height) + ")");
+    for (std::size_t i = 0; i < c.distortion.size(); ++i)
+        if (std::abs(c.distortion[i]) > Rig::kMaxDistortion)
+            return bad("distortion[" + std::to_string(i) + "]",
+                       text(c.distortion[i]) + " is outside -" + text(Rig::kMaxDistortion) +
+                           " to " + text(Rig::kMaxDistortion));
+    for (std::size_t i = 0; i < c.vignetting.size(); ++i)
+        if (std::abs(c.vignetting[i]) > Rig::kMaxVignetting)
+            return bad("vignetting[" + std::to_string(i) + "]",
+                       text(c.vignetting[i]) + " is outside -" + text(Rig::kMaxVignetting) +
+                           " to " + text(Rig::kMaxVignetting));
+    if (c.position.stableNorm() > Rig::kMaxPositionMetres) // stableNorm: 1e300 does not overflow
+        return bad("position", text(c.position.stableNorm()) + " m from the rig centre, more than " +
+                                   text(Rig::kMaxPositionMetres) + " m");
     const double error = (c.rotation.transpose() * c.rotation - Eigen::Matrix3d::Identity())
                              .cwiseAbs()
                              .maxCoeff();
@@ -91,7 +120,7 @@ Status validateCamera(const Camera& c, const std::string& label)
         return bad("fov", "not a finite number");
     const double maxFov = c.model == LensModel::pinhole ? std::numbers::pi : 2 * std::numbers::pi;
     if (c.fovRadians <= 0 || c.fovRadians >= maxFov)
-        return bad("fov", std::to_string(c.fovRadians * 180 / std::numbers::pi) +
+        return bad("fov", text(c.fovRadians * 180 / std::numbers::pi) +
                               " degrees is outside (0, " +
                               (c.model == LensModel::pinhole ? "180" : "360") + ") for a " +
                               std::string(lensModelName(c.model)) + " lens");
@@ -136,6 +165,12 @@ std::uint64_t Rig::calibrationHash() const
             hash.number(v);
     }
     return hash.value();
+}
+
+bool Rig::isSensorSide(double value)
+{
+    return std::isfinite(value) && value == std::floor(value) && value >= 1 &&
+           value <= kMaxSensorSide;
 }
 
 const Camera* Rig::find(const std::string& id) const

@@ -1,8 +1,7 @@
 // loadRig: reads a rig file in one of the supported formats.
 #include "camhead/calib/rig_import.hpp"
 
-#include <fstream>
-#include <sstream>
+#include "camhead/hal/file_io.hpp"
 
 namespace camhead::calib {
 
@@ -32,13 +31,12 @@ std::string_view rigFormatName(RigFormat format)
 
 Result<Rig> loadRig(const std::filesystem::path& file, RigFormat format)
 {
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, file.string() + ": cannot open the rig file");
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    const std::string text = buffer.str();
+    // Capped (kMaxTextFileBytes): a rig that never ends (/dev/zero) is refused.
     const std::string source = file.string();
+    auto read = readTextFileLimited(source);
+    if (!read)
+        return fail(read.error());
+    const std::string& text = *read;
     switch (format) {
     case RigFormat::camhead: return parseCamheadRig(text, source);
     case RigFormat::opencv: return parseOpencvCalibration(text, source, file.parent_path());

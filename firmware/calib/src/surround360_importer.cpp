@@ -5,7 +5,10 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 
 namespace camhead::calib {
 
@@ -22,6 +25,36 @@ std::optional<Eigen::Vector3d> vector3(JsonReader& r, const json& item, const st
     if (v.size() != 3)
         return std::nullopt;
     return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+// Surround 360's "fov" is the angle from the optical axis (its Camera keeps
+// fovThreshold = cos(fov) * |cos(fov)| and sees a direction d when
+// (forward . d) * |forward . d| > fovThreshold * |d|^2, i.e. angle(d) < fov), at most
+// pi / 2 for a RECTILINEAR camera and pi for an FTHETA one; without "fov" a camera sees
+// everything in front (RECTILINEAR) or everything (FTHETA), within its sensor either way.
+// Our fovRadians is the full cone angle, so it is 2 * fov, no wider than what the sensor
+// images (a direction must also land on the sensor, in Surround 360 as here).
+void readFieldOfView(JsonReader& r, const json& item, const std::string& path, Camera& camera)
+{
+    const double sensor = camera.sensorFieldOfView();
+    if (!item.contains("fov")) {
+        camera.fovRadians = sensor;
+        return;
+    }
+    const double fov = r.number(item, path, "fov", true);
+    if (r.failed())
+        return;
+    const bool ftheta = camera.model == LensModel::ftheta;
+    const double maxFov = ftheta ? std::numbers::pi : std::numbers::pi / 2;
+    if (!std::isfinite(fov) || fov <= 0 || fov > maxFov) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%g", fov);
+        r.problem(path + ".fov", std::string(text) + " is not an angle from the optical axis in (0, " +
+                                     (ftheta ? "pi] radians for an FTHETA" : "pi/2] radians for a RECTILINEAR") +
+                                     " camera");
+        return;
+    }
+    camera.fovRadians = std::min(2 * fov, sensor);
 }
 
 // Surround 360 projects with pixel = principal + focal * (right.d, up.d) / (forward.d)
@@ -54,6 +87,10 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
     camera.fy = std::abs(focal[1]);
     camera.cx = principal[0];
     camera.cy = principal[1];
+    if (!Rig::isSensorSide(resolution[0]) || !Rig::isSensorSide(resolution[1])) {
+        r.problem(path + ".resolution", "sides must be integers from 1 to 65535");
+        return camera;
+    }
     camera.width = static_cast<int>(resolution[0]);
     camera.height = static_cast<int>(resolution[1]);
     for (std::size_t i = 0; i < distortion.size(); ++i)
@@ -65,11 +102,7 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
     if (camera.rotation.determinant() < 0)
         r.problem(path + ".focal", "the signs of focal with right/up give a mirrored image "
                                    "(use a negative focal y with up pointing up)");
-    if (camera.model == LensModel::ftheta)
-        camera.fovRadians = r.number(item, path, "fov", true);
-    else
-        camera.fovRadians = item.contains("fov") ? r.number(item, path, "fov", true)
-                                                 : camera.sensorFieldOfView();
+    readFieldOfView(r, item, path, camera);
     return camera;
 }
 

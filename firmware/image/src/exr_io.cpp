@@ -4,6 +4,8 @@
 #include <ImfArray.h>
 #include <ImfRgbaFile.h>
 
+#include <cstdint>
+
 namespace camhead::image {
 
 Result<ImageF> readExr(const std::filesystem::path& file)
@@ -12,8 +14,13 @@ Result<ImageF> readExr(const std::filesystem::path& file)
     try {
         Imf::RgbaInputFile in(file.c_str());
         const Imath::Box2i window = in.dataWindow();
-        const int width = window.max.x - window.min.x + 1;
-        const int height = window.max.y - window.min.y + 1;
+        const std::int64_t wide = std::int64_t(window.max.x) - window.min.x + 1;
+        const std::int64_t high = std::int64_t(window.max.y) - window.min.y + 1;
+        // The RGBA buffer (8 bytes a pixel) and the float image (12) are held together.
+        if (auto size = checkDecodedSize(file, wide, high, 1, 20); !size)
+            return fail(size.error());
+        const int width = static_cast<int>(wide);
+        const int height = static_cast<int>(high);
         Imf::Array2D<Imf::Rgba> pixels(height, width);
         in.setFrameBuffer(&pixels[0][0] - window.min.x - window.min.y * width, 1,
                           static_cast<std::size_t>(width));

@@ -31,7 +31,7 @@ struct FileCloser {
 
 } // namespace
 
-Result<Image8> readJpeg8(const std::filesystem::path& file)
+Result<Image8> readJpeg8(const std::filesystem::path& file, int heldBytesPerSample)
 {
     std::unique_ptr<std::FILE, FileCloser> in(std::fopen(file.c_str(), "rb"));
     if (!in)
@@ -52,6 +52,14 @@ Result<Image8> readJpeg8(const std::filesystem::path& file)
     jpeg_stdio_src(&info, in.get());
     jpeg_read_header(&info, TRUE);
     info.out_color_space = info.num_components == 1 ? JCS_GRAYSCALE : JCS_RGB;
+    // Before jpeg_start_decompress, which allocates (whole-image buffers for a progressive
+    // file): the header's size decides whether anything is allocated at all.
+    if (auto size = checkDecodedSize(file, info.image_width, info.image_height,
+                                     info.num_components == 1 ? 1 : 3, heldBytesPerSample);
+        !size) {
+        jpeg_destroy_decompress(&info);
+        return fail(size.error());
+    }
     jpeg_start_decompress(&info);
     image.width = static_cast<int>(info.output_width);
     image.height = static_cast<int>(info.output_height);

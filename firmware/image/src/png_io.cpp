@@ -1,8 +1,10 @@
 // PNG reading and writing with libpng's simplified API.
 #include "camhead/image/image.hpp"
+#include "image_internal.hpp"
 
 #include <png.h>
 
+#include <algorithm>
 #include <cstdio>
 
 namespace camhead::image {
@@ -11,7 +13,7 @@ namespace {
 
 template <typename Sample>
 Result<std::vector<Sample>> readPngSamples(const std::filesystem::path& file, int& width,
-                                           int& height, int& channels)
+                                           int& height, int& channels, int heldBytesPerSample)
 {
     png_image png{};
     png.version = PNG_IMAGE_VERSION;
@@ -21,9 +23,15 @@ Result<std::vector<Sample>> readPngSamples(const std::filesystem::path& file, in
     png.format = colour ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
     if constexpr (sizeof(Sample) == 2)
         png.format |= PNG_FORMAT_FLAG_LINEAR;
+    channels = colour ? 3 : 1;
+    if (auto size = checkDecodedSize(file, png.width, png.height, channels,
+                                     std::max<int>(heldBytesPerSample, sizeof(Sample)));
+        !size) {
+        png_image_free(&png);
+        return fail(size.error());
+    }
     width = static_cast<int>(png.width);
     height = static_cast<int>(png.height);
-    channels = colour ? 3 : 1;
     std::vector<Sample> samples(std::size_t(width) * height * channels);
     if (!png_image_finish_read(&png, nullptr, samples.data(), 0, nullptr)) {
         std::string message = png.message;
@@ -61,20 +69,26 @@ Status writePngImage(const std::filesystem::path& file, const Image& image, bool
 
 } // namespace
 
-Result<Image8> readPng8(const std::filesystem::path& file)
+Result<Image8> readPng8(const std::filesystem::path& file) { return readPng8(file, 1); }
+
+Result<Image16> readPng16(const std::filesystem::path& file) { return readPng16(file, 2); }
+
+Result<Image8> readPng8(const std::filesystem::path& file, int heldBytesPerSample)
 {
     Image8 image;
-    auto samples = readPngSamples<std::uint8_t>(file, image.width, image.height, image.channels);
+    auto samples = readPngSamples<std::uint8_t>(file, image.width, image.height, image.channels,
+                                                heldBytesPerSample);
     if (!samples)
         return fail(samples.error());
     image.samples = std::move(*samples);
     return image;
 }
 
-Result<Image16> readPng16(const std::filesystem::path& file)
+Result<Image16> readPng16(const std::filesystem::path& file, int heldBytesPerSample)
 {
     Image16 image;
-    auto samples = readPngSamples<std::uint16_t>(file, image.width, image.height, image.channels);
+    auto samples = readPngSamples<std::uint16_t>(file, image.width, image.height, image.channels,
+                                                 heldBytesPerSample);
     if (!samples)
         return fail(samples.error());
     image.samples = std::move(*samples);

@@ -48,13 +48,34 @@ bool isSixteenBitPng(const std::filesystem::path& file)
 
 } // namespace
 
+Status checkDecodedSize(const std::filesystem::path& file, std::int64_t width, std::int64_t height,
+                        int channels, int bytesPerSample)
+{
+    if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide)
+        return fail(Errc::refused, file.string() + ": " + std::to_string(width) + "x" +
+                                       std::to_string(height) +
+                                       " pixels is outside the decodable 1x1 to " +
+                                       std::to_string(kMaxImageSide) + "x" +
+                                       std::to_string(kMaxImageSide));
+    // At most 2^14 * 2^14 * 3 * 20 < 2^35: no overflow in 64 bits.
+    const auto bytes = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) *
+                       static_cast<std::uint64_t>(channels) *
+                       static_cast<std::uint64_t>(bytesPerSample);
+    if (bytes > kMaxImageBytes)
+        return fail(Errc::refused, file.string() + ": " + std::to_string(width) + "x" +
+                                       std::to_string(height) + " pixels would take " +
+                                       std::to_string(bytes >> 20) + " MiB decoded, more than the " +
+                                       std::to_string(kMaxImageBytes >> 20) + " MiB maximum");
+    return ok();
+}
+
 Result<ImageF> readLinear(const std::filesystem::path& file)
 {
     bool opened = false;
     switch (sniff(file, opened)) {
     case Format::png: {
         if (isSixteenBitPng(file)) {
-            auto raw = readPng16(file);
+            auto raw = readPng16(file, sizeof(float));
             if (!raw)
                 return fail(raw.error());
             ImageF out{raw->width, raw->height, raw->channels, {}};
@@ -63,13 +84,13 @@ Result<ImageF> readLinear(const std::filesystem::path& file)
                 out.samples.push_back(static_cast<float>(v) / 65535.0f);
             return out;
         }
-        auto encoded = readPng8(file);
+        auto encoded = readPng8(file, sizeof(float));
         if (!encoded)
             return fail(encoded.error());
         return fromSrgb8(*encoded);
     }
     case Format::jpeg: {
-        auto encoded = readJpeg8(file);
+        auto encoded = readJpeg8(file, sizeof(float));
         if (!encoded)
             return fail(encoded.error());
         return fromSrgb8(*encoded);

@@ -7,15 +7,33 @@ namespace camhead {
 
 using nlohmann::json;
 
+namespace {
+
+// A value quoted in an error message: invalid UTF-8 in a string is replaced (U+FFFD) instead
+// of making dump() throw type_error.316 while the error is being reported.
+std::string quoted(const json& value)
+{
+    return value.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+} // namespace
+
 Result<json> parseJsonDocument(const std::string& text, const std::string& source)
 {
     try {
         return json::parse(text);
-    } catch (const json::parse_error& e) {
-        // what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+    } catch (const json::exception& e) {
+        // what() is "[json.exception.parse_error.101] parse error at line L, column C: ...",
+        // or out_of_range.406 for a number that overflows a double (1e999): every nlohmann
+        // exception is a reason to refuse the document, none may escape to abort a program.
         std::string what = e.what();
         if (auto bracket = what.find("] "); bracket != std::string::npos)
             what.erase(0, bracket + 2);
+        // "last read: '...'" quotes the input, which may be ill-formed UTF-8: keep the
+        // message ASCII, so that it can itself go into a JSON reply without dump() throwing.
+        for (char& c : what)
+            if (static_cast<unsigned char>(c) >= 0x80)
+                c = '?';
         return fail(Errc::parse, source + ": not valid JSON: " + what);
     }
 }
@@ -49,7 +67,7 @@ std::string JsonReader::string(const json& object, const std::string& path, cons
     if (!value)
         return fallback;
     if (!value->is_string()) {
-        problem(path + "." + key, "expected a string, got " + value->dump());
+        problem(path + "." + key, "expected a string, got " + quoted(*value));
         return fallback;
     }
     return value->get<std::string>();
@@ -62,7 +80,7 @@ double JsonReader::number(const json& object, const std::string& path, const cha
     if (!value)
         return fallback;
     if (!value->is_number()) {
-        problem(path + "." + key, "expected a number, got " + value->dump());
+        problem(path + "." + key, "expected a number, got " + quoted(*value));
         return fallback;
     }
     return value->get<double>();
@@ -77,7 +95,7 @@ std::vector<double> JsonReader::numbers(const json& object, const std::string& p
         return {};
     const std::string where = path + "." + key;
     if (!value->is_array()) {
-        problem(where, "expected an array of numbers, got " + value->dump());
+        problem(where, "expected an array of numbers, got " + quoted(*value));
         return {};
     }
     if (value->size() < minSize || value->size() > maxSize) {
@@ -93,7 +111,7 @@ std::vector<double> JsonReader::numbers(const json& object, const std::string& p
         const json& item = (*value)[i];
         if (!item.is_number()) {
             problem(where + "[" + std::to_string(i) + "]",
-                    "expected a number, got " + item.dump());
+                    "expected a number, got " + quoted(item));
             return {};
         }
         result.push_back(item.get<double>());
@@ -124,7 +142,7 @@ std::uint64_t JsonReader::integer(const json& object, const std::string& path, c
             return fallback;
         }
     } else {
-        problem(where, "expected a non-negative integer, got " + value->dump());
+        problem(where, "expected a non-negative integer, got " + quoted(*value));
         return fallback;
     }
     if (result > max) {
@@ -140,7 +158,7 @@ bool JsonReader::boolean(const json& object, const std::string& path, const char
     if (!value)
         return fallback;
     if (!value->is_boolean()) {
-        problem(path + "." + key, "expected true or false, got " + value->dump());
+        problem(path + "." + key, "expected true or false, got " + quoted(*value));
         return fallback;
     }
     return value->get<bool>();

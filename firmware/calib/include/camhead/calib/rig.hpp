@@ -16,10 +16,13 @@ public:
     std::string description;
     std::vector<Camera> cameras;
 
-    // Checks every camera: finite numbers, positive focal lengths and sizes, a
-    // principal point on the sensor, an orthonormal right-handed rotation
-    // (within kRotationTolerance), a field of view its lens model can image,
-    // unique ids. The error names the camera and the field.
+    // Checks every camera: finite numbers, sizes from 1 to kMaxSensorSide, focal
+    // lengths between kMinFocalPerSide and kMaxFocalPerSide times the longer sensor
+    // side, a principal point on the sensor, distortion coefficients within
+    // +-kMaxDistortion, a position within kMaxPositionMetres of the rig centre,
+    // vignetting coefficients within +-kMaxVignetting, an orthonormal right-handed
+    // rotation (within kRotationTolerance), a field of view its lens model can
+    // image, unique ids. The error names the camera and the field.
     Status validate() const;
 
     // FNV-1a 64 over every parameter that shapes a LUT (ids, models, sizes,
@@ -29,8 +32,20 @@ public:
 
     const Camera* find(const std::string& id) const;
 
+    // Whether a number read from a file is a sensor side (an integer from 1 to
+    // kMaxSensorSide): checked before it is converted to int.
+    static bool isSensorSide(double value);
+
     static constexpr double kRotationTolerance = 1e-6;
     static constexpr int kMaxSensorSide = 65535;
+    // Bounds no real lens comes near (a 0.06-degree telephoto, a fisheye whose
+    // 360-degree image circle is a few pixels wide) but that refuse nonsense
+    // such as 1e300, which would overflow the projection arithmetic.
+    static constexpr double kMinFocalPerSide = 1e-3;
+    static constexpr double kMaxFocalPerSide = 1e3;
+    static constexpr double kMaxDistortion = 1e3;
+    static constexpr double kMaxPositionMetres = 1e3;
+    static constexpr double kMaxVignetting = 1e2;
 };
 
 } // namespace camhead::calib

@@ -37,6 +37,14 @@ struct Image16 {
     std::vector<std::uint16_t> samples;
 };
 
+// The largest image a reader decodes: each side at most kMaxImageSide pixels and the
+// decoded samples it returns (floats for readLinear) at most kMaxImageBytes. Checked
+// from the file's header with 64-bit arithmetic before anything is allocated, so a
+// 57-byte PNG claiming 60000x60000 pixels is refused (Errc::refused) instead of
+// committing gigabytes, and width * height * channels cannot wrap on a 32-bit target.
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr std::uint64_t kMaxImageBytes = 1ull << 30;
+
 // sRGB transfer function (IEC 61966-2-1), both directions, on [0, 1].
 float srgbToLinear(float encoded);
 float linearToSrgb(float linear);
@@ -45,7 +53,8 @@ float linearToSrgb(float linear);
 // 16-bit PNG as plain code values / 65535 (raw data is already linear);
 // OpenEXR RGB as stored (radiance, may exceed 1). Grey stays 1 channel,
 // colour becomes 3 (alpha dropped). The format comes from the file's magic
-// bytes, not its name. Errors: not_found, parse (with the decoder's message).
+// bytes, not its name. Errors: not_found, parse (with the decoder's message),
+// refused (larger than kMaxImageSide / kMaxImageBytes).
 Result<ImageF> readLinear(const std::filesystem::path& file);
 
 Result<Image8> readPng8(const std::filesystem::path& file);
