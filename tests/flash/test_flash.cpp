@@ -1,7 +1,14 @@
 // camhead-flash end to end: bundles, signatures, A/B install, rollback, power loss at every step.
 #include "command.hpp"
 
+#include "camhead/update/sha256.hpp"
+#include "camhead/update/signing_key.hpp"
+#include "camhead/update/tar_reader.hpp"
+#include "camhead/update/tar_writer.hpp"
+
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -268,4 +275,219 @@ TEST_CASE("power loss at every install step leaves the old slot booting, intact"
         CHECK((again.status == 0 || (onB && contains(again, "pending confirmation"))));
     }
     CHECK(steps >= 5); // uncommit, clear, payloads, manifest, signature, env
+}
+
+namespace {
+
+unsigned modeOf(const fs::path& file)
+{
+    struct stat st {};
+    REQUIRE(::stat(file.c_str(), &st) == 0);
+    return st.st_mode & 07777u;
+}
+
+// The output of a --json run: exactly one JSON object.
+nlohmann::json jsonOf(const CommandResult& r)
+{
+    INFO(r.output);
+    nlohmann::json j;
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(r.output));
+    REQUIRE(j.is_object());
+    return j;
+}
+
+} // namespace
+
+TEST_CASE("install --bootlimit and CAMHEAD_FLASH_FREE_BYTES take whole numbers in range, else exit 2", "[flash]")
+{
+    FlashFixture f;
+    REQUIRE(f.build("v1.bundle", "1.0.0").status == 0);
+    for (const char* bad : {"abc", "-1", "0", "101", "3x", " 3", "+3", "", "4294967299"}) {
+        INFO("--bootlimit '" << bad << "'");
+        auto r = f.install("v1.bundle", std::string("--board zcu104-ring8 --bootlimit ") + shellQuote(bad));
+        CHECK(r.status == 2);
+        CHECK(contains(r, "--bootlimit \"" + std::string(bad) + "\": not a whole number from 1 to 100"));
+        CHECK(!fs::exists(f.dir / "root"));
+    }
+    for (const char* bad : {"abc", "-5", "1e9", "18446744073709551616"}) {
+        INFO("CAMHEAD_FLASH_FREE_BYTES=" << bad);
+        auto r = f.install("v1.bundle", "--board zcu104-ring8", std::string("CAMHEAD_FLASH_FREE_BYTES=") + bad);
+        CHECK(r.status == 2);
+        CHECK(contains(r, "CAMHEAD_FLASH_FREE_BYTES \"" + std::string(bad) + "\": not a whole number"));
+        CHECK(!fs::exists(f.dir / "root"));
+    }
+    auto r = f.install("v1.bundle", "--board zcu104-ring8 --bootlimit 100");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(contains(f.flash("status --root " + f.q("root")), "bootlimit=100"));
+}
+
+TEST_CASE("keygen refuses to overwrite a key pair without --force and writes the secret 0600", "[flash]")
+{
+    FlashFixture f;
+    const std::string secret = f.read("k.sec"), pub = f.read("k.pub");
+    CHECK(modeOf(f.dir / "k.sec") == 0600);
+    auto again = f.flash("keygen --secret " + f.q("k.sec") + " --public " + f.q("k.pub"));
+    CHECK(again.status == 1);
+    CHECK(contains(again, "exists already"));
+    CHECK(contains(again, "--force"));
+    CHECK(f.read("k.sec") == secret);
+    CHECK(f.read("k.pub") == pub);
+    // Only the public file exists: still nothing written.
+    fs::remove(f.dir / "k.sec");
+    CHECK(f.flash("keygen --secret " + f.q("k.sec") + " --public " + f.q("k.pub")).status == 1);
+    CHECK(!fs::exists(f.dir / "k.sec"));
+    // A symlink at the secret's name is not followed.
+    fs::create_symlink(f.dir / "elsewhere", f.dir / "link.sec");
+    CHECK(f.flash("keygen --secret " + f.q("link.sec") + " --public " + f.q("n.pub")).status == 1);
+    CHECK(!fs::exists(f.dir / "elsewhere"));
+    // Under umask 0 the secret is still 0600, never readable by others on the way.
+    auto fresh = f.flash("keygen --secret " + f.q("u.sec") + " --public " + f.q("u.pub"), "umask 0;");
+    INFO(fresh.output);
+    REQUIRE(fresh.status == 0);
+    CHECK(modeOf(f.dir / "u.sec") == 0600);
+    for (const auto& entry : fs::directory_iterator(f.dir)) // no temporary left behind
+        CHECK(!entry.path().filename().string().starts_with("u.sec."));
+    auto forced = f.flash("keygen --force --secret " + f.q("k.sec") + " --public " + f.q("k.pub"));
+    INFO(forced.output);
+    CHECK(forced.status == 0);
+    CHECK(f.read("k.pub") != pub);
+    CHECK(modeOf(f.dir / "k.sec") == 0600);
+}
+
+TEST_CASE("boot-attempt does not boot a DAMAGED slot: the other intact slot boots instead", "[flash]")
+{
+    FlashFixture f;
+    REQUIRE(f.build("v1.bundle", "1.0.0").status == 0);
+    REQUIRE(f.build("v2.bundle", "2.0.0").status == 0);
+    REQUIRE(f.install("v1.bundle", "--board zcu104-ring8").status == 0);
+    REQUIRE(f.boot(1).status == 0);
+    REQUIRE(f.install("v2.bundle").status == 0);
+    f.write("root/opt/camhead/slot-b/bin/camheadd", "truncated");
+    REQUIRE(contains(f.flash("status --root " + f.q("root")), "slot b: version 2.0.0, board zcu104-ring8, DAMAGED"));
+    auto r = f.boot(2);
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK(contains(r, "boot slot a (version 1.0.0"));
+    CHECK(contains(r, "slot b is not bootable: DAMAGED: bin/camheadd does not match its manifest entry"));
+    CHECK(fs::read_symlink(f.dir / "root/opt/camhead/current") == "slot-a");
+    CHECK(contains(f.flash("status --root " + f.q("root")), "camhead_slot=a"));
+    // Both damaged: nothing is booted, the reason is named.
+    f.write("root/opt/camhead/slot-a/bin/camheadd", "truncated");
+    auto none = f.boot(3);
+    CHECK(none.status == 1);
+    CHECK(contains(none, "nothing to boot"));
+}
+
+TEST_CASE("a signed payload mode 0777 is installed without group/other write", "[flash]")
+{
+    using namespace camhead::update;
+    FlashFixture f;
+    REQUIRE(f.build("v1.bundle", "1.0.0").status == 0);
+    // Re-sign the bundle with bin/camheadd at mode 0777 (a signer's mistake, not tampering).
+    auto entries = TarReader::read(f.read("v1.bundle"), "v1.bundle");
+    REQUIRE(entries);
+    auto manifest = nlohmann::json::parse((*entries)[0].data);
+    for (auto& p : manifest["payloads"])
+        if (p["path"] == "bin/camheadd")
+            p["mode"] = 0777;
+    const std::string text = manifest.dump(2) + "\n";
+    auto key = SigningKey::load(f.dir / "k.sec");
+    REQUIRE(key);
+    TarWriter tar;
+    REQUIRE(tar.add("manifest.json", text));
+    REQUIRE(tar.add("manifest.sig", toHex(key->sign(text)) + "\n"));
+    for (std::size_t i = 2; i < entries->size(); ++i)
+        REQUIRE(tar.add((*entries)[i].name, (*entries)[i].data, 0777));
+    f.write("wide.bundle", tar.finish());
+    REQUIRE(contains(f.flash("verify " + f.q("wide.bundle") + " --pubkey " + f.q("k.pub")), "good signature"));
+    auto r = f.install("wide.bundle", "--board zcu104-ring8");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK(modeOf(f.dir / "root/opt/camhead/slot-a/bin/camheadd") == 0755);
+    CHECK(modeOf(f.dir / "root/opt/camhead/slot-a/bsp/zcu104-ring8/board.json") == 0644);
+}
+
+TEST_CASE("verify, install and keys refuse devices and oversized files instead of aborting", "[flash]")
+{
+    FlashFixture f;
+    REQUIRE(f.build("v1.bundle", "1.0.0").status == 0);
+    auto r = f.flash("verify /dev/zero --pubkey " + f.q("k.pub"));
+    CHECK(r.status == 1);
+    CHECK(contains(r, "bundle /dev/zero: a device, not a file"));
+    r = f.install("/dev/zero", "--board zcu104-ring8");
+    CHECK(r.status == 1);
+    r = f.flash("verify " + f.q("v1.bundle") + " --pubkey /dev/zero");
+    CHECK(r.status == 1);
+    CHECK(contains(r, "public key /dev/zero: larger than the limit of 1048576 bytes"));
+    r = f.flash("build --board zcu104-ring8 --version 1.0.0 --key /dev/zero --out " + f.q("x.bundle") +
+                " --bsp-dir " + shellQuote(sourceDir / "bsp"));
+    CHECK(r.status == 1);
+    CHECK(contains(r, "secret key /dev/zero: larger than the limit"));
+    r = f.flash("build --board zcu104-ring8 --version 1.0.0 --key " + f.q("k.sec") + " --out " + f.q("x.bundle") +
+                " --bsp-dir " + shellQuote(sourceDir / "bsp") + " --bin /dev/zero");
+    CHECK(r.status == 1);
+    CHECK(contains(r, "payload /dev/zero: a device, not a file"));
+}
+
+TEST_CASE("camhead-flash --version prints the shared version text, --json a JSON object", "[flash]")
+{
+    FlashFixture f;
+    auto r = f.flash("--version");
+    CHECK(r.status == 0);
+    CHECK(r.output.starts_with("camhead-flash "));
+    CHECK(contains(r, "PL design panohead"));
+    auto j = jsonOf(f.flash("--version --json"));
+    CHECK(j["program"] == "camhead-flash");
+    // build --version V is still the bundle's version.
+    REQUIRE(f.build("v1.bundle", "1.2.3").status == 0);
+    CHECK(contains(f.flash("verify " + f.q("v1.bundle") + " --pubkey " + f.q("k.pub")), "version 1.2.3"));
+}
+
+TEST_CASE("camhead-flash --json prints one JSON object per command, failures as ok:false with the same exit status", "[flash]")
+{
+    FlashFixture f;
+    auto k = f.flash("keygen --json --secret " + f.q("j.sec") + " --public " + f.q("j.pub"));
+    CHECK(k.status == 0);
+    CHECK(jsonOf(k)["fingerprint"].get<std::string>().size() == 16);
+    auto b = f.flash("build --json --board zcu104-ring8 --version 1.0.0 --key " + f.q("k.sec") + " --out " +
+                     f.q("v1.bundle") + " --bsp-dir " + shellQuote(sourceDir / "bsp") + " --bin " + f.q("camheadd"));
+    CHECK(b.status == 0);
+    CHECK(jsonOf(b)["version"] == "1.0.0");
+    auto v = jsonOf(f.flash("verify --json " + f.q("v1.bundle") + " --pubkey " + f.q("k.pub")));
+    CHECK(v["ok"] == true);
+    CHECK(v["board"] == "zcu104-ring8");
+    bool hasDaemon = false;
+    for (const auto& p : v["payloads"])
+        hasDaemon = hasDaemon || (p["path"] == "bin/camheadd" && p["mode"] == 0755);
+    CHECK(hasDaemon);
+    auto i = f.install("v1.bundle", "--json --board zcu104-ring8 --bootlimit 2");
+    CHECK(i.status == 0);
+    CHECK(jsonOf(i)["slot"] == "a");
+    auto boot = f.flash("boot-attempt --json --root " + f.q("root") + " --boot-id j1");
+    CHECK(boot.status == 0);
+    auto bj = jsonOf(boot);
+    CHECK(bj["slot"] == "a");
+    CHECK(bj["message"].get<std::string>().starts_with("boot slot a"));
+    auto st = jsonOf(f.flash("status --json --root " + f.q("root") + " --pubkey " + f.q("k.pub")));
+    CHECK(st["environment"]["camhead_slot"] == "a");
+    CHECK(st["slots"]["a"]["intact"] == true);
+    CHECK(st["slots"]["a"]["version"] == "1.0.0");
+    CHECK(st["slots"]["b"]["committed"] == false);
+    CHECK(jsonOf(f.flash("confirm --json --root " + f.q("root")))["ok"] == true);
+
+    auto usage = f.install("v1.bundle", "--json --bootlimit abc");
+    CHECK(usage.status == 2);
+    auto uj = jsonOf(usage);
+    CHECK(uj["ok"] == false);
+    CHECK(uj["error"].get<std::string>().find("--bootlimit") != std::string::npos);
+    auto bad = f.flash("verify --json " + f.q("v1.bundle") + " --pubkey " + f.q("j.pub"));
+    CHECK(bad.status == 1);
+    auto badj = jsonOf(bad);
+    CHECK(badj["ok"] == false);
+    CHECK(badj["error"].get<std::string>().find("bad signature") != std::string::npos);
+    // A file name that is not UTF-8 does not break the JSON.
+    auto odd = f.flash("verify --json " + shellQuote((f.dir / "no\xff.bundle").string()) + " --pubkey " + f.q("k.pub"));
+    CHECK(odd.status == 1);
+    CHECK(jsonOf(odd)["ok"] == false);
 }

@@ -33,7 +33,8 @@ endif()
 
 add_executable(camhead-flash camhead_flash.cpp)
 # camhead_usb is built whenever camhead_update is (serve-usb, the head side of push).
-target_link_libraries(camhead-flash PRIVATE camhead_update camhead_usb camhead_board camhead_warnings)
+target_link_libraries(camhead-flash PRIVATE camhead_update camhead_usb camhead_board camhead_version
+    camhead_hal nlohmann_json::nlohmann_json camhead_warnings)
 if(TARGET camhead_usb_libusb)
     target_link_libraries(camhead-flash PRIVATE camhead_usb_libusb)
     target_compile_definitions(camhead-flash PRIVATE CAMHEAD_FLASH_USB=1)

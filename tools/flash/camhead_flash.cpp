@@ -1,5 +1,6 @@
 // camhead-flash: build, sign, verify and install firmware bundles into A/B slots, with rollback.
 #include "camhead/board/board.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/update/bundle.hpp"
 #include "camhead/update/install_steps.hpp"
 #include "camhead/update/slot_store.hpp"
@@ -9,15 +10,21 @@
 #endif
 #include "camhead/usb/device_service.hpp"
 #include "camhead/usb/functionfs_device.hpp"
+#include "camhead/version.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <csignal>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -27,8 +34,11 @@ namespace {
 using namespace camhead;
 using namespace camhead::update;
 
+// A slot is tried at most this many boots before it rolls back (U-Boot's bootlimit).
+constexpr std::uint64_t maxBootLimit = 100;
+
 constexpr const char* usage = R"(usage:
-  camhead-flash keygen --secret FILE --public FILE
+  camhead-flash keygen --secret FILE --public FILE [--force]
   camhead-flash build --board B --version V --key SECRET --out X.bundle [--bsp-dir DIR]
                       [--bin F]... [--bitstream F] [--overlay F] [--unit F] [--rig F]
                       [--lut F]... [--config F]...
@@ -41,7 +51,49 @@ constexpr const char* usage = R"(usage:
   camhead-flash push X.bundle --usb [VID:PID|SERIAL] [--pubkey P] [--block-size N]
                       [--timeout-ms MS]
   camhead-flash serve-usb --ffs DIR --root DIR --pubkey P [--board B] [--serial S]
+  camhead-flash --version
+
+  --json              every command prints one JSON object on stdout ({"ok":true,...});
+                      a failure is {"ok":false,"error":"..."} with the same exit status
+  keygen --force      replace an existing key pair (without it an existing file is refused)
+  install --bootlimit N  boot attempts of the new slot before it rolls back: 1 to 100
+                      (default 3)
+  Bundles (and each payload) are read up to 1 GiB; key files up to 1 MiB.
+  Exit status: 0 done, 1 refused or failed, 2 usage error (nothing was done).
 )";
+
+bool jsonOutput = false;
+
+std::string dumpJson(const nlohmann::json& j)
+{
+    // File names and messages may hold bytes that are not UTF-8: replaced, never thrown.
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// Success: the JSON object (with "ok": true) or the human text.
+int done(nlohmann::json j, const std::string& text)
+{
+    if (jsonOutput) {
+        j["ok"] = true;
+        std::printf("%s\n", dumpJson(j).c_str());
+    } else {
+        std::printf("%s%s", text.c_str(), text.ends_with('\n') ? "" : "\n");
+    }
+    return 0;
+}
+
+// "N" in [min, max], the whole text: no sign, no spaces, no suffix.
+Result<std::uint64_t> parseNumber(const std::string& what, const std::string& text, std::uint64_t min,
+                                  std::uint64_t max)
+{
+    std::uint64_t value = 0;
+    const char* end = text.data() + text.size();
+    const auto [stop, ec] = std::from_chars(text.data(), end, value);
+    if (text.empty() || ec != std::errc() || stop != end || value < min || value > max)
+        return fail(Errc::invalid_argument, what + " \"" + text + "\": not a whole number from " +
+                                                std::to_string(min) + " to " + std::to_string(max));
+    return value;
+}
 
 // --name value options (repeatable), flags and positional arguments.
 struct Args {
@@ -71,13 +123,19 @@ struct Args {
 
 int error(const std::string& message)
 {
-    std::fprintf(stderr, "camhead-flash: error: %s\n", message.c_str());
+    if (jsonOutput)
+        std::printf("%s\n", dumpJson({{"ok", false}, {"error", message}}).c_str());
+    else
+        std::fprintf(stderr, "camhead-flash: error: %s\n", message.c_str());
     return 1;
 }
 
 int usageError(const std::string& message)
 {
-    std::fprintf(stderr, "camhead-flash: %s\n%s", message.c_str(), usage);
+    if (jsonOutput)
+        std::printf("%s\n", dumpJson({{"ok", false}, {"error", message}}).c_str());
+    else
+        std::fprintf(stderr, "camhead-flash: %s\n%s", message.c_str(), usage);
     return 2;
 }
 
@@ -88,7 +146,7 @@ Result<Args> parse(int argc, char** argv)
         "--bitstream", "--overlay", "--unit", "--rig", "--lut", "--config", "--pubkey", "--root",
         "--bootlimit", "--boot-id", "--block-size", "--timeout-ms", "--ffs",
         "--serial"};
-    static const std::vector<std::string> boolean = {"--allow-downgrade"};
+    static const std::vector<std::string> boolean = {"--allow-downgrade", "--force", "--json"};
     Args args;
     if (argc < 2)
         return fail(Errc::invalid_argument, "no command");
@@ -125,11 +183,13 @@ int keygen(const Args& a)
     auto key = SigningKey::generate();
     if (!key)
         return error(key.error().message());
-    if (auto s = key->save(a.get("--secret"), a.get("--public")); !s)
+    if (auto s = key->save(a.get("--secret"), a.get("--public"), a.flag("--force")); !s)
         return error(s.error().message());
-    std::printf("wrote %s (secret, keep it off the board) and %s\n", a.get("--secret").c_str(),
-                a.get("--public").c_str());
-    return 0;
+    auto pub = VerifyKey::fromRaw(key->publicKey());
+    return done({{"secret", a.get("--secret")},
+                 {"public", a.get("--public")},
+                 {"fingerprint", pub ? pub->fingerprint() : ""}},
+                "wrote " + a.get("--secret") + " (secret, keep it off the board) and " + a.get("--public"));
 }
 
 int build(const Args& a)
@@ -161,14 +221,16 @@ int build(const Args& a)
     auto archive = Bundle::build(boardFile->name, boardFile->design, *version, sources, *key);
     if (!archive)
         return error(archive.error().message());
-    std::ofstream out(a.get("--out"), std::ios::binary | std::ios::trunc);
-    out.write(archive->data(), static_cast<std::streamsize>(archive->size()));
-    out.close();
-    if (!out)
-        return error("cannot write " + a.get("--out"));
-    std::printf("built %s: board %s, version %s, %zu payloads, %zu bytes\n", a.get("--out").c_str(),
-                boardFile->name.c_str(), version->toString().c_str(), sources.size(), archive->size());
-    return 0;
+    if (auto s = writeFileAtomic(a.get("--out"), *archive); !s)
+        return error(s.error().message());
+    return done({{"out", a.get("--out")},
+                 {"board", boardFile->name},
+                 {"version", version->toString()},
+                 {"payloads", sources.size()},
+                 {"bytes", archive->size()}},
+                "built " + a.get("--out") + ": board " + boardFile->name + ", version " +
+                    version->toString() + ", " + std::to_string(sources.size()) + " payloads, " +
+                    std::to_string(archive->size()) + " bytes");
 }
 
 Result<Bundle> openBundle(const Args& a)
@@ -191,35 +253,60 @@ int verify(const Args& a)
     const auto& m = bundle->manifest();
     if (!a.get("--board").empty() && a.get("--board") != m.board)
         return error("wrong board: the bundle is for " + m.board + ", not " + a.get("--board"));
-    std::printf("%s: good signature; board %s, design %s, version %s\n", a.positional[0].c_str(),
-                m.board.c_str(), m.design.c_str(), m.version.toString().c_str());
-    for (const auto& p : m.payloads)
-        std::printf("  %-10s %10llu  %.16s  %s\n", p.kind.c_str(),
-                    static_cast<unsigned long long>(p.size), p.sha256.c_str(), p.path.c_str());
-    return 0;
+    std::string text = a.positional[0] + ": good signature; board " + m.board + ", design " + m.design +
+                       ", version " + m.version.toString() + "\n";
+    nlohmann::json payloads = nlohmann::json::array();
+    for (const auto& p : m.payloads) {
+        char line[512];
+        std::snprintf(line, sizeof line, "  %-10s %10llu  %.16s  %s\n", p.kind.c_str(),
+                      static_cast<unsigned long long>(p.size), p.sha256.c_str(), p.path.c_str());
+        text += line;
+        payloads.push_back({{"kind", p.kind}, {"size", p.size}, {"sha256", p.sha256}, {"path", p.path},
+                            {"mode", p.mode}});
+    }
+    return done({{"bundle", a.positional[0]},
+                 {"signature", "good"},
+                 {"board", m.board},
+                 {"design", m.design},
+                 {"version", m.version.toString()},
+                 {"payloads", payloads}},
+                text);
 }
 
 int install(const Args& a)
 {
     if (a.get("--root").empty())
         return usageError("install needs --root DIR");
-    auto bundle = openBundle(a);
-    if (!bundle)
-        return error(bundle.error().message());
     InstallOptions options;
     options.board = a.get("--board");
     options.allowDowngrade = a.flag("--allow-downgrade");
-    if (!a.get("--bootlimit").empty())
-        options.bootLimit = static_cast<unsigned>(std::stoul(a.get("--bootlimit")));
-    if (const char* freeBytes = std::getenv("CAMHEAD_FLASH_FREE_BYTES"))
-        options.freeBytes = std::stoull(freeBytes);
+    if (a.options.count("--bootlimit")) {
+        auto limit = parseNumber("--bootlimit", a.get("--bootlimit"), 1, maxBootLimit);
+        if (!limit)
+            return usageError(limit.error().message());
+        options.bootLimit = static_cast<unsigned>(*limit);
+    }
+    if (const char* freeBytes = std::getenv("CAMHEAD_FLASH_FREE_BYTES")) {
+        auto bytes = parseNumber("CAMHEAD_FLASH_FREE_BYTES", freeBytes, 0,
+                                 std::numeric_limits<std::uint64_t>::max());
+        if (!bytes)
+            return usageError(bytes.error().message());
+        options.freeBytes = *bytes;
+    }
+    auto bundle = openBundle(a);
+    if (!bundle)
+        return error(bundle.error().message());
     InstallSteps steps;
     std::string report;
     auto slot = SlotStore(a.get("--root")).install(*bundle, options, steps, report);
     if (!slot)
         return error(slot.error().message());
-    std::printf("%s\n", report.c_str());
-    return 0;
+    return done({{"slot", *slot},
+                 {"board", bundle->manifest().board},
+                 {"version", bundle->manifest().version.toString()},
+                 {"bootlimit", options.bootLimit},
+                 {"report", report}},
+                report);
 }
 
 int rootCommand(const Args& a)
@@ -229,6 +316,7 @@ int rootCommand(const Args& a)
     SlotStore store(a.get("--root"));
     InstallSteps steps;
     Result<std::string> result = fail(Errc::invalid_argument, "");
+    std::optional<VerifyKey> statusKey;
     if (a.command == "boot-attempt") {
         // One count per kernel boot, so a daemon restart is not a boot attempt.
         std::string bootId = a.get("--boot-id");
@@ -240,19 +328,42 @@ int rootCommand(const Args& a)
     } else if (a.command == "confirm") {
         result = store.confirm(steps);
     } else {
-        std::optional<VerifyKey> key;
         if (!a.get("--pubkey").empty()) {
             auto loaded = VerifyKey::load(a.get("--pubkey"));
             if (!loaded)
                 return error(loaded.error().message());
-            key = *loaded;
+            statusKey = *loaded;
         }
-        result = store.status(key ? &*key : nullptr);
+        result = store.status(statusKey ? &*statusKey : nullptr);
     }
     if (!result)
         return error(result.error().message());
-    std::printf("%s%s", result->c_str(), result->ends_with('\n') ? "" : "\n");
-    return 0;
+    nlohmann::json j;
+    UbootEnv env(std::filesystem::path(a.get("--root")) / "boot" / "uboot.env",
+                 std::filesystem::path(a.get("--root")) / "boot" / "uboot-redund.env");
+    const auto loaded = env.load();
+    const bool envLoaded = static_cast<bool>(loaded);
+    if (a.command == "status") {
+        if (!envLoaded)
+            j["environment_error"] = loaded.error().message();
+        nlohmann::json vars = nlohmann::json::object();
+        if (envLoaded)
+            for (const char* name : {"camhead_slot", "camhead_good", "upgrade_available", "bootcount", "bootlimit"})
+                if (!env.get(name).empty())
+                    vars[name] = env.get(name);
+        j["environment"] = vars;
+        nlohmann::json slots = nlohmann::json::object();
+        for (const char* slot : {"a", "b"}) {
+            const SlotState s = store.inspect(slot, statusKey ? &*statusKey : nullptr);
+            slots[slot] = {{"committed", s.committed}, {"intact", s.committed && s.intact},
+                           {"version", s.version}, {"board", s.board}, {"problem", s.problem}};
+        }
+        j["slots"] = slots;
+    } else {
+        j["slot"] = envLoaded ? env.get("camhead_slot") : "";
+        j["message"] = *result;
+    }
+    return done(j, *result);
 }
 
 // Sends a bundle to a head in update mode over USB (firmware/usb/PROTOCOL.md).
@@ -262,10 +373,29 @@ int push(const Args& a)
         return usageError("push takes one bundle file");
     if (a.options.find("--usb") == a.options.end())
         return usageError("push needs --usb [VID:PID|SERIAL]");
-    std::ifstream in(a.positional[0], std::ios::binary);
-    if (!in)
-        return error("bundle " + a.positional[0] + ": cannot open");
-    const std::string bundle((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+#ifdef CAMHEAD_FLASH_USB
+    auto match = usb::DeviceMatch::parse(a.get("--usb"));
+    if (!match)
+        return usageError(match.error().message());
+    usb::PushOptions options;
+    unsigned timeoutMs = 5000;
+    if (a.options.count("--block-size")) {
+        auto n = parseNumber("--block-size", a.get("--block-size"), 1, usb::maxBlockSize);
+        if (!n)
+            return usageError(n.error().message());
+        options.blockSize = static_cast<std::uint32_t>(*n);
+    }
+    if (a.options.count("--timeout-ms")) {
+        auto n = parseNumber("--timeout-ms", a.get("--timeout-ms"), 1, 3600000);
+        if (!n)
+            return usageError(n.error().message());
+        timeoutMs = static_cast<unsigned>(*n);
+    }
+#endif
+    auto contents = readTextFileLimited(a.positional[0], Bundle::maxBytes);
+    if (!contents)
+        return error("bundle " + contents.error().message());
+    const std::string& bundle = *contents;
     if (!a.get("--pubkey").empty()) {
         // Optional local check first; the head verifies the bundle again before installing.
         auto key = VerifyKey::load(a.get("--pubkey"));
@@ -276,19 +406,6 @@ int push(const Args& a)
             return error(opened.error().message());
     }
 #ifdef CAMHEAD_FLASH_USB
-    auto match = usb::DeviceMatch::parse(a.get("--usb"));
-    if (!match)
-        return usageError(match.error().message());
-    usb::PushOptions options;
-    unsigned timeoutMs = 5000;
-    try {
-        if (!a.get("--block-size").empty())
-            options.blockSize = static_cast<std::uint32_t>(std::stoul(a.get("--block-size")));
-        if (!a.get("--timeout-ms").empty())
-            timeoutMs = static_cast<unsigned>(std::stoul(a.get("--timeout-ms")));
-    } catch (const std::exception&) {
-        return usageError("--block-size and --timeout-ms take a number");
-    }
     auto transport = usb::LibusbTransport::open(*match, timeoutMs);
     if (!transport)
         return error(transport.error().message());
@@ -306,12 +423,17 @@ int push(const Args& a)
         return error(report.error().message() +
                      (resumable ? "; the head keeps what it received: push the same bundle again to resume" : ""));
     }
-    std::printf("pushed %s to %s: %u blocks%s%s\n%s\n", a.positional[0].c_str(), (*transport)->describe().c_str(),
-                report->blocks,
-                report->resumedAt ? (", resumed at block " + std::to_string(report->resumedAt)).c_str() : "",
-                report->resent ? (", " + std::to_string(report->resent) + " resent").c_str() : "",
-                report->installReport.c_str());
-    return 0;
+    return done({{"bundle", a.positional[0]},
+                 {"device", (*transport)->describe()},
+                 {"blocks", report->blocks},
+                 {"resumed_at", report->resumedAt},
+                 {"resent", report->resent},
+                 {"report", report->installReport}},
+                "pushed " + a.positional[0] + " to " + (*transport)->describe() + ": " +
+                    std::to_string(report->blocks) + " blocks" +
+                    (report->resumedAt ? ", resumed at block " + std::to_string(report->resumedAt) : "") +
+                    (report->resent ? ", " + std::to_string(report->resent) + " resent" : "") + "\n" +
+                    report->installReport);
 #else
     return error("this camhead-flash was built without libusb-1.0 (libusb-1.0-0-dev): push --usb is unavailable");
 #endif
@@ -365,15 +487,24 @@ int serveUsb(const Args& a)
                  a.get("--ffs").c_str());
     if (auto s = (*device)->run(stopServing); !s)
         return error(s.error().message());
-    std::printf("camhead-flash: serve-usb stopped; DFU state %s\n",
-                std::string(usb::dfuStateName(static_cast<std::uint8_t>(dfu.state()))).c_str());
-    return 0;
+    const std::string state(usb::dfuStateName(static_cast<std::uint8_t>(dfu.state())));
+    return done({{"stopped", true}, {"dfu_state", state}}, "camhead-flash: serve-usb stopped; DFU state " + state);
 }
 
 } // namespace
 
 int main(int argc, char** argv)
 {
+    for (int i = 1; i < argc; ++i)
+        if (std::string_view(argv[i]) == "--json")
+            jsonOutput = true;
+    if (argc >= 2 && std::string_view(argv[1]) == "--version") {
+        if (jsonOutput)
+            std::printf("%s\n", dumpJson(versionJson("camhead-flash")).c_str());
+        else
+            std::printf("%s", versionText("camhead-flash").c_str());
+        return 0;
+    }
     auto args = parse(argc, argv);
     if (!args)
         return usageError(args.error().message());

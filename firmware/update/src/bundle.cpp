@@ -1,14 +1,14 @@
 // A firmware bundle: a ustar archive of manifest.json, manifest.sig (ed25519) and the payloads.
 #include "camhead/update/bundle.hpp"
 
+#include "camhead/hal/file_io.hpp"
+
 #include "camhead/update/sha256.hpp"
 #include "camhead/update/tar_reader.hpp"
 #include "camhead/update/tar_writer.hpp"
 
 #include <sys/stat.h>
 
-#include <fstream>
-#include <sstream>
 
 namespace camhead::update {
 
@@ -16,14 +16,15 @@ namespace {
 
 Result<std::string> readWhole(const std::filesystem::path& file, const std::string& what)
 {
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, what + " " + file.string() + ": cannot open");
-    std::ostringstream data;
-    data << in.rdbuf();
-    if (in.bad())
-        return fail(Errc::io, what + " " + file.string() + ": read error");
-    return data.str();
+    // A device (/dev/zero) is no bundle: refused before reading up to the cap from it.
+    std::error_code ec;
+    const auto type = std::filesystem::status(file, ec).type();
+    if (type == std::filesystem::file_type::character || type == std::filesystem::file_type::block)
+        return fail(Errc::invalid_argument, what + " " + file.string() + ": a device, not a file");
+    auto data = readTextFileLimited(file.string(), Bundle::maxBytes);
+    if (!data)
+        return fail(data.error().code(), what + " " + data.error().message());
+    return data;
 }
 
 } // namespace

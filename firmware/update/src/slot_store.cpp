@@ -1,13 +1,12 @@
 // The A/B slot layout under a target root: install into the inactive slot, boot attempts, confirm.
 #include "camhead/update/slot_store.hpp"
 
+#include "camhead/hal/file_io.hpp"
 #include "camhead/update/install_steps.hpp"
 #include "camhead/update/sha256.hpp"
 
 #include <sys/statvfs.h>
 
-#include <fstream>
-#include <sstream>
 
 namespace camhead::update {
 
@@ -15,14 +14,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::optional<std::string> readText(const fs::path& file)
+// Slot files are read whole; a payload is at most a bundle's size.
+Result<std::string> readText(const fs::path& file, std::size_t maxBytes = kMaxTextFileBytes)
 {
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return std::nullopt;
-    std::ostringstream data;
-    data << in.rdbuf();
-    return data.str();
+    return readTextFileLimited(file.string(), maxBytes);
 }
 
 std::uint64_t treeBytes(const fs::path& dir)
@@ -47,6 +42,8 @@ std::uint64_t freeBytesAt(fs::path dir)
         return 0;
     return static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize;
 }
+
+constexpr unsigned payloadModeMask = 0755;
 
 bool isSlot(const std::string& slot) { return slot == "a" || slot == "b"; }
 
@@ -85,7 +82,7 @@ SlotState SlotStore::inspect(const std::string& slot, const VerifyKey* key) cons
     state.board = manifest->board;
     if (key) {
         std::string raw;
-        std::string_view hex = *sig;
+        std::string_view hex = sig.value();
         if (hex.ends_with('\n'))
             hex.remove_suffix(1);
         if (!fromHex(hex, raw) || !key->verify(*text, raw)) {
@@ -94,9 +91,10 @@ SlotState SlotStore::inspect(const std::string& slot, const VerifyKey* key) cons
         }
     }
     for (const auto& p : manifest->payloads) {
-        const auto data = readText(dir / p.path);
+        const auto data = readText(dir / p.path, Bundle::maxBytes);
         if (!data) {
-            state.problem = p.path + " is missing";
+            state.problem = data.error().code() == Errc::not_found ? p.path + " is missing"
+                                                                   : data.error().message();
             return state;
         }
         if (data->size() != p.size || Sha256::hexOf(*data) != p.sha256) {
@@ -168,8 +166,10 @@ Result<std::string> SlotStore::install(const Bundle& bundle, const InstallOption
         return fail(s.error());
     if (auto s = steps.removeTree(dir); !s)
         return fail(s.error());
+    // A signed mode is masked to what a payload may be: no write for group or others (a
+    // world-writable daemon binary is anyone's root), no setuid/setgid/sticky.
     for (const auto& p : m.payloads)
-        if (auto s = steps.writeFile(dir / p.path, bundle.data(p.path), p.mode); !s)
+        if (auto s = steps.writeFile(dir / p.path, bundle.data(p.path), p.mode & payloadModeMask); !s)
             return fail(s.error());
     if (auto s = steps.writeFile(dir / Bundle::manifestName, bundle.manifestText(), 0644); !s)
         return fail(s.error());
@@ -232,9 +232,28 @@ Result<std::string> SlotStore::bootAttempt(const std::string& bootId, InstallSte
         if (auto s = env_.save(steps); !s)
             return fail(s.error());
     }
-    const SlotState state = inspect(slot, nullptr);
-    if (!state.committed)
-        return fail(Errc::not_found, "slot " + slot + " is not bootable: " + state.problem);
+    SlotState state = inspect(slot, nullptr);
+    if (!state.intact) {
+        // A slot whose payloads do not match its manifest (or with none) is not booted: the
+        // other slot is, when it is intact, and becomes the confirmed one.
+        const std::string other = slot == "a" ? "b" : "a";
+        const SlotState fallback = inspect(other, nullptr);
+        const std::string why = "slot " + slot + " is not bootable: " +
+                                (state.committed ? "DAMAGED: " : "") + state.problem;
+        if (!fallback.intact)
+            return fail(Errc::refused, why + "; slot " + other + " is not bootable either (" +
+                                           (fallback.committed ? "DAMAGED: " : "") + fallback.problem +
+                                           "): nothing to boot");
+        note = why + "; booting slot " + other + " instead";
+        slot = other;
+        state = fallback;
+        env_.set("camhead_slot", slot);
+        env_.set("camhead_good", slot);
+        env_.set("upgrade_available", "0");
+        env_.set("bootcount", "0");
+        if (auto s = env_.save(steps); !s)
+            return fail(s.error());
+    }
     std::error_code ec;
     if (fs::read_symlink(base_ / "current", ec) != fs::path("slot-" + slot))
         if (auto s = steps.pointLink(base_ / "current", "slot-" + slot); !s)

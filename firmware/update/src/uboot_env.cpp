@@ -2,11 +2,10 @@
 #include "camhead/update/uboot_env.hpp"
 
 #include "camhead/hal/crc32.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/update/install_steps.hpp"
 
-#include <fstream>
 #include <span>
-#include <sstream>
 
 namespace camhead::update {
 
@@ -35,12 +34,11 @@ bool UbootEnv::exists() const
 UbootEnv::Copy UbootEnv::readCopy(const std::filesystem::path& file) const
 {
     Copy copy;
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
+    // A copy has exactly size_ bytes: anything larger is refused unread past size_ + 1.
+    const auto contents = readTextFileLimited(file.string(), size_);
+    if (!contents)
         return copy;
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    const std::string raw = buffer.str();
+    const std::string& raw = *contents;
     if (raw.size() != size_)
         return copy;
     std::uint32_t stored = 0;

@@ -3,9 +3,9 @@
 
 #include "camhead/update/sha256.hpp"
 
-#include <sodium.h>
+#include "camhead/hal/file_io.hpp"
 
-#include <fstream>
+#include <sodium.h>
 
 namespace camhead::update {
 
@@ -15,18 +15,17 @@ constexpr std::string_view publicTag = "camhead-ed25519-public-v1 ";
 
 Result<VerifyKey> VerifyKey::load(const std::filesystem::path& file)
 {
-    std::ifstream in(file);
-    if (!in)
-        return fail(Errc::not_found, "public key " + file.string() + ": cannot open");
-    std::string line;
-    std::getline(in, line);
+    auto text = readTextFileLimited(file.string(), kMaxSmallBinaryBytes);
+    if (!text)
+        return fail(text.error().code(), "public key " + text.error().message());
+    const std::string line = text->substr(0, text->find('\n'));
     std::string raw;
     if (!line.starts_with(publicTag) || !fromHex(line.substr(publicTag.size()), raw))
         return fail(Errc::parse, "public key " + file.string() + ": not a camhead ed25519 public key "
                                  "(expected \"" + std::string(publicTag) + "<64 hex digits>\")");
     auto key = fromRaw(std::move(raw));
     if (!key)
-        return fail(key.error().context("public key " + file.string() + ": "));
+        return fail(key.error().context("public key " + file.string()));
     return key;
 }
 

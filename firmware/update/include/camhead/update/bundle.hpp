@@ -23,6 +23,8 @@ class Bundle {
 public:
     static constexpr const char* manifestName = "manifest.json";
     static constexpr const char* signatureName = "manifest.sig";
+    // The largest bundle (and payload) read into memory: 1 GiB; larger files are refused.
+    static constexpr std::size_t maxBytes = std::size_t{1} << 30;
 
     // Reads the sources, hashes them and writes the signed archive.
     static Result<std::string> build(const std::string& board, const std::string& design,
