@@ -1,0 +1,170 @@
+// bsp/systemd: camheadd.service passes systemd-analyze verify (with its commands pointed at
+// the built binaries), uses only flags camheadd has, and its user and groups come from
+// camhead.sysusers.
+#include "../flash/command.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using camhead::test::runCommand;
+using camhead::test::shellQuote;
+
+namespace {
+
+const fs::path systemdDir = fs::path(CAMHEAD_SOURCE_DIR) / "bsp" / "systemd";
+
+std::string readAll(const fs::path& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    REQUIRE(in);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+void writeAll(const fs::path& file, const std::string& text)
+{
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+}
+
+std::string replaceAll(std::string text, const std::string& from, const std::string& to)
+{
+    for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+        text.replace(at, from.size(), to);
+    return text;
+}
+
+// The unit's logical lines: continuations (trailing backslash) joined.
+std::string joinedLines(const std::string& unit)
+{
+    return replaceAll(unit, "\\\n", " ");
+}
+
+// Every "Key=value" of the unit with that key, in order.
+std::vector<std::string> values(const std::string& unit, const std::string& key)
+{
+    std::vector<std::string> out;
+    std::istringstream lines(joinedLines(unit));
+    for (std::string line; std::getline(lines, line);)
+        if (line.starts_with(key + "="))
+            out.push_back(line.substr(key.size() + 1));
+    return out;
+}
+
+bool haveTool(const std::string& name)
+{
+    return runCommand("command -v " + name + " >/dev/null").status == 0;
+}
+
+struct Scratch {
+    Scratch()
+    {
+        dir = fs::temp_directory_path() / ("camhead-unit-" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
+    ~Scratch() { fs::remove_all(dir); }
+    fs::path dir;
+};
+
+} // namespace
+
+TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at the built binaries", "[service]")
+{
+    if (!haveTool("systemd-analyze")) {
+        WARN("SKIP: systemd-analyze is not installed (apt-get install systemd); camheadd.service not verified");
+        return;
+    }
+    Scratch s;
+    std::string unit = readAll(systemdDir / "camheadd.service");
+    unit = replaceAll(unit, "/opt/camhead/current/bin/camheadd", CAMHEADD);
+    unit = replaceAll(unit, "/usr/sbin/camhead-flash", CAMHEAD_FLASH);
+    writeAll(s.dir / "camheadd.service", unit);
+    auto r = runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "camheadd.service"));
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK(r.output.empty()); // a warning (unknown key, bad value) is printed with status 0
+
+    // The same check sees a misspelt key and a missing binary.
+    writeAll(s.dir / "typo.service", replaceAll(unit, "ProtectHome=", "ProtectHomes="));
+    auto typo = runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "typo.service"));
+    CHECK(typo.output.find("Unknown key 'ProtectHomes'") != std::string::npos);
+    writeAll(s.dir / "missing.service", replaceAll(unit, CAMHEADD, "/nonexistent/camheadd"));
+    CHECK(runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "missing.service")).status != 0);
+}
+
+TEST_CASE("camheadd.service streams until stopped, serves the control socket and treats exit 4 as success", "[service]")
+{
+    const std::string unit = readAll(systemdDir / "camheadd.service");
+    const auto exec = values(unit, "ExecStart");
+    REQUIRE(exec.size() == 1);
+    const std::string& cmd = exec[0];
+    CHECK(cmd.find("--frames inf") != std::string::npos);
+    CHECK(cmd.find("--control /run/camhead/control.sock") != std::string::npos);
+    CHECK(cmd.find("--output ") != std::string::npos);
+    CHECK(values(unit, "Type") == std::vector<std::string>{"notify"});
+    CHECK(values(unit, "SuccessExitStatus") == std::vector<std::string>{"4"});
+    CHECK(values(unit, "RuntimeDirectory") == std::vector<std::string>{"camhead"});
+    CHECK(values(unit, "User") == std::vector<std::string>{"camhead"});
+    CHECK(values(unit, "ProtectSystem") == std::vector<std::string>{"strict"});
+    CHECK(values(unit, "NoNewPrivileges") == std::vector<std::string>{"yes"});
+
+    // Exit code 4 is camheadd's "stopped by SIGINT/SIGTERM", and every flag the unit passes
+    // is one camheadd has.
+    auto help = runCommand(shellQuote(CAMHEADD) + " --help");
+    REQUIRE(help.status == 0);
+    CHECK(help.output.find("4 stopped by SIGINT/SIGTERM") != std::string::npos);
+    const std::regex flag("(^|\\s)(--[a-z][a-z0-9-]*)");
+    int flags = 0;
+    for (std::sregex_iterator it(cmd.begin(), cmd.end(), flag), end; it != end; ++it, ++flags) {
+        const std::string name = (*it)[2].str();
+        INFO(name);
+        CHECK((help.output.find(name + " ") != std::string::npos || help.output.find(name + "]") != std::string::npos));
+    }
+    CHECK(flags >= 6);
+}
+
+TEST_CASE("camhead.sysusers makes the unit's user and every group it joins", "[service]")
+{
+    if (!haveTool("systemd-sysusers")) {
+        WARN("SKIP: systemd-sysusers is not installed; camhead.sysusers not checked");
+        return;
+    }
+    Scratch s;
+    fs::create_directories(s.dir / "etc");
+    auto r = runCommand("systemd-sysusers --root=" + shellQuote(s.dir) + " " +
+                        shellQuote(systemdDir / "camhead.sysusers"));
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    const std::string passwd = readAll(s.dir / "etc/passwd");
+    const std::string group = readAll(s.dir / "etc/group");
+    CHECK(("\n" + passwd).find("\ncamhead:") != std::string::npos);
+    const std::string unit = readAll(systemdDir / "camheadd.service");
+    std::set<std::string> groups;
+    for (const auto& line : values(unit, "Group"))
+        groups.insert(line);
+    for (const auto& line : values(unit, "SupplementaryGroups")) {
+        std::istringstream words(line);
+        for (std::string g; words >> g;)
+            groups.insert(g);
+    }
+    CHECK(groups.count("i2c") == 1);
+    for (const auto& g : groups) {
+        INFO("group " << g);
+        CHECK(("\n" + group).find("\n" + g + ":") != std::string::npos);
+    }
+    // The udev rules hand the devices to exactly those groups.
+    const std::string rules = readAll(systemdDir / "60-camhead.rules");
+    const std::regex owner("GROUP=\"([a-z0-9]+)\"");
+    for (std::sregex_iterator it(rules.begin(), rules.end(), owner), end; it != end; ++it) {
+        INFO("rules group " << (*it)[1].str());
+        CHECK(groups.count((*it)[1].str()) == 1);
+    }
+}
