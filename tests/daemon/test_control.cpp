@@ -1,9 +1,11 @@
 // Control socket server: protocol replies, garbage, huge lines, many clients, a client that never reads.
+#include "camhead/control/register_policy.hpp"
 #include "camhead/control/server.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <atomic>
+#include <set>
 #include <fstream>
 #include <cstring>
 #include <fcntl.h>
@@ -90,7 +92,7 @@ TEST_CASE("answerLine: protocol errors name the problem, ids are echoed")
     CHECK(r["ok"] == false);
     CHECK(r["id"] == "x");
     CHECK(r["error"].get<std::string>().find("nope") != std::string::npos);
-    CHECK(reply("{not json")["error"].get<std::string>().find("invalid JSON") != std::string::npos);
+    CHECK(reply("{not json")["error"].get<std::string>().find("not valid JSON") != std::string::npos);
     CHECK(reply("[1, 2]")["error"].get<std::string>().find("not an object") != std::string::npos);
     CHECK(reply(R"({"id": 1})")["error"] == "missing \"cmd\"");
     CHECK(reply(R"({"id": 1, "cmd": 5})")["error"].get<std::string>().find("must be a string") != std::string::npos);
@@ -143,7 +145,7 @@ TEST_CASE("server: garbage, huge lines and split lines")
     REQUIRE(server);
     const int fd = connectTo(path);
     sendAll(fd, std::string("\x01\x02\xff garbage\n", 13));
-    CHECK(Json::parse(readLine(**server, fd))["error"].get<std::string>().find("invalid JSON") != std::string::npos);
+    CHECK(Json::parse(readLine(**server, fd))["error"].get<std::string>().find("not valid JSON") != std::string::npos);
     // A 100 kB line (sent in pieces) is answered once and discarded up to its newline.
     sendAll(fd, "{\"cmd\": \"echo\", \"args\": \"" + std::string(50000, 'y'));
     REQUIRE((*server)->poll(std::chrono::milliseconds(5)));
@@ -234,4 +236,185 @@ TEST_CASE("server: a client that never reads is dropped without blocking the oth
     CHECK((*server)->clients() == 1);
     ::close(slow);
     ::close(good);
+}
+
+TEST_CASE("answerLine: bytes that are not UTF-8 and numbers out of range are answered, never thrown")
+{
+    const auto h = echoHandler();
+    auto reply = [&](const std::string& line) {
+        std::string text;
+        REQUIRE_NOTHROW(text = control::answerLine(line, h));
+        return Json::parse(text); // the reply itself is valid JSON (U+FFFD for the bad byte)
+    };
+    for (const std::string& line : {std::string("\xff"), std::string("{\"cmd\":\"nope\xff\"}"),
+                                   std::string("{\"cmd\":\"status\",\"x\":1e999}"), std::string("\"\xc3\"")}) {
+        INFO(line);
+        const auto r = reply(line);
+        CHECK(r["ok"] == false);
+        CHECK(r["error"].get<std::string>().find("not valid JSON") != std::string::npos);
+    }
+    // A handler whose answer or error holds bytes that are not UTF-8.
+    const control::Handler bad = [](const std::string& cmd, const Json&) -> Result<Json> {
+        if (cmd == "value")
+            return Json{{"text", std::string("a\xff")}};
+        return fail(Errc::invalid_argument, "unknown cmd '\xfe" + cmd + "'");
+    };
+    auto text = control::answerLine(R"({"id": 3, "cmd": "value"})", bad);
+    CHECK(Json::parse(text)["text"] == "a\xef\xbf\xbd");
+    text = control::answerLine(R"({"id": 4, "cmd": "other"})", bad);
+    CHECK(Json::parse(text)["ok"] == false);
+    CHECK(Json::parse(text)["id"] == 4);
+}
+
+TEST_CASE("server: lines that are not UTF-8 or overflow a double are answered over the socket and it keeps serving")
+{
+    const auto path = socketPath("utf8");
+    auto server = control::Server::listen(path, echoHandler());
+    REQUIRE(server);
+    const int fd = connectTo(path);
+    for (const std::string& line : {std::string("\xff"), std::string("{\"cmd\":\"nope\xff\"}"),
+                                   std::string("{\"cmd\":\"status\",\"x\":1e999}")}) {
+        sendAll(fd, line + "\n");
+        const auto r = Json::parse(readLine(**server, fd));
+        CHECK(r["ok"] == false);
+    }
+    sendAll(fd, "{\"id\": 9, \"cmd\": \"echo\"}\n");
+    CHECK(Json::parse(readLine(**server, fd))["id"] == 9);
+    ::close(fd);
+}
+
+TEST_CASE("server: a live socket at the path is never removed; only a stale one is")
+{
+    const auto path = socketPath("live");
+    auto first = control::Server::listen(path, echoHandler());
+    REQUIRE(first);
+    CHECK(!control::checkSocketPath(path));
+    auto second = control::Server::listen(path, echoHandler());
+    REQUIRE(!second);
+    CHECK(second.error().code() == Errc::busy);
+    CHECK(second.error().message().find("another process is listening") != std::string::npos);
+    // The first still serves on its socket file.
+    const int fd = connectTo(path);
+    sendAll(fd, "{\"id\": 1, \"cmd\": \"echo\"}\n");
+    CHECK(Json::parse(readLine(**first, fd))["ok"] == true);
+    ::close(fd);
+    first->reset();
+    CHECK(!std::filesystem::exists(path));
+    CHECK(control::checkSocketPath(path));
+}
+
+TEST_CASE("server: clients that send nothing for the idle timeout are closed, so others get in")
+{
+    const auto path = socketPath("idle");
+    control::ServerLimits limits;
+    limits.maxClients = 4;
+    limits.idleTimeout = std::chrono::milliseconds(50);
+    auto server = control::Server::listen(path, echoHandler(), limits);
+    REQUIRE(server);
+    std::vector<int> idle;
+    for (int i = 0; i < 4; ++i) {
+        idle.push_back(connectTo(path));
+        REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    }
+    CHECK((*server)->clients() == 4);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    CHECK((*server)->clients() == 0);
+    CHECK((*server)->closedIdle() == 4);
+    CHECK(Json::parse(readLine(**server, idle[0]))["error"].get<std::string>().find("idle") != std::string::npos);
+    const int fd = connectTo(path);
+    sendAll(fd, "{\"id\": 5, \"cmd\": \"echo\"}\n");
+    CHECK(Json::parse(readLine(**server, fd))["id"] == 5);
+    CHECK((*server)->refusedFull() == 0);
+    for (int f : idle)
+        ::close(f);
+    ::close(fd);
+}
+
+TEST_CASE("server: write commands need the allowance (and a listed uid); peers are recorded from SO_PEERCRED")
+{
+    const control::Handler h = [](const std::string& cmd, const Json&) -> Result<Json> {
+        return Json{{"did", cmd}};
+    };
+    auto attempt = [&](control::ServerAccess access, const std::string& name) {
+        std::vector<std::string> notes;
+        access.writeCommands = {"write"};
+        access.writeHint = " (hint)";
+        access.log = [&notes](const std::string& text) { notes.push_back(text); };
+        const auto path = socketPath(name);
+        auto server = control::Server::listen(path, h, {}, access);
+        REQUIRE(server);
+        const int fd = connectTo(path);
+        sendAll(fd, "{\"cmd\": \"read\"}\n{\"cmd\": \"write\"}\n");
+        const auto read = Json::parse(readLine(**server, fd));
+        const auto write = Json::parse(readLine(**server, fd));
+        CHECK(read["did"] == "read");
+        REQUIRE((*server)->peers().size() == 1);
+        const auto peer = (*server)->peers()[0];
+        CHECK(peer.uid == ::getuid());
+        CHECK(peer.gid == ::getgid());
+        CHECK(peer.pid == ::getpid());
+        REQUIRE(!notes.empty());
+        CHECK(notes[0].find("pid " + std::to_string(::getpid()) + " uid " + std::to_string(::getuid())) !=
+              std::string::npos);
+        ::close(fd);
+        return std::make_pair(write, (*server)->refusedWrite());
+    };
+    auto [refused, n] = attempt({}, "ro");
+    CHECK(refused["ok"] == false);
+    CHECK(refused["error"].get<std::string>().find("\"write\" changes the head") != std::string::npos);
+    CHECK(refused["error"].get<std::string>().find("(hint)") != std::string::npos);
+    CHECK(n == 1);
+    control::ServerAccess allowed;
+    allowed.allowWrite = true;
+    CHECK(attempt(allowed, "rw").first["did"] == "write");
+    allowed.writeUids = {::getuid() + 1};
+    CHECK(attempt(allowed, "otheruid").first["ok"] == false);
+    allowed.writeUids = {::getuid() + 1, ::getuid()};
+    CHECK(attempt(allowed, "uid").first["did"] == "write");
+}
+
+TEST_CASE("server: with a group the socket is 0660 in that group")
+{
+    const auto path = socketPath("group");
+    control::ServerAccess access;
+    access.group = ::getgid();
+    auto server = control::Server::listen(path, echoHandler(), {}, access);
+    REQUIRE(server);
+    struct stat st{};
+    REQUIRE(::stat(path.c_str(), &st) == 0);
+    CHECK((st.st_mode & 0777) == 0660);
+    CHECK(st.st_gid == ::getgid());
+    auto gid = control::lookupGroup(std::to_string(::getgid()));
+    REQUIRE(gid);
+    CHECK(*gid == ::getgid());
+    auto missing = control::lookupGroup("camhead-no-such-group");
+    REQUIRE(!missing);
+    CHECK(missing.error().message().find("camhead-no-such-group") != std::string::npos);
+}
+
+TEST_CASE("memoryLayoutRegister: DMA addresses, strides, sizes, geometry and formats from the register map data")
+{
+    const auto* design = regs::findDesign("panohead");
+    REQUIRE(design);
+    std::set<std::string> guarded;
+    for (const auto* ip : design->ipCores)
+        for (const auto& reg : ip->registers) {
+            const std::string name = std::string(ip->name) + "." + std::string(reg.name);
+            // Every register the maps describe as a DMA address is guarded.
+            if (reg.description.find("bus address") != std::string_view::npos)
+                CHECK(control::memoryLayoutRegister(reg));
+            if (control::memoryLayoutRegister(reg))
+                guarded.insert(name);
+        }
+    for (const char* name : {"camrx.RING_ADDR0", "camrx.RING_ADDR2", "camrx.RING_STRIDE", "camrx.GEOMETRY",
+                             "camrx.PIXEL_FORMAT", "stitcher.LUT_ADDR_LO", "stitcher.LUT_SIZE", "stitcher.CAM_BASE7",
+                             "stitcher.CAM_SIZE", "stitcher.OUT_WIDTH", "stitcher.OUT_ADDR1", "stitcher.OUT_STRIDE",
+                             "flow.IN_ADDR_HI", "flow.OUT_STRIDE", "flow.SIZE", "scanout.FB_ADDR0", "scanout.STRIDE",
+                             "vtc.H_ACTIVE"})
+        CHECK(guarded.count(name) == 1);
+    for (const char* name : {"sysid.SCRATCH", "sysid.FSYNC_PERIOD", "stitcher.CTRL", "stitcher.TONEMAP_SCALE",
+                             "stitcher.HDR_INV_EXPOSURE0", "camrx.STAT_CLIP_THRESH", "camrx.TIMEOUT",
+                             "sysmon.TEMP_UPPER", "scanout.FB_INDEX", "vtc.H_FP"})
+        CHECK(guarded.count(name) == 0);
 }
