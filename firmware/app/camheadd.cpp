@@ -3,7 +3,9 @@
 
 #include "camhead/board/board.hpp"
 #include "camhead/calib/rig_import.hpp"
+#include "camhead/control/register_policy.hpp"
 #include "camhead/control/server.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
 #include "camhead/output/sinks.hpp"
 #include "camhead/pipeline/bringup.hpp"
@@ -14,17 +16,22 @@
 #include "camhead/pipeline/frame_sink.hpp"
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
+#include "camhead/service/notify.hpp"
+#include "camhead/version.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <optional>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <utility>
 
@@ -137,6 +144,10 @@ struct Daemon {
     std::vector<std::filesystem::path> flowDirs; // every png:DIR output
     std::uint64_t flowWritten = 0;               // frame of the last flow pictures
     std::string exposureError;                   // last exposure controller error logged
+    // systemd (Type=notify): READY after the first panorama, WATCHDOG per frame, STATUS
+    // about once a second, STOPPING on SIGTERM/SIGINT; no-ops outside systemd.
+    service::Notifier notifier = service::Notifier::fromEnvironment();
+    std::chrono::steady_clock::time_point lastStatus{};
 
     double wallSeconds() const
     {
@@ -193,6 +204,8 @@ struct Daemon {
             health["control_requests"] = server->requests();
             health["control_clients_dropped"] = server->droppedSlow();
             health["control_clients_refused"] = server->refusedFull();
+            health["control_clients_idle_closed"] = server->closedIdle();
+            health["control_writes_refused"] = server->refusedWrite();
         }
         Json steps = stepsJson(bringup.steps);
         if (streamer)
@@ -262,18 +275,50 @@ struct Daemon {
         }
     }
 
+    // "snapshot": a PNG of the last panorama in --snapshot-dir, under a plain file name
+    // (no '/', not starting with '.') or a generated unique one; never over an existing
+    // file or through a symlink (writeFileAtomic exclusive).
     Result<std::string> snapshot(const std::string& requested)
     {
+        if (options.snapshotDir.empty())
+            return fail(Errc::refused, "snapshot needs --snapshot-dir DIR (the directory snapshots are written to)");
+        if (requested.size() > 255 || (!requested.empty() && (requested.find('/') != std::string::npos ||
+                                                              requested.find('\0') != std::string::npos ||
+                                                              requested.front() == '.')))
+            return fail(Errc::invalid_argument, "\"path\" must be a file name in --snapshot-dir (no '/', not "
+                                                "starting with '.', at most 255 bytes)");
         if (panorama.samples.empty())
             return fail(Errc::refused, "no frame streamed yet");
-        std::filesystem::path path = requested;
-        if (path.empty()) {
-            char name[64];
-            std::snprintf(name, sizeof name, "snapshot-%04llu.png", static_cast<unsigned long long>(frame));
-            path = name;
+        const std::filesystem::path dir = options.snapshotDir;
+        // The PNG is encoded in a private directory, then linked into place exclusively.
+        std::string scratch = (dir / ".snapshot-XXXXXX").string();
+        if (!::mkdtemp(scratch.data()))
+            return fail(Errc::io, "snapshot: cannot make a temporary directory in " + dir.string() + ": " +
+                                      std::strerror(errno));
+        const auto encoded = std::filesystem::path(scratch) / "snapshot.png";
+        auto written = image::writePng(encoded, panorama);
+        Result<std::vector<std::uint8_t>> bytes = written ? readFileLimited(encoded.string(), std::size_t(1) << 30)
+                                                          : Result<std::vector<std::uint8_t>>(fail(written.error()));
+        std::error_code ec;
+        std::filesystem::remove_all(scratch, ec);
+        if (!bytes)
+            return fail(bytes.error());
+        std::filesystem::path path;
+        for (int attempt = 0; attempt < 1000; ++attempt) {
+            std::string name = requested;
+            if (name.empty()) {
+                char generated[64];
+                std::snprintf(generated, sizeof generated, attempt ? "snapshot-%06llu-%d.png" : "snapshot-%06llu.png",
+                              static_cast<unsigned long long>(frame), attempt + 1);
+                name = generated;
+            }
+            path = dir / name;
+            auto s = writeFileAtomic(path.string(), *bytes, /*exclusive=*/true);
+            if (s)
+                break;
+            if (s.error().code() != Errc::busy || !requested.empty())
+                return fail(s.error());
         }
-        if (auto s = image::writePng(path, panorama); !s)
-            return fail(s.error());
         log.info("snapshot", "snapshot " + path.string());
         return path.string();
     }
@@ -293,7 +338,7 @@ Result<hal::MmioWindow*> registerWindow(platform::Platform& platform, const Json
     if (!instance)
         return fail(Errc::not_found, "no instance " + name + " in design " + std::string(platform.design().name));
     const auto value = request["offset"].get<std::uint64_t>();
-    if (value % 4 != 0 || value + 4 > instance->size)
+    if (value % 4 != 0 || value >= instance->size || instance->size - value < 4) // no wrap at 2^64-4
         return fail(Errc::invalid_argument, "offset " + std::to_string(value) + " of " + name +
                                                 " is not 4-aligned inside its " + std::to_string(instance->size) +
                                                 "-byte window");
@@ -331,6 +376,13 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
                 return fail(Errc::not_found, "no register at offset " + hex(offset) + " of " + std::string(instance->name));
             if (reg->access == regs::Access::ro || reg->access == regs::Access::rc)
                 return fail(Errc::refused, std::string(instance->name) + "." + std::string(reg->name) + " is read-only");
+            if (request.contains("force") && !request["force"].is_boolean())
+                return fail(Errc::invalid_argument, "\"force\" must be true or false");
+            // The socket serves while streaming: every core of the design is in use.
+            if (control::memoryLayoutRegister(*reg) && !request.value("force", false))
+                return fail(Errc::refused, std::string(instance->name) + "." + std::string(reg->name) +
+                                               " sets a DMA address, stride, size, geometry or format of a running "
+                                               "core; add \"force\": true to write it");
             const auto value = std::uint32_t(request["value"].get<std::uint64_t>());
             if (auto s = (*window)->write32(offset, value); !s)
                 return fail(s.error());
@@ -345,31 +397,39 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
     if (cmd == "set") {
         if (!streamer)
             return fail(Errc::refused, "not streaming");
-        bool any = false;
+        // Every key is checked before anything is applied: a refused set changes nothing.
+        for (const auto& [key, value] : request.items())
+            if (key != "cmd" && key != "id" && key != "ae" && key != "blend")
+                return fail(Errc::invalid_argument, "set takes \"ae\" and \"blend\", not \"" + key + "\"");
+        std::unique_ptr<pipeline::ExposureController> controller;
+        std::optional<lut::BlendMode> mode;
         if (request.contains("ae")) {
             if (!request["ae"].is_string())
                 return fail(Errc::invalid_argument, "\"ae\" must be a string");
-            auto controller = pipeline::makeExposureController(request["ae"].get<std::string>());
-            if (!controller)
-                return fail(controller.error());
-            streamer->setExposureController(std::move(*controller));
-            aeSpec = request["ae"].get<std::string>();
-            log.info("set", "control: exposure " + aeSpec);
-            any = true;
+            auto made = pipeline::makeExposureController(request["ae"].get<std::string>());
+            if (!made)
+                return fail(made.error());
+            controller = std::move(*made);
         }
         if (request.contains("blend")) {
             if (!request["blend"].is_string())
                 return fail(Errc::invalid_argument, "\"blend\" must be a string");
-            auto mode = lut::blendModeFromName(request["blend"].get<std::string>());
+            mode = lut::blendModeFromName(request["blend"].get<std::string>());
             if (!mode)
                 return fail(Errc::invalid_argument, "\"blend\" takes nearest, feather or gaussian");
+        }
+        if (!controller && !mode)
+            return fail(Errc::invalid_argument, "set needs \"ae\" or \"blend\"");
+        if (mode) { // the one step that can still fail goes first
             if (auto s = streamer->setBlend(*mode); !s)
                 return fail(s.error());
             log.info("set", "control: blend " + request["blend"].get<std::string>());
-            any = true;
         }
-        if (!any)
-            return fail(Errc::invalid_argument, "set needs \"ae\" or \"blend\"");
+        if (controller) {
+            streamer->setExposureController(std::move(controller));
+            aeSpec = request["ae"].get<std::string>();
+            log.info("set", "control: exposure " + aeSpec);
+        }
         return Json{{"ae", aeSpec}, {"blend", lut::blendModeName(streamer->config().blend)}};
     }
     if (cmd == "snapshot") {
@@ -391,20 +451,11 @@ Status writeStats(Daemon& daemon)
 {
     if (daemon.options.statsJson.empty())
         return ok();
-    const std::string tmp = daemon.options.statsJson + ".tmp";
-    {
-        std::ofstream out(tmp);
-        Json stats = daemon.stats();
-        daemon.addHdrAndFlow(stats);
-        out << stats.dump(2) << "\n";
-        if (!out)
-            return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": cannot write " + tmp + ": " +
-                                      std::strerror(errno));
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, daemon.options.statsJson, ec);
-    if (ec)
-        return fail(Errc::io, "--stats-json " + daemon.options.statsJson + ": " + ec.message());
+    Json stats = daemon.stats();
+    daemon.addHdrAndFlow(stats);
+    const std::string text = stats.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+    if (auto s = writeFileAtomic(daemon.options.statsJson, text); !s)
+        return fail(Errc::io, "--stats-json " + s.error().message());
     return ok();
 }
 
@@ -495,9 +546,27 @@ int stream(Daemon& d, FILE* out)
             return app::exitUsage;
         }
     if (!options.control.empty()) {
-        auto server = control::Server::listen(options.control, [&d](const std::string& cmd, const Json& request) {
-            return d.command(cmd, request);
-        });
+        control::ServerLimits limits;
+        limits.idleTimeout = std::chrono::milliseconds(std::llround(options.controlIdleTimeout * 1000.0));
+        control::ServerAccess access;
+        if (!options.controlGroup.empty()) {
+            auto gid = control::lookupGroup(options.controlGroup); // checked before bring-up too
+            if (!gid) {
+                d.log.error("control", "--control-group " + gid.error().message());
+                return app::exitUsage;
+            }
+            access.group = *gid;
+        }
+        access.writeCommands = {"set", "reg.write", "snapshot"};
+        access.allowWrite = options.controlAllowWrite;
+        for (const unsigned uid : options.controlWriteUids)
+            access.writeUids.push_back(uid_t(uid));
+        access.writeHint = options.controlAllowWrite ? " (not in --control-write-uid)"
+                                                     : " (camheadd allows it with --control-allow-write)";
+        access.log = [&d](const std::string& text) { d.log.info("control", text); };
+        auto server = control::Server::listen(
+            options.control, [&d](const std::string& cmd, const Json& request) { return d.command(cmd, request); },
+            limits, std::move(access));
         if (!server) {
             d.log.error("control", server.error().message());
             return app::exitFailed;
@@ -586,53 +655,77 @@ int stream(Daemon& d, FILE* out)
     d.wallStart = std::chrono::steady_clock::now();
     d.virtualStart = d.platform.clock().now();
     int code = app::exitOk;
-    while ((options.frames < 0 || d.frame < std::uint64_t(options.frames)) && !stopSignal) {
-        if (d.server)
-            if (auto s = d.server->poll(std::chrono::milliseconds(0)); !s)
-                d.log.warn("control", s.error().message());
-        if (auto s = d.streamer->frame(d.panorama); !s) {
-            d.log.error("frame", "frame " + std::to_string(d.frame + 1) + ": " + s.error().describe());
-            code = app::exitFailed;
-            break;
-        }
-        ++d.frame;
-        d.lastFrameDone = d.platform.clock().now();
-        if (d.frame == 1)
-            d.firstFrameDone = d.lastFrameDone;
-        for (auto& event : d.streamer->takeEvents())
-            d.log.warn(event.first, event.second);
-        // The exposure interface has no error path: its controller keeps the last error.
-        if (auto* pe = dynamic_cast<const exposure::PipelineExposure*>(d.streamer->exposureController()))
-            if (pe->lastError() != d.exposureError) {
-                d.exposureError = pe->lastError();
-                if (!d.exposureError.empty())
-                    d.log.warn("exposure", "exposure " + pe->spec() + ": " + d.exposureError);
+    // Whatever throws in a frame (a handler, a sink, an allocation), the run still ends
+    // below: sensors to standby, outputs closed, stats written, the socket removed.
+    try {
+        while ((options.frames < 0 || d.frame < std::uint64_t(options.frames)) && !stopSignal) {
+            if (d.server) {
+                try { // answerLine catches every request's exception; this is the last line of defence
+                    if (auto s = d.server->poll(std::chrono::milliseconds(0)); !s)
+                        d.log.warn("control", s.error().message());
+                } catch (const std::exception& e) {
+                    d.log.error("control", std::string("control socket: ") + e.what());
+                }
             }
-        bool sinkFailed = false;
-        for (auto& sink : sinks)
-            if (auto s = sink->write(d.panorama, d.frame); !s) {
-                d.log.error("output", s.error().message());
-                sinkFailed = true;
+            if (auto s = d.streamer->frame(d.panorama); !s) {
+                d.log.error("frame", "frame " + std::to_string(d.frame + 1) + ": " + s.error().describe());
+                code = app::exitFailed;
+                break;
             }
-        if (d.flow) {
-            auto s = pushFlow(d);
-            if (s && options.snapshotEvery > 0 && d.frame % std::uint64_t(options.snapshotEvery) == 0)
-                s = writeFlowPictures(d);
-            if (!s) {
-                d.log.error("flow", "frame " + std::to_string(d.frame) + ": " + s.error().message());
-                sinkFailed = true;
+            ++d.frame;
+            d.lastFrameDone = d.platform.clock().now();
+            if (d.frame == 1) {
+                d.firstFrameDone = d.lastFrameDone;
+                d.notifier.ready();
             }
+            d.notifier.watchdog();
+            if (const auto now = std::chrono::steady_clock::now(); now - d.lastStatus >= std::chrono::seconds(1)) {
+                d.lastStatus = now;
+                const double wall = d.wallSeconds();
+                char text[96];
+                std::snprintf(text, sizeof text, "streaming: %llu frames, %.2f fps",
+                              static_cast<unsigned long long>(d.frame), wall > 0 ? double(d.frame) / wall : 0.0);
+                d.notifier.status(text);
+            }
+            for (auto& event : d.streamer->takeEvents())
+                d.log.warn(event.first, event.second);
+            // The exposure interface has no error path: its controller keeps the last error.
+            if (auto* pe = dynamic_cast<const exposure::PipelineExposure*>(d.streamer->exposureController()))
+                if (pe->lastError() != d.exposureError) {
+                    d.exposureError = pe->lastError();
+                    if (!d.exposureError.empty())
+                        d.log.warn("exposure", "exposure " + pe->spec() + ": " + d.exposureError);
+                }
+            bool sinkFailed = false;
+            for (auto& sink : sinks)
+                if (auto s = sink->write(d.panorama, d.frame); !s) {
+                    d.log.error("output", s.error().message());
+                    sinkFailed = true;
+                }
+            if (d.flow) {
+                auto s = pushFlow(d);
+                if (s && options.snapshotEvery > 0 && d.frame % std::uint64_t(options.snapshotEvery) == 0)
+                    s = writeFlowPictures(d);
+                if (!s) {
+                    d.log.error("flow", "frame " + std::to_string(d.frame) + ": " + s.error().message());
+                    sinkFailed = true;
+                }
+            }
+            if (sinkFailed) {
+                code = app::exitFailed;
+                break;
+            }
+            progress(d, tty);
         }
-        if (sinkFailed) {
-            code = app::exitFailed;
-            break;
-        }
-        progress(d, tty);
+    } catch (const std::exception& e) {
+        d.log.error("frame", "frame " + std::to_string(d.frame + 1) + ": " + e.what());
+        code = app::exitFailed;
     }
     if (tty)
         std::fprintf(stderr, "\r%60s\r", "");
     d.state = "stopping";
     if (stopSignal) {
+        d.notifier.stopping();
         d.log.info("signal", std::string("stopping on ") + (stopSignal == SIGINT ? "SIGINT" : "SIGTERM") +
                                  " after frame " + std::to_string(d.frame));
         code = app::exitStopped;
@@ -682,6 +775,54 @@ int stream(Daemon& d, FILE* out)
     return code;
 }
 
+// Paths and names the run needs, checked before anything is powered: the output
+// directories (made, like --stats-json's), the snapshot directory, the control socket's
+// group and path. Errors name the flag and the path.
+Status checkBeforeBringup(const app::Options& options, Log& log)
+{
+    auto writableDir = [](const std::string& flag, const std::filesystem::path& dir) -> Status {
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        if (ec)
+            return fail(Errc::invalid_argument, flag + ": cannot create " + dir.string() + ": " + ec.message());
+        if (!std::filesystem::is_directory(dir, ec))
+            return fail(Errc::invalid_argument, flag + ": " + dir.string() + " is not a directory");
+        if (::access(dir.c_str(), W_OK | X_OK) != 0)
+            return fail(Errc::invalid_argument,
+                        flag + ": cannot write in " + dir.string() + ": " + std::strerror(errno));
+        return ok();
+    };
+    for (const auto& spec : options.outputs) {
+        const auto colon = spec.find(':');
+        const std::string kind = spec.substr(0, colon), argument = spec.substr(colon + 1);
+        if (kind == "png") {
+            if (auto s = writableDir("--output " + spec, argument.empty() ? "." : argument); !s)
+                return s;
+        } else if ((kind == "y4m" || kind == "y4m444") && argument != "-") {
+            const auto parent = std::filesystem::path(argument).parent_path();
+            if (::access(parent.empty() ? "." : parent.c_str(), W_OK | X_OK) != 0)
+                return fail(Errc::invalid_argument, "--output " + spec + ": cannot write in " +
+                                                        (parent.empty() ? std::string(".") : parent.string()) + ": " +
+                                                        std::strerror(errno));
+        }
+    }
+    if (!options.snapshotDir.empty())
+        if (auto s = writableDir("--snapshot-dir", options.snapshotDir); !s)
+            return s;
+    if (!options.controlGroup.empty())
+        if (auto gid = control::lookupGroup(options.controlGroup); !gid)
+            return fail(Errc::invalid_argument, "--control-group " + gid.error().message());
+    if (!options.control.empty()) {
+        if (auto s = control::checkSocketPath(options.control); !s)
+            return fail(s.error().code() == Errc::busy ? Errc::busy : Errc::invalid_argument,
+                        "--control " + s.error().message());
+    } else if (options.controlAllowWrite || !options.snapshotDir.empty() || !options.controlGroup.empty()) {
+        log.warn("control",
+                 "--control-allow-write, --control-group and --snapshot-dir have no effect without --control");
+    }
+    return ok();
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -695,6 +836,10 @@ int main(int argc, char** argv)
     app::Options& options = *parsed;
     if (options.help) {
         app::printUsage(stdout, output::outputSinkUsage());
+        return app::exitOk;
+    }
+    if (options.version) {
+        std::fputs(versionText("camheadd").c_str(), stdout);
         return app::exitOk;
     }
     // Text goes to stderr when a sink streams to stdout.
@@ -714,6 +859,11 @@ int main(int argc, char** argv)
             return app::exitUsage;
         }
     }
+    if (auto s = checkBeforeBringup(options, log); !s) {
+        log.error("config", s.error().message());
+        // Another daemon on the control socket is a refusal; a bad path or name a usage error.
+        return s.error().code() == Errc::busy ? app::exitFailed : app::exitUsage;
+    }
 
     struct sigaction action{};
     action.sa_handler = onStopSignal;
@@ -726,7 +876,8 @@ int main(int argc, char** argv)
     auto loaded = board::loadBoard(options.board, bspDir);
     if (!loaded) {
         log.error("board", loaded.error().describe());
-        return app::exitFailed;
+        // No such board is a usage error; a board file that is there but wrong is refused.
+        return loaded.error().code() == Errc::not_found ? app::exitUsage : app::exitFailed;
     }
     const board::Board& desc = *loaded;
     std::fprintf(out, "camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),
@@ -736,15 +887,18 @@ int main(int argc, char** argv)
     if (!options.scene.empty()) {
         auto scene = image::readLinear(options.scene);
         if (!scene) {
-            log.error("scene", "scene: " + scene.error().describe());
-            return app::exitFailed;
+            log.error("scene", "--scene: " + scene.error().describe());
+            return app::exitUsage;
         }
         if (scene->channels != 3) {
-            log.error("scene", "scene " + options.scene + " is not an RGB image");
-            return app::exitFailed;
+            log.error("scene", "--scene " + options.scene + " is not an RGB image");
+            return app::exitUsage;
         }
         emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height, std::move(scene->samples));
     }
+    if (options.scene.empty() && desc.emulated && options.frames != 0)
+        log.warn("scene", "no --scene: the emulated sensors of " + desc.name +
+                              " view a black scene (give --scene FILE; tools/camhead run uses the shared photo)");
     emu.physics.noise = options.noise;
     emu.sceneYawRateDegPerS = options.sceneYawRate;
     if (options.sceneYawRate != 0.0 && !desc.emulated) {
@@ -755,6 +909,13 @@ int main(int argc, char** argv)
         auto fault = platform::parseFault(spec);
         if (!fault) {
             log.error("inject", "--inject " + fault.error().message());
+            return app::exitUsage;
+        }
+        if (fault->camera >= 0 && fault->kind != platform::EmuFault::Kind::i2cStuck &&
+            std::none_of(desc.sensors.begin(), desc.sensors.end(),
+                         [&](const board::SensorSlot& slot) { return slot.slot == fault->camera; })) {
+            log.error("inject", "--inject " + spec + ": no camera slot " + std::to_string(fault->camera) +
+                                    " on board " + desc.name);
             return app::exitUsage;
         }
         emu.faults.push_back(*fault);

@@ -1,6 +1,8 @@
 // Flag and config-file parsing of camheadd: one table of keys, shared by both sources.
 #include "options.hpp"
 
+#include "camhead/hal/file_io.hpp"
+#include "camhead/json/reader.hpp"
 #include "camhead/pipeline/exposure.hpp"
 #include "camhead/pipeline/frame_sink.hpp"
 
@@ -9,7 +11,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <set>
 
 namespace camhead::app {
@@ -28,12 +29,23 @@ bool parseCount(const std::string& text, long max, long& out)
     return true;
 }
 
-const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache"};
-const std::set<std::string> listKeys = {"output", "inject"};
+const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache", "control-allow-write"};
+const std::set<std::string> listKeys = {"output", "inject", "control-write-uid"};
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
                                          "blend", "projection", "size", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "tonemap", "flow",
-                                         "scene-yaw-rate"};
+                                         "scene-yaw-rate", "control-group", "control-idle-timeout",
+                                         "snapshot-dir"};
+
+void clearList(Options& o, const std::string& key)
+{
+    if (key == "output")
+        o.outputs.clear();
+    else if (key == "inject")
+        o.injects.clear();
+    else
+        o.controlWriteUids.clear();
+}
 
 // Sets one key; `value` is the flag's text. Errors say what is expected.
 Status setKey(Options& o, const std::string& key, const std::string& value)
@@ -57,6 +69,27 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.statsJson = value;
     else if (key == "control")
         o.control = value;
+    else if (key == "control-group") {
+        if (value.empty())
+            return bad("a group name or number");
+        o.controlGroup = value;
+    } else if (key == "control-idle-timeout") {
+        char* end = nullptr;
+        const double seconds = std::strtod(value.c_str(), &end);
+        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(seconds) || seconds < 0 ||
+            seconds > 86400)
+            return bad("seconds within 0..86400 (0: never)");
+        o.controlIdleTimeout = seconds;
+    } else if (key == "control-write-uid") {
+        long uid = 0;
+        if (!parseCount(value, 4294967294L, uid))
+            return bad("a numeric user id");
+        o.controlWriteUids.push_back(unsigned(uid));
+    } else if (key == "snapshot-dir") {
+        if (value.empty())
+            return bad("a directory");
+        o.snapshotDir = value;
+    }
     else if (key == "lut-cache")
         o.lutCache = value;
     else if (key == "frames") {
@@ -123,6 +156,8 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.noise = value != "true";
     else if (key == "no-lut-cache")
         o.noLutCache = value == "true";
+    else if (key == "control-allow-write")
+        o.controlAllowWrite = value == "true";
     else
         return fail(Errc::invalid_argument, "is not a known key");
     return ok();
@@ -130,15 +165,14 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
 
 Status loadConfig(const std::string& path, Options& o)
 {
-    std::ifstream in(path);
-    if (!in)
-        return fail(Errc::not_found, path + ": cannot open the config file");
-    Json config;
-    try {
-        config = Json::parse(in);
-    } catch (const Json::parse_error& e) {
-        return fail(Errc::parse, path + ": not valid JSON: " + e.what());
-    }
+    auto contents = readTextFileLimited(path);
+    if (!contents)
+        return fail(contents.error().code(), contents.error().message() + " (the config file)");
+    // Every nlohmann exception (a number like 1e999 included) is a refusal, not an abort.
+    auto parsed = parseJsonDocument(*contents, path);
+    if (!parsed)
+        return fail(parsed.error());
+    const Json& config = *parsed;
     if (!config.is_object())
         return fail(Errc::parse, path + ": the config must be a JSON object of flag names");
     for (const auto& [key, value] : config.items()) {
@@ -174,7 +208,7 @@ Status loadConfig(const std::string& path, Options& o)
             return where(Error(Errc::invalid_argument, "takes a string or a number, got " + value.dump()));
         }
         if (listKeys.count(key))
-            (key == "output" ? o.outputs : o.injects).clear();
+            clearList(o, key);
         for (const auto& t : texts)
             if (auto s = setKey(o, key, t); !s)
                 return where(s.error());
@@ -193,7 +227,10 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
                  "                [--hdr off|pairs] [--hdr-ratio N|adaptive] [--tonemap clip|reinhard|log]\n"
-                 "                [--flow on|off] [--scene-yaw-rate DEG_PER_S]\n"
+                 "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--control-group GROUP]\n"
+                 "                [--control-allow-write] [--control-write-uid UID]... [--snapshot-dir DIR]\n"
+                 "                [--control-idle-timeout S]\n"
+                 "       camheadd --version | --help\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
                  "  identity, powers and probes every sensor and prints the inventory. With\n"
@@ -205,6 +242,19 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  --stats-json F   write frames, fps, bring-up steps, cameras, health at the end\n"
                  "  --log-json       log events as JSON lines on stderr\n"
                  "  --control PATH   serve the JSON-lines control socket at PATH while streaming\n"
+                 "                   (mode 0660; a socket another process listens on is refused, a\n"
+                 "                   stale one replaced): status, stats, regs and reg.read for every\n"
+                 "                   client; set, reg.write and snapshot only with --control-allow-write\n"
+                 "                   (and, with --control-write-uid, only for those user ids); each\n"
+                 "                   client's pid, uid and gid are logged\n"
+                 "  --control-group G  the socket's group (name or number; default the daemon's)\n"
+                 "  --control-idle-timeout S  close a client that sends nothing for S seconds\n"
+                 "                   (default 30, 0: never)\n"
+                 "  --snapshot-dir DIR  where \"snapshot\" writes: a plain file name in DIR (no '/',\n"
+                 "                   not starting with '.'), never overwriting; without a name\n"
+                 "                   snapshot-NNNNNN.png; without --snapshot-dir snapshot is refused\n"
+                 "                   reg.write refuses a DMA address, stride, size, geometry or format\n"
+                 "                   register of the running cores unless the request has \"force\": true\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
@@ -266,6 +316,10 @@ Result<Options> parseOptions(int argc, char** argv)
             o.help = true;
             return o;
         }
+        if (arg == "--version") {
+            o.version = true;
+            return o;
+        }
         if (arg.rfind("--", 0) != 0)
             return fail(Errc::invalid_argument, "unknown argument '" + arg + "'");
         const std::string key = arg.substr(2);
@@ -281,14 +335,14 @@ Result<Options> parseOptions(int argc, char** argv)
                 return fail(Errc::invalid_argument, arg + " needs a value");
             value = argv[++i];
             if (listKeys.count(key) && listsSeen.insert(key).second)
-                (key == "output" ? o.outputs : o.injects).clear();
+                clearList(o, key);
         } else {
             return fail(Errc::invalid_argument, "unknown argument '" + arg + "'");
         }
         if (auto s = setKey(o, key, value); !s)
             return fail(Errc::invalid_argument, arg + " " + s.error().message());
     }
-    if (o.board.empty())
+    if (o.board.empty() && !o.version)
         return fail(Errc::invalid_argument, "--board is required");
     return o;
 }

@@ -26,10 +26,16 @@ struct Options {
     std::string statsJson;
     bool logJson = false;
     std::string control;
+    std::string controlGroup;              // --control-group: the socket's group (name or number)
+    bool controlAllowWrite = false;        // --control-allow-write: set, reg.write, snapshot answered
+    std::vector<unsigned> controlWriteUids; // --control-write-uid: only these peers may write
+    double controlIdleTimeout = 30;        // --control-idle-timeout S: idle clients closed (0: never)
+    std::string snapshotDir;               // --snapshot-dir: where "snapshot" writes (relative names)
     std::vector<std::string> injects;
     std::string lutCache;   // empty: <build dir>/lut-cache next to the binary's tree
     bool noLutCache = false;
     bool help = false;
+    bool version = false;
 };
 
 // Exit codes (also in --help and the README).

@@ -91,7 +91,7 @@ TEST_CASE("camheadd: bad board files are refused naming the file")
 {
     const auto dir = scratch("board");
     auto r = run("--board " + (dir / "none.json").string());
-    CHECK(r.code == 1);
+    CHECK(r.code == 2); // no such board: a usage error
     CHECK(r.out.find("none.json") != std::string::npos);
     std::ofstream(dir / "broken.json") << "{\"schema\": \"camhead-board/1\", \"name\": 5}";
     r = run("--board " + (dir / "broken.json").string());
@@ -109,8 +109,9 @@ TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
     CHECK(r.code == 2);
     CHECK(r.out.find("sensor-explode:1") != std::string::npos);
     r = run("--board emu-ring8 --inject sensor-die:9@2");
-    CHECK(r.code == 1);
+    CHECK(r.code == 2); // checked against the board before bring-up
     CHECK(r.out.find("no camera slot 9") != std::string::npos);
+    CHECK(r.out.find("bring-up") == std::string::npos);
 }
 
 TEST_CASE("camheadd: sensor-nack comes up degraded, exit 3, stats name the camera")
@@ -203,7 +204,8 @@ TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly 
         std::freopen(log.c_str(), "w", stdout);
         std::freopen(log.c_str(), "a", stderr);
         const std::string command = "exec " + camheadd + " --board emu-ring8 --size 64x32 --no-noise --frames inf" +
-                                    " --control '" + sock + "' --stats-json '" + stats + "'";
+                                    " --control '" + sock + "' --stats-json '" + stats + "'" +
+                                    " --control-allow-write --snapshot-dir '" + (dir / "snaps").string() + "'";
         execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
         _exit(127);
     }
@@ -270,10 +272,9 @@ TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly 
     CHECK(ask(R"({"cmd": "set", "ae": "fixed:5000"})")["ae"] == "fixed:5000");
     CHECK(ask(R"({"cmd": "set", "ae": "sideways"})")["ok"] == false);
     CHECK(ask(R"({"cmd": "set", "blend": 3})")["ok"] == false);
-    const std::string png = (dir / "snap.png").string();
-    auto snap = ask(R"({"cmd": "snapshot", "path": ")" + png + "\"}");
-    CHECK(snap["path"] == png);
-    CHECK(fs::exists(png));
+    auto snap = ask(R"({"cmd": "snapshot", "path": "snap.png"})");
+    CHECK(snap["path"] == (dir / "snaps" / "snap.png").string());
+    CHECK(fs::exists(dir / "snaps" / "snap.png"));
     auto st = ask(R"({"cmd": "stats"})");
     CHECK(st["stats"]["board"] == "emu-ring8");
     CHECK(st["stats"]["frames"].get<int>() >= 1);

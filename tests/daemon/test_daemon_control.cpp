@@ -1,0 +1,216 @@
+// camheadd's control socket hardening end to end: bytes that are not UTF-8, write commands
+// behind --control-allow-write, snapshot confined to --snapshot-dir, reg.write guards, a
+// second daemon on a live socket, idle clients; and the checks made before bring-up.
+#include "camheadd_run.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+using namespace camhead::test;
+
+namespace {
+
+const std::string quick = " --board emu-ring8 --size 64x32 --no-noise --no-lut-cache";
+
+std::string socketPath(const std::string& name)
+{
+    return (fs::temp_directory_path() / ("camheadd-ctl-" + std::to_string(::getpid()) + "-" + name)).string();
+}
+
+std::string errorOf(const Json& reply)
+{
+    return reply.value("error", std::string());
+}
+
+// Waits (asking status) until the daemon has streamed a frame.
+void waitForFrame(Background& daemon)
+{
+    for (int i = 0; i < 2400; ++i) {
+        if (daemon.ask(R"({"cmd": "status"})")["frame"].get<int>() >= 1)
+            return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    FAIL("no frame streamed");
+}
+
+} // namespace
+
+TEST_CASE("camheadd --control: bad bytes are answered, writes are guarded, the run ends cleanly")
+{
+    const auto dir = scratch("control-hardening");
+    const auto sock = socketPath("rw");
+    const auto snaps = dir / "snaps";
+    Background daemon(quick + " --frames inf --control '" + sock + "' --stats-json '" + (dir / "s.json").string() +
+                          "' --control-allow-write --control-write-uid " + std::to_string(::getuid()) +
+                          " --snapshot-dir '" + snaps.string() + "'",
+                      dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    // Each of these aborted camheadd (type_error.316, out_of_range.406).
+    for (const std::string& line : {std::string("\xff"), std::string("{\"cmd\":\"nope\xff\"}"),
+                                   std::string("{\"cmd\":\"status\",\"x\":1e999}")}) {
+        const auto r = daemon.ask(line);
+        CHECK(r["ok"] == false);
+        CHECK(errorOf(r).find("not valid JSON") != std::string::npos);
+    }
+    waitForFrame(daemon);
+
+    // set is atomic: a bad blend leaves the good ae unapplied.
+    auto set = daemon.ask(R"({"cmd": "set", "ae": "fixed:7000", "blend": "bogus"})");
+    CHECK(set["ok"] == false);
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "fixed:10000");
+    CHECK(daemon.ask(R"({"cmd": "set", "ae": "fixed:7000", "colour": "red"})")["ok"] == false);
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "fixed:10000");
+    CHECK(daemon.ask(R"({"cmd": "set", "ae": "fixed:7000"})")["ae"] == "fixed:7000");
+
+    // reg.read: an offset that wraps is refused before the HAL.
+    auto wrap = daemon.ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 18446744073709551612})");
+    CHECK(wrap["ok"] == false);
+    CHECK(errorOf(wrap).find("not 4-aligned inside its 65536-byte window") != std::string::npos);
+    // reg.write: a DMA address of a running core only with "force".
+    auto ring = daemon.ask(R"({"cmd": "reg.write", "instance": "camrx0", "offset": 16, "value": 0})");
+    CHECK(ring["ok"] == false);
+    CHECK(errorOf(ring).find("camrx0.RING_ADDR0") != std::string::npos);
+    CHECK(errorOf(ring).find("\"force\": true") != std::string::npos);
+    auto size = daemon.ask(R"({"cmd": "reg.write", "instance": "stitcher", "offset": 40, "value": 1, "force": 1})");
+    CHECK(size["ok"] == false); // force must be a boolean
+    auto scratchReg = daemon.ask(R"({"cmd": "reg.write", "instance": "sysid", "offset": 20, "value": 4660})");
+    CHECK(scratchReg["value"] == 4660);
+
+    // snapshot: names inside --snapshot-dir only, never over a file.
+    auto snap = daemon.ask(R"({"cmd": "snapshot", "path": "a.png"})");
+    CHECK(snap["path"] == (snaps / "a.png").string());
+    CHECK(fs::is_regular_file(snaps / "a.png"));
+    const auto size1 = fs::file_size(snaps / "a.png");
+    CHECK(daemon.ask(R"({"cmd": "snapshot", "path": "a.png"})")["ok"] == false);
+    CHECK(fs::file_size(snaps / "a.png") == size1);
+    fs::create_symlink(dir / "elsewhere.png", snaps / "link.png");
+    CHECK(daemon.ask(R"({"cmd": "snapshot", "path": "link.png"})")["ok"] == false);
+    CHECK(!fs::exists(dir / "elsewhere.png"));
+    for (const char* bad : {"../escape.png", "/tmp/abs.png", "sub/x.png", ".hidden.png"}) {
+        INFO(bad);
+        auto r = daemon.ask(R"({"cmd": "snapshot", "path": ")" + std::string(bad) + "\"}");
+        CHECK(r["ok"] == false);
+        CHECK(errorOf(r).find("--snapshot-dir") != std::string::npos);
+    }
+    CHECK(!fs::exists(dir / "escape.png"));
+    auto generated = daemon.ask(R"({"cmd": "snapshot"})");
+    auto generated2 = daemon.ask(R"({"cmd": "snapshot"})");
+    REQUIRE(generated["ok"] == true);
+    REQUIRE(generated2["ok"] == true);
+    CHECK(fs::path(generated["path"].get<std::string>()).parent_path() == snaps);
+    CHECK(generated["path"] != generated2["path"]);
+    CHECK(fs::is_regular_file(generated2["path"].get<std::string>()));
+
+    // A second daemon on the same socket is refused before bring-up; the socket stays live.
+    auto second = run(quick + " --frames 1 --control '" + sock + "'");
+    CHECK(second.code == 1);
+    CHECK(second.out.find("another process is listening") != std::string::npos);
+    CHECK(second.out.find("bring-up") == std::string::npos);
+    CHECK(daemon.ask(R"({"id": 2, "cmd": "status"})")["ok"] == true);
+
+    CHECK(daemon.stop() == 4);
+    CHECK(!fs::exists(sock));
+    const auto log = daemon.log();
+    INFO(log);
+    CHECK(log.find("uid " + std::to_string(::getuid())) != std::string::npos); // SO_PEERCRED logged
+    CHECK(log.find("sensors in standby") != std::string::npos);
+    CHECK(log.find("control: wrote 0x00001234 to sysid.SCRATCH") != std::string::npos);
+    CHECK(log.find("to camrx0.RING_ADDR0") == std::string::npos);
+    const auto stats = readJson(dir / "s.json");
+    CHECK(stats["ae"] == "fixed:7000");
+}
+
+TEST_CASE("camheadd --control without --control-allow-write: read-only; idle clients are closed")
+{
+    const auto dir = scratch("control-readonly");
+    const auto sock = socketPath("ro");
+    Background daemon(quick + " --frames inf --control '" + sock + "' --control-idle-timeout 0.5 --snapshot-dir '" +
+                          (dir / "snaps").string() + "'",
+                      dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    waitForFrame(daemon);
+    CHECK(daemon.ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 0})")["value"] == 0x43414d48);
+    CHECK(daemon.ask(R"({"cmd": "regs"})")["ok"] == true);
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["ok"] == true);
+    for (const char* request : {R"({"cmd": "set", "ae": "fixed:5000"})",
+                                      R"({"cmd": "reg.write", "instance": "sysid", "offset": 20, "value": 1})",
+                                      R"({"cmd": "snapshot", "path": "x.png"})"}) {
+        INFO(request);
+        auto r = daemon.ask(request);
+        CHECK(r["ok"] == false);
+        CHECK(errorOf(r).find("--control-allow-write") != std::string::npos);
+    }
+    CHECK(!fs::exists(dir / "snaps" / "x.png"));
+    // A client that sends nothing is told and closed (the daemon polls between frames).
+    const int idle = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, sock.c_str(), sizeof a.sun_path - 1);
+    REQUIRE(::connect(idle, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    std::string received;
+    char buf[512];
+    for (ssize_t n; (n = ::recv(idle, buf, sizeof buf, 0)) > 0;)
+        received.append(buf, std::size_t(n));
+    ::close(idle);
+    CHECK(received.find("idle for more than 0.5 s") != std::string::npos);
+    CHECK(daemon.stop() == 4);
+    CHECK(daemon.log().find("closed idle client") != std::string::npos);
+    CHECK(daemon.log().find("control: wrote") == std::string::npos);
+}
+
+TEST_CASE("camheadd: paths and names are checked before bring-up (exit 2); --version")
+{
+    const auto dir = scratch("prebringup");
+    auto refusedEarly = [](const Run& r, const std::string& named) {
+        INFO(r.out);
+        CHECK(r.code == 2);
+        CHECK(r.out.find(named) != std::string::npos);
+        CHECK(r.out.find("bring-up") == std::string::npos);
+    };
+    refusedEarly(run("--board emu-ring8 --frames 1 --scene /nonexistent.jpg"), "/nonexistent.jpg");
+    refusedEarly(run("--board nosuch --frames 1"), "nosuch");
+    refusedEarly(run("--board emu-ring8 --frames 1 --output png:/proc/x"), "/proc/x");
+    refusedEarly(run("--board emu-ring8 --frames 1 --output y4m:" + (dir / "none" / "x.y4m").string()), "x.y4m");
+    refusedEarly(run("--board emu-ring8 --frames 1 --inject frame-timeout:8@1"), "no camera slot 8");
+    refusedEarly(
+        run("--board emu-ring8 --frames 1 --control " + socketPath("g") + " --control-group camhead-no-such-group"),
+        "camhead-no-such-group");
+    refusedEarly(run("--board emu-ring8 --frames 1 --control " + socketPath("s") + " --snapshot-dir /proc/x"),
+                 "--snapshot-dir");
+    refusedEarly(run("--board emu-ring8 --control-idle-timeout -1"), "--control-idle-timeout");
+    std::ofstream(dir / "huge.json") << R"({"board": "emu-ring8", "scene-yaw-rate": 1e999})";
+    refusedEarly(run("--config " + (dir / "huge.json").string()), "huge.json: not valid JSON");
+
+    auto version = run("--version");
+    CHECK(version.code == 0);
+    CHECK(version.out.rfind("camheadd ", 0) == 0);
+    CHECK(version.out.find("PL design panohead") != std::string::npos);
+    auto help = run("--help");
+    for (const char* flag : {"--version", "--control-allow-write", "--control-write-uid", "--control-group",
+                             "--control-idle-timeout", "--snapshot-dir"})
+        CHECK(help.out.find(flag) != std::string::npos);
+}
+
+TEST_CASE("camheadd: no --scene on an emulated board warns; the stats file is written through a "
+          "unique temporary")
+{
+    const auto dir = scratch("noscene");
+    // The old fixed "<file>.tmp" name: a directory there made the stats write fail.
+    fs::create_directories(dir / "s.json.tmp");
+    auto r = run(quick + " --frames 1 --stats-json " + (dir / "s.json").string());
+    INFO(r.out);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("warning: no --scene") != std::string::npos);
+    CHECK(readJson(dir / "s.json")["frames"] == 1);
+    auto withScene = run(quick + " --frames 0");
+    CHECK(withScene.out.find("no --scene") == std::string::npos); // nothing streamed, nothing to warn about
+}
