@@ -2,9 +2,8 @@
 // Type=notify): READY=1 after the first panorama, WATCHDOG=1 per frame, STOPPING=1 on SIGTERM.
 #include "notify_socket.hpp"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>

@@ -3,7 +3,6 @@
 #include "notify_socket.hpp"
 
 #include <catch2/catch.hpp>
-
 #include <cstdlib>
 
 using camhead::service::Notifier;

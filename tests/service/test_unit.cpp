@@ -4,7 +4,6 @@
 #include "../flash/command.hpp"
 
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -76,10 +75,12 @@ struct Scratch {
 
 } // namespace
 
-TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at the built binaries", "[service]")
+TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at the built binaries",
+          "[service]")
 {
     if (!haveTool("systemd-analyze")) {
-        WARN("SKIP: systemd-analyze is not installed (apt-get install systemd); camheadd.service not verified");
+        WARN("SKIP: systemd-analyze is not installed (apt-get install systemd); camheadd.service "
+             "not verified");
         return;
     }
     Scratch s;
@@ -87,7 +88,8 @@ TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at t
     unit = replaceAll(unit, "/opt/camhead/current/bin/camheadd", CAMHEADD);
     unit = replaceAll(unit, "/usr/sbin/camhead-flash", CAMHEAD_FLASH);
     writeAll(s.dir / "camheadd.service", unit);
-    auto r = runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "camheadd.service"));
+    auto r =
+        runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "camheadd.service"));
     INFO(r.output);
     CHECK(r.status == 0);
     CHECK(r.output.empty()); // a warning (unknown key, bad value) is printed with status 0
@@ -97,10 +99,13 @@ TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at t
     auto typo = runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "typo.service"));
     CHECK(typo.output.find("Unknown key 'ProtectHomes'") != std::string::npos);
     writeAll(s.dir / "missing.service", replaceAll(unit, CAMHEADD, "/nonexistent/camheadd"));
-    CHECK(runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "missing.service")).status != 0);
+    CHECK(runCommand("systemd-analyze verify --man=no " + shellQuote(s.dir / "missing.service"))
+              .status != 0);
 }
 
-TEST_CASE("camheadd.service streams until stopped, serves the control socket and treats exit 4 as success", "[service]")
+TEST_CASE("camheadd.service streams until stopped, serves the control socket and treats exit 4 as "
+          "success",
+          "[service]")
 {
     const std::string unit = readAll(systemdDir / "camheadd.service");
     const auto exec = values(unit, "ExecStart");
@@ -126,7 +131,8 @@ TEST_CASE("camheadd.service streams until stopped, serves the control socket and
     for (std::sregex_iterator it(cmd.begin(), cmd.end(), flag), end; it != end; ++it, ++flags) {
         const std::string name = (*it)[2].str();
         INFO(name);
-        CHECK((help.output.find(name + " ") != std::string::npos || help.output.find(name + "]") != std::string::npos));
+        CHECK((help.output.find(name + " ") != std::string::npos ||
+               help.output.find(name + "]") != std::string::npos));
     }
     CHECK(flags >= 6);
 }

@@ -2,7 +2,6 @@
 
 #include <cstdint>
 #include <cstdlib>
-
 #include <systemd/sd-daemon.h>
 
 namespace camhead::service {
@@ -33,9 +32,15 @@ Notifier Notifier::fromEnvironment()
     return n;
 }
 
-bool Notifier::enabled() const { return enabled_; }
+bool Notifier::enabled() const
+{
+    return enabled_;
+}
 
-void Notifier::ready() { send(enabled_, "READY=1"); }
+void Notifier::ready()
+{
+    send(enabled_, "READY=1");
+}
 
 void Notifier::watchdog()
 {
@@ -61,6 +66,9 @@ void Notifier::status(const std::string& text)
     send(enabled_, line);
 }
 
-void Notifier::stopping() { send(enabled_, "STOPPING=1"); }
+void Notifier::stopping()
+{
+    send(enabled_, "STOPPING=1");
+}
 
 } // namespace camhead::service
