@@ -40,7 +40,7 @@ TEST_CASE("push names a bundle it cannot open and a device name it cannot parse"
 {
     auto missing = flash("push /nonexistent/x.bundle --usb");
     CHECK(missing.status == 1);
-    CHECK(missing.output == "camhead-flash: error: bundle /nonexistent/x.bundle: cannot open\n");
+    CHECK(missing.output == "camhead-flash: error: bundle /nonexistent/x.bundle: cannot open: No such file or directory\n");
     auto bad = flash("push " + shellQuote(someFile()) + " --usb 1d6b:zz04");
     CHECK(bad.status == 2);
     CHECK_THAT(bad.output, Catch::StartsWith("camhead-flash: --usb 1d6b:zz04: VID:PID must be two 4-digit hex numbers"));
