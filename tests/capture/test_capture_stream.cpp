@@ -4,6 +4,8 @@
 // delays, an unplug mid-stream).
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/capture/frame_import.hpp"
+#include "camhead/hal/file_io.hpp"
+#include "camhead/lut/lut_file.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/streamer.hpp"
 #include "camhead/platform/emu_head.hpp"
@@ -16,6 +18,7 @@
 
 #include <linux/videodev2.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -116,25 +119,32 @@ TEST_CASE("frame import: YUYV, NV12 and RGB888 become 10-bit RGB; bad sizes are 
 
 namespace {
 
-// emu-ring8-v4l2 with its rig at a quarter of the resolution, looking at a uniform grey world
-// (dim enough that 33 ms at gain 2 does not clip).
+// emu-ring8-v4l2 (or another ring8 board) with its rig at a quarter of the resolution, looking
+// at a uniform grey world (dim enough that 33 ms at gain 2 does not clip), with `faults` played.
 struct SmallHead {
+    std::filesystem::path dir;
     std::unique_ptr<platform::EmuHead> head;
     std::optional<pipeline::BringupReport> report;
     calib::Rig rig;
 
-    explicit SmallHead(const std::string& tag)
+    explicit SmallHead(const std::string& tag, const std::string& boardName = "emu-ring8-v4l2",
+                       const std::vector<std::string>& faults = {})
     {
         const std::filesystem::path source = CAMHEAD_SOURCE_DIR;
-        const auto dir = std::filesystem::path(CAMHEAD_BINARY_DIR) / "tests" / "capture" / "scratch" / tag;
+        dir = std::filesystem::path(CAMHEAD_BINARY_DIR) / "tests" / "capture" / "scratch" / tag;
         std::filesystem::create_directories(dir);
         const auto rigFile = camhead::test::writeQuarterRig(dir);
-        auto board = board::loadBoard("emu-ring8-v4l2", source / "bsp");
+        auto board = board::loadBoard(boardName, source / "bsp");
         REQUIRE(board);
         board->rig = rigFile;
         platform::EmuOptions options;
         options.scene = std::make_shared<hal::emu::RadianceMap>(8, 4, std::vector<float>(8 * 4 * 3, 0.1f));
         options.physics.noise = false;
+        for (const auto& spec : faults) {
+            auto fault = platform::parseFault(spec);
+            REQUIRE(fault);
+            options.faults.push_back(*fault);
+        }
         auto created = platform::EmuHead::create(*board, options);
         REQUIRE(created);
         head = std::move(*created);
@@ -265,4 +275,137 @@ TEST_CASE("streamer: unplugging a v4l2 camera drops it once, the LUT is rebuilt 
     CHECK(status[2].frames == 6);
     CHECK(streamer.health().at("sensor_failures") == 1);
     REQUIRE(streamer.stop());
+}
+
+TEST_CASE("streamer: a PL sensor that dies at frame 5 is logged, counted and tabled with its 4 frames")
+{
+    SmallHead h("die-pl", "emu-ring8", {"sensor-die:3@5"});
+    pipeline::Streamer streamer(*h.head, *h.report, h.rig);
+    pipeline::StreamConfig config;
+    config.width = 128;
+    config.height = 64;
+    REQUIRE(streamer.start(config));
+    image::Image8 panorama;
+    for (int f = 1; f <= 6; ++f) {
+        INFO("frame " << f);
+        REQUIRE(streamer.frame(panorama));
+    }
+    const auto events = streamer.takeEvents();
+    REQUIRE(events.size() == 2);
+    CHECK(events[0].first == "sensor_failures");
+    CHECK(events[0].second.rfind("camera 3 failed after frame 4: ", 0) == 0);
+    CHECK(events[1].first == "lut_rebuilds");
+    const auto status = streamer.cameraStatus();
+    CHECK(status[3].state == pipeline::CameraState::failed);
+    CHECK(status[3].frames == 4); // frames 1..4 reached the receiver, as the log says (was 3)
+    CHECK(status[2].frames == 6);
+    CHECK(streamer.health().at("sensor_failures") == 1);
+    REQUIRE(streamer.stop());
+}
+
+namespace {
+
+// One start of a streamer on a fresh head with the LUT cache in DIR/cache: where its LUT came
+// from, the LUT it streams and the events of the start.
+struct CachedStart {
+    std::string source;
+    lut::Lut lut;
+    std::vector<std::pair<std::string, std::string>> events;
+};
+
+CachedStart startCached(const std::string& tag, const std::filesystem::path& cache, int width, int height)
+{
+    SmallHead h(tag, "emu-ring8");
+    pipeline::Streamer streamer(*h.head, *h.report, h.rig);
+    pipeline::StreamConfig config;
+    config.width = width;
+    config.height = height;
+    config.lutCache = cache;
+    REQUIRE(streamer.start(config));
+    auto lut = streamer.lut();
+    REQUIRE(lut);
+    CachedStart out{streamer.lutSource(), std::move(*lut), streamer.takeEvents()};
+    REQUIRE(streamer.stop());
+    return out;
+}
+
+std::filesystem::path onlyLut(const std::filesystem::path& dir, const std::string& size)
+{
+    std::filesystem::path found;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        const auto name = entry.path().filename().string();
+        if (name.ends_with(".lut") && name.find("-" + size + "-") != std::string::npos) {
+            REQUIRE(found.empty());
+            found = entry.path();
+        }
+    }
+    REQUIRE(!found.empty());
+    return found;
+}
+
+} // namespace
+
+TEST_CASE("streamer: a cached LUT whose header is not the LUT asked for is rebuilt with a warning, never streamed")
+{
+    const auto cache = std::filesystem::path(CAMHEAD_BINARY_DIR) / "tests" / "capture" / "scratch" / "lut-cache";
+    std::filesystem::remove_all(cache);
+    auto first = startCached("cache-a", cache, 256, 128);
+    CHECK(first.source.rfind("built, cached in ", 0) == 0);
+    auto again = startCached("cache-b", cache, 256, 128);
+    CHECK(again.source.rfind("cache ", 0) == 0);
+    CHECK(again.events.empty());
+    const auto big = onlyLut(cache, "256x128");
+
+    // A 128x64 LUT (with its .stats) under the 256x128 name.
+    auto small = startCached("cache-c", cache, 128, 64);
+    REQUIRE(small.lut.grid.width == 128);
+    const auto smallFile = onlyLut(cache, "128x64");
+    std::filesystem::copy_file(smallFile, big, std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::copy_file(smallFile.string() + ".stats", big.string() + ".stats",
+                               std::filesystem::copy_options::overwrite_existing);
+    auto swapped = startCached("cache-d", cache, 256, 128);
+    CHECK(swapped.source == "built, cached in " + big.string());
+    CHECK(swapped.lut.grid.width == 256);
+    CHECK(swapped.lut.grid.height == 128);
+    REQUIRE(swapped.events.size() == 1);
+    CHECK(swapped.events[0].first == "lut_cache_mismatch");
+    CHECK(swapped.events[0].second == "LUT cache " + big.string() +
+                                          ": its header does not match the LUT asked for: grid 128x64, wanted "
+                                          "256x128; rebuilding it");
+    // Rebuilt and cached again: the next start loads it.
+    CHECK(startCached("cache-e", cache, 256, 128).source == "cache " + big.string());
+
+    // The right size but another calibration or projection (valid files, one header field changed).
+    for (const bool hash : {true, false}) {
+        INFO((hash ? "hash" : "projection"));
+        auto bytes = readFileLimited(big.string(), 64u << 20);
+        REQUIRE(bytes);
+        auto table = lut::parseLut(*bytes, big.string());
+        REQUIRE(table);
+        const auto wanted = table->calibrationHash;
+        if (hash)
+            table->calibrationHash ^= 0x5a;
+        else
+            table->grid.type = lut::GridType::cpd;
+        auto patched = lut::serializeLut(*table);
+        REQUIRE(patched);
+        REQUIRE(writeFileAtomic(big.string(), *patched));
+        auto other = startCached(hash ? "cache-f" : "cache-g", cache, 256, 128);
+        CHECK(other.source == "built, cached in " + big.string());
+        REQUIRE(other.events.size() == 1);
+        CHECK(other.events[0].first == "lut_cache_mismatch");
+        CHECK(other.events[0].second.find(hash ? "calibration hash " + hex(wanted ^ 0x5a, 16) + ", wanted " +
+                                                     hex(wanted, 16)
+                                               : std::string("projection cpd, wanted equirect")) != std::string::npos);
+        CHECK(other.lut.calibrationHash == wanted);
+        CHECK(other.lut.grid.type == lut::GridType::equirect);
+    }
+
+    // A bigger file under the name is refused by its size before it is read whole.
+    std::filesystem::resize_file(big, 64u << 20);
+    auto huge = startCached("cache-h", cache, 256, 128);
+    CHECK(huge.source == "built, cached in " + big.string());
+    REQUIRE(huge.events.size() == 1);
+    CHECK(huge.events[0].first == "lut_cache_mismatch");
+    CHECK(huge.events[0].second.find("larger than the ") != std::string::npos);
 }

@@ -2,6 +2,7 @@
 #include "camhead/pipeline/streamer.hpp"
 
 #include "camhead/capture/frame_import.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 
@@ -9,7 +10,6 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <optional>
 #include <utility>
 
@@ -17,6 +17,40 @@ namespace camhead::pipeline {
 
 namespace sysid = regs::panohead::sysid;
 using namespace std::chrono_literals;
+
+namespace {
+
+// What differs between a LUT's header and the LUT a build with these inputs
+// makes ("grid 128x64, wanted 256x128; K 1, wanted 2"); empty when nothing does.
+std::string lutMismatch(const lut::Lut& lut, const calib::Rig& rig, const lut::GridParams& grid,
+                        const lut::BuildOptions& options)
+{
+    std::string out;
+    auto differs = [&out](const std::string& what, const std::string& has, const std::string& wanted) {
+        if (has != wanted)
+            out += (out.empty() ? "" : "; ") + what + " " + has + ", wanted " + wanted;
+    };
+    auto size = [](int w, int h) { return std::to_string(w) + "x" + std::to_string(h); };
+    differs("grid", size(lut.grid.width, lut.grid.height), size(grid.width, grid.height));
+    differs("projection", std::string(lut::gridTypeName(lut.grid.type)), std::string(lut::gridTypeName(grid.type)));
+    const auto& g = lut.grid;
+    if (g.type == grid.type && (g.lonMin != grid.lonMin || g.lonMax != grid.lonMax || g.latMin != grid.latMin ||
+                                g.latMax != grid.latMax || g.yaw != grid.yaw || g.pitch != grid.pitch ||
+                                g.roll != grid.roll || g.hfov != grid.hfov))
+        out += std::string(out.empty() ? "" : "; ") + "other grid angles";
+    differs("K", std::to_string(lut.k), std::to_string(options.k));
+    differs("blend", std::string(lut::blendModeName(lut.blend)), std::string(lut::blendModeName(options.blend)));
+    differs("calibration hash", hex(lut.calibrationHash, 16), hex(rig.calibrationHash(), 16));
+    std::string cameras, wanted;
+    for (const auto& c : lut.cameras)
+        cameras += (cameras.empty() ? "" : ",") + c.id + ":" + size(c.width, c.height);
+    for (const auto& c : rig.cameras)
+        wanted += (wanted.empty() ? "" : ",") + c.id + ":" + size(c.width, c.height);
+    differs("cameras", "(" + cameras + ")", "(" + wanted + ")");
+    return out;
+}
+
+} // namespace
 
 struct Streamer::Camera {
     const board::SensorSlot* slot = nullptr;
@@ -243,14 +277,20 @@ Status Streamer::acquire(Camera& camera, std::size_t index, std::string& lost)
     return ok();
 }
 
+// The camera's frame count stays what it delivered up to here (a PL receiver's
+// FRAME_COUNT is otherwise read only after the frame's exposure control, which
+// skips a dropped camera), so the log, the camera table and the stats agree.
 void Streamer::dropCamera(Camera& camera, const std::string& why, std::string& lost)
 {
     camera.up = false;
     camera.state = CameraState::failed;
     ++camera.errors;
     camera.lastError = why;
-    if (camera.receiver)
+    if (camera.receiver) {
+        if (auto count = camera.receiver->frameCount())
+            camera.frames = *count;
         (void)camera.receiver->enable(false);
+    }
     if (camera.source)
         (void)camera.source->stop();
     lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
@@ -336,7 +376,7 @@ Status Streamer::buildLut(const StreamConfig& config)
                       config.height, std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK,
                       lut::kBuilderRevision);
         cached = config.lutCache / name;
-        if (loadCachedLut(cached))
+        if (loadCachedLut(cached, working, grid->params(), options))
             return ok();
     }
     auto built = lut::buildLut(working, *grid, options);
@@ -365,30 +405,45 @@ Status Streamer::buildLut(const StreamConfig& config)
     return ok();
 }
 
-// A cached LUT is used only when it parses, its CRC and size hold and its
-// statistics file is there; anything else is a warning and a rebuild.
-bool Streamer::loadCachedLut(const std::filesystem::path& file)
+// A cached LUT is used only when it parses, its CRC and size hold, its header
+// is the LUT asked for (the file name is only a key: a file copied or renamed
+// under it must not be streamed) and its statistics file is there; anything
+// else is a warning and a rebuild.
+bool Streamer::loadCachedLut(const std::filesystem::path& file, const calib::Rig& rig, const lut::GridParams& grid,
+                             const lut::BuildOptions& options)
 {
     std::error_code ec;
     if (!std::filesystem::exists(file, ec))
         return false;
-    auto problem = [&](const std::string& what) {
-        event("lut_cache_corrupt", "LUT cache " + file.string() + ": " + what + "; rebuilding it");
+    auto problem = [&](const std::string& kind, const std::string& what) {
+        event(kind, "LUT cache " + file.string() + ": " + what + "; rebuilding it");
         return false;
     };
-    std::ifstream in(file, std::ios::binary);
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
-    auto parsed = lut::parseLut(bytes, file.string());
+    // The requested LUT's exact size caps the read (a bigger file cannot be it).
+    const std::size_t expectedBytes = lut::LutFormat::headerBytes(rig.cameras.size()) +
+                                      std::size_t(grid.width) * std::size_t(grid.height) * std::size_t(options.k) *
+                                          lut::LutFormat::kEntryBytes;
+    auto bytes = readFileLimited(file.string(), expectedBytes);
+    if (!bytes) {
+        if (bytes.error().code() == Errc::refused)
+            return problem("lut_cache_mismatch",
+                           "larger than the " + std::to_string(expectedBytes) + " bytes of the " +
+                               std::to_string(grid.width) + "x" + std::to_string(grid.height) + " LUT asked for");
+        return problem("lut_cache_corrupt", bytes.error().message());
+    }
+    auto parsed = lut::parseLut(*bytes, file.string());
     if (!parsed)
-        return problem(parsed.error().message());
+        return problem("lut_cache_corrupt", parsed.error().message());
+    if (auto differs = lutMismatch(*parsed, rig, grid, options); !differs.empty())
+        return problem("lut_cache_mismatch", "its header does not match the LUT asked for: " + differs);
     std::ifstream statsIn(file.string() + ".stats");
     std::string key;
     unsigned long long uncovered = 0;
     if (!(statsIn >> key >> uncovered) || key != "uncovered_pixels")
-        return problem("its .stats file is missing or unreadable");
+        return problem("lut_cache_corrupt", "its .stats file is missing or unreadable");
     lutStats_ = {};
     lutStats_.uncoveredPixels = uncovered;
-    lutFile_ = std::move(bytes);
+    lutFile_ = std::move(*bytes);
     lutBytes_ = lutFile_.size();
     lutSource_ = "cache " + file.string();
     return true;
@@ -695,14 +750,8 @@ Status Streamer::checkHealth()
             if (s.error().code() == Errc::timeout || s.error().code() == Errc::not_found)
                 return fail(Error(s.error()).context(who));
             // The sensor stopped answering: it is dropped from the panorama.
-            camera.up = false;
-            camera.state = CameraState::failed;
-            ++camera.errors;
+            dropCamera(camera, s.error().message(), lost);
             camera.lastError = s.error().describe();
-            (void)camera.receiver->enable(false);
-            lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
-            event("sensor_failures", who + " failed after frame " + std::to_string(frames_) + ": " +
-                                         s.error().message() + "; dropped from the panorama");
             continue;
         }
         auto count = camera.receiver->frameCount();
@@ -710,14 +759,7 @@ Status Streamer::checkHealth()
             return fail(Error(count.error()).context(who));
         if (*count == camera.lastFrameCount && ++camera.stalls >= maxStalls) {
             // Answers on I2C but sends nothing even after restarts: dropped.
-            camera.up = false;
-            camera.state = CameraState::failed;
-            ++camera.errors;
-            camera.lastError = "no frames after " + std::to_string(maxStalls - 1) + " receive-path restarts";
-            (void)camera.receiver->enable(false);
-            lost += (lost.empty() ? "" : ", ") + std::to_string(camera.slot->slot);
-            event("sensor_failures", who + " failed after frame " + std::to_string(frames_) + ": " + camera.lastError +
-                                         "; dropped from the panorama");
+            dropCamera(camera, "no frames after " + std::to_string(maxStalls - 1) + " receive-path restarts", lost);
             continue;
         }
         if (*count == camera.lastFrameCount) {

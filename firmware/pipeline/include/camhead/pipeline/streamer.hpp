@@ -114,7 +114,8 @@ private:
     Status startReceivers();
     Status buildAndLoadLut(const StreamConfig& config);
     Status buildLut(const StreamConfig& config);
-    bool loadCachedLut(const std::filesystem::path& file);
+    bool loadCachedLut(const std::filesystem::path& file, const calib::Rig& rig, const lut::GridParams& grid,
+                       const lut::BuildOptions& options);
     Status uploadLut();
     Status rebuildLut(const std::string& why);
     int maxK() const;
