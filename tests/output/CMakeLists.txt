@@ -13,3 +13,4 @@ target_include_directories(test_hdmi_sink PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..
 camhead_add_test(test_uvc SOURCES test_uvc.cpp LIBS camhead_uvc)
 target_include_directories(test_uvc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal_linux)
 camhead_add_test(test_uvc_stream SOURCES test_uvc_stream.cpp LIBS camhead_uvc)
+camhead_add_test(test_frame_sink SOURCES test_frame_sink.cpp LIBS camhead_pipeline camhead_image)

@@ -49,20 +49,20 @@ public:
         auto gridParams = lut::PanoramaGrid::defaults(lut::GridType::equirect, width, height);
         auto grid = lut::PanoramaGrid::create(gridParams);
         if (!grid)
-            return fail(grid.error().context(spec_ + ": "));
+            return fail(grid.error().context(spec_));
         grid_ = std::make_unique<lut::PanoramaGrid>(*grid);
         output_ = std::make_unique<HdmiOutput>(
             HdmiHardware{adv_.get(), vtc_.get(), scanout_.get(), &platform_.dma()}, config_,
             options_.note);
         if (auto s = output_->start(); !s)
-            return fail(s.error().context(spec_ + ": "));
+            return fail(s.error().context(spec_));
         return ok();
     }
 
     Status write(const image::Image8& frame, std::uint64_t index) override
     {
         if (auto s = output_->poll(); !s)
-            return fail(s.error().context(spec_ + ": "));
+            return fail(s.error().context(spec_));
         lastIndex_ = index;
         return output_->present(frame, *grid_);
     }
@@ -73,7 +73,7 @@ public:
             return ok();
         Status status = writeCapture();
         if (auto s = output_->stop(); !s && status)
-            status = fail(s.error().context(spec_ + ": "));
+            status = fail(s.error().context(spec_));
         output_.reset();
         return status;
     }
@@ -95,15 +95,15 @@ private:
         auto img = framebufferToImage(pixels.bytes, pixels.width, pixels.height,
                                       static_cast<drivers::ScanoutFormat>(pixels.format));
         if (!img)
-            return fail(img.error().context(spec_ + ": "));
+            return fail(img.error().context(spec_));
         std::error_code ec;
         std::filesystem::create_directories(captureDir_, ec);
         char name[32];
         std::snprintf(name, sizeof name, "hdmi-%04llu.png",
                       static_cast<unsigned long long>(lastIndex_));
         const auto file = captureDir_ / name;
-        if (auto s = image::writePng(file, *img); !s)
-            return fail(s.error().context(spec_ + ": "));
+        if (auto s = pipeline::savePng(file, *img); !s)
+            return fail(s.error().context(spec_));
         if (options_.note)
             options_.note("wrote " + file.string() + " (HDMI capture, " +
                           frames.back().timing.describe() + ")");
@@ -194,7 +194,7 @@ public:
             std::filesystem::create_directories(configfs_, ec);
         }
         if (auto s = setupUvcGadget(configfs_, config_); !s)
-            return fail(s.error().context(spec_ + ": "));
+            return fail(s.error().context(spec_));
         gadgetUp_ = true;
         if (device_.empty()) {
             auto host = std::make_unique<EmuUvcEndpoint>();
@@ -203,7 +203,7 @@ public:
         } else {
             auto node = openLinuxUvcEndpoint(device_);
             if (!node)
-                return fail(node.error().context(spec_ + ": "));
+                return fail(node.error().context(spec_));
             endpoint_ = std::move(*node);
         }
         streamer_ = std::make_unique<UvcStreamer>(*endpoint_, config_);
@@ -224,7 +224,7 @@ public:
     Status write(const image::Image8& frame, std::uint64_t index) override
     {
         if (auto s = streamer_->handleEvents(); !s)
-            return fail(s.error().context(spec_ + ": "));
+            return fail(s.error().context(spec_));
         for (; noted_ < streamer_->notes().size(); ++noted_)
             if (options_.note)
                 options_.note(streamer_->notes()[noted_]);
@@ -233,7 +233,7 @@ public:
         const auto& c = streamer_->committed();
         const auto& size = config_.formats.at(c.formatIndex - 1).frames.at(c.frameIndex - 1);
         if (auto s = streamer_->pushFrame(scaleTo(frame, size.width, size.height)); !s)
-            return fail(s.error().context(spec_ + ": "));
+            return fail(s.error().context(spec_));
         if (emuHost_)
             for (auto& payload : emuHost_->hostReceive()) {
                 last_ = std::move(payload);
@@ -270,7 +270,7 @@ public:
         if (gadgetUp_) {
             gadgetUp_ = false;
             if (auto s = teardownUvcGadget(configfs_, config_.name, fakeTree_); !s && status)
-                status = fail(s.error().context(spec_ + ": "));
+                status = fail(s.error().context(spec_));
             if (fakeTree_) {
                 std::error_code ec;
                 std::filesystem::remove_all(configfs_, ec);

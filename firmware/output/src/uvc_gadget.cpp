@@ -214,7 +214,7 @@ Status setupUvcGadget(const fs::path& root, const UvcGadgetConfig& config)
     if (!config.udc.empty())
         run([&] { return writeAttr(gadget / "UDC", config.udc); });
     if (!s)
-        return fail(s.error().context("uvc gadget " + config.name + ": "));
+        return fail(s.error().context("uvc gadget " + config.name));
     return ok();
 }
 

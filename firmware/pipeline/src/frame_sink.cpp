@@ -3,6 +3,10 @@
 
 #include "named_registry.hpp"
 
+#include "camhead/hal/file_io.hpp"
+
+#include <png.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -10,6 +14,8 @@
 #include <cstring>
 #include <filesystem>
 #include <numeric>
+#include <optional>
+#include <utility>
 
 namespace camhead::pipeline {
 
@@ -63,8 +69,8 @@ private:
         char name[64];
         std::snprintf(name, sizeof name, "panorama-%04llu.png", static_cast<unsigned long long>(index));
         const auto path = dir_ / name;
-        if (auto s = image::writePng(path, frame); !s)
-            return fail(Error(s.error()).context(spec_ + ": "));
+        if (auto s = savePng(path, frame); !s)
+            return fail(Error(s.error()).context(spec_));
         if (options_.note)
             options_.note("wrote " + path.string());
         return ok();
@@ -79,6 +85,41 @@ private:
 };
 
 // ---- y4m:PATH, y4m:-, y4m444:PATH ---------------------------------------------
+
+// The frame rate as the fraction it is, numerator and denominator below 2^31 (y4m readers
+// take ints). camheadd gives 1e9 / its frame-sync period in ns: a whole number of ns is
+// 1e9:period reduced (33336880 ns, 29.9968 fps: 12500000:416711, not 29997:1000). Other
+// rates are the simplest fraction whose quotient is `fps` as a double (30 -> 30:1,
+// 29.97 -> 2997:100, 30000/1001.0 -> 30000:1001): the continued fraction of the double's
+// exact binary value. nullopt when neither works (or fps is not in [0.001, 1e6]).
+std::optional<std::pair<std::uint64_t, std::uint64_t>> frameRateFraction(double fps)
+{
+    if (!(fps >= 1e-3 && fps <= 1e6))
+        return std::nullopt;
+    constexpr std::uint64_t limit = 0x7fffffff;
+    if (const double ns = 1e9 / fps; ns < double(limit) && std::abs(ns - std::round(ns)) < 1e-6) {
+        const auto period = std::uint64_t(std::llround(ns));
+        const std::uint64_t g = std::gcd(std::uint64_t(1'000'000'000), period);
+        return std::pair{1'000'000'000 / g, period / g};
+    }
+    int exponent = 0;
+    const double mantissa = std::frexp(fps, &exponent); // fps = mantissa 2^exponent, mantissa in [0.5, 1)
+    std::uint64_t num = std::uint64_t(std::ldexp(mantissa, 53));
+    std::uint64_t den = std::uint64_t(1) << (53 - exponent); // exponent in [-9, 20]: a shift of 33..62
+    std::uint64_t h0 = 0, h1 = 1, k0 = 1, k1 = 0; // the two previous convergents h/k
+    while (den != 0) {
+        const std::uint64_t a = num / den;
+        if ((h1 != 0 && a > (limit - h0) / h1) || (k1 != 0 && a > (limit - k0) / k1))
+            return std::nullopt;
+        const std::uint64_t h2 = a * h1 + h0, k2 = a * k1 + k0;
+        if (h2 != 0 && double(h2) / double(k2) == fps)
+            return std::pair{h2, k2};
+        h0 = std::exchange(h1, h2);
+        k0 = std::exchange(k1, k2);
+        num = std::exchange(den, num % den);
+    }
+    return std::nullopt;
+}
 
 // YUV4MPEG2, progressive, square pixels, full-range BT.601 (JFIF) Y'CbCr
 // computed from the sRGB-encoded RGB888 panorama (no linearisation). 4:2:0
@@ -107,14 +148,17 @@ public:
             if (!file_)
                 return fail(Errc::io, spec_ + ": cannot open " + path_ + ": " + std::strerror(errno));
         }
-        // Frame rate as a rational with millihertz resolution, reduced.
-        std::uint64_t num = fps > 0 && std::isfinite(fps) ? std::uint64_t(std::llround(fps * 1000)) : 30000;
-        std::uint64_t den = 1000;
-        if (num == 0)
-            num = 30000;
-        const auto g = std::gcd(num, den);
-        num /= g;
-        den /= g;
+        // The frame rate as the fraction it is (1e9 / the frame-sync period in ns, reduced),
+        // else with millihertz resolution.
+        auto [num, den] = frameRateFraction(fps).value_or(std::pair<std::uint64_t, std::uint64_t>{0, 1000});
+        if (num == 0) {
+            num = fps > 0 && std::isfinite(fps) && fps < 1e9 ? std::uint64_t(std::llround(fps * 1000)) : 30000;
+            if (num == 0)
+                num = 30000;
+            const auto g = std::gcd(num, den);
+            num /= g;
+            den /= g;
+        }
         char header[160];
         std::snprintf(header, sizeof header, "YUV4MPEG2 W%d H%d F%llu:%llu Ip A1:1 %s XCOLORRANGE=FULL\n", width,
                       height, static_cast<unsigned long long>(num), static_cast<unsigned long long>(den),
@@ -170,7 +214,7 @@ public:
                     crPlane[cy * cw + cx] = c.cr;
                 }
         if (auto s = put(buffer_.data(), buffer_.size()); !s)
-            return fail(Error(s.error()).context("frame " + std::to_string(index) + ": "));
+            return fail(Error(s.error()).context("frame " + std::to_string(index)));
         return ok();
     }
 
@@ -235,6 +279,26 @@ Registry& registry()
 }
 
 } // namespace
+
+Status savePng(const std::filesystem::path& file, const image::Image8& image)
+{
+    if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
+        image.samples.size() != std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels))
+        return fail(Errc::invalid_argument, file.string() + ": inconsistent image to write");
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    png.width = png_uint_32(image.width);
+    png.height = png_uint_32(image.height);
+    png.format = image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.samples.data(), 0, nullptr))
+        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+    std::vector<std::uint8_t> bytes(size);
+    if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.samples.data(), 0, nullptr))
+        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+    bytes.resize(size);
+    return writeFileAtomic(file.string(), bytes);
+}
 
 Ycbcr rgbToYcbcr601Full(int r, int g, int b)
 {

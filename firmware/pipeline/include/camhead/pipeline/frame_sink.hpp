@@ -5,6 +5,7 @@
 #include "camhead/image/image.hpp"
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -49,6 +50,11 @@ Result<std::unique_ptr<FrameSink>> makeSink(std::string_view spec, const SinkOpt
 
 // One usage line per registered kind, in registration order.
 std::vector<std::string> sinkUsage();
+
+// Writes `image` (grey or RGB, 8 bits) as a PNG file that replaces `file` atomically
+// (writeFileAtomic: a unique temporary, fsync, rename), so a crash or a second writer
+// never leaves a torn file; errors name the file.
+Status savePng(const std::filesystem::path& file, const image::Image8& image);
 
 // Full-range BT.601 (JFIF) conversion of one RGB pixel to Y'CbCr, rounded and clipped.
 struct Ycbcr {
