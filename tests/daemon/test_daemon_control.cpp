@@ -7,11 +7,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <vector>
 
 using Json = nlohmann::json;
 namespace fs = std::filesystem;
@@ -129,13 +134,38 @@ TEST_CASE("camheadd --control: bad bytes are answered, writes are guarded, the r
     CHECK(stats["ae"] == "fixed:7000");
 }
 
-TEST_CASE("camheadd --control without --control-allow-write: read-only; idle clients are closed")
+TEST_CASE("camheadd --control without --control-allow-write: read-only; idle clients are closed; sd_notify")
 {
     const auto dir = scratch("control-readonly");
     const auto sock = socketPath("ro");
+    // systemd's side of the notify protocol: a datagram socket named by NOTIFY_SOCKET, drained
+    // while the daemon runs (it sends WATCHDOG=1 every frame).
+    const auto notifyPath = socketPath("notify");
+    fs::remove(notifyPath);
+    const int notifyFd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    REQUIRE(notifyFd >= 0);
+    sockaddr_un na{};
+    na.sun_family = AF_UNIX;
+    std::strncpy(na.sun_path, notifyPath.c_str(), sizeof na.sun_path - 1);
+    REQUIRE(::bind(notifyFd, reinterpret_cast<sockaddr*>(&na), sizeof na) == 0);
+    std::vector<std::string> notes;
+    std::atomic<bool> draining{true};
+    std::thread drain([&] {
+        char buf[1024];
+        while (draining) {
+            pollfd p{notifyFd, POLLIN, 0};
+            if (::poll(&p, 1, 50) == 1) {
+                const ssize_t n = ::recv(notifyFd, buf, sizeof buf, 0);
+                if (n > 0)
+                    notes.emplace_back(buf, std::size_t(n));
+            }
+        }
+    });
+    ::setenv("NOTIFY_SOCKET", notifyPath.c_str(), 1);
     Background daemon(quick + " --frames inf --control '" + sock + "' --control-idle-timeout 0.5 --snapshot-dir '" +
                           (dir / "snaps").string() + "'",
                       dir / "log.txt", sock);
+    ::unsetenv("NOTIFY_SOCKET");
     REQUIRE(daemon.connect());
     waitForFrame(daemon);
     CHECK(daemon.ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 0})")["value"] == 0x43414d48);
@@ -165,6 +195,24 @@ TEST_CASE("camheadd --control without --control-allow-write: read-only; idle cli
     CHECK(daemon.stop() == 4);
     CHECK(daemon.log().find("closed idle client") != std::string::npos);
     CHECK(daemon.log().find("control: wrote") == std::string::npos);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200)); // datagrams already queued are read
+    draining = false;
+    drain.join();
+    ::close(notifyFd);
+    fs::remove(notifyPath);
+    auto first = [&](const std::string& prefix) {
+        for (std::size_t i = 0; i < notes.size(); ++i)
+            if (notes[i].rfind(prefix, 0) == 0)
+                return std::ptrdiff_t(i);
+        return std::ptrdiff_t(-1);
+    };
+    INFO(notes.size() << " notifications");
+    REQUIRE(first("READY=1") >= 0);
+    CHECK(std::count(notes.begin(), notes.end(), "READY=1") == 1);
+    CHECK(first("WATCHDOG=1") >= 0);
+    CHECK(first("STATUS=streaming: ") >= 0);
+    REQUIRE(first("STOPPING=1") >= 0);
+    CHECK(first("READY=1") < first("STOPPING=1"));
 }
 
 TEST_CASE("camheadd: paths and names are checked before bring-up (exit 2); --version")
