@@ -2,9 +2,11 @@
 #include "command.hpp"
 
 #include "camhead/update/sha256.hpp"
+#include "camhead/update/install_steps.hpp"
 #include "camhead/update/signing_key.hpp"
 #include "camhead/update/tar_reader.hpp"
 #include "camhead/update/tar_writer.hpp"
+#include "camhead/update/uboot_env.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -490,4 +492,31 @@ TEST_CASE("camhead-flash --json prints one JSON object per command, failures as 
     auto odd = f.flash("verify --json " + shellQuote((f.dir / "no\xff.bundle").string()) + " --pubkey " + f.q("k.pub"));
     CHECK(odd.status == 1);
     CHECK(jsonOf(odd)["ok"] == false);
+}
+
+TEST_CASE("a bootlimit out of range in the environment (older camhead-flash) is clamped to 1..100", "[flash]")
+{
+    using namespace camhead::update;
+    FlashFixture f;
+    REQUIRE(f.build("v1.bundle", "1.0.0").status == 0);
+    REQUIRE(f.build("v2.bundle", "2.0.0").status == 0);
+    REQUIRE(f.install("v1.bundle", "--board zcu104-ring8").status == 0);
+    REQUIRE(f.boot(1).status == 0);
+    REQUIRE(f.install("v2.bundle").status == 0);
+    auto setLimit = [&](const std::string& value) {
+        UbootEnv env(f.dir / "root/boot/uboot.env", f.dir / "root/boot/uboot-redund.env");
+        REQUIRE(env.load());
+        env.set("bootlimit", value);
+        InstallSteps steps;
+        REQUIRE(env.save(steps));
+    };
+    setLimit("0"); // rolled back before slot b was ever tried
+    auto first = f.boot(2);
+    INFO(first.output);
+    CHECK(contains(first, "boot slot b (version 2.0.0, board zcu104-ring8): pending confirmation, attempt 1 of 1"));
+    CHECK(contains(f.boot(3), "rollback: slot b was not confirmed after 1 boot attempts"));
+
+    REQUIRE(f.install("v2.bundle").status == 0);
+    setLimit("4294967295"); // --bootlimit -1 once stored this: rollback never came
+    CHECK(contains(f.boot(4), "attempt 1 of 100"));
 }

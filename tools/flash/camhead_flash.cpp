@@ -23,7 +23,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <string>
@@ -33,9 +32,6 @@ namespace {
 
 using namespace camhead;
 using namespace camhead::update;
-
-// A slot is tried at most this many boots before it rolls back (U-Boot's bootlimit).
-constexpr std::uint64_t maxBootLimit = 100;
 
 constexpr const char* usage = R"(usage:
   camhead-flash keygen --secret FILE --public FILE [--force]
@@ -281,7 +277,7 @@ int install(const Args& a)
     options.board = a.get("--board");
     options.allowDowngrade = a.flag("--allow-downgrade");
     if (a.options.count("--bootlimit")) {
-        auto limit = parseNumber("--bootlimit", a.get("--bootlimit"), 1, maxBootLimit);
+        auto limit = parseNumber("--bootlimit", a.get("--bootlimit"), 1, kMaxBootLimit);
         if (!limit)
             return usageError(limit.error().message());
         options.bootLimit = static_cast<unsigned>(*limit);
@@ -320,10 +316,9 @@ int rootCommand(const Args& a)
     if (a.command == "boot-attempt") {
         // One count per kernel boot, so a daemon restart is not a boot attempt.
         std::string bootId = a.get("--boot-id");
-        if (bootId.empty()) {
-            std::ifstream in("/proc/sys/kernel/random/boot_id");
-            std::getline(in, bootId);
-        }
+        if (bootId.empty())
+            if (auto id = readTextFileLimited("/proc/sys/kernel/random/boot_id", 64))
+                bootId = id->substr(0, id->find('\n'));
         result = store.bootAttempt(bootId, steps);
     } else if (a.command == "confirm") {
         result = store.confirm(steps);

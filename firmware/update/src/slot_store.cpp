@@ -7,6 +7,8 @@
 
 #include <sys/statvfs.h>
 
+#include <algorithm>
+
 
 namespace camhead::update {
 
@@ -109,6 +111,9 @@ SlotState SlotStore::inspect(const std::string& slot, const VerifyKey* key) cons
 Result<std::string> SlotStore::install(const Bundle& bundle, const InstallOptions& options,
                                        InstallSteps& steps, std::string& report)
 {
+    if (options.bootLimit < 1 || options.bootLimit > kMaxBootLimit)
+        return fail(Errc::invalid_argument, "bootlimit " + std::to_string(options.bootLimit) +
+                                                " is not from 1 to " + std::to_string(kMaxBootLimit));
     const BundleManifest& m = bundle.manifest();
     const bool fresh = !env_.exists();
     if (!fresh) {
@@ -210,7 +215,8 @@ Result<std::string> SlotStore::bootAttempt(const std::string& bootId, InstallSte
     } else {
         if (env_.number("upgrade_available", 0) == 1) {
             const std::uint64_t count = env_.number("bootcount", 0) + 1;
-            const std::uint64_t limit = env_.number("bootlimit", 3);
+            const std::uint64_t limit =
+                std::clamp<std::uint64_t>(env_.number("bootlimit", 3), 1, kMaxBootLimit);
             const std::string good = env_.get("camhead_good");
             if (count > limit && isSlot(good) && good != slot) {
                 note = "rollback: slot " + slot + " was not confirmed after " + std::to_string(limit) +

@@ -17,10 +17,14 @@ namespace camhead::update {
 //     bootcount, bootlimit (U-Boot's bootcount names), camhead_boot_id (last counted boot)
 // ROOT/opt/camhead/slot-a/, slot-b/    payload trees + manifest.json + manifest.sig (commit)
 // ROOT/opt/camhead/current -> slot-X   the slot this boot runs
+// Boot attempts of a pending slot before it rolls back: 1 to this many (an environment
+// holding another bootlimit, e.g. 0 or 4294967295 from an older camhead-flash, is clamped).
+inline constexpr unsigned kMaxBootLimit = 100;
+
 struct InstallOptions {
     std::string board;             // target board; empty: the board of the installed slot
     bool allowDowngrade = false;
-    unsigned bootLimit = 3;
+    unsigned bootLimit = 3;        // 1 .. kMaxBootLimit
     std::optional<std::uint64_t> freeBytes; // override of statvfs (tests)
 };
 
