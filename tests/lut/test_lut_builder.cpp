@@ -254,3 +254,18 @@ TEST_CASE("unity quantization of all-zero weights gives zeros", "[lut]")
     quantizeUnitySum(weights, 16384, q);
     CHECK(q[0] + q[1] == 0);
 }
+
+TEST_CASE("a LUT beyond kMaxLutEntryBytes is refused before anything is allocated", "[lut][builder]")
+{
+    auto rig = calib::loadRig(rigs / "ring8-imx219.json", calib::RigFormat::camhead);
+    REQUIRE(rig);
+    auto huge = PanoramaGrid::create(PanoramaGrid::defaults(GridType::equirect, 65535, 65535));
+    REQUIRE(huge);
+    auto built = buildLut(*rig, *huge, {});
+    REQUIRE_FALSE(built);
+    CHECK(built.error().code() == Errc::invalid_argument);
+    CHECK(built.error().message() ==
+          "LUT: 65535x65535 with K=2 needs 65534 MiB of entries, more than the 1024 MiB maximum");
+    // The largest documented size is still allowed by the check (8192x4096, K=4: exactly 1 GiB).
+    CHECK(lutEntryBytes(8192, 4096, 4) == kMaxLutEntryBytes);
+}

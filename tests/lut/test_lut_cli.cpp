@@ -254,3 +254,48 @@ TEST_CASE("camhead-lut build warns when the rig has more cameras than the design
     CHECK(bad.status == 2);
     CHECK(contains(bad, "--max-design-cameras: 0 is not an integer from 1 to 63"));
 }
+
+TEST_CASE("camhead-lut build refuses a LUT beyond the documented maximum before allocating", "[lut][cli]")
+{
+    Scratch s;
+    const auto run = lutTool("build --rig " + ring8 + " --projection equirect --width 65535 --height 65535 --out " +
+                             s.q("a.lut"));
+    INFO(run.output);
+    CHECK(run.status == 2);
+    CHECK(contains(run, "camhead-lut: --width/--height: 65535x65535 with K=2 needs 65534 MiB of LUT entries, "
+                        "more than the 1024 MiB maximum"));
+    CHECK(s.listing().empty());
+}
+
+TEST_CASE("camhead-lut info on a file that never ends reads only its header", "[lut][cli]")
+{
+    const auto run = lutTool("info /dev/zero");
+    INFO(run.output);
+    CHECK(run.status == 1);
+    CHECK(contains(run, "camhead-lut: parse: /dev/zero: not a camhead LUT (magic 0x00000000"));
+}
+
+TEST_CASE("camhead-lut human output rounds, --json keeps full precision", "[lut][cli]")
+{
+    Scratch s;
+    const auto built = lutTool(smallBuild(s, "ring.lut"));
+    INFO(built.output);
+    REQUIRE(built.status == 0);
+    CHECK(contains(built, "33152 bytes (16.188 per pixel)")); // 33152 / 2048 = 16.1875
+    const auto info = lutTool("info " + s.q("ring.lut"));
+    INFO(info.output);
+    CHECK(contains(info, "  bytes_per_pixel: 16.188\n"));
+    CHECK(contains(info, "lon_min: -180"));
+    CHECK_FALSE(contains(info, "16.1875"));
+    const auto json = lutTool("info " + s.q("ring.lut") + " --json");
+    CHECK(contains(json, "\"bytes_per_pixel\": 16.1875"));
+}
+
+TEST_CASE("camhead-lut --version prints the shared version text", "[lut][cli]")
+{
+    const auto run = lutTool("--version");
+    CHECK(run.status == 0);
+    CHECK(run.output.rfind("camhead-lut ", 0) == 0);
+    CHECK(contains(run, "(git "));
+    CHECK(contains(run, "PL design panohead id "));
+}

@@ -201,3 +201,32 @@ TEST_CASE("an atomic write into a missing folder fails and creates nothing", "[l
     CHECK(status.error().code() == Errc::io);
     CHECK_FALSE(std::filesystem::exists(file));
 }
+
+TEST_CASE("a LUT file is read no further than its header declares", "[lut][file]")
+{
+    // /dev/zero never ends: the 128-byte header is read, its magic refused.
+    auto zero = readLutFile("/dev/zero");
+    REQUIRE_FALSE(zero);
+    CHECK(zero.error().code() == Errc::parse);
+    CHECK(zero.error().message().find("/dev/zero: not a camhead LUT (magic 0x00000000") == 0);
+
+    const auto path = std::filesystem::temp_directory_path() / "camhead-trailing.lut";
+    auto bytes = smallLutBytes();
+    const std::size_t declared = bytes.size();
+    bytes.resize(bytes.size() + 1'000'000, 0);
+    {
+        std::ofstream out(path, std::ios::binary);
+        out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    auto trailing = readLutFile(path);
+    REQUIRE_FALSE(trailing);
+    CHECK(trailing.error().message() == path.string() + ": trailing bytes: the file is larger than the " +
+                                            std::to_string(declared) + " bytes its header declares");
+    bytes.resize(declared);
+    {
+        std::ofstream out(path, std::ios::binary);
+        out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    CHECK(readLutFile(path));
+    std::filesystem::remove(path);
+}

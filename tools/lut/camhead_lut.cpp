@@ -2,6 +2,7 @@
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/lut_file.hpp"
+#include "camhead/version.hpp"
 #include "lut_images.hpp"
 
 #include <nlohmann/json.hpp>
@@ -38,6 +39,8 @@ const char* const kUsage = R"(usage:
                     [--coverage-png FILE] [--seams-png FILE]
   camhead-lut info FILE.lut [--json]
   camhead-lut verify FILE.lut --rig FILE [--format F]
+  camhead-lut --version
+a LUT holds at most 1 GiB of entries (W x H x K x 8 bytes: 8192x4096 with K=4)
 exit status: 0 ok, 1 failure (including a verify mismatch), 2 usage
 )";
 
@@ -135,6 +138,36 @@ calib::RigFormat parseFormat(const Arguments& args)
     return *format;
 }
 
+// A number for people: 3 decimals at most, trailing zeros dropped (16.000732421875 -> 16.001).
+std::string rounded(double value)
+{
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, "%.3f", value);
+    std::string text = buffer;
+    if (text.find('.') != std::string::npos) {
+        while (text.back() == '0')
+            text.pop_back();
+        if (text.back() == '.')
+            text.pop_back();
+    }
+    return text == "-0" ? "0" : text;
+}
+
+// A JSON value for the human output of info: floating-point numbers rounded, objects as
+// key: value lists; --json keeps full precision.
+std::string humanValue(const json& value)
+{
+    if (value.is_number_float())
+        return rounded(value.get<double>());
+    if (value.is_object()) {
+        std::string text = "{";
+        for (const auto& [key, item] : value.items())
+            text += (text.size() > 1 ? ", " : "") + key + ": " + humanValue(item);
+        return text + "}";
+    }
+    return value.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
 int failWith(const Error& error)
 {
     std::cerr << "camhead-lut: " << error.describe() << "\n";
@@ -143,7 +176,7 @@ int failWith(const Error& error)
 
 Status writeJson(const std::string& file, const json& document)
 {
-    const std::string text = document.dump(2) + "\n";
+    const std::string text = document.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
     return lut::writeFileAtomically(file, std::span<const std::uint8_t>(
                                               reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
 }
@@ -234,6 +267,14 @@ int runBuild(int argc, char** argv)
     const auto params = gridFromArguments(args);
     auto options = optionsFromArguments(args);
     options.recordOverlap = args.has("seams-png") || args.has("report");
+    // Before the rig is read or anything allocated: a size the builder would refuse.
+    if (const auto entryBytes = lut::lutEntryBytes(params.width, params.height, options.k);
+        entryBytes > lut::kMaxLutEntryBytes)
+        throw UsageError{"--width/--height: " + std::to_string(params.width) + "x" +
+                         std::to_string(params.height) + " with K=" + std::to_string(options.k) +
+                         " needs " + std::to_string(entryBytes >> 20) +
+                         " MiB of LUT entries, more than the " +
+                         std::to_string(lut::kMaxLutEntryBytes >> 20) + " MiB maximum"};
     // The cameras the target design has receivers for: a bigger rig still
     // builds (the LUT may be meant for another design), with a warning.
     std::optional<int> maxDesignCameras;
@@ -301,9 +342,10 @@ int runBuild(int argc, char** argv)
     std::cout << out << ": " << params.width << "x" << params.height << " "
               << lut::gridTypeName(params.type) << ", " << lut::blendModeName(options.blend)
               << ", K=" << options.k << ", " << bytes->size() << " bytes ("
-              << double(bytes->size()) / pixels << " per pixel), uncovered "
-              << stats.uncoveredPixels << ", position error max " << stats.positionErrorMax
-              << " px mean " << stats.positionErrorMean << " px, built in " << buildMs << " ms\n";
+              << rounded(double(bytes->size()) / pixels) << " per pixel), uncovered "
+              << stats.uncoveredPixels << ", position error max " << rounded(stats.positionErrorMax)
+              << " px mean " << rounded(stats.positionErrorMean) << " px, built in "
+              << rounded(buildMs) << " ms\n";
     return kExitOk;
 }
 
@@ -342,14 +384,14 @@ int runInfo(int argc, char** argv)
     const auto bytes = std::filesystem::file_size(file);
     const json info = describeLut(*table, static_cast<std::size_t>(bytes));
     if (args.has("json")) {
-        std::cout << info.dump(2) << "\n";
+        std::cout << info.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
         return kExitOk;
     }
     std::cout << file << ": camhead LUT v" << lut::LutFormat::kVersion << ", " << info["width"]
               << "x" << info["height"] << " " << lut::gridTypeName(table->grid.type) << "\n";
     for (const auto& [key, value] : info.items())
         if (key != "cameras")
-            std::cout << "  " << key << ": " << value.dump() << "\n";
+            std::cout << "  " << key << ": " << humanValue(value) << "\n";
     std::cout << "  cameras (" << table->cameras.size() << "):\n";
     for (const auto& camera : table->cameras)
         std::cout << "    " << camera.id << "  " << camera.width << "x" << camera.height << "  "
@@ -427,6 +469,10 @@ int main(int argc, char** argv)
             return runInfo(argc, argv);
         if (command == "verify")
             return runVerify(argc, argv);
+        if (command == "--version") {
+            std::cout << versionText("camhead-lut");
+            return kExitOk;
+        }
         if (command == "--help" || command == "-h" || command == "help") {
             std::cout << kUsage;
             return kExitOk;

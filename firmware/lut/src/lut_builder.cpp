@@ -827,6 +827,13 @@ Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
 {
     if (auto status = checkInputs(rig, options); !status)
         return fail(status.error());
+    if (const auto bytes = lutEntryBytes(grid.width(), grid.height(), options.k);
+        bytes > kMaxLutEntryBytes)
+        return fail(Errc::invalid_argument,
+                    "LUT: " + std::to_string(grid.width()) + "x" + std::to_string(grid.height()) +
+                        " with K=" + std::to_string(options.k) + " needs " +
+                        std::to_string(bytes >> 20) + " MiB of entries, more than the " +
+                        std::to_string(kMaxLutEntryBytes >> 20) + " MiB maximum");
     BuildResult result;
     Lut& lut = result.lut;
     lut.grid = grid.params();

@@ -2,6 +2,7 @@
 #include "camhead/lut/lut_file.hpp"
 
 #include "camhead/hal/crc32.hpp"
+#include "camhead/hal/file_io.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <unistd.h>
 
 namespace camhead::lut {
@@ -246,11 +248,33 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
 
 Result<Lut> readLutFile(const std::filesystem::path& file)
 {
+    // The fixed header declares the file's size (header + entry bytes): read no more than
+    // that, so /dev/zero or a file with trailing data is refused instead of read whole.
+    const std::string source = file.string();
     std::ifstream in(file, std::ios::binary);
     if (!in)
-        return fail(Errc::not_found, file.string() + ": cannot open the LUT file");
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    return parseLut(bytes, file.string());
+        return fail(Errc::not_found, source + ": cannot open the LUT file");
+    std::vector<std::uint8_t> head(LutFormat::kFixedHeaderBytes);
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    if (head.size() < LutFormat::kFixedHeaderBytes || get(head, 0, 4) != LutFormat::kMagic ||
+        get(head, 4, 2) != LutFormat::kVersion)
+        return parseLut(head, source); // names what is wrong with the header
+    in.close();
+    const auto cameraCount = static_cast<std::size_t>(get(head, 17, 1));
+    const std::uint64_t declared =
+        std::uint64_t(LutFormat::headerBytes(std::min(cameraCount, LutFormat::kMaxCameras))) +
+        get(head, 24, 4);
+    if (declared > std::numeric_limits<std::size_t>::max())
+        return fail(Errc::refused, source + ": its header declares " + std::to_string(declared) +
+                                       " bytes, more than this system can hold");
+    auto bytes = readFileLimited(source, static_cast<std::size_t>(declared));
+    if (!bytes && bytes.error().code() == Errc::refused)
+        return fail(Errc::parse, source + ": trailing bytes: the file is larger than the " +
+                                     std::to_string(declared) + " bytes its header declares");
+    if (!bytes)
+        return fail(bytes.error());
+    return parseLut(*bytes, source);
 }
 
 Status writeFileAtomically(const std::filesystem::path& file, std::span<const std::uint8_t> bytes)

@@ -50,6 +50,17 @@ inline constexpr double kGainTolerance = 1.0 / 4096;            // vignetting ga
 // What positionErrorMax stays below: u12.4 rounding (sqrt(2) / 32) plus twice the tolerance.
 inline constexpr double kMaxPositionError = 1.0 / 16;
 
+// The largest LUT buildLut makes: W x H x K x 8 entry bytes at most this (1 GiB: an
+// 8192x4096 panorama with K=4), checked before anything is allocated. The file format
+// could hold up to 4 GiB, far beyond what the stitcher can read per frame.
+inline constexpr std::uint64_t kMaxLutEntryBytes = 1ull << 30;
+
+// W x H x K x 8, without overflow for any grid (W, H < 2^16, K <= 4).
+constexpr std::uint64_t lutEntryBytes(int width, int height, int k)
+{
+    return std::uint64_t(width) * std::uint64_t(height) * std::uint64_t(k) * 8u;
+}
+
 struct BuildResult {
     Lut lut;
     BuildStats stats;
@@ -77,7 +88,8 @@ struct BuildResult {
 // Camera selection (omega . t) and the Gaussian and nearest weights stay
 // exact; feather weights use the position. The vignetting gain is
 // interpolated alike (its midpoint check: kGainTolerance, 1/16 of its step).
-// Deterministic: the bytes do not depend on the thread count.
+// Deterministic: the bytes do not depend on the thread count. A grid whose entries
+// would exceed kMaxLutEntryBytes is refused (Errc::invalid_argument) up front.
 Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
                              const BuildOptions& options);
 
