@@ -1,5 +1,6 @@
 // Video timing controller and scan-out models: lock, frame starts in virtual time, captures,
 // underruns.
+#include "camhead/hal/emu/adv7511_model.hpp"
 #include "camhead/hal/emu/scanout_model.hpp"
 #include "camhead/hal/emu/vtc_model.hpp"
 #include "camhead/regs/panohead/scanout.hpp"
@@ -268,4 +269,16 @@ TEST_CASE("the timing controller drives the scan-out in virtual time", "[emu][vt
     clock.advance(timing.framePeriod() * 2);
     CHECK(out.scanout.captures().size() == 2);
     CHECK(out.scanout.captures().back().width == 64);
+}
+
+TEST_CASE("a virtual monitor EDID that never ends is refused at 32 KiB", "[emu][hdmi]")
+{
+    auto monitor = VirtualMonitor::fromFile("/dev/zero");
+    REQUIRE_FALSE(monitor);
+    CHECK(monitor.error().code() == Errc::refused);
+    CHECK(monitor.error().message() ==
+          "the virtual monitor's EDID: /dev/zero: larger than the limit of 32768 bytes");
+    auto absent = VirtualMonitor::fromFile("/nonexistent/monitor.bin");
+    REQUIRE_FALSE(absent);
+    CHECK(absent.error().code() == Errc::not_found);
 }

@@ -275,3 +275,51 @@ TEST_CASE("every byte flipped in turn is caught, by checksum or by content", "[e
         }
     }
 }
+
+namespace {
+
+std::filesystem::path writeScratch(const char* name, const std::vector<std::uint8_t>& bytes)
+{
+    const auto path = std::filesystem::temp_directory_path() / name;
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    return path;
+}
+
+} // namespace
+
+TEST_CASE("an EDID file holds exactly its announced blocks: trailing data is refused", "[edid]")
+{
+    auto bytes = readBytes(edidDir / "dell-p2415q-hdmi2.0.bin");
+    REQUIRE(bytes.size() == 256);
+    CHECK(readEdidFile(writeScratch("camhead-edid-exact.bin", bytes)));
+    bytes.push_back(0);
+    const auto oneMore = writeScratch("camhead-edid-trailing.bin", bytes);
+    auto trailing = readEdidFile(oneMore);
+    REQUIRE_FALSE(trailing);
+    CHECK(trailing.error().code() == Errc::parse);
+    CHECK(trailing.error().message() ==
+          oneMore.string() + ": 257 bytes, but the EDID announces 1 extension blocks (256 bytes): "
+                             "trailing data after the last block");
+    bytes.resize(1 << 20, 0); // a 1 MB file that starts with a valid EDID
+    const auto big = writeScratch("camhead-edid-big.bin", bytes);
+    auto refused = readEdidFile(big);
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().message() == big.string() + ": 1048576 bytes, larger than the limit of 32768 bytes");
+    auto zero = readEdidFile("/dev/zero");
+    REQUIRE_FALSE(zero);
+    CHECK(zero.error().message() == "/dev/zero: larger than the limit of 32768 bytes");
+    for (const auto& path : {oneMore, big, std::filesystem::temp_directory_path() / "camhead-edid-exact.bin"})
+        std::filesystem::remove(path);
+}
+
+TEST_CASE("an EDID file error names the file once", "[edid]")
+{
+    auto bytes = readBytes(edidDir / "dell-p2415q-hdmi2.0.bin");
+    bytes[127] ^= 0x01; // base block checksum
+    const auto path = writeScratch("camhead-edid-bad.bin", bytes);
+    auto edid = readEdidFile(path);
+    REQUIRE_FALSE(edid);
+    CHECK(edid.error().message().find(path.string() + ": EDID block 0 byte 127 (0x7f): checksum mismatch") == 0);
+    std::filesystem::remove(path);
+}

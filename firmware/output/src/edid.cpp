@@ -1,9 +1,9 @@
 // EDID parsing: base block descriptors and timings, CTA-861 data blocks and detailed timings.
 #include "camhead/output/edid.hpp"
 
+#include "camhead/hal/file_io.hpp"
+
 #include <cmath>
-#include <fstream>
-#include <iterator>
 
 namespace camhead::output {
 
@@ -438,14 +438,22 @@ Result<Edid> parseEdid(std::span<const std::uint8_t> bytes)
 
 Result<Edid> readEdidFile(const std::filesystem::path& path)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, path.string() + ": cannot open EDID file");
-    std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
-                                    std::istreambuf_iterator<char>()};
-    auto edid = parseEdid(bytes);
+    const std::string name = path.string();
+    // At most the base block and 255 extensions; /dev/zero is refused at that cap.
+    auto bytes = readFileLimited(name, kMaxEdidBytes);
+    if (!bytes)
+        return fail(bytes.error()); // names the file
+    auto edid = parseEdid(*bytes);
     if (!edid)
-        return fail(edid.error().context(path.string() + ": "));
+        return fail(edid.error().context(name));
+    // A file holds exactly the blocks it announces: trailing data means it is not an EDID dump.
+    const std::size_t expected = blockSize * (1 + static_cast<std::size_t>(edid->extensionBlocks));
+    if (bytes->size() != expected)
+        return fail(Errc::parse, name + ": " + std::to_string(bytes->size()) +
+                                     " bytes, but the EDID announces " +
+                                     std::to_string(edid->extensionBlocks) +
+                                     " extension blocks (" + std::to_string(expected) +
+                                     " bytes): trailing data after the last block");
     return edid;
 }
 

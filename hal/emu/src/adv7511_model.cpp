@@ -1,19 +1,21 @@
 // ADV7511 model: register file with HPD-reset semantics, DDC EDID reads, CSC and the virtual monitor.
 #include "camhead/hal/emu/adv7511_model.hpp"
 
+#include "camhead/hal/file_io.hpp"
+
 #include <algorithm>
-#include <fstream>
-#include <iterator>
 
 namespace camhead::hal::emu {
 
 Result<VirtualMonitor> VirtualMonitor::fromFile(const std::filesystem::path& path)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, path.string() + ": cannot open the virtual monitor's EDID");
-    std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
-                                    std::istreambuf_iterator<char>()};
+    // A base block and at most 255 extensions (32 KiB): a board naming /dev/zero is
+    // refused at that cap instead of growing without end.
+    auto read = readFileLimited(path.string(), 128 * 256);
+    if (!read)
+        return fail(read.error().code(),
+                    "the virtual monitor's EDID: " + read.error().message());
+    std::vector<std::uint8_t> bytes = std::move(*read);
     if (bytes.empty() || bytes.size() % 128 != 0)
         return fail(Errc::parse, path.string() + ": " + std::to_string(bytes.size()) +
                                      " bytes is not a whole number of 128-byte EDID blocks");

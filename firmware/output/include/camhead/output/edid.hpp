@@ -81,6 +81,12 @@ struct Edid {
 // (Errc::parse) name the block, byte offset and problem: short blob, bad
 // header, bad checksum, inconsistent detailed timing, CTA block layout.
 Result<Edid> parseEdid(std::span<const std::uint8_t> bytes);
+
+// The largest EDID: the base block and 255 extension blocks.
+inline constexpr std::size_t kMaxEdidBytes = 128 * 256;
+
+// Reads an EDID dump of exactly 128 x (1 + extensions) bytes (trailing data is refused,
+// a file above kMaxEdidBytes is not read past the cap). Errors name the file once.
 Result<Edid> readEdidFile(const std::filesystem::path& path);
 
 } // namespace camhead::output
