@@ -88,3 +88,26 @@ TEST_CASE("camhead-calib usage and input errors", "[exposure][response][cli]")
     CHECK(r.output.find(missing) != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "r.json"));
 }
+
+TEST_CASE("camhead-calib --version and --json", "[exposure][response][cli]")
+{
+    const fs::path dir = scratch();
+    auto r = calibTool("--version");
+    CHECK(r.status == 0);
+    CHECK(r.output.rfind("camhead-calib ", 0) == 0);
+    CHECK(r.output.find("PL design panohead id ") != std::string::npos);
+    r = calibTool("--version --json");
+    CHECK(r.status == 0);
+    CHECK(r.output.find("{\"designs\":") == 0);
+    CHECK(r.output.find("\"program\":\"camhead-calib\"") != std::string::npos);
+    // Errors are one JSON object on stdout, nothing else, with the same exit status.
+    r = calibTool("--json response --images a.png --times 1 --out x.json --bits 16");
+    CHECK(r.status == 2);
+    CHECK(r.output == "{\"error\":\"--bits: 16 is not 8..12\",\"exit\":2,\"ok\":false}\n");
+    const std::string missing = (dir / "missing.png").string();
+    r = calibTool("response --json --images " + shellQuote(missing) + " --times 1 --out " +
+                  shellQuote((dir / "r.json").string()));
+    CHECK(r.status == 1);
+    CHECK(r.output.rfind("{\"error\":\"parse: " + missing, 0) == 0);
+    CHECK(r.output.find("\"ok\":false") != std::string::npos);
+}

@@ -1,9 +1,12 @@
 // camhead-calib: recover a camera response curve (Debevec-Malik) from a bracket of PNG images.
 #include "camhead/exposure/response.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
+#include "camhead/version.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -22,8 +25,29 @@ const char* const kUsage = R"(usage:
     Debevec-Malik response recovery, per channel, hat weights, g(mid) = 0.
     --times are the exposure times of the images in any one unit.
     --bits 8 (default) reads 8-bit PNGs; 9..12 reads 16-bit PNGs holding codes below 2^bits.
+  camhead-calib --version [--json]
+  --json (anywhere)  the result is one JSON object on stdout ({"ok":true,...}); a failure
+                     is {"ok":false,"error":"..."} on stdout with the same exit status
 exit status: 0 ok, 1 failure, 2 usage
 )";
+
+bool jsonOutput = false;
+
+std::string dumpJson(const nlohmann::json& j)
+{
+    // File names and messages may hold bytes that are not UTF-8: replaced, never thrown.
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// A failure: the one-line message on stderr, or the JSON error object on stdout.
+int failWith(const std::string& message, int status)
+{
+    if (jsonOutput)
+        std::cout << dumpJson({{"ok", false}, {"error", message}, {"exit", status}}) << "\n";
+    else
+        std::cerr << "camhead-calib: " << message << "\n";
+    return status;
+}
 
 struct UsageError {
     std::string message;
@@ -118,29 +142,25 @@ int response(int argc, char** argv)
         if (t <= 0)
             throw UsageError{"--times: " + times[i] + " (for " + images[i] + ") is not positive"};
         auto im = readImage(images[i], bits, t);
-        if (!im) {
-            std::cerr << "camhead-calib: " << im.error().describe() << "\n";
-            return kExitFailure;
-        }
+        if (!im)
+            return failWith(im.error().describe(), kExitFailure);
         bracket.push_back(std::move(*im));
     }
     auto curve = exposure::recoverResponse(bracket, options);
-    if (!curve) {
-        std::cerr << "camhead-calib: " << curve.error().describe() << "\n";
-        return kExitFailure;
-    }
-    const std::string temp = out + ".tmp";
-    {
-        std::ofstream file(temp, std::ios::trunc);
-        file << exposure::formatResponseJson(*curve);
-        if (!file.flush()) {
-            std::cerr << "camhead-calib: io: " << temp << ": cannot write\n";
-            return kExitFailure;
-        }
-    }
-    if (std::rename(temp.c_str(), out.c_str()) != 0) {
-        std::cerr << "camhead-calib: io: cannot rename " << temp << " to " << out << "\n";
-        return kExitFailure;
+    if (!curve)
+        return failWith(curve.error().describe(), kExitFailure);
+    if (auto written = writeFileAtomic(out, exposure::formatResponseJson(*curve)); !written)
+        return failWith(written.error().describe(), kExitFailure);
+    if (jsonOutput) {
+        std::cout << dumpJson({{"ok", true},
+                               {"command", "response"},
+                               {"out", out},
+                               {"channels", curve->g.size()},
+                               {"levels", curve->levels},
+                               {"lambda", curve->lambda},
+                               {"images", bracket.size()}})
+                  << "\n";
+        return kExitOk;
     }
     std::cout << "camhead-calib: response of " << curve->g.size() << " channel(s), "
               << curve->levels << " levels, lambda " << curve->lambda << " from "
@@ -152,16 +172,36 @@ int response(int argc, char** argv)
 
 int main(int argc, char** argv)
 {
+    // --json is global: taken out wherever it stands, before the command is read.
+    std::vector<char*> args;
+    for (int i = 0; i < argc; ++i) {
+        if (i > 0 && std::string(argv[i]) == "--json")
+            jsonOutput = true;
+        else
+            args.push_back(argv[i]);
+    }
+    const int count = static_cast<int>(args.size());
     try {
-        const std::string command = argc > 1 ? argv[1] : "";
+        const std::string command = count > 1 ? args[1] : "";
         if (command == "response")
-            return response(argc, argv);
+            return response(count, args.data());
+        if (command == "--version") {
+            if (count > 2)
+                throw UsageError{"--version takes no arguments"};
+            if (jsonOutput)
+                std::cout << dumpJson(versionJson("camhead-calib")) << "\n";
+            else
+                std::cout << versionText("camhead-calib");
+            return kExitOk;
+        }
         if (command == "--help" || command == "-h") {
             std::cout << kUsage;
             return kExitOk;
         }
         throw UsageError{command.empty() ? "no command" : "unknown command " + command};
     } catch (const UsageError& e) {
+        if (jsonOutput)
+            return failWith(e.message, kExitUsage);
         std::cerr << "camhead-calib: " << e.message << "\n" << kUsage;
         return kExitUsage;
     }
