@@ -14,6 +14,7 @@ endif()
 option(CAMHEAD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CAMHEAD_BENCH "Build the benchmarks (Google Benchmark)" OFF)
 option(CAMHEAD_WERROR "Treat warnings on our code as errors" ON)
+option(CAMHEAD_RTL "Verilate the PL cores' RTL and test it under the drivers (tests/rtl; native builds only)" ON)
 option(CAMHEAD_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; tools/camhead fuzz)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)

@@ -22,14 +22,16 @@ foreach(design IN LISTS CAMHEAD_PL_DESIGNS)
         ${regmap_out}/docs/${design}.md)
     foreach(ip_source IN LISTS ip_sources)
         get_filename_component(ip ${ip_source} NAME_WE)
-        list(APPEND regmap_outputs ${regmap_out}/include/camhead/regs/${design}/${ip}.hpp)
+        list(APPEND regmap_outputs ${regmap_out}/include/camhead/regs/${design}/${ip}.hpp
+            ${regmap_out}/rtl/${design}/${design}_${ip}_regs.sv
+            ${regmap_out}/rtl/${design}/${ip}_defs.svh)
     endforeach()
 endforeach()
 
 add_custom_command(
     OUTPUT ${regmap_outputs}
     COMMAND ${Python3_EXECUTABLE} ${regmap_generator} --out ${regmap_out} ${regmap_design_dirs}
-    DEPENDS ${regmap_generator} ${regmap_sources}
+    DEPENDS ${regmap_generator} ${CMAKE_SOURCE_DIR}/tools/regmap/regmap_sv.py ${regmap_sources}
     COMMENT "Generating register maps for ${CAMHEAD_PL_DESIGNS}"
     VERBATIM)
 add_custom_target(camhead_regs_generated DEPENDS ${regmap_outputs})
@@ -42,3 +44,6 @@ target_include_directories(camhead_regs PUBLIC
     ${CMAKE_CURRENT_SOURCE_DIR}/include
     ${regmap_out}/include)
 target_link_libraries(camhead_regs PRIVATE camhead_warnings)
+
+# Where the generated register banks of the RTL cores are (tests/rtl verilates them).
+set(CAMHEAD_REGMAP_RTL_DIR ${regmap_out}/rtl CACHE INTERNAL "generated SystemVerilog register banks")

@@ -14,3 +14,4 @@ target_link_libraries(camhead_hal PRIVATE camhead_warnings)
 
 add_subdirectory(linux)
 add_subdirectory(emu)
+add_subdirectory(rtl)

@@ -36,6 +36,7 @@ add_subdirectory(usb)
 add_subdirectory(flow)
 add_subdirectory(output)
 add_subdirectory(diag)
+add_subdirectory(rtl)
 add_subdirectory(service)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.

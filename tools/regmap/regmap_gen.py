@@ -14,6 +14,7 @@ per IP core). Everything is validated first; any error is printed as
   include/camhead/regs/<design>.hpp        includes all of the above
   src/regmap_tables.cpp                    runtime table (regmap.hpp)
   docs/<design>.md                         register reference
+  rtl/<design>/<design>_<ip>_regs.sv, <ip>_defs.svh AXI4-Lite register banks for the RTL cores (regmap_sv.py)
 
 Python 3 standard library only: this runs on the build host.
 """
@@ -24,6 +25,9 @@ import os
 import re
 import sys
 from dataclasses import dataclass, field
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import regmap_sv  # noqa: E402  (next to this file)
 
 ACCESS_CLASSES = ("rw", "ro", "wo", "rc", "w1c")
 # Which field classes a register class may hold.
@@ -1003,6 +1007,10 @@ def main(argv):
         write(os.path.join(include, f"{design.name}_manifest.hpp"), emit_manifest(design))
         write(os.path.join(include, f"{design.name}.hpp"), emit_umbrella(design))
         write(os.path.join(args.out, "docs", f"{design.name}.md"), emit_doc(design))
+        for ip in design.ips:
+            rtl = os.path.join(args.out, "rtl", design.name)
+            write(os.path.join(rtl, f"{ip.name}_defs.svh"), regmap_sv.emit_defs(design, ip))
+            write(os.path.join(rtl, f"{design.name}_{ip.name}_regs.sv"), regmap_sv.emit_regs(design, ip))
     write(os.path.join(args.out, "src", "regmap_tables.cpp"), emit_tables(designs))
     return 0
 

@@ -102,10 +102,16 @@ Result<std::uint32_t> RegisterFileModel::mmioRead(std::uint64_t offset)
 namespace {
 
 // Field classes inside a writable register: ro/rc bits keep the hardware's
-// value, w1c bits clear where ones are written, rw/wo bits take the write.
+// value, w1c bits clear where ones are written, rw/wo bits take the write,
+// reserved bits stay 0.
 std::uint32_t mergeFields(const regs::Register& reg, std::uint32_t before, std::uint32_t written)
 {
-    std::uint32_t merged = written;
+    // Bits outside every field are reserved: they read as 0 (as in the RTL register banks,
+    // tools/regmap/regmap_sv.py), whatever was written.
+    std::uint32_t used = reg.fields.empty() ? 0xffffffffu : 0u;
+    for (const auto& field : reg.fields)
+        used |= field.mask();
+    std::uint32_t merged = written & used;
     for (const auto& field : reg.fields) {
         const std::uint32_t mask = field.mask();
         switch (field.access) {

@@ -1,0 +1,48 @@
+# The PL cores in RTL (fpga-bitstreams/<design>/rtl), verilated and driven through the RTL HAL
+# backend by the unchanged drivers; plus a Yosys synthesis check of every core. Native builds
+# only (Verilator's C++ is built for the host; the cross stages skip them).
+if(CMAKE_CROSSCOMPILING OR NOT CAMHEAD_RTL)
+    return()
+endif()
+find_package(verilator REQUIRED HINTS $ENV{VERILATOR_ROOT} /usr/share/verilator)
+
+set(panohead_rtl ${CMAKE_SOURCE_DIR}/fpga-bitstreams/panohead/rtl)
+set(panohead_gen ${CAMHEAD_REGMAP_RTL_DIR}/panohead)
+
+# camhead_add_rtl_test(NAME TOP top SOURCES a.sv ... REGS ip ...)
+function(camhead_add_rtl_test name)
+    cmake_parse_arguments(ARG "" "TOP" "SOURCES;REGS;TEST_SOURCES;LIBS" ${ARGN})
+    set(sv)
+    foreach(source IN LISTS ARG_SOURCES)
+        list(APPEND sv ${panohead_rtl}/${source})
+    endforeach()
+    foreach(ip IN LISTS ARG_REGS)
+        list(APPEND sv ${panohead_gen}/panohead_${ip}_regs.sv)
+        set_source_files_properties(${panohead_gen}/panohead_${ip}_regs.sv
+            ${panohead_gen}/${ip}_defs.svh PROPERTIES GENERATED TRUE)
+    endforeach()
+    camhead_add_test(${name} SOURCES ${ARG_TEST_SOURCES} LIBS camhead_hal_rtl ${ARG_LIBS})
+    add_dependencies(${name} camhead_regs_generated)
+    verilate(${name} SOURCES ${sv} TOP_MODULE ${ARG_TOP} PREFIX V${ARG_TOP}
+        INCLUDE_DIRS ${panohead_gen}
+        VERILATOR_ARGS -Wall --x-assign unique --x-initial unique)
+    # Verilator's runtime headers and generated C++ are not ours: system includes, no warnings.
+    target_include_directories(${name} SYSTEM PRIVATE ${VERILATOR_ROOT}/include
+        ${VERILATOR_ROOT}/include/vltstd ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${name}.dir/V${ARG_TOP}.dir)
+    get_target_property(sources ${name} SOURCES)
+    foreach(source IN LISTS sources)
+        if(IS_ABSOLUTE "${source}" AND NOT source MATCHES "^${CMAKE_CURRENT_SOURCE_DIR}/")
+            set_source_files_properties(${source} PROPERTIES COMPILE_OPTIONS "-w")
+        endif()
+    endforeach()
+endfunction()
+
+camhead_add_rtl_test(test_rtl_sysid TOP sysid SOURCES sysid.sv REGS sysid
+    TEST_SOURCES test_rtl_sysid.cpp LIBS camhead_drivers camhead_hal_emu camhead_regs)
+
+# Synthesis: every core through Yosys' synth_xilinx (7-series), no latches, resources printed.
+find_program(YOSYS_PROGRAM yosys REQUIRED)
+add_test(NAME rtl_synth_yosys
+    COMMAND ${CMAKE_SOURCE_DIR}/fpga-bitstreams/panohead/synth/yosys_check.sh
+            ${YOSYS_PROGRAM} ${panohead_rtl} ${panohead_gen} ${CMAKE_CURRENT_BINARY_DIR}/synth)
+set_tests_properties(rtl_synth_yosys PROPERTIES TIMEOUT 600)
