@@ -120,6 +120,12 @@ TEST_CASE("camheadd.service streams until stopped, serves the control socket and
     CHECK(values(unit, "User") == std::vector<std::string>{"camhead"});
     CHECK(values(unit, "ProtectSystem") == std::vector<std::string>{"strict"});
     CHECK(values(unit, "NoNewPrivileges") == std::vector<std::string>{"yes"});
+    // The device nodes stay reachable: PrivateDevices= hides them, ProtectClock= implies
+    // DeviceAllow=char-rtc (every other device denied), as would any DeviceAllow=.
+    for (const char* key : {"PrivateDevices", "ProtectClock", "DeviceAllow", "DevicePolicy"}) {
+        INFO(key);
+        CHECK(values(unit, key).empty());
+    }
 
     // Exit code 4 is camheadd's "stopped by SIGINT/SIGTERM", and every flag the unit passes
     // is one camheadd has.
