@@ -205,5 +205,12 @@ TEST_CASE("an OpenEXR data window patched to 60000 pixels wide is refused", "[im
     REQUIRE_FALSE(result);
     CHECK(result.error().code() == Errc::refused);
     CHECK(result.error().message().find(path.string() + ": 60000x512 pixels is outside") == 0);
+    // Far beyond: OpenEXR's own header check refuses it before sizing its tables.
+    bytes.replace(bytes.find(attribute) + attribute.size() + 4 + 12, 4, std::string("\xff\xff\xff\x3f", 4));
+    writeTemp("camhead-wide.exr", bytes);
+    result = image::readLinear(path);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().code() == Errc::parse);
+    CHECK(result.error().message().find(path.string() + ": OpenEXR read failed (") == 0);
     std::filesystem::remove(path);
 }

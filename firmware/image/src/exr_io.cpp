@@ -2,6 +2,7 @@
 #include "image_internal.hpp"
 
 #include <ImfArray.h>
+#include <ImfHeader.h>
 #include <ImfRgbaFile.h>
 
 #include <cstdint>
@@ -12,6 +13,11 @@ Result<ImageF> readExr(const std::filesystem::path& file)
 {
     // OpenEXR reports errors by exception; none leaves this function.
     try {
+        // OpenEXR sizes its line offset table from the header before we can look at it:
+        // its own sanity check bounds that (4 x our limit, so that checkDecodedSize below
+        // gives the message for anything in between).
+        Imf::Header::setMaxImageSize(4 * kMaxImageSide, 4 * kMaxImageSide);
+        Imf::Header::setMaxTileSize(4 * kMaxImageSide, 4 * kMaxImageSide);
         Imf::RgbaInputFile in(file.c_str());
         const Imath::Box2i window = in.dataWindow();
         const std::int64_t wide = std::int64_t(window.max.x) - window.min.x + 1;
