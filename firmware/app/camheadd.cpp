@@ -813,6 +813,9 @@ Status checkBeforeBringup(const app::Options& options, Log& log)
         if (auto gid = control::lookupGroup(options.controlGroup); !gid)
             return fail(Errc::invalid_argument, "--control-group " + gid.error().message());
     if (!options.control.empty()) {
+        const auto parent = std::filesystem::path(options.control).parent_path();
+        if (std::error_code ec; !parent.empty() && !std::filesystem::is_directory(parent, ec))
+            return fail(Errc::invalid_argument, "--control " + options.control + ": no directory " + parent.string());
         if (auto s = control::checkSocketPath(options.control); !s)
             return fail(s.error().code() == Errc::busy ? Errc::busy : Errc::invalid_argument,
                         "--control " + s.error().message());

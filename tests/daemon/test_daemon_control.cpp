@@ -234,6 +234,7 @@ TEST_CASE("camheadd: paths and names are checked before bring-up (exit 2); --ver
         "camhead-no-such-group");
     refusedEarly(run("--board emu-ring8 --frames 1 --control " + socketPath("s") + " --snapshot-dir /proc/x"),
                  "--snapshot-dir");
+    refusedEarly(run("--board emu-ring8 --frames 1 --control " + (dir / "none" / "c.sock").string()), "c.sock");
     refusedEarly(run("--board emu-ring8 --control-idle-timeout -1"), "--control-idle-timeout");
     std::ofstream(dir / "huge.json") << R"({"board": "emu-ring8", "scene-yaw-rate": 1e999})";
     refusedEarly(run("--config " + (dir / "huge.json").string()), "huge.json: not valid JSON");
