@@ -102,13 +102,13 @@ void decodeAll(std::span<const std::uint8_t> b)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
     Registers head;
-    DfuConfig config;
-    config.root = root();
-    config.key = verifyKey();
-    config.board = "emu-ring8";
-    config.freeBytes = 64u << 20;
-    config.maxImageBytes = 1u << 20;
-    DfuTarget dfu(std::move(config));
+    DfuTarget dfu(DfuConfig{.root = root(),
+                            .key = verifyKey(),
+                            .board = "emu-ring8",
+                            .allowDowngrade = false,
+                            .bootLimit = 3,
+                            .freeBytes = 64u << 20,
+                            .maxImageBytes = 1u << 20});
     DeviceService service(
         design(), [&head](const std::string& name) { return head.window(name); },
         DeviceIdentity{"emu-ring8", "1.0.0", "FUZZ0001"}, &dfu);
