@@ -520,3 +520,22 @@ TEST_CASE("a bootlimit out of range in the environment (older camhead-flash) is 
     setLimit("4294967295"); // --bootlimit -1 once stored this: rollback never came
     CHECK(contains(f.boot(4), "attempt 1 of 100"));
 }
+
+TEST_CASE("a payload named like another's temporary (x.json.tmp next to x.json) survives the install", "[flash]")
+{
+    FlashFixture f;
+    f.write("x.json", "{\"a\": 1}\n");
+    f.write("x.json.tmp", "{\"b\": 2}\n");
+    REQUIRE(f.build("v1.bundle", "1.0.0", "zcu104-ring8",
+                    "--config " + f.q("x.json.tmp") + " --config " + f.q("x.json"))
+                .status == 0);
+    auto r = f.install("v1.bundle", "--board zcu104-ring8");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    auto s = f.flash("status --root " + f.q("root"));
+    INFO(s.output);
+    CHECK(contains(s, "slot a: version 1.0.0, board zcu104-ring8, intact"));
+    CHECK(f.read("root/opt/camhead/slot-a/etc/x.json.tmp") == "{\"b\": 2}\n");
+    for (const auto& entry : fs::directory_iterator(f.dir / "root/opt/camhead/slot-a/etc")) // no temporary left
+        CHECK((entry.path().filename() == "x.json" || entry.path().filename() == "x.json.tmp"));
+}

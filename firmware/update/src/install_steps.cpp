@@ -47,11 +47,9 @@ Status syncDir(const fs::path& dir)
 // Power is gone: no cleanup, no flush of anything not yet written.
 [[noreturn]] void powerLoss() { ::_exit(InstallSteps::crashExitStatus); }
 
-Status writeFd(const fs::path& file, int flags, unsigned mode, std::string_view data, bool torn)
+// Writes data to an open fd (torn: half of it, then the power is gone), fsyncs and closes it.
+Status writeToFd(int fd, const fs::path& file, std::string_view data, bool torn)
 {
-    const int fd = ::open(file.c_str(), flags | O_WRONLY | O_CLOEXEC, mode);
-    if (fd < 0)
-        return osError("open " + file.string());
     if (torn) {
         (void)writeAll(fd, data.substr(0, data.size() / 2), file.string());
         powerLoss();
@@ -61,6 +59,14 @@ Status writeFd(const fs::path& file, int flags, unsigned mode, std::string_view 
         status = osError("fsync " + file.string());
     ::close(fd);
     return status;
+}
+
+Status writeFd(const fs::path& file, int flags, unsigned mode, std::string_view data, bool torn)
+{
+    const int fd = ::open(file.c_str(), flags | O_WRONLY | O_CLOEXEC, mode);
+    if (fd < 0)
+        return osError("open " + file.string());
+    return writeToFd(fd, file, data, torn);
 }
 
 } // namespace
@@ -80,12 +86,26 @@ Status InstallSteps::writeFile(const fs::path& file, std::string_view data, unsi
     fs::create_directories(file.parent_path(), ec);
     if (ec)
         return fail(Errc::io, "create " + file.parent_path().string() + ": " + ec.message());
-    const fs::path tmp = file.string() + ".tmp";
-    if (auto s = writeFd(tmp, O_CREAT | O_TRUNC, mode, data, torn); !s)
+    // A unique temporary (a fixed "<file>.tmp" would replace a payload of that name).
+    std::string tmp = file.string() + ".XXXXXX";
+    const int fd = ::mkostemp(tmp.data(), O_CLOEXEC);
+    if (fd < 0)
+        return osError("create a temporary next to " + file.string());
+    if (::fchmod(fd, static_cast<mode_t>(mode)) != 0) {
+        auto status = osError("chmod " + tmp);
+        ::close(fd);
+        ::unlink(tmp.c_str());
+        return status;
+    }
+    if (auto s = writeToFd(fd, file, data, torn); !s) {
+        ::unlink(tmp.c_str());
         return s;
-    ::chmod(tmp.c_str(), mode);
-    if (::rename(tmp.c_str(), file.c_str()) != 0)
-        return osError("rename " + tmp.string());
+    }
+    if (::rename(tmp.c_str(), file.c_str()) != 0) {
+        auto status = osError("rename " + tmp);
+        ::unlink(tmp.c_str());
+        return status;
+    }
     return syncDir(file.parent_path());
 }
 

@@ -20,7 +20,8 @@ public:
 
     int count() const { return done_; }
 
-    // Writes file durably: data to FILE.tmp, fsync, rename over FILE, fsync the folder.
+    // Writes file durably: data to a unique FILE.XXXXXX of that mode, fsync, rename over FILE,
+    // fsync the folder.
     Status writeFile(const std::filesystem::path& file, std::string_view data, unsigned mode);
     // Writes in place (the U-Boot env copies: U-Boot reads the file by name); fsync.
     Status overwriteFile(const std::filesystem::path& file, std::string_view data);
