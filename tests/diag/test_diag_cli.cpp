@@ -47,13 +47,16 @@ std::string golden(const std::string& name)
     return text.str();
 }
 
-// Only stdout: the golden outputs must not depend on stderr notes.
-CommandResult stdoutOf(const std::string& args)
+// Only stdout of camhead-diag ARGS (runCommand adds 2>&1 after the whole line, hence the group).
+CommandResult stdoutOnly(const std::string& args)
 {
     const std::string emulator = CAMHEAD_DIAG_EMULATOR;
-    return runCommand((emulator.empty() ? "" : emulator + " ") + shellQuote(CAMHEAD_DIAG) +
-                      " --board emu-ring8 " + args + " 2>/dev/null </dev/null");
+    return runCommand("{ " + (emulator.empty() ? "" : emulator + " ") + shellQuote(CAMHEAD_DIAG) + " " + args +
+                      " 2>/dev/null </dev/null; }");
 }
+
+// Only stdout: the golden outputs must not depend on stderr notes.
+CommandResult stdoutOf(const std::string& args) { return stdoutOnly("--board emu-ring8 " + args); }
 
 } // namespace
 
@@ -82,6 +85,68 @@ TEST_CASE("camhead-diag explains itself and each command, and rejects bad usage 
     auto badFault = onRing8("--emu-fault ignore-writes:sysid.NOPE regs list");
     CHECK(badFault.status == 2);
     CHECK(contains(badFault, "sysid has no register NOPE"));
+}
+
+TEST_CASE("--version names the program, the project version and the PL design it expects", "[diag]")
+{
+    auto run = diag("--version");
+    CHECK(run.status == 0);
+    CHECK(run.output.rfind("camhead-diag 0.", 0) == 0);
+    CHECK(contains(run, "PL design panohead id 0x50414e01"));
+    auto json = nlohmann::json::parse(diag("--json --version").output);
+    CHECK(json["program"] == "camhead-diag");
+    CHECK(json["designs"][0]["name"] == "panohead");
+}
+
+TEST_CASE("--json: every failure is a JSON document on stdout with ok false, the exit code and the error", "[diag]")
+{
+    struct Case {
+        const char* args;
+        int exit;
+        const char* error;
+    };
+    const Case cases[] = {
+        {"--json", 2, "missing command"},
+        {"--json regs list sysid", 2, "give exactly one of --board NAME|PATH"},
+        {"--json --board emu-ring8 frobnicate", 2, "unknown command 'frobnicate'"},
+        {"--json --board emu-ring8 regs list --bogus", 2, "unknown option --bogus"},
+        {"--json --board emu-ring8 --emu-fault nonsense:1 regs list", 2, "nonsense:1"},
+        {"--board no-such-board --json regs list", 1, "no-such-board"},
+        {"--json --board emu-ring8 regs read sysid.NOPE", 1, "sysid (sysid) has no register 'NOPE'"},
+        {"--json --board emu-ring8 regs write sysid.MAGIC 0 -y", 1, "refused: sysid.MAGIC is read-only (ro)"},
+        {"--json --board emu-ring8 regs write sysid.CTRL.IRQ_ENABLE 2 -y", 2, "is not a value of sysid.CTRL.IRQ_ENABLE"},
+        {"--json --board emu-ring8 mem dump 0xffffffffffffff00 w 256", 2, "runs past the end of the 64-bit address space"},
+        {"--json --board emu-ring8 sensor info 0", 1, "use --bringup"},
+        {"--json --board emu-ring8 --timeout-ms 100 fpga info", 2, "--timeout-ms needs --usb or --attach"},
+        {"--json --attach /nonexistent/camheadd.sock status", 1, "cannot connect"},
+        {"--json edid /nonexistent.bin", 1, "/nonexistent.bin"},
+    };
+    for (const auto& c : cases) {
+        INFO(c.args);
+        auto run = stdoutOnly(c.args);
+        INFO(run.output);
+        CHECK(run.status == c.exit);
+        // One line, one object: nothing else on stdout.
+        REQUIRE(!run.output.empty());
+        CHECK(run.output.find('\n') == run.output.size() - 1);
+        auto doc = nlohmann::json::parse(run.output, nullptr, false);
+        REQUIRE(doc.is_object());
+        CHECK(doc["ok"] == false);
+        CHECK(doc["exit"] == c.exit);
+        CHECK(doc["error"].get<std::string>().find(c.error) != std::string::npos);
+    }
+    // A command whose document is printed and then fails carries its result and the failure.
+    auto selftest = nlohmann::json::parse(stdoutOf("--json --emu-fault stuck-low:sysid.SCRATCH:0x10 selftest").output);
+    CHECK(selftest["failed"] == 1);
+    CHECK(selftest["ok"] == false);
+    CHECK(selftest["exit"] == 1);
+    auto other = nlohmann::json::parse(stdoutOf("--json --emu-fault hw-set:sysid.DESIGN_ID=0x12345678 fpga info").output);
+    CHECK(other["matches"] == false);
+    CHECK(other["ok"] == false);
+    // Success leaves the document as it was.
+    auto fine = nlohmann::json::parse(stdoutOf("--json regs read sysid.MAGIC").output);
+    CHECK(!fine.contains("ok"));
+    CHECK(fine["value"] == 0x43414d48u);
 }
 
 TEST_CASE("an unknown board is named in the error", "[diag]")
@@ -221,6 +286,31 @@ TEST_CASE("mem reads and writes inside the declared windows and refuses the rest
     CHECK(dump.output == "0x43c00000: 43414d48 50414e01 00010000 00000000  |HMAC.NAP........|\n");
 }
 
+TEST_CASE("mem refuses ranges that wrap past 2^64 or leave their window, before reading anything", "[diag]")
+{
+    // The end used to be computed modulo 2^64: 0xffffffffffffff00 + 256 = 0 was "inside" the first
+    // window, and the dump printed ???????? and exited 0.
+    auto wrap = onRing8("mem dump 0xffffffffffffff00 w 256");
+    CHECK(wrap.status == 2);
+    CHECK(contains(wrap, "camhead-diag mem: 0xffffffffffffff00+256 runs past the end of the 64-bit address space"));
+    CHECK(!contains(wrap, "????????"));
+    CHECK(onRing8("--force mem dump 0xfffffffffffffff0 w 32").status == 2);
+    auto ip = onRing8("mem dump 0x43c0fff0 64");
+    CHECK(ip.status == 2);
+    CHECK(contains(ip, "0x43c0fff0+64 starts in sysid (0x43c00000+0x10000) and runs past its end"));
+    auto ddr = onRing8("mem dump 0x2ffffff0 64");
+    CHECK(ddr.status == 2);
+    CHECK(contains(ddr, "starts in the emulated DDR (0x10000000+0x20000000) and runs past its end"));
+    // The last word of the address space ends at 2^64, one past what 64 bits hold; the word
+    // before it is merely outside every window.
+    CHECK(onRing8("mem read 0xfffffffffffffffc").status == 2);
+    auto last = onRing8("mem read 0xfffffffffffffff8");
+    CHECK(last.status == 1);
+    CHECK(contains(last, "is outside the board's declared windows"));
+    // Ending exactly at a window's end is fine.
+    CHECK(stdoutOf("mem dump 0x2ffffff0 16").status == 0);
+}
+
 TEST_CASE("i2c detect prints the i2cdetect grid of the bus and of a switch channel", "[diag]")
 {
     auto root = stdoutOf("i2c detect cam-i2c");
@@ -274,8 +364,23 @@ TEST_CASE("sensor commands go through the slot's bus, switch channel and address
     auto list = stdoutOf("--bringup sensor list");
     CHECK(list.output.find("slot 3 imx219   cam-i2c/cam-mux.ch3@0x10   camrx3  chip id 0x0219") !=
           std::string::npos);
-    auto down = stdoutOf("sensor list");
-    CHECK(down.output.find("slot 0 imx219   cam-i2c/cam-mux.ch0@0x10   camrx0  no answer") != std::string::npos);
+    CHECK(list.status == 0);
+    // Unpowered (no bring-up): said so, and not a success.
+    auto down = onRing8("sensor list");
+    CHECK(down.status == 1);
+    CHECK(contains(down, "slot 0 imx219   cam-i2c/cam-mux.ch0@0x10   camrx0  powered off, use --bringup\n"));
+    CHECK(!contains(down, "no answer"));
+    CHECK(contains(down, "camhead-diag: 8 of 8 sensors powered off (the reset state): use --bringup"));
+    auto downJson = nlohmann::json::parse(stdoutOf("--json sensor list").output);
+    CHECK(downJson["powered"] == false);
+    CHECK(downJson["sensors"][0]["state"] == "powered off");
+    CHECK(downJson["ok"] == false);
+    CHECK(downJson["exit"] == 1);
+    // Powered, one sensor silent: "no answer" for it alone.
+    auto nack = onRing8("--emu-fault sensor-nack:3 --bringup sensor list");
+    CHECK(nack.status == 1);
+    CHECK(contains(nack, "slot 3 imx219   cam-i2c/cam-mux.ch3@0x10   camrx3  no answer\n"));
+    CHECK(contains(nack, "1 of 8 sensors not up"));
     CHECK(stdoutOf("--bringup sensor get 4 0x0000 --bytes 2").output == "0x0219\n");
     auto info = stdoutOf("--bringup sensor info 1");
     CHECK(info.output.find("slot 1 imx219 at cam-i2c/cam-mux.ch1@0x10, chip id 0x0219") != std::string::npos);
@@ -512,6 +617,10 @@ TEST_CASE("--attach reads and writes registers through a running camheadd", "[di
     auto json = nlohmann::json::parse(status.output);
     CHECK(json["board"] == "emu-ring8");
     CHECK(json["cameras"].size() == 8);
+    // The text rounds what JSON keeps whole: 10 ms is 529 lines of 18.9 us, 9999.956140350878 us.
+    CHECK(json["cameras"][0]["exposure_us"].get<double>() == Approx(9999.956140350878));
+    auto human = diag(attach + "status");
+    CHECK(contains(human, "  slot 0 up      exposure 9999.96 us gain 1.000\n"));
     auto stats = diag(attach + "stream stats");
     CHECK(stats.status == 0);
     CHECK(nlohmann::json::parse(stats.output).is_object());

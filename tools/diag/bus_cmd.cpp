@@ -21,6 +21,21 @@ struct I2cPath {
     std::string where; // "cam-i2c" or "cam-i2c/cam-mux.ch3"
 };
 
+// Releases the reset line of a PCA9548A switch (when it has one) so that it answers.
+Status releaseSwitch(Session& session, const board::MuxDesc& mux)
+{
+    if (mux.resetGpio.empty())
+        return ok();
+    // Logical 0 releases the active-low reset.
+    auto line = session.gpioLine(mux.resetGpio, hal::GpioDirection::output, 0);
+    if (!line)
+        return fail(line.error());
+    if (auto s = (*line)->set(0); !s)
+        return fail(s.error());
+    session.platform().clock().sleepFor(std::chrono::microseconds(1));
+    return ok();
+}
+
 // Opens BUS and, with a switch name and channel, selects it through the PCA9548 driver
 // (releasing the switch's reset line first when nothing holds it yet).
 Result<I2cPath> openPath(Session& session, const std::string& busName, const std::string& muxName,
@@ -54,15 +69,8 @@ Result<I2cPath> openPath(Session& session, const std::string& busName, const std
     if (channel > 7)
         return fail(Errc::invalid_argument, mux->name + " (pca9548a) has channels 0..7, not " +
                                                 std::to_string(channel));
-    if (!mux->resetGpio.empty()) {
-        // Logical 0 releases the active-low reset.
-        auto line = session.gpioLine(mux->resetGpio, hal::GpioDirection::output, 0);
-        if (!line)
-            return fail(line.error());
-        if (auto s = (*line)->set(0); !s)
-            return fail(s.error());
-        session.platform().clock().sleepFor(std::chrono::microseconds(1));
-    }
+    if (auto s = releaseSwitch(session, *mux); !s)
+        return fail(s.error());
     path.mux = std::make_unique<drivers::Pca9548>(*path.bus, mux->address);
     if (auto s = path.mux->select(unsigned(channel)); !s)
         return fail(Error(s.error()).context(mux->name + " channel " + std::to_string(channel)));
@@ -104,6 +112,13 @@ void i2cdetectGrid(const std::vector<int>& found, const std::vector<bool>& probe
 
 int i2cDetect(Session& session, const Args& args, I2cPath& path)
 {
+    // The bus's own switches are on it: out of reset, they answer like on the inventory
+    // and in selftest's bus scan (with --mux the chosen one already is).
+    if (!path.mux)
+        for (const auto& mux : session.board().muxes)
+            if (mux.bus == path.where)
+                if (auto s = releaseSwitch(session, mux); !s)
+                    return failWith(Error(s.error()).context(path.where + ": " + mux.name + " reset"));
     std::vector<int> found;
     std::vector<bool> probed(0x80, false);
     for (int address = 0x03; address <= 0x77; ++address) {
@@ -467,7 +482,13 @@ int cmdSensor(Session& session, const Args& args)
         return usageError("sensor", "missing subcommand");
     const std::string& sub = p[0];
     if (sub == "list") {
+        if (p.size() != 1)
+            return usageError("sensor", "list takes no arguments");
+        // Without bring-up the head is in its reset state: the sensors are not powered, so
+        // silence is expected and says nothing about them.
+        const bool powered = session.bringupReport() != nullptr;
         json list = json::array();
+        unsigned down = 0, off = 0;
         for (const auto& slot : session.board().sensors) {
             std::string where = slot.bus + (slot.mux.empty() ? "" : "/" + slot.mux + ".ch" + std::to_string(slot.muxChannel)) +
                                 (slot.busKind == board::SensorBus::i2c ? "@" + hex(slot.address, 2) : "");
@@ -477,24 +498,33 @@ int cmdSensor(Session& session, const Args& args)
                 if (auto v = link->read(drivers::Imx219::regChipId, 2); v) {
                     id = *v;
                     state = *v == drivers::Imx219::chipId ? "up" : "wrong chip id";
+                } else if (v.error().code() == Errc::nack) {
+                    state = powered ? "no answer" : "powered off";
                 } else {
-                    state = v.error().code() == Errc::nack ? "no answer" : v.error().message();
+                    state = v.error().message();
                 }
             } else {
                 state = link.error().message();
             }
+            down += state == "up" ? 0 : 1;
+            off += state == "powered off" ? 1 : 0;
             if (session.options().json)
                 list.push_back({{"slot", slot.slot}, {"part", slot.part}, {"where", where},
                                 {"receiver", slot.receiver}, {"chip_id", id ? json(*id) : json()},
                                 {"state", state}});
             else
-                std::printf("slot %d %-8s %-26s %-7s %s%s\n", slot.slot, slot.part.c_str(),
-                            where.c_str(), slot.receiver.c_str(),
-                            id ? ("chip id " + hex(*id, 4)).c_str() : "", id ? "" : state.c_str());
+                std::printf("slot %d %-8s %-26s %-7s %s%s\n", slot.slot, slot.part.c_str(), where.c_str(),
+                            slot.receiver.c_str(), id ? ("chip id " + hex(*id, 4)).c_str() : "",
+                            id ? "" : (state == "powered off" ? "powered off, use --bringup" : state).c_str());
         }
         if (session.options().json)
-            printJson({{"sensors", list}});
-        return exitOk;
+            printJson({{"sensors", list}, {"powered", powered}, {"up", session.board().sensors.size() - down}});
+        const std::string of = " of " + std::to_string(session.board().sensors.size());
+        if (down == 0)
+            return exitOk;
+        if (off == down)
+            return failWith(std::to_string(off) + of + " sensors powered off (the reset state): use --bringup");
+        return failWith(std::to_string(down) + of + " sensors not up");
     }
     if (p.size() < 2)
         return usageError("sensor", sub + " needs CAM");

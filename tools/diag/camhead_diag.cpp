@@ -1,6 +1,8 @@
 // camhead-diag: register-level diagnostics of a camera head, directly on its HAL or through camheadd.
 #include "diag.hpp"
 
+#include "camhead/version.hpp"
+
 #ifdef CAMHEAD_DIAG_USB
 #include "camhead/usb/libusb_transport.hpp"
 #include "usb_cmd.hpp"
@@ -12,6 +14,8 @@
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
+#include <string_view>
 
 namespace camhead::diag {
 
@@ -33,11 +37,12 @@ const char* const mainHelp =
     "  --emu-fault  emulated boards only: inject a fault (sensor-nack:SLOT, sensor-corrupt:SLOT,\n"
     "               bus-stuck:MUX, hw-set:IP.REG=V, stuck-low:IP.REG:MASK, ignore-writes:IP.REG,\n"
     "               lut-corrupt)\n"
-    "  --json       one JSON document on stdout instead of text\n"
+    "  --json       one JSON document on stdout instead of text; a failure adds \"ok\": false,\n"
+    "               \"exit\" and \"error\" to it, or is {\"ok\":false,\"error\":\"...\",\"exit\":N}\n"
     "  -y           do not ask before writing (asked only when stdin is a terminal)\n"
     "  --force      mem: allow addresses outside the board's declared windows\n"
     "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest edid\n"
-    "  camhead-diag COMMAND --help   explains one command\n"
+    "  camhead-diag COMMAND --help   explains one command; camhead-diag --version\n"
     "Every write is logged on stderr. Exit codes: 0 ok, 1 a check failed or the device refused,\n"
     "2 usage error.\n";
 
@@ -73,7 +78,8 @@ const std::map<std::string, const char*> helps = {
      "       camhead-diag mem write ADDR [b|h|w] VALUE [-y]\n"
      "       camhead-diag mem dump ADDR [b|h|w] LEN\n"
      "  Raw bus addresses (devmem2-like), confined to the design's IP windows and the board's DDR\n"
-     "  window unless --force (real boards: /dev/mem). IP windows take 32-bit writes only.\n"},
+     "  window unless --force (real boards: /dev/mem). IP windows take 32-bit writes only. A range\n"
+     "  that starts in a window and leaves it, or wraps past 2^64, is refused (exit 2).\n"},
     {"i2c",
      "usage: camhead-diag i2c detect BUS [--mux CH]\n"
      "       camhead-diag i2c get BUS ADDR [REG] [--reg16] [--mux CH]\n"
@@ -81,7 +87,8 @@ const std::map<std::string, const char*> helps = {
      "       camhead-diag i2c dump BUS ADDR [START] [--reg16] [--mux CH]\n"
      "  BUS is a board bus name; --mux CH (or SWITCH:CH) selects a channel of the bus's PCA9548\n"
      "  switch through its driver (its reset line is released for the command). detect prints\n"
-     "  the i2cdetect grid of 0x03..0x77, dump the i2cdump table of 256 registers from START.\n"
+     "  the i2cdetect grid of 0x03..0x77 (the bus's switches released from reset, so they show),\n"
+     "  dump the i2cdump table of 256 registers from START.\n"
      "  --reg16: 16-bit register addresses (sensors).\n"},
     {"spi", "usage: camhead-diag spi xfer DEV HEXBYTES... [-y]\n"
             "  One full-duplex transfer on a board SPI device; prints the bytes clocked in.\n"},
@@ -95,7 +102,8 @@ const std::map<std::string, const char*> helps = {
      "       camhead-diag sensor set CAM REG VALUE [--bytes N] [-y]\n"
      "       camhead-diag sensor exposure CAM [US] [-y]\n"
      "  CAM is a camera slot; its bus, switch channel and address come from the board file.\n"
-     "  Sensors answer only when powered: use --bringup.\n"},
+     "  Sensors answer only when powered: use --bringup (without it list says \"powered off\").\n"
+     "  list exits 1 unless every sensor answers with the IMX219 chip id.\n"},
     {"fpga", "usage: camhead-diag fpga info\n"
              "  The design identity block: magic, design id and name, version, build time,\n"
              "  capabilities, and whether it is the board's design.\n"},
@@ -110,7 +118,8 @@ const std::map<std::string, const char*> helps = {
                "  Frame counters and errors of the receivers, frame sync and stitcher (with --attach:\n"
                "  the daemon's stats).\n"},
     {"status", "usage: camhead-diag --attach SOCKET status\n"
-               "  The daemon's state, board, frame and cameras.\n"},
+               "  The daemon's state, board, frame and cameras (exposure in us to 2 decimals, gain to\n"
+               "  3; --json: as the daemon reports them).\n"},
     {"edid", "usage: camhead-diag edid FILE | --live\n"
              "  Decodes an EDID (camhead_edid): manufacturer, product, serial, preferred timing as\n"
              "  WxH@Hz with pixel clock, and every mode. --live powers the board's HDMI transmitter\n"
@@ -141,20 +150,27 @@ const std::set<std::string> directOnly = {"i2c", "spi", "gpio", "sensor", "sysmo
 // The commands --usb knows; any other word after --usb is the device to match.
 const std::set<std::string> usbCommands = {"status", "regs", "fpga"};
 
+// A usage error of the command line as a whole: one line (and the main help) on stderr.
+int mainUsage(const std::string& message, bool withHelp = false)
+{
+    std::fprintf(stderr, "camhead-diag: %s\n%s", message.c_str(), withHelp ? mainHelp : "");
+    noteError(message);
+    return exitUsage;
+}
+
 int runOverUsb(const GlobalOptions& options, const std::string& match, const std::string& timeout,
                const std::string& command, const Args& args)
 {
     if (!options.board.empty() || !options.attach.empty() || options.bringup || !options.faults.empty() ||
         !options.bspDir.empty() || options.force || !args.options.empty()) {
-        std::fprintf(stderr, "camhead-diag: --usb takes no --board, --attach, --bsp-dir, --bringup, "
-                             "--emu-fault, --force or command options\n%s", usbHelp);
-        return exitUsage;
+        const int code = mainUsage("--usb takes no --board, --attach, --bsp-dir, --bringup, --emu-fault, "
+                                   "--force or command options");
+        std::fprintf(stderr, "%s", options.json ? "" : usbHelp);
+        return code;
     }
     auto timeoutMs = parseNumber(timeout.empty() ? "2000" : timeout, 600000);
-    if (!timeoutMs || *timeoutMs == 0) {
-        std::fprintf(stderr, "camhead-diag: --timeout-ms '%s' is not 1..600000 ms\n", timeout.c_str());
-        return exitUsage;
-    }
+    if (!timeoutMs || *timeoutMs == 0)
+        return mainUsage("--timeout-ms '" + timeout + "' is not 1..600000 ms");
 #ifdef CAMHEAD_DIAG_USB
     auto device = usb::DeviceMatch::parse(match);
     if (!device)
@@ -166,10 +182,21 @@ int runOverUsb(const GlobalOptions& options, const std::string& match, const std
     }
     std::vector<std::string> words{command};
     words.insert(words.end(), args.positional.begin(), args.positional.end());
-    UsbIo io{std::cout, std::cerr, options.json,
+    // With --json the command's document goes through printJson (one document per run).
+    std::ostringstream document;
+    UsbIo io{options.json ? static_cast<std::ostream&>(document) : std::cout, std::cerr, options.json,
              [&options](const std::string& what) { return confirmOnTerminal(options.yes, what); }};
     const int code = runUsb(**link, words, io);
     std::cout.flush();
+    if (!io.error.empty())
+        noteError(io.error);
+    if (!document.str().empty()) {
+        auto parsed = nlohmann::json::parse(document.str(), nullptr, false);
+        if (parsed.is_discarded())
+            std::fputs(document.str().c_str(), stdout);
+        else
+            printJson(parsed);
+    }
     return code;
 #else
     (void)match;
@@ -187,6 +214,11 @@ int run(int argc, char** argv)
     std::string command;
     Args args;
     bool help = false;
+    bool version = false;
+    // --json anywhere on the line: errors found before it is reached are JSON too.
+    for (int i = 1; i < argc; ++i)
+        if (std::string_view(argv[i]) == "--json")
+            setJsonOutput(true);
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];
         auto value = [&](std::string& target) {
@@ -198,6 +230,8 @@ int run(int argc, char** argv)
         bool okValue = true;
         if (arg == "--help" || arg == "-h") {
             help = true;
+        } else if (arg == "--version") {
+            version = true;
         } else if (arg == "--board") {
             okValue = value(options.board);
         } else if (arg == "--bsp-dir") {
@@ -227,17 +261,21 @@ int run(int argc, char** argv)
         } else if (flagOptions.count(arg)) {
             args.options[arg] = "";
         } else if (arg.size() > 1 && arg[0] == '-' && !(arg.size() > 1 && std::isdigit(static_cast<unsigned char>(arg[1])))) {
-            std::fprintf(stderr, "camhead-diag: unknown option %s\n%s", arg.c_str(), mainHelp);
-            return exitUsage;
+            return mainUsage("unknown option " + arg, !options.json);
         } else if (command.empty()) {
             command = arg;
         } else {
             args.positional.push_back(arg);
         }
-        if (!okValue) {
-            std::fprintf(stderr, "camhead-diag: %s needs a value\n", arg.c_str());
-            return exitUsage;
-        }
+        if (!okValue)
+            return mainUsage(arg + " needs a value");
+    }
+    if (version) {
+        if (options.json)
+            printJson(versionJson("camhead-diag"));
+        else
+            std::printf("%s", versionText("camhead-diag").c_str());
+        return exitOk;
     }
     if (help && usb) {
         std::printf("%s", usbHelp);
@@ -248,48 +286,33 @@ int run(int argc, char** argv)
         std::printf("%s", it != helps.end() ? it->second : mainHelp);
         return exitOk;
     }
-    if (command.empty()) {
-        std::fprintf(stderr, "camhead-diag: missing command\n%s", mainHelp);
-        return exitUsage;
-    }
+    if (command.empty())
+        return mainUsage("missing command", !options.json);
     if (usb)
         return runOverUsb(options, usbMatch, usbTimeout, command, args);
     if (!usbTimeout.empty()) {
-        if (options.attach.empty()) {
-            std::fprintf(stderr, "camhead-diag: --timeout-ms needs --usb or --attach\n");
-            return exitUsage;
-        }
+        if (options.attach.empty())
+            return mainUsage("--timeout-ms needs --usb or --attach");
         const auto ms = parseNumber(usbTimeout, 600000);
-        if (!ms || *ms == 0) {
-            std::fprintf(stderr, "camhead-diag: --timeout-ms '%s' is not 1..600000 ms\n", usbTimeout.c_str());
-            return exitUsage;
-        }
+        if (!ms || *ms == 0)
+            return mainUsage("--timeout-ms '" + usbTimeout + "' is not 1..600000 ms");
         options.attachTimeoutMs = static_cast<unsigned>(*ms);
     }
     auto handler = commands.find(command);
-    if (handler == commands.end()) {
-        std::fprintf(stderr, "camhead-diag: unknown command '%s'\n%s", command.c_str(), mainHelp);
-        return exitUsage;
-    }
+    if (handler == commands.end())
+        return mainUsage("unknown command '" + command + "'", !options.json);
     if (options.board.empty() && options.attach.empty()) {
         if (command == "edid")
             return cmdEdidFile(options, args);
         if (command == "lut" && !args.positional.empty() && args.positional[0] == "info")
             return cmdLutInfo(options, args);
     }
-    if (options.board.empty() == options.attach.empty()) {
-        std::fprintf(stderr, "camhead-diag: give exactly one of --board NAME|PATH, --attach SOCKET or --usb [VID:PID|SERIAL]\n");
-        return exitUsage;
-    }
-    if (!options.attach.empty() && (options.bringup || !options.faults.empty() || !options.bspDir.empty())) {
-        std::fprintf(stderr, "camhead-diag: --bringup, --emu-fault and --bsp-dir need --board, not --attach\n");
-        return exitUsage;
-    }
-    if (!options.attach.empty() && directOnly.count(command)) {
-        std::fprintf(stderr, "camhead-diag: %s needs --board: with --attach the daemon owns the "
-                             "buses and lines\n", command.c_str());
-        return exitUsage;
-    }
+    if (options.board.empty() == options.attach.empty())
+        return mainUsage("give exactly one of --board NAME|PATH, --attach SOCKET or --usb [VID:PID|SERIAL]");
+    if (!options.attach.empty() && (options.bringup || !options.faults.empty() || !options.bspDir.empty()))
+        return mainUsage("--bringup, --emu-fault and --bsp-dir need --board, not --attach");
+    if (!options.attach.empty() && directOnly.count(command))
+        return mainUsage(command + " needs --board: with --attach the daemon owns the buses and lines");
     auto session = Session::open(options);
     if (!session) {
         failWith(session.error());
@@ -309,4 +332,4 @@ const char* commandHelp(const std::string& command)
 
 } // namespace camhead::diag
 
-int main(int argc, char** argv) { return camhead::diag::run(argc, argv); }
+int main(int argc, char** argv) { return camhead::diag::finishRun(camhead::diag::run(argc, argv)); }

@@ -10,6 +10,16 @@
 
 namespace camhead::diag {
 
+namespace {
+
+// One line of JSON; text the daemon or the command line carries may be any bytes.
+std::string dumpLine(const nlohmann::json& value)
+{
+    return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+} // namespace
+
 ControlClient::~ControlClient()
 {
     if (fd_ >= 0)
@@ -91,7 +101,7 @@ Result<nlohmann::json> ControlClient::request(const std::string& cmd, const nloh
     const std::uint64_t id = nextId_++;
     message["id"] = id;
     message["cmd"] = cmd;
-    if (auto s = sendLine(message.dump() + "\n"); !s)
+    if (auto s = sendLine(dumpLine(message) + "\n"); !s)
         return fail(s.error());
     auto line = readLine();
     if (!line)
@@ -104,7 +114,7 @@ Result<nlohmann::json> ControlClient::request(const std::string& cmd, const nloh
         return fail(Errc::parse, where + " is not a JSON object");
     if (!reply.contains("id") || reply["id"] != id)
         return fail(Errc::mismatch, where + " has id " +
-                                        (reply.contains("id") ? reply["id"].dump() : "none") +
+                                        (reply.contains("id") ? dumpLine(reply["id"]) : "none") +
                                         ", expected " + std::to_string(id));
     if (!reply.contains("ok") || !reply["ok"].is_boolean())
         return fail(Errc::parse, where + " has no boolean \"ok\"");

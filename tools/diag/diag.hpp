@@ -106,7 +106,16 @@ private:
 bool confirmOnTerminal(bool yes, const std::string& what);
 
 // Output helpers: plain text or one JSON document on stdout; errors on stderr.
+//
+// With --json (setJsonOutput) every run prints exactly one JSON document on stdout:
+// printJson keeps the command's document and failWith/usageError/noteError the first
+// error, and finishRun prints the document at the end, with "ok": false, "exit" and
+// "error" added when the run failed, or, when the command printed none, the one-line
+// error object {"ok":false,"error":"...","exit":N}. Without --json printJson prints at once.
+void setJsonOutput(bool json);
 void printJson(const nlohmann::json& value);
+void noteError(const std::string& message);
+int finishRun(int code);
 int failWith(const Error& error);
 int failWith(const std::string& message);
 int usageError(const std::string& command, const std::string& message);

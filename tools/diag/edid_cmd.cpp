@@ -115,7 +115,7 @@ int cmdEdidFile(const GlobalOptions& options, const Args& args)
         return usageError("edid", "without --board it takes one FILE");
     auto edid = output::readEdidFile(args.positional[0]);
     if (!edid)
-        return failWith(Error(edid.error()).context(args.positional[0]));
+        return failWith(edid.error()); // readEdidFile names the file
     return printEdid(options.json, *edid, args.positional[0]);
 }
 

@@ -4,12 +4,12 @@
 
 #include "camhead/drivers/sysid.hpp"
 #include "camhead/hal/crc32.hpp"
+#include "camhead/hal/file_io.hpp"
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/platform/emu_head.hpp"
 
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 
 namespace camhead::diag {
 
@@ -238,11 +238,11 @@ int cmdLut(Session& session, const Args& args)
             problems.push_back("entries CRC " + (crc ? hex(*crc, 8) : std::string("unreadable")) +
                                " != LUT_CRC_EXPECTED " + hex(*expected, 8));
         if (p.size() == 2) {
-            std::ifstream in(p[1], std::ios::binary);
-            std::vector<std::uint8_t> file((std::istreambuf_iterator<char>(in)), {});
-            if (!in.good() && !in.eof())
-                return failWith(p[1] + ": cannot read");
-            if (file.size() != bytes->size() || !std::equal(file.begin(), file.end(), bytes->begin()))
+            // A file bigger than the loaded LUT differs from it: read no more than one byte past it.
+            auto file = readFileLimited(p[1], bytes->size());
+            if (!file && file.error().code() != Errc::refused)
+                return failWith(file.error());
+            if (!file || file->size() != bytes->size() || !std::equal(file->begin(), file->end(), bytes->begin()))
                 problems.push_back("the loaded LUT differs from " + p[1]);
         }
         if (session.options().json)
@@ -331,15 +331,29 @@ int cmdStatus(Session& session, const Args& args)
         printJson(out);
         return exitOk;
     }
-    std::printf("camheadd %s on board %s, frame %s\n", reply->value("state", std::string("?")).c_str(),
-                reply->value("board", std::string("?")).c_str(),
-                reply->contains("frame") ? (*reply)["frame"].dump().c_str() : "?");
-    for (const auto& camera : reply->value("cameras", json::array()))
-        std::printf("  slot %s %-7s exposure %s us gain %s\n",
-                    camera.value("slot", json()).dump().c_str(),
-                    camera.value("state", std::string("?")).c_str(),
-                    camera.value("exposure_us", json()).dump().c_str(),
-                    camera.value("gain", json()).dump().c_str());
+    // Human output rounds (9999.956140350878 us is 9999.96 us); --json keeps every digit.
+    auto number = [](const json& value, int decimals) {
+        if (!value.is_number())
+            return value.is_null() ? std::string("?") : value.dump(-1, ' ', false, json::error_handler_t::replace);
+        if (value.is_number_integer())
+            return value.dump();
+        char text[64];
+        std::snprintf(text, sizeof text, "%.*f", decimals, value.get<double>());
+        return std::string(text);
+    };
+    auto text = [](const json& object, const char* key) {
+        const auto it = object.find(key);
+        return it != object.end() && it->is_string() ? it->get<std::string>() : std::string("?");
+    };
+    std::printf("camheadd %s on board %s, frame %s\n", text(*reply, "state").c_str(), text(*reply, "board").c_str(),
+                number(reply->value("frame", json()), 0).c_str());
+    for (const auto& camera : reply->value("cameras", json::array())) {
+        if (!camera.is_object())
+            continue;
+        std::printf("  slot %s %-7s exposure %s us gain %s\n", number(camera.value("slot", json()), 0).c_str(),
+                    text(camera, "state").c_str(), number(camera.value("exposure_us", json()), 2).c_str(),
+                    number(camera.value("gain", json()), 3).c_str());
+    }
     return exitOk;
 }
 

@@ -305,16 +305,36 @@ struct MemTarget {
     bool physical = false;       // --force outside the windows on a real board
 };
 
+// [address, address + length) in a declared window. A range whose end does not fit 64 bits
+// or that starts in a window and leaves it is refused with Errc::invalid_argument (a usage
+// error, exit 2) before anything is read: its end must not be computed modulo 2^64.
 Result<MemTarget> locate(Session& session, std::uint64_t address, std::uint64_t length)
 {
-    for (const auto& instance : session.design().instances)
-        if (address >= instance.base && address + length <= instance.base + instance.size)
+    const std::string range = hex(address, 8) + "+" + std::to_string(length);
+    if (length == 0 || length > UINT64_MAX - address)
+        return fail(Errc::invalid_argument, range + " runs past the end of the 64-bit address space");
+    const bool emulated = !session.attached() && session.board().emulated;
+    // Inside [base, base + size) without computing an end that may wrap.
+    auto leaves = [&](std::uint64_t base, std::uint64_t size, const std::string& window) -> std::optional<Error> {
+        if (address < base || address - base >= size || length <= size - (address - base))
+            return std::nullopt;
+        return Error(Errc::invalid_argument, range + " starts in " + window + " (" + hex(base, 8) + "+" + hex(size) +
+                                                 ") and runs past its end; stay inside the window");
+    };
+    for (const auto& instance : session.design().instances) {
+        if (auto e = leaves(instance.base, instance.size, std::string(instance.name)))
+            return fail(std::move(*e));
+        if (address >= instance.base && address - instance.base < instance.size)
             return MemTarget{&instance, address - instance.base, {}, false};
-    if (!session.attached())
+    }
+    if (emulated) {
+        const auto& memory = session.board().memory;
+        if (auto e = leaves(memory.emuBase, memory.emuSize, "the emulated DDR"))
+            return fail(std::move(*e));
         if (auto* head = dynamic_cast<platform::EmuHead*>(&session.platform()))
             if (auto bytes = head->memory().map(address, std::size_t(length)); bytes)
                 return MemTarget{nullptr, 0, *bytes, false};
-    const bool emulated = !session.attached() && session.board().emulated;
+    }
     std::string windows;
     for (const auto& instance : session.design().instances)
         windows += " " + std::string(instance.name) + "@" + hex(instance.base, 8);
@@ -330,6 +350,14 @@ Result<MemTarget> locate(Session& session, std::uint64_t address, std::uint64_t 
         return fail(Errc::out_of_window, hex(address, 8) + ": nothing is there in the emulated head "
                                                            "(--force needs a real board's /dev/mem)");
     return MemTarget{nullptr, address, {}, true};
+}
+
+// A refused range is a usage error (exit 2), anything else a failure.
+int memFailure(const Error& error)
+{
+    if (error.code() != Errc::invalid_argument)
+        return failWith(error);
+    return usageError("mem", error.message());
 }
 
 unsigned widthBytes(const std::string& width) { return width == "b" ? 1 : width == "h" ? 2 : 4; }
@@ -388,7 +416,7 @@ int memCommand(Session& session, const Args& args)
             return usageError("mem", "read takes ADDR [b|h|w]");
         auto value = memRead(session, *address, bytes);
         if (!value)
-            return failWith(value.error());
+            return memFailure(value.error());
         if (session.options().json)
             printJson({{"address", *address}, {"width", width}, {"value", *value}});
         else
@@ -403,7 +431,7 @@ int memCommand(Session& session, const Args& args)
             return usageError("mem", "'" + p[next] + "' is not a " + std::to_string(bytes * 8) + "-bit value");
         auto target = locate(session, *address, bytes);
         if (!target)
-            return failWith(target.error());
+            return memFailure(target.error());
         if (target->instance && bytes != 4)
             return failWith(std::string(target->instance->name) +
                             ": IP windows take 32-bit writes only (width w)");
@@ -449,9 +477,10 @@ int memCommand(Session& session, const Args& args)
             return usageError("mem", "LEN takes 1..1048576 bytes");
         auto whole = locate(session, *address, *length);
         if (!whole)
-            return failWith(whole.error());
+            return memFailure(whole.error());
         json words = json::array();
         int status = exitOk;
+        std::string problem; // the first read that failed
         std::string ascii;
         for (std::uint64_t at = 0; at < *length; at += bytes) {
             const std::uint64_t addr = *address + at;
@@ -471,6 +500,10 @@ int memCommand(Session& session, const Args& args)
                 words.push_back(value ? json(*value) : json());
                 continue;
             }
+            if (!value && !skip && status == exitOk) {
+                status = exitFailed; // named once on stderr, after the table
+                problem = Error(value.error()).context(hex(addr, 8)).message();
+            }
             if (!value) {
                 std::printf(" %s", std::string(bytes * 2, skip ? '.' : '?').c_str());
                 ascii += std::string(bytes, '.');
@@ -486,6 +519,8 @@ int memCommand(Session& session, const Args& args)
             printJson({{"address", *address}, {"width", width}, {"values", words}});
         else
             std::printf("  |%s|\n", ascii.c_str());
+        if (status != exitOk)
+            return failWith(problem);
         return status;
     }
     return usageError("mem", "unknown subcommand '" + sub + "'");

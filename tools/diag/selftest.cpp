@@ -4,12 +4,13 @@
 #include "camhead/drivers/imx219.hpp"
 #include "camhead/drivers/pca9548.hpp"
 #include "camhead/drivers/stitcher.hpp"
+#include "camhead/hal/file_io.hpp"
+#include "camhead/json/reader.hpp"
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/lut/panorama_grid.hpp"
 #include "camhead/platform/emu_head.hpp"
 
 #include <cstdio>
-#include <fstream>
 #include <set>
 
 namespace camhead::diag {
@@ -160,14 +161,14 @@ Check busScanCheck(Session& session)
 {
     Check check{"bus-scan"};
     const auto& board = session.board();
-    std::ifstream in(board.file);
-    const json file = json::parse(in, nullptr, false);
-    if (file.is_discarded()) {
-        check.problem(board.file.string() + ": not readable as JSON");
+    auto text = readTextFileLimited(board.file.string());
+    auto file = text ? parseJsonDocument(*text, board.file.string()) : Result<json>(fail(text.error()));
+    if (!file) {
+        check.problem(file.error().message());
         return check;
     }
     std::vector<ExpectedDevice> devicesInFile;
-    collectDevices(board, file, "$", devicesInFile);
+    collectDevices(board, *file, "$", devicesInFile);
     unsigned segments = 0, devices = 0;
     for (const auto& busDesc : board.i2cBuses) {
         auto bus = session.platform().i2c(busDesc.name);
@@ -289,8 +290,13 @@ Check lutCheck(Session& session, const Args& args)
             check.problem(parsed.error().message());
             return check;
         }
-        std::ifstream in(file, std::ios::binary);
-        bytes.assign(std::istreambuf_iterator<char>(in), {});
+        // The verified file's bytes again, without a second read: the format is deterministic.
+        auto serialized = lut::serializeLut(*parsed);
+        if (!serialized) {
+            check.problem(file + ": " + serialized.error().message());
+            return check;
+        }
+        bytes = std::move(*serialized);
         what = file;
     } else {
         auto made = testLut(session.board());

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <thread>
 #include <unistd.h>
 
@@ -197,20 +198,87 @@ void Session::sleepMs(unsigned ms)
         std::this_thread::sleep_for(duration);
 }
 
-void printJson(const nlohmann::json& value) { std::printf("%s\n", value.dump(2).c_str()); }
+namespace {
+
+// What a --json run prints at its end (finishRun).
+struct JsonOutput {
+    bool enabled = false;
+    std::optional<nlohmann::json> document;
+    std::optional<std::string> error;
+};
+
+JsonOutput& jsonOutput()
+{
+    static JsonOutput output;
+    return output;
+}
+
+// Text from devices and daemons may be anything: never let dump() throw on it.
+std::string dumpJson(const nlohmann::json& value, int indent)
+{
+    return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+} // namespace
+
+void setJsonOutput(bool json) { jsonOutput().enabled = json; }
+
+void printJson(const nlohmann::json& value)
+{
+    auto& out = jsonOutput();
+    if (!out.enabled) {
+        std::printf("%s\n", dumpJson(value, 2).c_str());
+        return;
+    }
+    if (out.document) // one document per run; an earlier one is not lost
+        std::printf("%s\n", dumpJson(*out.document, 2).c_str());
+    out.document = value;
+}
+
+void noteError(const std::string& message)
+{
+    auto& out = jsonOutput();
+    if (!out.error)
+        out.error = message;
+}
+
+int finishRun(int code)
+{
+    auto& out = jsonOutput();
+    if (out.enabled) {
+        if (out.document) {
+            if (code != exitOk && out.document->is_object()) {
+                (*out.document)["ok"] = false;
+                (*out.document)["exit"] = code;
+                if (out.error)
+                    (*out.document)["error"] = *out.error;
+            }
+            std::printf("%s\n", dumpJson(*out.document, 2).c_str());
+        } else if (code != exitOk) {
+            const nlohmann::json error = {{"ok", false}, {"error", out.error.value_or("failed")}, {"exit", code}};
+            std::printf("%s\n", dumpJson(error, -1).c_str());
+        }
+        out.document.reset();
+        out.error.reset();
+    }
+    std::fflush(stdout);
+    return code;
+}
 
 int failWith(const Error& error) { return failWith(error.message()); }
 
 int failWith(const std::string& message)
 {
     std::fprintf(stderr, "camhead-diag: %s\n", message.c_str());
+    noteError(message);
     return exitFailed;
 }
 
 int usageError(const std::string& command, const std::string& message)
 {
     std::fprintf(stderr, "camhead-diag %s: %s\n", command.c_str(), message.c_str());
-    if (const char* help = commandHelp(command); help && *help)
+    noteError(command + ": " + message);
+    if (const char* help = commandHelp(command); help && *help && !jsonOutput().enabled)
         std::fprintf(stderr, "%s", help);
     return exitUsage;
 }

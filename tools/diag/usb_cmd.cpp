@@ -16,6 +16,9 @@ using nlohmann::json;
 
 namespace {
 
+// A document as printed: what the head reports may be any bytes, so dump() must not throw on them.
+std::string text(const json& document) { return document.dump(2, ' ', false, json::error_handler_t::replace); }
+
 class UsbCommand {
 public:
     UsbCommand(usb::Transport& link, UsbIo& io) : link_(link), head_(link), io_(io) {}
@@ -32,12 +35,26 @@ private:
     int failed(const Error& error)
     {
         io_.err << "camhead-diag: " << error.message() << "\n";
+        note(error.message());
         return error.code() == Errc::invalid_argument ? 2 : 1;
     }
     int usage(const std::string& message)
     {
         io_.err << "camhead-diag --usb: " << message << " (camhead-diag --usb --help)\n";
+        note(message);
         return 2;
+    }
+    // A failure not reported through failed(): a plain line on err, kept for --json.
+    int refused(const std::string& message)
+    {
+        io_.err << "camhead-diag: " << message << "\n";
+        note(message);
+        return 1;
+    }
+    void note(const std::string& message)
+    {
+        if (io_.error.empty())
+            io_.error = message;
     }
     // The design the head's INFO names; null (with a note) when this tool does not know it.
     Result<const regs::Design*> design();
@@ -110,7 +127,7 @@ int UsbCommand::status()
     if (!status)
         return failed(status.error());
     if (io_.json) {
-        io_.out << json{{"device", link_.describe()}, {"info", *info_}, {"status", *status}}.dump(2) << "\n";
+        io_.out << text(json{{"device", link_.describe()}, {"info", *info_}, {"status", *status}}) << "\n";
         return 0;
     }
     for (const auto* section : {&*info_, &*status})
@@ -139,7 +156,7 @@ int UsbCommand::regsRead(const std::string& name)
         if (field)
             if (const auto* e = field->findEnum(reply->value))
                 out["enum"] = std::string(e->name);
-        io_.out << out.dump(2) << "\n";
+        io_.out << text(out) << "\n";
     } else if (field) {
         io_.out << fieldText(*field, reply->value) << "\n";
     } else if (isField) {
@@ -177,8 +194,7 @@ int UsbCommand::regsWrite(const std::string& name, const std::string& valueText)
     const std::string target = ref ? name + " (" + hex(ref->address(), 8) + ")" : name;
     const std::string what = target + " = " + hex(*value) + (w1c ? " (write 1 to clear)" : "");
     if (io_.confirm && !io_.confirm("write " + what + " via " + link_.describe())) {
-        io_.err << "camhead-diag: write to " << target << " not confirmed\n";
-        return 1;
+        return refused("write to " + target + " not confirmed");
     }
     if (auto s = head_.unlock(); !s)
         return failed(s.error());
@@ -186,6 +202,7 @@ int UsbCommand::regsWrite(const std::string& name, const std::string& valueText)
     const std::string via = " via " + link_.describe();
     if (!reply) {
         io_.err << "camhead-diag: write " << what << via << ": not written: " << reply.error().message() << "\n";
+        note("write " + what + via + ": not written: " + reply.error().message());
         if (reply.error().code() != Errc::device_gone)
             if (auto s = head_.lock(); !s)
                 io_.err << "camhead-diag: warning: the head stays unlocked: " << s.error().message() << "\n";
@@ -201,7 +218,7 @@ int UsbCommand::regsWrite(const std::string& name, const std::string& valueText)
         json out = {{"register", name}, {"address", reply->address}, {"written", *value}};
         if (readBack)
             out["read_back"] = reply->value;
-        io_.out << out.dump(2) << "\n";
+        io_.out << text(out) << "\n";
     } else if (!readBack) {
         io_.out << "written (write-only, no read-back)\n";
     } else if (ref && ref->field) {
@@ -216,9 +233,8 @@ int UsbCommand::regsWrite(const std::string& name, const std::string& valueText)
         if (ref && !ref->field)
             mask = readBackMask(*ref->reg);
         if ((reply->value ^ *value) & mask) {
-            io_.err << "camhead-diag: " << name << ": read back " << hex(reply->value, 8) << " differs from "
-                    << hex(*value, 8) << " in bits " << hex((reply->value ^ *value) & mask, 8) << "\n";
-            return 1;
+            return refused(name + ": read back " + hex(reply->value, 8) + " differs from " + hex(*value, 8) +
+                           " in bits " + hex((reply->value ^ *value) & mask, 8));
         }
     }
     return 0;
@@ -251,12 +267,11 @@ int UsbCommand::fpgaInfo()
     const std::string build = buildTimeText(id.buildTimestamp);
     const std::string reported = info_->count("design") ? info_->at("design") : "";
     if (io_.json) {
-        io_.out << json{{"device", link_.describe()}, {"magic", id.magic}, {"magic_ok", magicOk},
+        io_.out << text(json{{"device", link_.describe()}, {"magic", id.magic}, {"magic_ok", magicOk},
                         {"design_id", id.designId},
                         {"design", loaded ? json(std::string(loaded->name)) : json()},
                         {"version", id.versionString()}, {"build_timestamp", id.buildTimestamp},
-                        {"caps", caps}, {"expected_design", reported}, {"matches", matches}}
-                       .dump(2)
+                        {"caps", caps}, {"expected_design", reported}, {"matches", matches}})
                 << "\n";
     } else {
         io_.out << "magic       " << hex(id.magic, 8) << (magicOk ? " (CAMH)" : " (not a camhead bitstream)") << "\n";

@@ -18,6 +18,8 @@ struct UsbIo {
     bool json = false;
     // Asked before every write with its description; false: the user declined.
     std::function<bool(const std::string&)> confirm;
+    // The first error of a failed command (also on err), for camhead-diag --json's error object.
+    std::string error = {};
 };
 
 // Runs one command ("status", "regs read X", "regs write X V", "fpga info") over any
