@@ -30,8 +30,12 @@ public:
     void tick()
     {
         top_.aclk = 0;
+        if (onClock_)
+            onClock_(false);
         top_.eval();
         top_.aclk = 1;
+        if (onClock_)
+            onClock_(true);
         top_.eval();
         ++ticks_;
         if (onTick_)
@@ -54,6 +58,9 @@ public:
     std::uint64_t ticks() const { return ticks_; }
     // Called after every edge: a test samples outputs (irq, fsync_out) there.
     void onTick(std::function<void()> callback) { onTick_ = std::move(callback); }
+    // Called with aclk's new level before each evaluation: a test drives the core's other
+    // clocks there (a pixel clock in step with aclk, or a divided one).
+    void onClock(std::function<void(bool level)> callback) { onClock_ = std::move(callback); }
 
 private:
     void idle()
@@ -146,6 +153,7 @@ private:
     std::uint64_t timeoutTicks_;
     std::uint64_t ticks_ = 0;
     std::function<void()> onTick_;
+    std::function<void(bool)> onClock_;
 };
 
 } // namespace camhead::hal::rtl
