@@ -1,10 +1,10 @@
 // The hdmi frame sink: drivers on the platform's bus and windows, hot-plug per frame, PNG of the capture.
 #include "camhead/output/sinks.hpp"
 
+#include "camhead/hal/file_io.hpp"
 #include "camhead/output/uvc_stream.hpp"
 #include "camhead/platform/emu_head.hpp"
 
-#include <fstream>
 #include <unistd.h>
 
 #include <cstdio>
@@ -252,10 +252,8 @@ public:
             std::snprintf(name, sizeof name, "uvc-%04llu.%s", static_cast<unsigned long long>(lastIndex_),
                           config_.formats.front().format == UvcFormat::mjpeg ? "jpg" : "yuv");
             const auto file = captureDir_ / name;
-            std::ofstream out(file, std::ios::binary);
-            out.write(reinterpret_cast<const char*>(last_.data()), std::streamsize(last_.size()));
-            if (!out)
-                status = fail(Errc::io, spec_ + ": cannot write " + file.string());
+            if (auto s = writeFileAtomic(file.string(), last_); !s)
+                status = fail(s.error().context(spec_));
             else if (options_.note)
                 options_.note("wrote " + file.string() + " (UVC payload as the host received it)");
         }
