@@ -879,8 +879,9 @@ int main(int argc, char** argv)
     auto loaded = board::loadBoard(options.board, bspDir);
     if (!loaded) {
         log.error("board", loaded.error().describe());
-        // No such board is a usage error; a board file that is there but wrong is refused.
-        return loaded.error().code() == Errc::not_found ? app::exitUsage : app::exitFailed;
+        // No such board, or a board file that cannot be used (malformed, out of range, too
+        // large, a device): a configuration error, found before any bring-up.
+        return app::exitUsage;
     }
     const board::Board& desc = *loaded;
     std::fprintf(out, "camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),

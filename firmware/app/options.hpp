@@ -41,8 +41,8 @@ struct Options {
 // Exit codes (also in --help and the README).
 enum ExitCode : int {
     exitOk = 0,
-    exitFailed = 1,       // refused or failed (bad board file, streaming error)
-    exitUsage = 2,        // bad flags or config file
+    exitFailed = 1,       // refused or failed (bring-up or streaming error)
+    exitUsage = 2,        // bad flags, config file or board file (before bring-up)
     exitDegraded = 3,     // some sensors down (at probe or mid-stream), streamed with the rest
     exitStopped = 4,      // stopped by SIGINT/SIGTERM, sensors left in standby
     exitDesignMismatch = 5, // the PL design is not the one the board names

@@ -95,8 +95,12 @@ TEST_CASE("camheadd: bad board files are refused naming the file")
     CHECK(r.out.find("none.json") != std::string::npos);
     std::ofstream(dir / "broken.json") << "{\"schema\": \"camhead-board/1\", \"name\": 5}";
     r = run("--board " + (dir / "broken.json").string());
-    CHECK(r.code == 1);
+    CHECK(r.code == 2); // a board file that cannot be used: a config error, before bring-up
     CHECK(r.out.find("broken.json") != std::string::npos);
+    CHECK(r.out.find("bring-up done") == std::string::npos);
+    r = run("--board /dev/zero"); // refused at the size cap, not read forever
+    CHECK(r.code == 2);
+    CHECK(r.out.find("/dev/zero") != std::string::npos);
 }
 
 TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")

@@ -62,6 +62,19 @@ TEST_CASE("response file round trip and inverse tables", "[exposure][response]")
     auto bad = parseResponseJson(R"({"format": "camhead-response", "version": 1, "levels": 8, "g": [[1, 2]]})", "bad.json");
     REQUIRE_FALSE(bad);
     CHECK(bad.error().message() == "bad.json: \"g\"[0] must hold 8 numbers");
+    // Wrong member types and overflowing numbers are errors, not exceptions (type_error.302
+    // and out_of_range.406 aborted whatever read the file).
+    for (const char* text : {R"({"format": 5, "version": 1, "levels": 8, "g": []})",
+                             R"({"format": "camhead-response", "version": "one", "levels": 8, "g": []})",
+                             R"({"format": "camhead-response", "version": 1, "levels": 8, "lambda": "x", "g": []})",
+                             R"({"format": "camhead-response", "version": 1, "levels": 1e999, "g": []})",
+                             R"({"format": "camhead-response", "version": 1, "levels": 8, "g": [[1,2,3,4,5,6,7,1e999]]})",
+                             "[1, 2]", "{\"format\": \"\xff\"}"}) {
+        INFO(text);
+        auto refused = parseResponseJson(text, "w.json");
+        REQUIRE_FALSE(refused);
+        CHECK(refused.error().message().rfind("w.json: ", 0) == 0);
+    }
     // The table maps the top code to 1.0 and inverts the power curve in between.
     const auto table = inverseResponseTable(*curve, 10, 64);
     CHECK(table[1023] == (1u << 24));

@@ -1,6 +1,8 @@
 // Debevec-Malik response recovery (sparse normal equations), response.json, stitcher inverse tables.
 #include "camhead/exposure/response.hpp"
 
+#include "camhead/json/reader.hpp"
+
 #include <Eigen/Sparse>
 #include <nlohmann/json.hpp>
 
@@ -135,31 +137,48 @@ std::string formatResponseJson(const ResponseCurve& curve)
 
 Result<ResponseCurve> parseResponseJson(const std::string& text, const std::string& source)
 {
-    const auto j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object())
+    // Through the one JSON reader: a wrong type, an overflowing number or bad UTF-8 is an
+    // error naming the path, never an exception.
+    auto doc = parseJsonDocument(text, source);
+    if (!doc)
+        return fail(doc.error());
+    const nlohmann::json& j = *doc;
+    JsonReader in(source);
+    if (!j.is_object())
         return fail(Errc::parse, source + ": not a JSON object");
-    if (j.value("format", "") != "camhead-response" || j.value("version", 0) != 1)
+    in.onlyKeys(j, "$", {"format", "version", "levels", "lambda", "g"});
+    const std::string format = in.string(j, "$", "format", true);
+    const std::uint64_t version = in.integer(j, "$", "version", true, 0, 1000);
+    if (in.failed())
+        return fail(in.error());
+    if (format != "camhead-response" || version != 1)
         return fail(Errc::parse, source + ": \"format\" is not camhead-response version 1");
     ResponseCurve c;
-    if (!j.contains("levels") || !j["levels"].is_number_integer() || j["levels"].get<int>() < 4 ||
-        j["levels"].get<int>() > 4096)
+    const std::uint64_t levels = in.integer(j, "$", "levels", true, 0, 4096);
+    c.lambda = in.number(j, "$", "lambda", false, 0.0);
+    if (in.failed())
+        return fail(in.error());
+    if (levels < 4)
         return fail(Errc::parse, source + ": \"levels\" must be an integer 4..4096");
-    c.levels = j["levels"].get<int>();
-    c.lambda = j.value("lambda", 0.0);
-    if (!j.contains("g") || !j["g"].is_array() || j["g"].empty())
+    c.levels = static_cast<int>(levels);
+    const nlohmann::json* g = in.array(j, "$", "g");
+    if (in.failed())
+        return fail(in.error());
+    if (!g || g->empty())
         return fail(Errc::parse, source + ": \"g\" must be a non-empty array of curves");
-    for (std::size_t ch = 0; ch < j["g"].size(); ++ch) {
-        const auto& curve = j["g"][ch];
+    for (std::size_t ch = 0; ch < g->size(); ++ch) {
+        const auto& curve = (*g)[ch];
         if (!curve.is_array() || curve.size() != std::size_t(c.levels))
             return fail(Errc::parse, source + ": \"g\"[" + std::to_string(ch) + "] must hold " +
                                          std::to_string(c.levels) + " numbers");
-        std::vector<double> g;
+        std::vector<double> values;
         for (const auto& v : curve) {
-            if (!v.is_number())
-                return fail(Errc::parse, source + ": \"g\"[" + std::to_string(ch) + "] holds a non-number");
-            g.push_back(v.get<double>());
+            if (!v.is_number() || !std::isfinite(v.get<double>()))
+                return fail(Errc::parse, source + ": \"g\"[" + std::to_string(ch) +
+                                             "] holds something that is not a finite number");
+            values.push_back(v.get<double>());
         }
-        c.g.push_back(std::move(g));
+        c.g.push_back(std::move(values));
     }
     return c;
 }
