@@ -387,7 +387,8 @@ TEST_CASE("sensor commands go through the slot's bus, switch channel and address
     CHECK(info.output.find("standby") != std::string::npos);
     auto exposure = onRing8("--bringup sensor exposure 2 5000 -y");
     CHECK(exposure.status == 0);
-    CHECK(contains(exposure, "camhead-diag: write sensor 2 exposure"));
+    CHECK(contains(exposure, "camhead-diag: write sensor 2 exposure 5000 us = "));
+    CHECK(!contains(exposure, "5000.000000"));
     auto json = nlohmann::json::parse(stdoutOf("--json --bringup sensor exposure 2").output);
     CHECK(json["exposure_us"].get<double>() > 0);
     auto unpowered = onRing8("sensor info 0");

@@ -652,8 +652,10 @@ int cmdSensor(Session& session, const Args& args)
         // The sensor integrates at most FRAME_LENGTH_LINES - 4 lines.
         const double maxLines = std::max(1.0, double(*frame) - 4.0);
         const auto lines = std::uint32_t(std::clamp(std::round(*newExposure / lineUs), 1.0, maxLines));
-        const std::string what = "sensor " + p[1] + " exposure " + std::to_string(*newExposure) +
-                                 " us = " + std::to_string(lines) + " lines";
+        char rounded[96];
+        std::snprintf(rounded, sizeof rounded, " exposure %.0f us = %u lines (%.2f us)", *newExposure, lines,
+                      lines * lineUs);
+        const std::string what = "sensor " + p[1] + rounded;
         if (!session.confirm("set " + what))
             return failWith("exposure of sensor " + p[1] + " not confirmed");
         auto s = link->path.bus->writeReg16(link->slot->address, M::regCoarseIntegration, lines, 2);
