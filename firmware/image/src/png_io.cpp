@@ -1,5 +1,7 @@
 // PNG reading and writing with libpng's simplified API.
 #include "camhead/image/image.hpp"
+
+#include "camhead/hal/file_io.hpp"
 #include "image_internal.hpp"
 
 #include <png.h>
@@ -45,7 +47,7 @@ template <typename Image>
 Status writePngImage(const std::filesystem::path& file, const Image& image, bool sixteen)
 {
     if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
-        image.samples.size() != std::size_t(image.width) * image.height * image.channels)
+        image.samples.size() != std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels))
         return fail(Errc::invalid_argument, file.string() + ": inconsistent image to write");
     png_image png{};
     png.version = PNG_IMAGE_VERSION;
@@ -53,18 +55,16 @@ Status writePngImage(const std::filesystem::path& file, const Image& image, bool
     png.height = static_cast<png_uint_32>(image.height);
     png.format = (image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY) |
                  (sixteen ? PNG_FORMAT_FLAG_LINEAR : 0u);
-    const auto temp = std::filesystem::path(file.string() + ".tmp");
-    if (!png_image_write_to_file(&png, temp.c_str(), 0, image.samples.data(), 0, nullptr)) {
-        std::error_code ec;
-        std::filesystem::remove(temp, ec);
-        return fail(Errc::io, file.string() + ": cannot write PNG (" + png.message + ")");
-    }
-    std::error_code ec;
-    std::filesystem::rename(temp, file, ec);
-    if (ec)
-        return fail(Errc::io, file.string() + ": cannot rename " + temp.string() + ": " +
-                                  ec.message());
-    return ok();
+    // Encoded in memory, then written through writeFileAtomic (a unique temporary, fsync,
+    // rename): a crash leaves the old file or the new one, and nothing at FILE.tmp is touched.
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.samples.data(), 0, nullptr))
+        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+    std::vector<std::uint8_t> bytes(size);
+    if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.samples.data(), 0, nullptr))
+        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+    bytes.resize(size);
+    return writeFileAtomic(file.string(), bytes);
 }
 
 } // namespace

@@ -5,7 +5,6 @@
 
 #include "camhead/hal/file_io.hpp"
 
-#include <png.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -282,22 +281,7 @@ Registry& registry()
 
 Status savePng(const std::filesystem::path& file, const image::Image8& image)
 {
-    if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
-        image.samples.size() != std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels))
-        return fail(Errc::invalid_argument, file.string() + ": inconsistent image to write");
-    png_image png{};
-    png.version = PNG_IMAGE_VERSION;
-    png.width = png_uint_32(image.width);
-    png.height = png_uint_32(image.height);
-    png.format = image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY;
-    png_alloc_size_t size = 0;
-    if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.samples.data(), 0, nullptr))
-        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
-    std::vector<std::uint8_t> bytes(size);
-    if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.samples.data(), 0, nullptr))
-        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
-    bytes.resize(size);
-    return writeFileAtomic(file.string(), bytes);
+    return image::writePng(file, image);
 }
 
 Ycbcr rgbToYcbcr601Full(int r, int g, int b)

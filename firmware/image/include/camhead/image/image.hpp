@@ -60,7 +60,8 @@ Result<ImageF> readLinear(const std::filesystem::path& file);
 Result<Image8> readPng8(const std::filesystem::path& file);
 Result<Image16> readPng16(const std::filesystem::path& file);
 
-// Written to FILE.tmp and renamed, so a failure never leaves half a file.
+// Encoded in memory and written with writeFileAtomic (unique temporary, fsync, rename), so
+// a failure or a crash never leaves half a file.
 Status writePng(const std::filesystem::path& file, const Image8& image);
 Status writePng(const std::filesystem::path& file, const Image16& image);
 

@@ -51,9 +51,8 @@ Result<std::unique_ptr<FrameSink>> makeSink(std::string_view spec, const SinkOpt
 // One usage line per registered kind, in registration order.
 std::vector<std::string> sinkUsage();
 
-// Writes `image` (grey or RGB, 8 bits) as a PNG file that replaces `file` atomically
-// (writeFileAtomic: a unique temporary, fsync, rename), so a crash or a second writer
-// never leaves a torn file; errors name the file.
+// image::writePng (grey or RGB, 8 bits; replaces `file` atomically through writeFileAtomic),
+// kept as the sinks' name for it.
 Status savePng(const std::filesystem::path& file, const image::Image8& image);
 
 // Full-range BT.601 (JFIF) conversion of one RGB pixel to Y'CbCr, rounded and clipped.
