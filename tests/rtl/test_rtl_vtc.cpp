@@ -78,8 +78,14 @@ TEST_CASE("RTL vtc: registers, totals and LOCKED as the emulated VtcModel")
                                         vtc::PIXEL_CLOCK_KHZ::offset, vtc::POLARITY::offset};
     int lockedSeen = 0, unlockedSeen = 0;
     for (int step = 0; step < 400; ++step) {
-        const std::uint32_t offset = timingRegs[random() % std::size(timingRegs)];
+        std::uint32_t offset = timingRegs[random() % std::size(timingRegs)];
         std::uint32_t value;
+        if (step % 97 == 96) { // SOFT_RESET: every register back to 1080p60 in both
+            offset = vtc::CTRL::offset;
+            value = vtc::CTRL::SOFT_RESET::mask;
+            REQUIRE(bool(model.mmioWrite(offset, value)) == bool(rig.window.write32(offset, value)));
+            continue;
+        }
         // Mostly plausible values (so the generator locks often), some zeros and wild words.
         switch (random() % 10) {
         case 0: value = 0; break;

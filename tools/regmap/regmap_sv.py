@@ -18,7 +18,10 @@ The bank implements the access classes exactly as the emulator's RegisterFileMod
        (set wins over a clear in the same cycle).
 Fields of another class inside a register behave as their class: ro/rc bits come from <R>_i,
 w1c bits from <R>_set, wo bits read as 0. An access to an offset with no register answers
-SLVERR, as the emulator refuses it. Byte strobes (WSTRB) are honoured per byte.
+SLVERR, as the emulator refuses it. Byte strobes (WSTRB) are honoured per byte. sw_reset (a
+core's SOFT_RESET) puts every stored register back to its reset value, as the emulated models'
+reset() does, without touching the AXI handshake state, so the write that asked for it still
+gets its response.
 """
 
 import math
@@ -144,6 +147,7 @@ def emit_regs(design, ip):
 module {module} (
     input  logic              aclk,
     input  logic              aresetn,
+    input  logic              sw_reset,   // the core's SOFT_RESET: registers to their resets, AXI state kept
 {chr(10).join(ports)}
     input  logic [{aw - 1}:0]       s_axi_awaddr,
     input  logic              s_axi_awvalid,
@@ -240,7 +244,11 @@ module {module} (
             end else if (s_axi_rvalid && s_axi_rready) begin
                 s_axi_rvalid <= 1'b0;
             end
-{chr(10).join(writes)}
+            if (sw_reset) begin
+{chr(10).join("    " + r for r in resets)}
+            end else begin
+{chr(10).join("    " + w for w in writes)}
+            end
         end
     end
 endmodule

@@ -58,7 +58,7 @@ module sysid #(
     logic [31:0] fsync_count;
 
     panohead_sysid_regs regs (
-        .aclk, .aresetn,
+        .aclk, .aresetn, .sw_reset(1'b0),
         .MAGIC_i(MAGIC_RESET), .DESIGN_ID_i(DESIGN_ID_VALUE), .VERSION_i(DESIGN_VERSION_VALUE),
         .BUILD_TIMESTAMP_i(BUILD_TIMESTAMP), .CAPS_i(CAPS_RESET),
         .SCRATCH_q(scratch_q), .SCRATCH_wr(scratch_wr_unused),

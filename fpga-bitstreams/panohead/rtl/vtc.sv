@@ -53,9 +53,10 @@ module vtc (
     logic ctrl_wr;
     logic [9:0] wr_unused;
     logic [31:0] status_i, h_total, v_total, frame_count;
+    logic soft_reset;
 
     panohead_vtc_regs regs (
-        .aclk, .aresetn,
+        .aclk, .aresetn, .sw_reset(soft_reset),
         .CTRL_q(ctrl_q), .CTRL_wr(ctrl_wr), .STATUS_i(status_i),
         .POLARITY_q(polarity_q), .POLARITY_wr(wr_unused[0]),
         .PIXEL_CLOCK_KHZ_q(khz_q), .PIXEL_CLOCK_KHZ_wr(wr_unused[1]),
@@ -79,9 +80,9 @@ module vtc (
                      v_active_q != 0 && v_fp_q != 0 && v_sync_q != 0 && v_bp_q != 0 &&
                      h_total <= 32'd16384 && v_total <= 32'd16384;
 
-    // Soft reset: the generator and FRAME_COUNT restart; registers go back to their resets
-    // only in the model's sense of "the generator" (the bank keeps the written timing).
-    wire soft_reset = ctrl_wr && ctrl_q[CTRL_SOFT_RESET_LSB];
+    // Soft reset: every register back to its reset value (1080p60, disabled), the generator
+    // and FRAME_COUNT restart, as the model's reset().
+    assign soft_reset = ctrl_wr && ctrl_q[CTRL_SOFT_RESET_LSB];
 
     logic [1:0] locked_sync;
     always @(posedge aclk) locked_sync <= !aresetn ? 2'b00 : {locked_sync[0], pclk_locked};

@@ -10,7 +10,7 @@ set -euo pipefail
 yosys="$1" rtl="$2" gen="$3" out="$4"
 mkdir -p "$out"
 # core:generated register banks it instantiates
-cores=(sysid:sysid vtc:vtc)
+cores=(sysid:sysid vtc:vtc scanout:scanout)
 status=0
 for entry in "${cores[@]}"; do
     core="${entry%%:*}"
