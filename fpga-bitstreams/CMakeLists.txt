@@ -17,6 +17,7 @@ foreach(design IN LISTS CAMHEAD_PL_DESIGNS)
     list(APPEND regmap_design_dirs ${design_dir})
     list(APPEND regmap_sources ${design_dir}/design.json ${ip_sources})
     list(APPEND regmap_outputs
+        ${regmap_out}/rtl/${design}/camhead_axi_lite.svh
         ${regmap_out}/include/camhead/regs/${design}.hpp
         ${regmap_out}/include/camhead/regs/${design}_manifest.hpp
         ${regmap_out}/docs/${design}.md)

@@ -4,11 +4,10 @@
 // byte as the emulated ScanoutModel (the golden model) captures them, for every pixel format,
 // with flips on vsync and unusable framebuffers counted as underruns like the model.
 #include "Vscanout.h"
-#include "verilated.h"
+#include "rtl_core.hpp"
 
 #include "camhead/hal/emu/memory.hpp"
 #include "camhead/hal/emu/scanout_model.hpp"
-#include "camhead/hal/rtl/axi_lite_window.hpp"
 #include "camhead/regs/panohead/scanout.hpp"
 #include "camhead/regs/regmap.hpp"
 
@@ -31,10 +30,7 @@ struct Burst {
     unsigned beats;
 };
 
-struct Rig {
-    std::unique_ptr<VerilatedContext> context = std::make_unique<VerilatedContext>();
-    std::unique_ptr<Vscanout> top = std::make_unique<Vscanout>(context.get());
-    hal::rtl::AxiLiteWindow<Vscanout> window{"scanout", *top, 0x10000, 0x43c90000};
+struct Rig : rtltest::RtlCore<Vscanout> {
     hal::emu::EmuMemory ddr{kDdrBase, kDdrSize};
     std::mt19937 random{7};
     std::deque<Burst> bursts;
@@ -45,7 +41,7 @@ struct Rig {
     unsigned bpp = 3;
     std::vector<std::string> violations;
 
-    Rig()
+    Rig() : RtlCore(regs::panohead::instance::scanout)
     {
         top->frame_start = 0;
         top->in_vblank = 0;
@@ -125,13 +121,6 @@ struct Rig {
     std::uint32_t tData = 0;
     bool tUser = false, tLast = false;
 
-    void write(std::uint32_t offset, std::uint32_t value) { REQUIRE(window.write32(offset, value)); }
-    std::uint32_t read(std::uint32_t offset)
-    {
-        auto value = window.read32(offset);
-        REQUIRE(value);
-        return *value;
-    }
     void frameStart(int width, int height)
     {
         top->width = static_cast<std::uint16_t>(width);

@@ -3,11 +3,10 @@
 // answers like the emulator's RegisterFileModel (the golden model) over a seeded random
 // sequence, and the frame-sync generator and interrupt follow the emulated head's rules.
 #include "Vsysid.h"
-#include "verilated.h"
+#include "rtl_core.hpp"
 
 #include "camhead/drivers/sysid.hpp"
 #include "camhead/hal/emu/register_file.hpp"
-#include "camhead/hal/rtl/axi_lite_window.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
 #include "camhead/regs/regmap.hpp"
 
@@ -21,24 +20,14 @@ namespace sysid = regs::panohead::sysid;
 
 namespace {
 
-struct Rig {
-    std::unique_ptr<VerilatedContext> context = std::make_unique<VerilatedContext>();
-    std::unique_ptr<Vsysid> top = std::make_unique<Vsysid>(context.get());
-    hal::rtl::AxiLiteWindow<Vsysid> window{"sysid", *top, 0x10000, 0x43c00000};
-    Rig()
+struct Rig : rtltest::RtlCore<Vsysid> {
+    Rig() : RtlCore(regs::panohead::instance::sysid)
     {
         top->fsync_ext = 0;
         top->camrx_err = top->stitch_done = top->stitch_err = 0;
         top->scanout_vblank = top->scanout_underrun = top->sysmon_alarm = 0;
         window.reset();
     }
-    std::uint32_t read(std::uint32_t offset)
-    {
-        auto value = window.read32(offset);
-        REQUIRE(value);
-        return *value;
-    }
-    void write(std::uint32_t offset, std::uint32_t value) { REQUIRE(window.write32(offset, value)); }
 };
 
 const regs::Design& panohead()

@@ -3,11 +3,10 @@
 // sequence, and the generated timing (sync widths, data enable, frame length, the switch to
 // new timing at the next frame) is counted clock by clock.
 #include "Vvtc.h"
-#include "verilated.h"
+#include "rtl_core.hpp"
 
 #include "camhead/hal/emu/virtual_clock.hpp"
 #include "camhead/hal/emu/vtc_model.hpp"
-#include "camhead/hal/rtl/axi_lite_window.hpp"
 #include "camhead/regs/panohead/vtc.hpp"
 #include "camhead/regs/regmap.hpp"
 
@@ -21,11 +20,8 @@ namespace vtc = regs::panohead::vtc;
 
 namespace {
 
-struct Rig {
-    std::unique_ptr<VerilatedContext> context = std::make_unique<VerilatedContext>();
-    std::unique_ptr<Vvtc> top = std::make_unique<Vvtc>(context.get());
-    hal::rtl::AxiLiteWindow<Vvtc> window{"vtc", *top, 0x10000, 0x43c80000};
-    Rig()
+struct Rig : rtltest::RtlCore<Vvtc> {
+    Rig() : RtlCore(regs::panohead::instance::vtc)
     {
         top->pclk_locked = 1;
         // The pixel clock runs in step with aclk here (the synchronisers still work as on
@@ -33,13 +29,6 @@ struct Rig {
         window.onClock([this](bool level) { top->pclk = level ? 1 : 0; });
         window.reset();
     }
-    std::uint32_t read(std::uint32_t offset)
-    {
-        auto value = window.read32(offset);
-        REQUIRE(value);
-        return *value;
-    }
-    void write(std::uint32_t offset, std::uint32_t value) { REQUIRE(window.write32(offset, value)); }
     void timing(std::uint32_t ha, std::uint32_t hf, std::uint32_t hs, std::uint32_t hb,
                 std::uint32_t va, std::uint32_t vf, std::uint32_t vs, std::uint32_t vb)
     {

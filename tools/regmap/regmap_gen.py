@@ -1007,6 +1007,7 @@ def main(argv):
         write(os.path.join(include, f"{design.name}_manifest.hpp"), emit_manifest(design))
         write(os.path.join(include, f"{design.name}.hpp"), emit_umbrella(design))
         write(os.path.join(args.out, "docs", f"{design.name}.md"), emit_doc(design))
+        write(os.path.join(args.out, "rtl", design.name, "camhead_axi_lite.svh"), regmap_sv.emit_axi_lite_macros())
         for ip in design.ips:
             rtl = os.path.join(args.out, "rtl", design.name)
             write(os.path.join(rtl, f"{ip.name}_defs.svh"), regmap_sv.emit_defs(design, ip))

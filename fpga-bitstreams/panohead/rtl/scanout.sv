@@ -15,26 +15,11 @@
 // not a multiple of 64, stride shorter than a line, unknown format) is not read: its lines
 // count in UNDERRUN_COUNT, as in the model. A frame start that comes while the previous frame
 // is still being read counts that frame's unread lines there too; the late frame goes on.
+`include "camhead_axi_lite.svh"
 module scanout (
     input  logic        aclk,
     input  logic        aresetn,
-    input  logic [15:0] s_axi_awaddr,
-    input  logic        s_axi_awvalid,
-    output logic        s_axi_awready,
-    input  logic [31:0] s_axi_wdata,
-    input  logic [3:0]  s_axi_wstrb,
-    input  logic        s_axi_wvalid,
-    output logic        s_axi_wready,
-    output logic [1:0]  s_axi_bresp,
-    output logic        s_axi_bvalid,
-    input  logic        s_axi_bready,
-    input  logic [15:0] s_axi_araddr,
-    input  logic        s_axi_arvalid,
-    output logic        s_axi_arready,
-    output logic [31:0] s_axi_rdata,
-    output logic [1:0]  s_axi_rresp,
-    output logic        s_axi_rvalid,
-    input  logic        s_axi_rready,
+    `CAMHEAD_AXIL_SLAVE_PORTS(16),
     // from the timing controller
     input  logic        frame_start,   // one tick: fetch the next frame
     input  logic        in_vblank,
@@ -77,9 +62,7 @@ module scanout (
         .FORMAT_q(format_q), .FORMAT_wr(wr_unused[3]),
         .UNDERRUN_COUNT_i(underrun_count), .UNDERRUN_COUNT_rd(underrun_rd),
         .LINE_COUNT_i(line_count), .FRAME_COUNT_i(frame_count),
-        .s_axi_awaddr, .s_axi_awvalid, .s_axi_awready, .s_axi_wdata, .s_axi_wstrb, .s_axi_wvalid,
-        .s_axi_wready, .s_axi_bresp, .s_axi_bvalid, .s_axi_bready, .s_axi_araddr, .s_axi_arvalid,
-        .s_axi_arready, .s_axi_rdata, .s_axi_rresp, .s_axi_rvalid, .s_axi_rready);
+        `CAMHEAD_AXIL_CONNECT);
 
     assign soft_reset = ctrl_wr && ctrl_q[CTRL_SOFT_RESET_LSB];
     wire enabled = ctrl_q[CTRL_ENABLE_LSB];

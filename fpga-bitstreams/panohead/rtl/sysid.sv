@@ -13,29 +13,14 @@
 // CTRL.SOFT_RESET pulses soft_reset (to every other core) and restarts the generator and
 // FSYNC_COUNT; the sysid registers themselves keep their values, so the write that asked
 // for the reset still gets its response.
+`include "camhead_axi_lite.svh"
 module sysid #(
     parameter logic [31:0] BUILD_TIMESTAMP = 32'h0  // set by the synthesis script
 ) (
     input  logic        aclk,
     input  logic        aresetn,
-    // AXI4-Lite slave (the 64 KiB sysid window)
-    input  logic [15:0] s_axi_awaddr,
-    input  logic        s_axi_awvalid,
-    output logic        s_axi_awready,
-    input  logic [31:0] s_axi_wdata,
-    input  logic [3:0]  s_axi_wstrb,
-    input  logic        s_axi_wvalid,
-    output logic        s_axi_wready,
-    output logic [1:0]  s_axi_bresp,
-    output logic        s_axi_bvalid,
-    input  logic        s_axi_bready,
-    input  logic [15:0] s_axi_araddr,
-    input  logic        s_axi_arvalid,
-    output logic        s_axi_arready,
-    output logic [31:0] s_axi_rdata,
-    output logic [1:0]  s_axi_rresp,
-    output logic        s_axi_rvalid,
-    input  logic        s_axi_rready,
+    // AXI4-Lite slave: the 64 KiB register window
+    `CAMHEAD_AXIL_SLAVE_PORTS(16),
     // interrupt sources of the other cores, one-tick pulses, in IRQ_STATUS bit order 1..6
     input  logic        camrx_err,
     input  logic        stitch_done,
@@ -69,9 +54,7 @@ module sysid #(
         .FSYNC_PERIOD_q(fsync_period_q), .FSYNC_PERIOD_wr(fsync_period_wr_unused),
         .FSYNC_PULSE_q(fsync_pulse_q), .FSYNC_PULSE_wr(fsync_pulse_wr_unused),
         .FSYNC_COUNT_i(fsync_count),
-        .s_axi_awaddr, .s_axi_awvalid, .s_axi_awready, .s_axi_wdata, .s_axi_wstrb, .s_axi_wvalid,
-        .s_axi_wready, .s_axi_bresp, .s_axi_bvalid, .s_axi_bready, .s_axi_araddr, .s_axi_arvalid,
-        .s_axi_arready, .s_axi_rdata, .s_axi_rresp, .s_axi_rvalid, .s_axi_rready);
+        `CAMHEAD_AXIL_CONNECT);
 
     wire enable = fsync_ctrl_q[FSYNC_CTRL_ENABLE_LSB];
     wire [1:0] source = fsync_ctrl_q[FSYNC_CTRL_SOURCE_LSB +: 2];

@@ -14,26 +14,11 @@
 // both totals at most 16384 (the emulator also refuses refresh rates outside 1..240 Hz, which
 // is the clock synthesiser's business: it does not lock). FRAME_COUNT counts frame starts
 // after the first, i.e. one per completed frame, as the model does.
+`include "camhead_axi_lite.svh"
 module vtc (
     input  logic        aclk,
     input  logic        aresetn,
-    input  logic [15:0] s_axi_awaddr,
-    input  logic        s_axi_awvalid,
-    output logic        s_axi_awready,
-    input  logic [31:0] s_axi_wdata,
-    input  logic [3:0]  s_axi_wstrb,
-    input  logic        s_axi_wvalid,
-    output logic        s_axi_wready,
-    output logic [1:0]  s_axi_bresp,
-    output logic        s_axi_bvalid,
-    input  logic        s_axi_bready,
-    input  logic [15:0] s_axi_araddr,
-    input  logic        s_axi_arvalid,
-    output logic        s_axi_arready,
-    output logic [31:0] s_axi_rdata,
-    output logic [1:0]  s_axi_rresp,
-    output logic        s_axi_rvalid,
-    input  logic        s_axi_rready,
+    `CAMHEAD_AXIL_SLAVE_PORTS(16),
     output logic [31:0] pixel_clock_khz, // to the clock synthesiser's reconfiguration logic
     output logic        vblank_start,    // aclk: one tick when a frame's active lines end
     // pixel clock domain
@@ -65,9 +50,7 @@ module vtc (
         .V_ACTIVE_q(v_active_q), .V_ACTIVE_wr(wr_unused[6]), .V_FP_q(v_fp_q), .V_FP_wr(wr_unused[7]),
         .V_SYNC_q(v_sync_q), .V_SYNC_wr(wr_unused[8]), .V_BP_q(v_bp_q), .V_BP_wr(wr_unused[9]),
         .H_TOTAL_i(h_total), .V_TOTAL_i(v_total), .FRAME_COUNT_i(frame_count),
-        .s_axi_awaddr, .s_axi_awvalid, .s_axi_awready, .s_axi_wdata, .s_axi_wstrb, .s_axi_wvalid,
-        .s_axi_wready, .s_axi_bresp, .s_axi_bvalid, .s_axi_bready, .s_axi_araddr, .s_axi_arvalid,
-        .s_axi_arready, .s_axi_rdata, .s_axi_rresp, .s_axi_rvalid, .s_axi_rready);
+        `CAMHEAD_AXIL_CONNECT);
 
     assign pixel_clock_khz = khz_q;
 
