@@ -1,20 +1,18 @@
 # camhead_version: the one `--version` text of every program (project version,
-# `git describe` of the source tree at configure time, the PL designs it expects).
+# `git describe` of the source tree at build time, the PL designs it expects).
 find_package(Git QUIET)
-set(CAMHEAD_GIT_DESCRIBE "unknown")
-if(GIT_FOUND)
-    execute_process(
-        COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-        WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-        OUTPUT_VARIABLE git_describe OUTPUT_STRIP_TRAILING_WHITESPACE
-        ERROR_QUIET RESULT_VARIABLE git_rc)
-    if(git_rc EQUAL 0 AND git_describe)
-        set(CAMHEAD_GIT_DESCRIBE "${git_describe}")
-    endif()
-endif()
-configure_file(src/version_info.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version_info.hpp @ONLY)
+set(version_info ${CMAKE_CURRENT_BINARY_DIR}/generated/version_info.hpp)
+# Always runs; rewrites the header only when `git describe` changed.
+add_custom_target(camhead_version_info
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${version_info}
+            -DVERSION=${PROJECT_VERSION} -DGIT=${GIT_EXECUTABLE}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/write_version_info.cmake
+    BYPRODUCTS ${version_info}
+    COMMENT "Checking git describe for --version"
+    VERBATIM)
 
 add_library(camhead_version src/version.cpp)
+add_dependencies(camhead_version camhead_version_info)
 target_include_directories(camhead_version
     PUBLIC include
     PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
