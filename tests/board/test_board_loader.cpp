@@ -220,3 +220,43 @@ TEST_CASE("a board file that never ends is refused at the text file cap", "[boar
     CHECK(board.error().message() == "/dev/zero: larger than the limit of " +
                                          std::to_string(kMaxTextFileBytes) + " bytes");
 }
+
+TEST_CASE("a document nested deeper than the limit is refused before parsing", "[board][json]")
+{
+    // 100000 levels overflowed the stack in nlohmann's parser, destructor and dump().
+    const std::string deep = "{\"frames\":\n" + std::string(100000, '[') + std::string(100000, ']') + "}";
+    auto parsed = parseJsonDocument(deep, "d.json");
+    REQUIRE_FALSE(parsed);
+    CHECK(parsed.error().code() == Errc::parse);
+    CHECK(parsed.error().message() == "d.json: not valid JSON: nested deeper than " +
+                                          std::to_string(kMaxJsonDepth) + " levels at line 2");
+    // Exactly the limit parses; brackets inside strings (and after escaped quotes) do not count.
+    const std::string atLimit = std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']');
+    CHECK(parseJsonDocument(atLimit, "a.json"));
+    const std::string inString = "{\"s\": \"\\\"" + std::string(1000, '[') + "\"}";
+    CHECK(parseJsonDocument(inString, "s.json"));
+
+    // Through a board file: the value of clock_hz nested 100000 deep.
+    auto doc = emuRing8();
+    std::string text = doc.dump();
+    const std::string clock = "\"clock_hz\":400000";
+    REQUIRE(text.find(clock) != std::string::npos);
+    text.replace(text.find(clock), clock.size(),
+                 "\"clock_hz\":" + std::string(100000, '[') + std::string(100000, ']'));
+    auto board = parseBoard(text, "x.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message().find("x.json: not valid JSON: nested deeper than 64 levels") == 0);
+}
+
+TEST_CASE("a long value quoted in an error is cut short", "[board][json]")
+{
+    auto doc = emuRing8();
+    doc["i2c"][0]["clock_hz"] = json::array();
+    for (int i = 0; i < 1000; ++i)
+        doc["i2c"][0]["clock_hz"].push_back(i);
+    const std::string message = errorOf(doc);
+    const std::string start = prefix + "$.i2c[0].clock_hz: expected a non-negative integer, got [0,1,2,";
+    CHECK(message.find(start) == 0);
+    CHECK(message.size() < start.size() + 80);
+    CHECK(message.substr(message.size() - 3) == "...");
+}

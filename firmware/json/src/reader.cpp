@@ -11,15 +11,77 @@ namespace {
 
 // A value quoted in an error message: invalid UTF-8 in a string is replaced (U+FFFD) instead
 // of making dump() throw type_error.316 while the error is being reported.
+// A long value (a whole nested array) is cut to kQuoteLimit characters and "...", so that an
+// error never carries a megabyte of the document.
+constexpr std::size_t kQuoteLimit = 60;
+
 std::string quoted(const json& value)
 {
-    return value.dump(-1, ' ', false, json::error_handler_t::replace);
+    // Documents are at most kMaxJsonDepth deep (parseJsonDocument), so dump() cannot recurse far.
+    std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
+    if (text.size() > kQuoteLimit) {
+        text.resize(kQuoteLimit);
+        // Do not cut a UTF-8 sequence in the middle.
+        while (!text.empty() && (static_cast<unsigned char>(text.back()) & 0xC0) == 0x80)
+            text.pop_back();
+        if (!text.empty() && static_cast<unsigned char>(text.back()) >= 0xC0)
+            text.pop_back();
+        text += "...";
+    }
+    return text;
+}
+
+// The line of the first '[' or '{' that opens a level deeper than kMaxJsonDepth, or 0 when the
+// document stays within it. A linear scan, before nlohmann parses (its parser, destructor and
+// dump() recurse once per level: 100000 levels overflow the stack). Brackets inside strings,
+// escaped quotes included, do not count.
+std::size_t tooDeepLine(const std::string& text)
+{
+    std::size_t depth = 0;
+    std::size_t line = 1;
+    bool inString = false;
+    bool escaped = false;
+    for (char c : text) {
+        if (c == '\n')
+            ++line;
+        if (inString) {
+            if (escaped)
+                escaped = false;
+            else if (c == '\\')
+                escaped = true;
+            else if (c == '"')
+                inString = false;
+            continue;
+        }
+        switch (c) {
+        case '"':
+            inString = true;
+            break;
+        case '[':
+        case '{':
+            if (++depth > kMaxJsonDepth)
+                return line;
+            break;
+        case ']':
+        case '}':
+            if (depth > 0)
+                --depth;
+            break;
+        default:
+            break;
+        }
+    }
+    return 0;
 }
 
 } // namespace
 
 Result<json> parseJsonDocument(const std::string& text, const std::string& source)
 {
+    if (const std::size_t line = tooDeepLine(text); line != 0)
+        return fail(Errc::parse, source + ": not valid JSON: nested deeper than " +
+                                     std::to_string(kMaxJsonDepth) + " levels at line " +
+                                     std::to_string(line));
     try {
         return json::parse(text);
     } catch (const json::exception& e) {

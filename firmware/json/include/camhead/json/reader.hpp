@@ -14,8 +14,14 @@
 
 namespace camhead {
 
+// How deep arrays and objects may nest in a document: no input of the firmware needs more
+// than a few levels, and nlohmann's parser, destructor and dump() recurse once per level.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
 // Parses a whole JSON document; a syntax error reads "<source>: not valid JSON: parse
-// error at line L, column C: ..." (nlohmann's exception id prefix removed).
+// error at line L, column C: ..." (nlohmann's exception id prefix removed). A document nested
+// deeper than kMaxJsonDepth is refused before parsing: "<source>: not valid JSON: nested
+// deeper than 64 levels at line L".
 Result<nlohmann::json> parseJsonDocument(const std::string& text, const std::string& source);
 
 // A long sequence of reads is checked once at the end: the first problem is
