@@ -29,6 +29,16 @@ foreach(design IN LISTS CAMHEAD_PL_DESIGNS)
     endforeach()
 endforeach()
 
+# Also generated once at configure time: Verilator's CMake function (tests/rtl) runs
+# verilator while configuring, and needs the register banks to exist then. The build-time
+# command below regenerates everything when a JSON file or the generator changes.
+execute_process(
+    COMMAND ${Python3_EXECUTABLE} ${regmap_generator} --out ${regmap_out} ${regmap_design_dirs}
+    RESULT_VARIABLE regmap_rc)
+if(NOT regmap_rc EQUAL 0)
+    message(FATAL_ERROR "regmap_gen.py failed on ${CAMHEAD_PL_DESIGNS} (see its errors above)")
+endif()
+
 add_custom_command(
     OUTPUT ${regmap_outputs}
     COMMAND ${Python3_EXECUTABLE} ${regmap_generator} --out ${regmap_out} ${regmap_design_dirs}
