@@ -134,6 +134,23 @@ TEST_CASE("camheadd --control: bad bytes are answered, writes are guarded, the r
     CHECK(stats["ae"] == "fixed:7000");
 }
 
+TEST_CASE("camheadd --control: a forced FSYNC_PERIOD of 1 tick misses triggers but never freezes the daemon")
+{
+    // The emulated head scheduled a frame event every 10 ns: 100% CPU, SIGTERM ignored.
+    const auto dir = scratch("control-fsync-tick");
+    const auto sock = socketPath("tick");
+    Background daemon(quick + " --frames inf --control '" + sock + "' --control-allow-write", dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    waitForFrame(daemon);
+    auto tick = daemon.ask(R"({"cmd": "reg.write", "instance": "sysid", "offset": 52, "value": 1, "force": true})");
+    CHECK(tick["ok"] == true);
+    const int code = daemon.stop(); // ends by itself (no camera is up) or on SIGTERM
+    CHECK((code == 1 || code == 4));
+    CHECK(!fs::exists(sock));
+    INFO(daemon.log());
+    CHECK(daemon.log().find("sensors in standby") != std::string::npos);
+}
+
 TEST_CASE("camheadd --control without --control-allow-write: read-only; idle clients are closed; sd_notify")
 {
     const auto dir = scratch("control-readonly");

@@ -1,6 +1,7 @@
 // Wiring of the emulated head from a board description.
 #include "camhead/platform/emu_head.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 
@@ -447,8 +448,18 @@ void EmuHead::scheduleFrame()
     Nanos period = 1ms;
     if (sysid::FSYNC_CTRL::ENABLE::get(ctrl))
         period = Nanos(std::int64_t(*sys->peek("FSYNC_PERIOD")) * 1'000'000'000 / std::int64_t(hz));
-    if (period <= Nanos::zero())
-        period = 1ms;
+    // A trigger closer than a sensor's frame time is missed (deliverFrame
+    // says so), as on hardware; the events are never scheduled closer than
+    // the shortest frame time of a streaming sensor (1 ms when none streams),
+    // so no FSYNC_PERIOD, even a forced one of 1 tick, floods the clock.
+    Nanos floor = Nanos::max();
+    for (const auto& [slot, sensor] : sensors_)
+        if (sensor->streaming() && sensor->powered())
+            floor = std::min(floor, sensor->frameTime());
+    if (floor == Nanos::max() || floor < Nanos(1ms) / 10)
+        floor = floor == Nanos::max() ? Nanos(1ms) : Nanos(1ms) / 10;
+    if (period < floor)
+        period = floor;
     clock_.at(clock_.now() + period, [this] {
         deliverFrame();
         scheduleFrame();
