@@ -37,6 +37,19 @@ std::string directoryOf(const std::string& path)
 
 } // namespace
 
+Status requireRegularFile(const std::string& path)
+{
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode))
+        return {};
+    const char* what = S_ISFIFO(st.st_mode)                          ? "a FIFO"
+                       : S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) ? "a device"
+                       : S_ISSOCK(st.st_mode)                        ? "a socket"
+                       : S_ISDIR(st.st_mode)                         ? "a directory"
+                                                                     : "something";
+    return fail(Errc::invalid_argument, path + ": " + what + ", not a regular file");
+}
+
 Result<std::vector<std::uint8_t>> readFileLimited(const std::string& path, std::size_t maxBytes)
 {
     Fd file{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};

@@ -80,3 +80,23 @@ TEST_CASE("writeFileAtomic replaces a file, leaves no temporary, and refuses in 
     CHECK_FALSE(writeFileAtomic((dir / "no-such-dir" / "f").string(), std::string("x")));
     fs::remove_all(dir);
 }
+
+TEST_CASE("requireRegularFile refuses FIFOs, devices and directories without opening them")
+{
+    const fs::path dir = scratchDir();
+    const std::string fifo = (dir / "f").string();
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    // open() would block here forever: no writer ever comes.
+    auto refused = requireRegularFile(fifo);
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().code() == Errc::invalid_argument);
+    CHECK(refused.error().message() == fifo + ": a FIFO, not a regular file");
+    CHECK(requireRegularFile("/dev/zero").error().message() == "/dev/zero: a device, not a regular file");
+    CHECK(requireRegularFile(dir.string()).error().message() ==
+          dir.string() + ": a directory, not a regular file");
+    const std::string plain = (dir / "plain").string();
+    std::ofstream(plain) << "x";
+    CHECK(requireRegularFile(plain));
+    CHECK(requireRegularFile((dir / "missing").string())); // the open that follows says so
+    fs::remove_all(dir);
+}

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <fstream>
 #include <iterator>
+#include <sys/stat.h>
+#include <unistd.h>
 
 using namespace camhead;
 
@@ -213,4 +215,25 @@ TEST_CASE("an OpenEXR data window patched to 60000 pixels wide is refused", "[im
     CHECK(result.error().code() == Errc::parse);
     CHECK(result.error().message().find(path.string() + ": OpenEXR read failed (") == 0);
     std::filesystem::remove(path);
+}
+
+TEST_CASE("a FIFO given as an image is refused instead of blocking in open()", "[image]")
+{
+    const auto fifo = std::filesystem::temp_directory_path() /
+                      ("camhead-image-fifo-" + std::to_string(::getpid()));
+    std::filesystem::remove(fifo);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    const std::string expected = fifo.string() + ": a FIFO, not a regular file";
+    auto linear = image::readLinear(fifo);
+    REQUIRE_FALSE(linear);
+    CHECK(linear.error().code() == Errc::invalid_argument);
+    CHECK(linear.error().message() == expected);
+    auto png8 = image::readPng8(fifo);
+    REQUIRE_FALSE(png8);
+    CHECK(png8.error().message() == expected);
+    auto png16 = image::readPng16(fifo);
+    REQUIRE_FALSE(png16);
+    CHECK(png16.error().message() == expected);
+    std::filesystem::remove(fifo);
+    CHECK(image::readLinear("/dev/null").error().message() == "/dev/null: a device, not a regular file");
 }

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
@@ -267,12 +268,25 @@ TEST_CASE("camhead-lut build refuses a LUT beyond the documented maximum before 
     CHECK(s.listing().empty());
 }
 
-TEST_CASE("camhead-lut info on a file that never ends reads only its header", "[lut][cli]")
+TEST_CASE("camhead-lut info on a file that never ends is refused before reading", "[lut][cli]")
 {
     const auto run = lutTool("info /dev/zero");
     INFO(run.output);
     CHECK(run.status == 1);
-    CHECK(contains(run, "camhead-lut: parse: /dev/zero: not a camhead LUT (magic 0x00000000"));
+    CHECK(contains(run, "/dev/zero: a device, not a regular file"));
+}
+
+TEST_CASE("camhead-lut info on a FIFO is refused instead of blocking in open()", "[lut][cli]")
+{
+    const auto fifo = std::filesystem::temp_directory_path() /
+                      ("camhead-lut-fifo-" + std::to_string(::getpid()));
+    std::filesystem::remove(fifo);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    const auto run = lutTool("info " + fifo.string());
+    std::filesystem::remove(fifo);
+    INFO(run.output);
+    CHECK(run.status == 1);
+    CHECK(contains(run, fifo.string() + ": a FIFO, not a regular file"));
 }
 
 TEST_CASE("camhead-lut human output rounds, --json keeps full precision", "[lut][cli]")

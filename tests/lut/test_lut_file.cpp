@@ -204,11 +204,11 @@ TEST_CASE("an atomic write into a missing folder fails and creates nothing", "[l
 
 TEST_CASE("a LUT file is read no further than its header declares", "[lut][file]")
 {
-    // /dev/zero never ends: the 128-byte header is read, its magic refused.
+    // /dev/zero never ends: a device is refused before it is read.
     auto zero = readLutFile("/dev/zero");
     REQUIRE_FALSE(zero);
-    CHECK(zero.error().code() == Errc::parse);
-    CHECK(zero.error().message().find("/dev/zero: not a camhead LUT (magic 0x00000000") == 0);
+    CHECK(zero.error().code() == Errc::invalid_argument);
+    CHECK(zero.error().message() == "/dev/zero: a device, not a regular file");
 
     const auto path = std::filesystem::temp_directory_path() / "camhead-trailing.lut";
     auto bytes = smallLutBytes();

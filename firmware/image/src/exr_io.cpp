@@ -11,6 +11,9 @@ namespace camhead::image {
 
 Result<ImageF> readExr(const std::filesystem::path& file)
 {
+    // A FIFO would block OpenEXR's open() forever.
+    if (auto regular = requireRegularFile(file.string()); !regular)
+        return fail(regular.error());
     // OpenEXR reports errors by exception; none leaves this function.
     try {
         // OpenEXR sizes its line offset table from the header before we can look at it:

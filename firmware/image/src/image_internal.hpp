@@ -2,6 +2,7 @@
 #pragma once
 
 #include "camhead/image/image.hpp"
+#include "camhead/hal/file_io.hpp"
 
 #include <cstdint>
 

@@ -33,6 +33,8 @@ struct FileCloser {
 
 Result<Image8> readJpeg8(const std::filesystem::path& file, int heldBytesPerSample)
 {
+    if (auto regular = requireRegularFile(file.string()); !regular)
+        return fail(regular.error()); // fopen() would block on a FIFO
     std::unique_ptr<std::FILE, FileCloser> in(std::fopen(file.c_str(), "rb"));
     if (!in)
         return fail(Errc::not_found, file.string() + ": cannot open");

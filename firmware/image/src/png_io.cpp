@@ -17,6 +17,8 @@ template <typename Sample>
 Result<std::vector<Sample>> readPngSamples(const std::filesystem::path& file, int& width,
                                            int& height, int& channels, int heldBytesPerSample)
 {
+    if (auto regular = requireRegularFile(file.string()); !regular)
+        return fail(regular.error()); // libpng's fopen() would block on a FIFO
     png_image png{};
     png.version = PNG_IMAGE_VERSION;
     if (!png_image_begin_read_from_file(&png, file.c_str()))

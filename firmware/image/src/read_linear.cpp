@@ -71,6 +71,9 @@ Status checkDecodedSize(const std::filesystem::path& file, std::int64_t width, s
 
 Result<ImageF> readLinear(const std::filesystem::path& file)
 {
+    // Sniffing opens the file: a FIFO would block it forever.
+    if (auto regular = requireRegularFile(file.string()); !regular)
+        return fail(regular.error());
     bool opened = false;
     switch (sniff(file, opened)) {
     case Format::png: {

@@ -251,6 +251,9 @@ Result<Lut> readLutFile(const std::filesystem::path& file)
     // The fixed header declares the file's size (header + entry bytes): read no more than
     // that, so /dev/zero or a file with trailing data is refused instead of read whole.
     const std::string source = file.string();
+    // A FIFO would block the open below forever, a device is no LUT file.
+    if (auto regular = requireRegularFile(source); !regular)
+        return fail(regular.error());
     std::ifstream in(file, std::ios::binary);
     if (!in)
         return fail(Errc::not_found, source + ": cannot open the LUT file");

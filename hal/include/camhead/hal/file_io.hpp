@@ -22,6 +22,13 @@ inline constexpr std::size_t kMaxSmallBinaryBytes = 1u << 20; // EDIDs, keys, en
 Result<std::vector<std::uint8_t>> readFileLimited(const std::string& path, std::size_t maxBytes);
 Result<std::string> readTextFileLimited(const std::string& path, std::size_t maxBytes = kMaxTextFileBytes);
 
+// Refuses (Errc::invalid_argument, "<path>: a FIFO, not a regular file"; likewise a device, a
+// socket, a directory) a path that is not a regular file, after following symlinks, with
+// stat(2) only: never open(), which blocks forever on a FIFO without a writer. Every input
+// that a library opens by name (PNG, JPEG, EXR, LUT files) is checked with it first. A path
+// that cannot be stat'ed passes: the open that follows names the missing file.
+Status requireRegularFile(const std::string& path);
+
 // Replaces `path` with `data` so that a crash or power cut leaves either the old or the new
 // file, never a torn one: a unique temporary next to it (mkstemp, mode 0644 less the umask),
 // fsync, rename over `path`, fsync of the directory. With `exclusive`, an existing `path` is
