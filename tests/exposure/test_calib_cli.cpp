@@ -81,6 +81,16 @@ TEST_CASE("camhead-calib usage and input errors", "[exposure][response][cli]")
     CHECK(r.output.find("--bits: 16 is not 8..12") != std::string::npos);
     r = calibTool("frobnicate");
     CHECK(r.status == 2);
+    // --samples is capped (1e9 grew to 1.9 GB and ran on) and a whole number; -1 is usage.
+    r = calibTool("response --images a.png b.png --times 1 2 --out x.json --samples 1e9");
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--samples: \"1e9\" is not a whole decimal number") != std::string::npos);
+    r = calibTool("response --images a.png b.png --times 1 2 --out x.json --samples 1000000000");
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--samples: 1000000000 is outside 2..100000") != std::string::npos);
+    r = calibTool("response --images a.png b.png --times 1 2 --out x.json --samples -1");
+    CHECK(r.status == 2);
+    CHECK(r.output.find("--samples: -1 is outside 2..100000") != std::string::npos);
     const std::string missing = (dir / "missing.png").string();
     r = calibTool("response --images " + shellQuote(missing) + " " + shellQuote(missing) +
                   " --times 1 2 --out " + shellQuote((dir / "r.json").string()));

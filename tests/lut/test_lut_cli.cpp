@@ -159,7 +159,12 @@ TEST_CASE("camhead-lut usage errors exit 2 with a message", "[lut][cli]")
         {smallBuild(s, "a.lut") + " --bogus 3", "camhead-lut: unknown option --bogus"},
         {"build --projection equirect --width 64 --height 32 --out " + s.q("a.lut"), "camhead-lut: --rig is required"},
         {"build --rig " + ring8 + " --projection equirect --width abc --height 32 --out " + s.q("a.lut"),
-         "camhead-lut: --width: \"abc\" is not a number"},
+         "camhead-lut: --width: abc is not an integer from 1 to 65535"},
+        // Integers are whole decimal numbers: 1e3 was read as 1000.
+        {"build --rig " + ring8 + " --projection equirect --width 1e3 --height 32 --out " + s.q("a.lut"),
+         "camhead-lut: --width: 1e3 is not an integer from 1 to 65535"},
+        {"build --rig " + ring8 + " --projection equirect --width 64.0 --height 32 --out " + s.q("a.lut"),
+         "camhead-lut: --width: 64.0 is not an integer from 1 to 65535"},
         {"build --rig " + ring8 + " --projection equirect --width 0 --height 32 --out " + s.q("a.lut"),
          "camhead-lut: --width: 0 is not an integer from 1 to 65535"},
         {"build --rig " + ring8 + " --projection mercator --width 64 --height 32 --out " + s.q("a.lut"),

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -21,7 +22,7 @@ constexpr int kExitUsage = 2;
 
 const char* const kUsage = R"(usage:
   camhead-calib response --images A.png B.png ... --times T1 T2 ... --out response.json
-                         [--lambda L] [--samples N] [--bits 8..12]
+                         [--lambda L] [--samples 2..100000] [--bits 8..12]
     Debevec-Malik response recovery, per channel, hat weights, g(mid) = 0.
     --times are the exposure times of the images in any one unit.
     --bits 8 (default) reads 8-bit PNGs; 9..12 reads 16-bit PNGs holding codes below 2^bits.
@@ -64,6 +65,21 @@ double number(const std::string& option, const std::string& text)
     }
     if (used == 0 || used != text.size() || !std::isfinite(v))
         throw UsageError{option + ": \"" + text + "\" is not a number"};
+    return v;
+}
+
+// A whole decimal number between lo and hi ("1e3", "2.0", "0x10" and "+5" are refused).
+long long wholeNumber(const std::string& option, const std::string& text, long long lo, long long hi)
+{
+    bool digits = !text.empty() && text.size() <= 18;
+    for (std::size_t i = 0; digits && i < text.size(); ++i)
+        digits = std::isdigit(static_cast<unsigned char>(text[i])) || (i == 0 && text[i] == '-' && text.size() > 1);
+    if (!digits)
+        throw UsageError{option + ": \"" + text + "\" is not a whole decimal number"};
+    const long long v = std::stoll(text);
+    if (v < lo || v > hi)
+        throw UsageError{option + ": " + text + " is outside " + std::to_string(lo) + ".." +
+                         std::to_string(hi)};
     return v;
 }
 
@@ -118,7 +134,8 @@ int response(int argc, char** argv)
         } else if (arg == "--lambda") {
             options.lambda = number(arg, value()), list = nullptr;
         } else if (arg == "--samples") {
-            options.samples = int(number(arg, value())), list = nullptr;
+            options.samples = int(wholeNumber(arg, value(), 2, exposure::kMaxResponseSamples)),
+            list = nullptr;
         } else if (arg == "--bits") {
             const double b = number(arg, value());
             if (b != std::floor(b) || b < 8 || b > 12)

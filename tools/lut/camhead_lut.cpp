@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -107,10 +108,14 @@ double parseNumber(const std::string& option, const std::string& text)
     return value;
 }
 
+// A whole decimal number: "1e3", "1000.0", "+5" and "0x10" are refused, not read as numbers.
 int parseInteger(const std::string& option, const std::string& text, int min, int max)
 {
-    const double value = parseNumber(option, text);
-    if (value != std::floor(value) || value < min || value > max)
+    bool whole = !text.empty() && text.size() <= 12 && text != "-";
+    for (std::size_t i = 0; whole && i < text.size(); ++i)
+        whole = std::isdigit(static_cast<unsigned char>(text[i])) || (i == 0 && text[i] == '-');
+    const long long value = whole ? std::stoll(text) : 0;
+    if (!whole || value < min || value > max)
         throw UsageError{"--" + option + ": " + text + " is not an integer from " +
                          std::to_string(min) + " to " + std::to_string(max)};
     return int(value);

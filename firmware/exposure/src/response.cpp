@@ -39,6 +39,10 @@ Result<ResponseCurve> recoverResponse(std::span<const BracketImage> images,
                                                 " code levels (4..4096)");
     if (!(options.lambda >= 0) || options.samples < 2)
         return fail(Errc::invalid_argument, "response: lambda must be >= 0 and samples >= 2");
+    if (options.samples > kMaxResponseSamples)
+        return fail(Errc::invalid_argument, "response: " + std::to_string(options.samples) +
+                                                " samples, more than the maximum " +
+                                                std::to_string(kMaxResponseSamples));
     const BracketImage& first = images[0];
     for (std::size_t j = 0; j < images.size(); ++j) {
         const BracketImage& im = images[j];

@@ -20,10 +20,14 @@ struct BracketImage {
     double exposure = 0;
 };
 
+// At most this many sample positions: the normal equations grow with their square (1e9
+// took gigabytes and ran on), and a few hundred already determine a curve.
+inline constexpr int kMaxResponseSamples = 100000;
+
 struct ResponseOptions {
     int levels = 256;    // code range 0..levels-1
     double lambda = 50;  // smoothness weight on g''
-    int samples = 400;   // pixel positions sampled (a regular grid)
+    int samples = 400;   // pixel positions sampled (a regular grid), 2..kMaxResponseSamples
 };
 
 // g per channel: g(z) = ln(E dt) of code z, with g(levels / 2) = 0.
