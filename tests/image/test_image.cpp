@@ -217,6 +217,28 @@ TEST_CASE("an OpenEXR data window patched to 60000 pixels wide is refused", "[im
     std::filesystem::remove(path);
 }
 
+TEST_CASE("an OpenEXR attribute that declares more bytes than the file holds is refused", "[image]")
+{
+    // The fuzzers' reproducer: OpenEXR allocated a string attribute's declared 1.6 GB.
+    const auto crash = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "tests/fuzz/crashes/exr-string-attribute-size.bin";
+    auto result = image::readLinear(crash);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().message().find("past the end of the") != std::string::npos);
+    // The same in a real file: the size of its "channels" attribute patched to 2^30.
+    std::string bytes = readAll(data / "hdr" / "studio.exr");
+    const std::string attribute("channels\0chlist\0", 16);
+    const auto at = bytes.find(attribute);
+    REQUIRE(at != std::string::npos);
+    bytes.replace(at + attribute.size(), 4, std::string("\x00\x00\x00\x40", 4));
+    const auto path = writeTemp("camhead-attr.exr", bytes);
+    result = image::readLinear(path);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().message().find(path.string() + ": OpenEXR attribute channels declares 1073741824 bytes") == 0);
+    // The untouched file still reads.
+    CHECK(image::readLinear(data / "hdr" / "studio.exr"));
+    std::filesystem::remove(path);
+}
+
 TEST_CASE("a FIFO given as an image is refused instead of blocking in open()", "[image]")
 {
     const auto fifo = std::filesystem::temp_directory_path() /
