@@ -3,7 +3,6 @@
 
 #include "camhead/board/board.hpp"
 #include "camhead/calib/rig_import.hpp"
-#include "camhead/control/register_policy.hpp"
 #include "camhead/control/server.hpp"
 #include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
@@ -378,11 +377,12 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
                 return fail(Errc::refused, std::string(instance->name) + "." + std::string(reg->name) + " is read-only");
             if (request.contains("force") && !request["force"].is_boolean())
                 return fail(Errc::invalid_argument, "\"force\" must be true or false");
-            // The socket serves while streaming: every core of the design is in use.
-            if (control::memoryLayoutRegister(*reg) && !request.value("force", false))
+            // The socket serves while streaming: every core of the design is in use, and the
+            // register map says which registers the stream owns (its "guarded" key).
+            if (!reg->guarded.empty() && !request.value("force", false))
                 return fail(Errc::refused, std::string(instance->name) + "." + std::string(reg->name) +
-                                               " sets a DMA address, stride, size, geometry or format of a running "
-                                               "core; add \"force\": true to write it");
+                                               " may not be written while streaming: " + std::string(reg->guarded) +
+                                               "; add \"force\": true to write it");
             const auto value = std::uint32_t(request["value"].get<std::uint64_t>());
             if (auto s = (*window)->write32(offset, value); !s)
                 return fail(s.error());

@@ -1,6 +1,6 @@
 // Control socket server: protocol replies, garbage, huge lines, many clients, a client that never reads.
-#include "camhead/control/register_policy.hpp"
 #include "camhead/control/server.hpp"
+#include "camhead/regs/regmap.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -393,7 +393,7 @@ TEST_CASE("server: with a group the socket is 0660 in that group")
     CHECK(missing.error().message().find("camhead-no-such-group") != std::string::npos);
 }
 
-TEST_CASE("memoryLayoutRegister: DMA addresses, strides, sizes, geometry and formats from the register map data")
+TEST_CASE("guarded registers: DMA addresses, layout, LUT and frame-sync configuration, from the register map data")
 {
     const auto* design = regs::findDesign("panohead");
     REQUIRE(design);
@@ -403,18 +403,21 @@ TEST_CASE("memoryLayoutRegister: DMA addresses, strides, sizes, geometry and for
             const std::string name = std::string(ip->name) + "." + std::string(reg.name);
             // Every register the maps describe as a DMA address is guarded.
             if (reg.description.find("bus address") != std::string_view::npos)
-                CHECK(control::memoryLayoutRegister(reg));
-            if (control::memoryLayoutRegister(reg))
+                CHECK(!reg.guarded.empty());
+            if (!reg.guarded.empty())
                 guarded.insert(name);
+            if (reg.access == regs::Access::ro || reg.access == regs::Access::rc)
+                CHECK(reg.guarded.empty());
         }
     for (const char* name : {"camrx.RING_ADDR0", "camrx.RING_ADDR2", "camrx.RING_STRIDE", "camrx.GEOMETRY",
-                             "camrx.PIXEL_FORMAT", "stitcher.LUT_ADDR_LO", "stitcher.LUT_SIZE", "stitcher.CAM_BASE7",
-                             "stitcher.CAM_SIZE", "stitcher.OUT_WIDTH", "stitcher.OUT_ADDR1", "stitcher.OUT_STRIDE",
-                             "flow.IN_ADDR_HI", "flow.OUT_STRIDE", "flow.SIZE", "scanout.FB_ADDR0", "scanout.STRIDE",
-                             "vtc.H_ACTIVE"})
+                             "camrx.PIXEL_FORMAT", "camrx.CTRL", "stitcher.LUT_ADDR_LO", "stitcher.LUT_SIZE",
+                             "stitcher.LUT_K", "stitcher.CAM_BASE7", "stitcher.CAM_SIZE", "stitcher.OUT_WIDTH",
+                             "stitcher.OUT_ADDR1", "stitcher.OUT_STRIDE", "stitcher.CTRL", "flow.IN_ADDR_HI",
+                             "flow.OUT_STRIDE", "flow.SIZE", "scanout.FB_ADDR0", "scanout.STRIDE", "vtc.H_ACTIVE",
+                             "sysid.CTRL", "sysid.FSYNC_CTRL", "sysid.FSYNC_PERIOD"})
         CHECK(guarded.count(name) == 1);
-    for (const char* name : {"sysid.SCRATCH", "sysid.FSYNC_PERIOD", "stitcher.CTRL", "stitcher.TONEMAP_SCALE",
-                             "stitcher.HDR_INV_EXPOSURE0", "camrx.STAT_CLIP_THRESH", "camrx.TIMEOUT",
-                             "sysmon.TEMP_UPPER", "scanout.FB_INDEX", "vtc.H_FP"})
+    for (const char* name : {"sysid.SCRATCH", "stitcher.TONEMAP_SCALE", "stitcher.HDR_INV_EXPOSURE0",
+                             "camrx.STAT_CLIP_THRESH", "sysmon.TEMP_UPPER", "scanout.FB_INDEX", "vtc.H_FP"})
         CHECK(guarded.count(name) == 0);
+    CHECK(design->findIpCore("stitcher")->findRegister("LUT_K")->guarded.find("LUT_FORMAT") != std::string_view::npos);
 }

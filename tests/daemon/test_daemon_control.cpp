@@ -89,6 +89,19 @@ TEST_CASE("camheadd --control: bad bytes are answered, writes are guarded, the r
     CHECK(size["ok"] == false); // force must be a boolean
     auto scratchReg = daemon.ask(R"({"cmd": "reg.write", "instance": "sysid", "offset": 20, "value": 4660})");
     CHECK(scratchReg["value"] == 4660);
+    // Registers the stream owns, from the map's "guarded" key: each of these stopped the head.
+    for (const auto& [request, name] : std::vector<std::pair<std::string, std::string>>{
+             {R"({"cmd": "reg.write", "instance": "stitcher", "offset": 52, "value": 4096})", "stitcher.LUT_K"},
+             {R"({"cmd": "reg.write", "instance": "sysid", "offset": 52, "value": 0})", "sysid.FSYNC_PERIOD"},
+             {R"({"cmd": "reg.write", "instance": "sysid", "offset": 52, "value": 100})", "sysid.FSYNC_PERIOD"},
+             {R"({"cmd": "reg.write", "instance": "sysid", "offset": 24, "value": 1})", "sysid.CTRL"}}) {
+        INFO(request);
+        auto r = daemon.ask(request);
+        CHECK(r["ok"] == false);
+        CHECK(errorOf(r).find(name + " may not be written while streaming: ") != std::string::npos);
+        CHECK(errorOf(r).find("\"force\": true") != std::string::npos);
+    }
+    CHECK(daemon.ask(R"({"cmd": "status"})")["frame"].get<int>() >= 1);
 
     // snapshot: names inside --snapshot-dir only, never over a file.
     auto snap = daemon.ask(R"({"cmd": "snapshot", "path": "a.png"})");

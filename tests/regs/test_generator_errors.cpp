@@ -335,3 +335,31 @@ TEST_CASE("a broken copy of the real panohead sources is refused and nothing is 
     CHECK_THAT(run.output, Contains("camrx.json: register ERR_FLAGS: field TIMEOUT") && Contains("SYNC_LOST"));
     CHECK_FALSE(fs::exists(scratch.out()));
 }
+
+TEST_CASE("\"guarded\" must be a non-empty string on a writable register; it reaches the table", "[regs][generator]")
+{
+    for (const json& bad : {json(""), json(true), json("  ")}) {
+        json device = minimalDevice();
+        device["registers"][0]["guarded"] = bad;
+        const Run run = generateMinimal(device);
+        INFO(bad.dump());
+        CHECK(run.status == 1);
+        CHECK_THAT(run.output, Contains("register CTRL") && Contains("\"guarded\"") && Contains("non-empty string"));
+    }
+    json readOnly = minimalDevice();
+    readOnly["registers"][1]["guarded"] = "why";
+    const Run refused = generateMinimal(readOnly);
+    CHECK(refused.status == 1);
+    CHECK_THAT(refused.output, Contains("register STATUS") && Contains("\"guarded\" on a ro register"));
+
+    ScratchDesign scratch("mini");
+    json device = minimalDevice();
+    device["registers"][0]["guarded"] = "the streamer owns ENABLE";
+    writeMinimal(scratch, device);
+    const Run run = scratch.generate();
+    INFO(run.output);
+    REQUIRE(run.status == 0);
+    std::ifstream in(scratch.out() / "src/regmap_tables.cpp");
+    const std::string table((std::istreambuf_iterator<char>(in)), {});
+    CHECK_THAT(table, Contains("\"the streamer owns ENABLE\""));
+}

@@ -66,7 +66,7 @@ DESIGN_KEYS = {"name", "id", "version", "description", "address_space", "capabil
 SPACE_KEYS = {"name", "base", "size"}
 INSTANCE_KEYS = {"name", "ip", "base", "size", "irq", "description"}
 IP_KEYS = {"name", "description", "window_size", "registers"}
-REGISTER_KEYS = {"name", "offset", "access", "reset", "description", "fields", "count", "stride", "width"}
+REGISTER_KEYS = {"name", "offset", "access", "reset", "description", "fields", "count", "stride", "width", "guarded"}
 FIELD_KEYS = {"name", "lsb", "width", "access", "reset", "description", "enum"}
 ENUM_KEYS = {"name", "value", "description"}
 
@@ -125,6 +125,7 @@ class Register:
     fields: list
     count: int = 0  # 0: a single register; n: an array of n elements
     stride: int = 0
+    guarded: str = ""  # why software may not write it while streaming; "" when free
 
     @property
     def is_array(self):
@@ -463,7 +464,17 @@ def parse_register(raw, ip_name, window_size, design, path, index, errors):
         return None
     if offset % 4:
         errors.add(where, f"offset {offset:#x} is not 4-byte aligned")
-    reg = Register(name, offset, access, reset, description, fields, count, stride)
+    guarded = ""
+    if "guarded" in raw:
+        value = raw["guarded"]
+        if not isinstance(value, str) or not value.strip():
+            errors.add(where, f"\"guarded\" {json.dumps(value)}: must be a non-empty string saying why the "
+                       "register may not be written while streaming")
+        elif access in ("ro", "rc"):
+            errors.add(where, f"\"guarded\" on a {access} register: software never writes it")
+        else:
+            guarded = value
+    reg = Register(name, offset, access, reset, description, fields, count, stride, guarded)
     last = reg.elements()[-1][1]
     if last + 4 > window_size:
         errors.add(where, f"offset {last:#x} is outside the {window_size:#x}-byte window of {ip_name}")
@@ -888,7 +899,7 @@ def emit_ip_table(design, ip):
         for index, (element, _) in enumerate(reg.elements()):
             offset = f"{sym}::offset({index})" if reg.is_array else f"{sym}::offset"
             out += (f"    {{{cpp_string(element)}, {offset}, {sym}::access, {sym}::reset, "
-                    f"{cpp_string(reg.description)}, {fields}}},\n")
+                    f"{cpp_string(reg.description)}, {fields}, {cpp_string(reg.guarded)}}},\n")
     out += "};\n"
     out += (f"constexpr IpCore core{{{typed}::name, {cpp_string(ip.description)}, {typed}::windowSize, "
             f"registers}};\n")

@@ -52,6 +52,9 @@ struct Register {
     std::uint32_t reset;
     std::string_view description;
     std::span<const Field> fields;
+    // Why software may not write it while the head streams (from the map's
+    // "guarded" key); empty when it is free to write.
+    std::string_view guarded = {};
 
     const Field* findField(std::string_view name) const;
 };
