@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -393,4 +394,29 @@ TEST_CASE("format names map to formats and back", "[calib][import]")
     for (auto format : {RigFormat::camhead, RigFormat::opencv, RigFormat::kalibr, RigFormat::surround360})
         CHECK(rigFormatFromName(rigFormatName(format)) == format);
     CHECK_FALSE(rigFormatFromName("colmap"));
+}
+
+TEST_CASE("rotation angles beyond 360 degrees are refused in every format that has them", "[calib][import]")
+{
+    json doc = ring8();
+    doc["cameras"][3]["rotation_ypr_deg"] = {1e300, 0, 0};
+    CHECK(camheadError(doc) == "variant.json: $.cameras[3].rotation_ypr_deg[0]: 1e+300 degrees is outside -360 to 360");
+    doc = ring8();
+    doc["cameras"][3]["rotation_ypr_deg"] = {0, 0, -361};
+    CHECK(camheadError(doc) == "variant.json: $.cameras[3].rotation_ypr_deg[2]: -361 degrees is outside -360 to 360");
+    doc = ring8();
+    doc["cameras"][3]["rotation_ypr_deg"] = {360, -360, 90};
+    CHECK(parseCamheadRig(doc.dump(), "variant.json"));
+
+    std::ifstream in(fixtures / "opencv_fisheye.json");
+    json opencv = json::parse(in);
+    opencv["rvec"]["data"] = {1e300, 0, 0};
+    auto rig = parseOpencvCalibration(opencv.dump(), "cam.json");
+    REQUIRE_FALSE(rig);
+    CHECK(rig.error().message().find("cam.json: $.rvec: a rotation of ") == 0);
+    CHECK(rig.error().message().find("degrees is outside -360 to 360") != std::string::npos);
+    opencv["rvec"]["data"] = {3.0, 0, 0};
+    CHECK(parseOpencvCalibration(opencv.dump(), "cam.json"));
+    CHECK(Rig::isRotationAngle(-360));
+    CHECK_FALSE(Rig::isRotationAngle(std::numeric_limits<double>::quiet_NaN()));
 }

@@ -4,6 +4,7 @@
 #include "camhead/json/reader.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 namespace camhead::calib {
@@ -35,6 +36,14 @@ void readRotation(JsonReader& r, const json& item, const std::string& path, Came
     }
     if (hasYpr) {
         const auto ypr = r.numbers(item, path, "rotation_ypr_deg", true, 3, 3);
+        for (std::size_t i = 0; i < ypr.size(); ++i)
+            if (!Rig::isRotationAngle(ypr[i])) {
+                char degrees[32];
+                std::snprintf(degrees, sizeof degrees, "%g", ypr[i]);
+                r.problem(path + ".rotation_ypr_deg[" + std::to_string(i) + "]",
+                          std::string(degrees) + " degrees is outside -360 to 360");
+                return;
+            }
         if (ypr.size() == 3)
             camera.rotation = Camera::rotationFromYawPitchRoll(ypr[0] * kDegree, ypr[1] * kDegree,
                                                                ypr[2] * kDegree);

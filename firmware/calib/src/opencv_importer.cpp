@@ -30,7 +30,12 @@ void readPose(YamlReader& r, const YAML::Node& map, const std::string& path, Cam
             return;
         }
         const Eigen::Vector3d axis(rvec->data[0], rvec->data[1], rvec->data[2]);
-        const double angle = axis.norm();
+        const double angle = axis.stableNorm(); // stableNorm: 1e300 does not overflow
+        if (!Rig::isRotationAngle(angle * 180 / std::numbers::pi)) {
+            r.problem(path + ".rvec", "a rotation of " + std::to_string(angle * 180 / std::numbers::pi) +
+                                          " degrees is outside -360 to 360");
+            return;
+        }
         worldToCamera = angle > 0 ? Eigen::AngleAxisd(angle, axis / angle).toRotationMatrix()
                                   : Eigen::Matrix3d::Identity();
     }

@@ -173,6 +173,11 @@ bool Rig::isSensorSide(double value)
            value <= kMaxSensorSide;
 }
 
+bool Rig::isRotationAngle(double degrees)
+{
+    return std::isfinite(degrees) && std::abs(degrees) <= kMaxRotationDegrees;
+}
+
 const Camera* Rig::find(const std::string& id) const
 {
     for (const auto& camera : cameras)

@@ -36,6 +36,12 @@ public:
     // kMaxSensorSide): checked before it is converted to int.
     static bool isSensorSide(double value);
 
+    // Whether a rotation angle read from a file (yaw, pitch or roll; the angle of an OpenCV
+    // Rodrigues vector) is within +-kMaxRotationDegrees: a rig holds only rotation matrices,
+    // so every format's reader checks its angles with this before converting them (1e300
+    // degrees made a valid-looking matrix of rounding noise).
+    static bool isRotationAngle(double degrees);
+
     static constexpr double kRotationTolerance = 1e-6;
     static constexpr int kMaxSensorSide = 65535;
     // Bounds no real lens comes near (a 0.06-degree telephoto, a fisheye whose
@@ -46,6 +52,7 @@ public:
     static constexpr double kMaxDistortion = 1e3;
     static constexpr double kMaxPositionMetres = 1e3;
     static constexpr double kMaxVignetting = 1e2;
+    static constexpr double kMaxRotationDegrees = 360;
 };
 
 } // namespace camhead::calib
