@@ -799,6 +799,8 @@ Status checkBeforeBringup(const app::Options& options, Log& log)
             if (auto s = writableDir("--output " + spec, argument.empty() ? "." : argument); !s)
                 return s;
         } else if ((kind == "y4m" || kind == "y4m444") && argument != "-") {
+            if (std::error_code ec; std::filesystem::is_directory(argument, ec))
+                return fail(Errc::invalid_argument, "--output " + spec + ": is a directory, not a file");
             const auto parent = std::filesystem::path(argument).parent_path();
             if (::access(parent.empty() ? "." : parent.c_str(), W_OK | X_OK) != 0)
                 return fail(Errc::invalid_argument, "--output " + spec + ": cannot write in " +
@@ -915,6 +917,12 @@ int main(int argc, char** argv)
             log.error("inject", "--inject " + fault.error().message());
             return app::exitUsage;
         }
+        if (fault->kind == platform::EmuFault::Kind::i2cStuck &&
+            std::none_of(desc.i2cBuses.begin(), desc.i2cBuses.end(),
+                         [&](const board::I2cBusDesc& bus) { return bus.name == fault->bus; })) {
+            log.error("inject", "--inject " + spec + ": no I2C bus " + fault->bus + " on board " + desc.name);
+            return app::exitUsage;
+        }
         if (fault->camera >= 0 && fault->kind != platform::EmuFault::Kind::i2cStuck &&
             std::none_of(desc.sensors.begin(), desc.sensors.end(),
                          [&](const board::SensorSlot& slot) { return slot.slot == fault->camera; })) {
@@ -928,6 +936,13 @@ int main(int argc, char** argv)
         log.error("inject", "--inject works on emulated boards only; " + desc.name + " is hardware");
         return app::exitUsage;
     }
+    // The rig calibration the emulated head renders through and the streamer stitches with:
+    // values it refuses are a configuration error, reported before bring-up.
+    if (!desc.rig.empty() && (desc.emulated || options.frames != 0))
+        if (auto rig = calib::loadRig(desc.rig, calib::RigFormat::camhead); !rig) {
+            log.error("rig", "rig: " + rig.error().describe());
+            return app::exitUsage;
+        }
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
         log.error("platform", platform.error().describe());

@@ -2,6 +2,7 @@
 // behind --control-allow-write, snapshot confined to --snapshot-dir, reg.write guards, a
 // second daemon on a live socket, idle clients; and the checks made before bring-up.
 #include "camheadd_run.hpp"
+#include "small_ring.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -292,4 +293,30 @@ TEST_CASE("camheadd: no --scene on an emulated board warns; the stats file is wr
     CHECK(readJson(dir / "s.json")["frames"] == 1);
     auto withScene = run(quick + " --frames 0");
     CHECK(withScene.out.find("no --scene") == std::string::npos); // nothing streamed, nothing to warn about
+}
+
+TEST_CASE("camheadd: a y4m path that is a directory, an unknown I2C bus and a refused rig exit 2 before bring-up")
+{
+    const auto dir = scratch("config-errors");
+    auto y4m = run(quick + " --frames 1 --output y4m:" + dir.string());
+    INFO(y4m.out);
+    CHECK(y4m.code == 2);
+    CHECK(y4m.out.find("--output y4m:" + dir.string() + ": is a directory") != std::string::npos);
+    CHECK(y4m.out.find("bring-up") == std::string::npos);
+
+    auto bus = run(quick + " --frames 1 --inject i2c-stuck:nosuch@2");
+    INFO(bus.out);
+    CHECK(bus.code == 2);
+    CHECK(bus.out.find("--inject i2c-stuck:nosuch@2: no I2C bus nosuch on board emu-ring8") != std::string::npos);
+    CHECK(bus.out.find("bring-up") == std::string::npos);
+
+    const auto board = smallRing(dir);
+    auto rig = readJson(dir / "rig.json");
+    rig["cameras"][0]["fx"] = -1.0;
+    std::ofstream(dir / "rig.json") << rig.dump(2);
+    auto refused = run(" --board " + board.string() + " --size 64x32 --no-lut-cache --frames 1");
+    INFO(refused.out);
+    CHECK(refused.code == 2);
+    CHECK(refused.out.find("rig: ") != std::string::npos);
+    CHECK(refused.out.find("bring-up") == std::string::npos);
 }
