@@ -494,6 +494,31 @@ TEST_CASE("camhead-flash --json prints one JSON object per command, failures as 
     CHECK(jsonOf(odd)["ok"] == false);
 }
 
+TEST_CASE("camhead-flash takes --json before the command; a missing --pubkey is a usage error", "[flash]")
+{
+    FlashFixture f;
+    // --json first was "unknown command \"--json\"".
+    auto k = f.flash("--json keygen --secret " + f.q("p.sec") + " --public " + f.q("p.pub"));
+    CHECK(k.status == 0);
+    CHECK(jsonOf(k)["fingerprint"].get<std::string>().size() == 16);
+    auto v = f.flash("--json --version");
+    CHECK(v.status == 0);
+    CHECK(jsonOf(v)["program"] == "camhead-flash");
+    // Without --pubkey, verify and install exit 2 (it was 1), as JSON too.
+    auto noKey = f.flash("verify " + f.q("x.bundle"));
+    CHECK(noKey.status == 2);
+    CHECK(noKey.output.find("camhead-flash: --pubkey is required") != std::string::npos);
+    noKey = f.flash("--json verify " + f.q("x.bundle"));
+    CHECK(noKey.status == 2);
+    CHECK(jsonOf(noKey)["error"] == "--pubkey is required");
+    noKey = f.flash("install " + f.q("x.bundle") + " --root " + f.q("root"));
+    CHECK(noKey.status == 2);
+    CHECK(noKey.output.find("--pubkey is required") != std::string::npos);
+    auto two = f.flash("verify a.bundle b.bundle --pubkey " + f.q("p.pub"));
+    CHECK(two.status == 2);
+    CHECK(two.output.find("name one bundle file") != std::string::npos);
+}
+
 TEST_CASE("a bootlimit out of range in the environment (older camhead-flash) is clamped to 1..100", "[flash]")
 {
     using namespace camhead::update;

@@ -144,10 +144,14 @@ Result<Args> parse(int argc, char** argv)
         "--serial"};
     static const std::vector<std::string> boolean = {"--allow-downgrade", "--force", "--json"};
     Args args;
-    if (argc < 2)
+    // --json may come before the command too (camhead-flash --json keygen ...).
+    int first = 1;
+    while (first < argc && std::string_view(argv[first]) == "--json")
+        args.flags.push_back(argv[first++]);
+    if (first >= argc)
         return fail(Errc::invalid_argument, "no command");
-    args.command = argv[1];
-    for (int i = 2; i < argc; ++i) {
+    args.command = argv[first];
+    for (int i = first + 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--usb") {
             // The device is optional: the next argument, unless it is an option or a file
@@ -229,12 +233,18 @@ int build(const Args& a)
                     std::to_string(archive->size()) + " bytes");
 }
 
-Result<Bundle> openBundle(const Args& a)
+// What is wrong with the command line of verify/install (a usage error, exit 2), if anything.
+std::optional<std::string> bundleUsage(const Args& a)
 {
     if (a.positional.size() != 1)
-        return fail(Errc::invalid_argument, "name one bundle file");
+        return "name one bundle file";
     if (a.get("--pubkey").empty())
-        return fail(Errc::invalid_argument, "--pubkey is required");
+        return "--pubkey is required";
+    return std::nullopt;
+}
+
+Result<Bundle> openBundle(const Args& a)
+{
     auto key = VerifyKey::load(a.get("--pubkey"));
     if (!key)
         return fail(key.error());
@@ -243,6 +253,8 @@ Result<Bundle> openBundle(const Args& a)
 
 int verify(const Args& a)
 {
+    if (auto problem = bundleUsage(a))
+        return usageError(*problem);
     auto bundle = openBundle(a);
     if (!bundle)
         return error(bundle.error().message());
@@ -289,6 +301,8 @@ int install(const Args& a)
             return usageError(bytes.error().message());
         options.freeBytes = *bytes;
     }
+    if (auto problem = bundleUsage(a))
+        return usageError(*problem);
     auto bundle = openBundle(a);
     if (!bundle)
         return error(bundle.error().message());
@@ -493,7 +507,10 @@ int main(int argc, char** argv)
     for (int i = 1; i < argc; ++i)
         if (std::string_view(argv[i]) == "--json")
             jsonOutput = true;
-    if (argc >= 2 && std::string_view(argv[1]) == "--version") {
+    int command = 1;
+    while (command < argc && std::string_view(argv[command]) == "--json")
+        ++command;
+    if (command < argc && std::string_view(argv[command]) == "--version") {
         if (jsonOutput)
             std::printf("%s\n", dumpJson(versionJson("camhead-flash")).c_str());
         else
