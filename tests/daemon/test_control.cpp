@@ -331,6 +331,39 @@ TEST_CASE("server: clients that send nothing for the idle timeout are closed, so
     ::close(fd);
 }
 
+TEST_CASE("server: a client trickling a partial line is closed once the line is older than the idle timeout")
+{
+    const auto path = socketPath("trickle");
+    control::ServerLimits limits;
+    limits.idleTimeout = std::chrono::milliseconds(200);
+    auto server = control::Server::listen(path, echoHandler(), limits);
+    REQUIRE(server);
+    const int slow = connectTo(path);
+    REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    // One byte every 20 ms (well inside the idle timeout) never completes a line: before,
+    // every byte restarted the timeout and the client kept its slot forever.
+    const std::string trickle = "{\"id\": 1, \"cmd\": \"echo\"                                                    ";
+    bool closed = false;
+    for (std::size_t i = 0; i < 250 && !closed; ++i) {
+        if (::send(slow, &trickle[i % trickle.size()], 1, MSG_NOSIGNAL) != 1)
+            break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+        closed = (*server)->clients() == 0;
+    }
+    CHECK(closed);
+    CHECK(Json::parse(readLine(**server, slow))["error"].get<std::string>().find("line not complete within 0.2 s") !=
+          std::string::npos);
+    ::close(slow);
+    // A line sent in pieces that completes in time is answered.
+    const int fd = connectTo(path);
+    sendAll(fd, "{\"id\": 7, ");
+    REQUIRE((*server)->poll(std::chrono::milliseconds(1)));
+    sendAll(fd, "\"cmd\": \"echo\"}\n");
+    CHECK(Json::parse(readLine(**server, fd))["id"] == 7);
+    ::close(fd);
+}
+
 TEST_CASE("server: write commands need the allowance (and a listed uid); peers are recorded from SO_PEERCRED")
 {
     const control::Handler h = [](const std::string& cmd, const Json&) -> Result<Json> {

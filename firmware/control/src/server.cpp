@@ -311,6 +311,8 @@ void Server::readFrom(Client& client)
                 continue;
             }
             if (newline == std::string_view::npos) {
+                if (client.in.empty())
+                    client.lineStart = client.lastInput;
                 client.in.append(data);
                 if (client.in.size() > limits_.maxLine) {
                     client.in.clear();
@@ -372,6 +374,22 @@ Status Server::poll(std::chrono::milliseconds timeout)
             readFrom(c);
         if (!c.closing && limits_.idleTimeout.count() > 0 && now - c.lastInput > limits_.idleTimeout)
             readFrom(c); // a request that arrived since ::poll() returned still counts
+        const bool partial = !c.in.empty() || c.discarding;
+        if (!c.closing && limits_.idleTimeout.count() > 0 && partial && now - c.lineStart > limits_.idleTimeout)
+            readFrom(c); // its newline may have arrived since ::poll() returned
+        if (!c.closing && limits_.idleTimeout.count() > 0 && (!c.in.empty() || c.discarding) &&
+            now - c.lineStart > limits_.idleTimeout) {
+            // A client trickling a byte at a time restarts the idle timeout on every byte:
+            // it would hold a slot forever.
+            const auto seconds = std::chrono::duration<double>(limits_.idleTimeout).count();
+            char text[96];
+            std::snprintf(text, sizeof text, "line not complete within %g s: closed", seconds);
+            reply(c, errorLine(nullptr, text));
+            writeTo(c);
+            c.closing = true;
+            ++closedIdle_;
+            note("control: closed client " + c.peer.describe() + ": its line did not complete in time");
+        }
         if (!c.closing && limits_.idleTimeout.count() > 0 && now - c.lastInput > limits_.idleTimeout) {
             const auto seconds = std::chrono::duration<double>(limits_.idleTimeout).count();
             char text[96];

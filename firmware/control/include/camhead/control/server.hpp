@@ -95,6 +95,9 @@ private:
         int fd = -1;
         Peer peer;
         std::chrono::steady_clock::time_point lastInput;
+        // When the first byte of the pending partial line (`in`, or one being discarded)
+        // arrived: a line must complete within the idle timeout, however it trickles in.
+        std::chrono::steady_clock::time_point lineStart;
         std::string in;
         std::string out;
         bool discarding = false; // inside a too-long line, dropping up to its newline
