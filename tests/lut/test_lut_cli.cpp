@@ -318,3 +318,16 @@ TEST_CASE("camhead-lut --version prints the shared version text", "[lut][cli]")
     CHECK(contains(run, "(git "));
     CHECK(contains(run, "PL design panohead id "));
 }
+
+TEST_CASE("camhead-lut --json failures are one JSON object on stdout", "[lut][cli]")
+{
+    // info /dev/zero --json printed nothing on stdout (the error went to stderr only).
+    auto run = lutTool("info /dev/zero --json 2>/dev/null");
+    INFO(run.output);
+    CHECK(run.status == 1);
+    CHECK(run.output ==
+          "{\"error\":\"invalid-argument: /dev/zero: a device, not a regular file\",\"exit\":1,\"ok\":false}\n");
+    run = lutTool("info --json 2>/dev/null");
+    CHECK(run.status == 2);
+    CHECK(run.output == "{\"error\":\"info takes one LUT file\",\"exit\":2,\"ok\":false}\n");
+}

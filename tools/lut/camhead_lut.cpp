@@ -15,6 +15,7 @@
 #include <numbers>
 #include <optional>
 #include <sstream>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -173,11 +174,22 @@ std::string humanValue(const json& value)
     return value.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
-int failWith(const Error& error)
+// Set when --json is anywhere on the command line: a failure is then one JSON object on
+// stdout ({"ok":false,"error":...,"exit":N}), as in camhead-calib and camhead-flash.
+bool jsonOutput = false;
+
+int failWith(const std::string& message, int status)
 {
-    std::cerr << "camhead-lut: " << error.describe() << "\n";
-    return kExitFailure;
+    if (jsonOutput)
+        std::cout << json{{"ok", false}, {"error", message}, {"exit", status}}.dump(
+                         -1, ' ', false, json::error_handler_t::replace)
+                  << "\n";
+    else
+        std::cerr << "camhead-lut: " << message << "\n" << (status == kExitUsage ? kUsage : "");
+    return status;
 }
+
+int failWith(const Error& error) { return failWith(error.describe(), kExitFailure); }
 
 Status writeJson(const std::string& file, const json& document)
 {
@@ -464,6 +476,9 @@ int runVerify(int argc, char** argv)
 
 int main(int argc, char** argv)
 {
+    for (int i = 1; i < argc; ++i)
+        if (std::string_view(argv[i]) == "--json")
+            jsonOutput = true;
     try {
         if (argc < 2)
             throw UsageError{"missing command"};
@@ -484,7 +499,6 @@ int main(int argc, char** argv)
         }
         throw UsageError{"unknown command \"" + command + "\""};
     } catch (const UsageError& error) {
-        std::cerr << "camhead-lut: " << error.message << "\n" << kUsage;
-        return kExitUsage;
+        return failWith(error.message, kExitUsage);
     }
 }
