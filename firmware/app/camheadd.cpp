@@ -337,10 +337,11 @@ Result<hal::MmioWindow*> registerWindow(platform::Platform& platform, const Json
     if (!instance)
         return fail(Errc::not_found, "no instance " + name + " in design " + std::string(platform.design().name));
     const auto value = request["offset"].get<std::uint64_t>();
-    if (value % 4 != 0 || value >= instance->size || instance->size - value < 4) // no wrap at 2^64-4
-        return fail(Errc::invalid_argument, "offset " + std::to_string(value) + " of " + name +
-                                                " is not 4-aligned inside its " + std::to_string(instance->size) +
-                                                "-byte window");
+    if (value >= instance->size || instance->size - value < 4) // no wrap at 2^64-4
+        return fail(Errc::invalid_argument, "offset " + std::to_string(value) + " of " + name + " is outside its " +
+                                                std::to_string(instance->size) + "-byte window");
+    if (value % 4 != 0)
+        return fail(Errc::invalid_argument, "offset " + std::to_string(value) + " of " + name + " is not 4-aligned");
     offset = std::uint32_t(value);
     return platform.window(name);
 }

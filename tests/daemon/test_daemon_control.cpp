@@ -80,7 +80,9 @@ TEST_CASE("camheadd --control: bad bytes are answered, writes are guarded, the r
     // reg.read: an offset that wraps is refused before the HAL.
     auto wrap = daemon.ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 18446744073709551612})");
     CHECK(wrap["ok"] == false);
-    CHECK(errorOf(wrap).find("not 4-aligned inside its 65536-byte window") != std::string::npos);
+    CHECK(errorOf(wrap).find("18446744073709551612 of sysid is outside its 65536-byte window") != std::string::npos);
+    auto unaligned = daemon.ask(R"({"cmd": "reg.read", "instance": "sysid", "offset": 6})");
+    CHECK(errorOf(unaligned).find("offset 6 of sysid is not 4-aligned") != std::string::npos);
     // reg.write: a DMA address of a running core only with "force".
     auto ring = daemon.ask(R"({"cmd": "reg.write", "instance": "camrx0", "offset": 16, "value": 0})");
     CHECK(ring["ok"] == false);

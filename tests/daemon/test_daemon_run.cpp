@@ -328,6 +328,11 @@ TEST_CASE("camheadd: LUT cache keyed by calibration and grid; a corrupt file is 
     auto corrupt = run(args + " --stats-json " + (dir / "s.json").string());
     CHECK(corrupt.code == 0);
     CHECK(occurrences(corrupt.out, "rebuilding it") == 1);
+    { // the warning names the file once, not "LUT cache X: X: entries CRC32..."
+        const auto end = corrupt.out.find("rebuilding it");
+        const auto start = corrupt.out.rfind('\n', end) + 1;
+        CHECK(occurrences(corrupt.out.substr(start, end - start), lutFile.filename().string()) == 1);
+    }
     CHECK(readJson(dir / "s.json")["health"]["lut_cache_corrupt"] == 1);
     auto again = run(args);
     CHECK(again.out.find("LUT cache " + cache) != std::string::npos);

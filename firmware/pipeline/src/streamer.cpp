@@ -415,7 +415,10 @@ bool Streamer::loadCachedLut(const std::filesystem::path& file, const calib::Rig
     std::error_code ec;
     if (!std::filesystem::exists(file, ec))
         return false;
-    auto problem = [&](const std::string& kind, const std::string& what) {
+    auto problem = [&](const std::string& kind, std::string what) {
+        // Errors of the file readers already start with its name: name it once.
+        if (const std::string prefix = file.string() + ": "; what.starts_with(prefix))
+            what.erase(0, prefix.size());
         event(kind, "LUT cache " + file.string() + ": " + what + "; rebuilding it");
         return false;
     };
