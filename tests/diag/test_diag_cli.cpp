@@ -111,7 +111,7 @@ TEST_CASE("--json: every failure is a JSON document on stdout with ok false, the
         {"--json --board emu-ring8 frobnicate", 2, "unknown command 'frobnicate'"},
         {"--json --board emu-ring8 regs list --bogus", 2, "unknown option --bogus"},
         {"--json --board emu-ring8 --emu-fault nonsense:1 regs list", 2, "nonsense:1"},
-        {"--board no-such-board --json regs list", 1, "no-such-board"},
+        {"--board no-such-board --json regs list", 2, "no-such-board"},
         {"--json --board emu-ring8 regs read sysid.NOPE", 1, "sysid (sysid) has no register 'NOPE'"},
         {"--json --board emu-ring8 regs write sysid.MAGIC 0 -y", 1, "refused: sysid.MAGIC is read-only (ro)"},
         {"--json --board emu-ring8 regs write sysid.CTRL.IRQ_ENABLE 2 -y", 2, "is not a value of sysid.CTRL.IRQ_ENABLE"},
@@ -149,11 +149,14 @@ TEST_CASE("--json: every failure is a JSON document on stdout with ok false, the
     CHECK(fine["value"] == 0x43414d48u);
 }
 
-TEST_CASE("an unknown board is named in the error", "[diag]")
+TEST_CASE("an unknown board is named in the error, a configuration error (exit 2, as camheadd)", "[diag]")
 {
     auto run = diag("--board no-such-board regs list");
-    CHECK(run.status == 1);
+    CHECK(run.status == 2);
     CHECK(contains(run, "no-such-board"));
+    run = diag("--board /dev/zero regs list");
+    CHECK(run.status == 2);
+    CHECK(contains(run, "/dev/zero: larger than the limit"));
 }
 
 TEST_CASE("regs list sysid prints one register per line like the golden file", "[diag]")

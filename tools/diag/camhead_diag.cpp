@@ -313,11 +313,14 @@ int run(int argc, char** argv)
         return mainUsage("--bringup, --emu-fault and --bsp-dir need --board, not --attach");
     if (!options.attach.empty() && directOnly.count(command))
         return mainUsage(command + " needs --board: with --attach the daemon owns the buses and lines");
-    auto session = Session::open(options);
+    bool configProblem = false;
+    auto session = Session::open(options, &configProblem);
     if (!session) {
         failWith(session.error());
-        // A bad --emu-fault spec is a usage error; a board or device problem is not.
-        return session.error().code() == Errc::invalid_argument ? exitUsage : exitFailed;
+        // No such board, a board file that does not parse, a bad --emu-fault spec: usage or
+        // configuration errors (2, as camheadd); a platform or device problem is not.
+        return configProblem || session.error().code() == Errc::invalid_argument ? exitUsage
+                                                                                   : exitFailed;
     }
     return handler->second(**session, args);
 }

@@ -51,7 +51,11 @@ struct GlobalOptions {
 // Where the commands run: a board's HAL (emulated head or Linux devices) or a daemon's socket.
 class Session {
 public:
-    static Result<std::unique_ptr<Session>> open(const GlobalOptions& options);
+    // `configProblem` is set when the failure is the command line's or the board file's (no such
+    // board, a board file that does not parse, a design not compiled in, a bad --emu-fault):
+    // exit 2 before bring-up, as camheadd; a failure of the platform or of bring-up is not.
+    static Result<std::unique_ptr<Session>> open(const GlobalOptions& options,
+                                                 bool* configProblem = nullptr);
 
     const GlobalOptions& options() const { return options_; }
     bool attached() const { return client_ != nullptr; }
@@ -90,7 +94,7 @@ public:
 
 private:
     explicit Session(GlobalOptions options) : options_(std::move(options)) {}
-    Status openDirect();
+    Status openDirect(bool& configProblem);
     Status openAttached();
 
     GlobalOptions options_;

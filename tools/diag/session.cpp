@@ -14,17 +14,21 @@
 
 namespace camhead::diag {
 
-Result<std::unique_ptr<Session>> Session::open(const GlobalOptions& options)
+Result<std::unique_ptr<Session>> Session::open(const GlobalOptions& options, bool* configProblem)
 {
     std::unique_ptr<Session> session(new Session(options));
-    auto status = options.attach.empty() ? session->openDirect() : session->openAttached();
+    bool config = false;
+    auto status = options.attach.empty() ? session->openDirect(config) : session->openAttached();
+    if (configProblem)
+        *configProblem = !status && config;
     if (!status)
         return fail(status.error());
     return session;
 }
 
-Status Session::openDirect()
+Status Session::openDirect(bool& configProblem)
 {
+    configProblem = true; // until the board and its faults are accepted
     const auto bspDir = options_.bspDir.empty() ? board::defaultBspDir()
                                                 : std::filesystem::path(options_.bspDir);
     auto board = board::loadBoard(options_.board, bspDir);
@@ -41,6 +45,7 @@ Status Session::openDirect()
         if (auto s = faults_.parse(options_.faults, *design_); !s)
             return s;
     }
+    configProblem = false;
     auto platform = platform::openPlatform(*board);
     if (!platform)
         return fail(platform.error());
