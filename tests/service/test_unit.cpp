@@ -6,9 +6,10 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -75,6 +76,28 @@ struct Scratch {
 
 } // namespace
 
+namespace {
+
+// The --long-flags of a command line: every word that starts with "--" and a letter, up to
+// its first character outside [a-z0-9-]. (No std::regex: g++ 12 under ASan warns inside it.)
+std::vector<std::string> longFlags(const std::string& line)
+{
+    std::vector<std::string> out;
+    std::istringstream words(line);
+    for (std::string word; words >> word;) {
+        if (word.size() < 3 || word.compare(0, 2, "--") != 0 || word[2] < 'a' || word[2] > 'z')
+            continue;
+        std::size_t end = 2;
+        while (end < word.size() && ((word[end] >= 'a' && word[end] <= 'z') ||
+                                     (word[end] >= '0' && word[end] <= '9') || word[end] == '-'))
+            ++end;
+        out.push_back(word.substr(0, end));
+    }
+    return out;
+}
+
+} // namespace
+
 TEST_CASE("camheadd.service passes systemd-analyze verify with its commands at the built binaries",
           "[service]")
 {
@@ -132,10 +155,9 @@ TEST_CASE("camheadd.service streams until stopped, serves the control socket and
     auto help = runCommand(shellQuote(CAMHEADD) + " --help");
     REQUIRE(help.status == 0);
     CHECK(help.output.find("4 stopped by SIGINT/SIGTERM") != std::string::npos);
-    const std::regex flag("(^|\\s)(--[a-z][a-z0-9-]*)");
     int flags = 0;
-    for (std::sregex_iterator it(cmd.begin(), cmd.end(), flag), end; it != end; ++it, ++flags) {
-        const std::string name = (*it)[2].str();
+    for (const std::string& name : longFlags(cmd)) {
+        ++flags;
         INFO(name);
         CHECK((help.output.find(name + " ") != std::string::npos ||
                help.output.find(name + "]") != std::string::npos));
@@ -174,9 +196,12 @@ TEST_CASE("camhead.sysusers makes the unit's user and every group it joins", "[s
     }
     // The udev rules hand the devices to exactly those groups.
     const std::string rules = readAll(systemdDir / "60-camhead.rules");
-    const std::regex owner("GROUP=\"([a-z0-9]+)\"");
-    for (std::sregex_iterator it(rules.begin(), rules.end(), owner), end; it != end; ++it) {
-        INFO("rules group " << (*it)[1].str());
-        CHECK(groups.count((*it)[1].str()) == 1);
+    for (std::size_t at = rules.find("GROUP=\""); at != std::string::npos;
+         at = rules.find("GROUP=\"", at + 1)) {
+        const std::size_t from = at + 7, to = rules.find('"', from);
+        REQUIRE(to != std::string::npos);
+        const std::string owner = rules.substr(from, to - from);
+        INFO("rules group " << owner);
+        CHECK(groups.count(owner) == 1);
     }
 }
