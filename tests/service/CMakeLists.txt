@@ -11,6 +11,10 @@ else()
 endif()
 target_compile_definitions(test_service_unit PRIVATE
     CAMHEADD="$<TARGET_FILE:camheadd>" CAMHEAD_FLASH="${service_flash}")
+if(CMAKE_CROSSCOMPILING_EMULATOR) # camheadd --help runs under the same qemu-user as the test
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " service_run_prefix)
+    target_compile_definitions(test_service_unit PRIVATE CAMHEAD_RUN_PREFIX="${service_run_prefix} ")
+endif()
 
 # camheadd itself under a listening NOTIFY_SOCKET (native builds: it is run directly).
 if(NOT CMAKE_CROSSCOMPILING_EMULATOR)

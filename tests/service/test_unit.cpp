@@ -76,6 +76,11 @@ struct Scratch {
 
 } // namespace
 
+// Cross builds run camheadd under the test's own qemu-user (tests/service/CMakeLists.txt).
+#ifndef CAMHEAD_RUN_PREFIX
+#define CAMHEAD_RUN_PREFIX ""
+#endif
+
 namespace {
 
 // The --long-flags of a command line: every word that starts with "--" and a letter, up to
@@ -152,7 +157,7 @@ TEST_CASE("camheadd.service streams until stopped, serves the control socket and
 
     // Exit code 4 is camheadd's "stopped by SIGINT/SIGTERM", and every flag the unit passes
     // is one camheadd has.
-    auto help = runCommand(shellQuote(CAMHEADD) + " --help");
+    auto help = runCommand(std::string(CAMHEAD_RUN_PREFIX) + shellQuote(CAMHEADD) + " --help");
     REQUIRE(help.status == 0);
     CHECK(help.output.find("4 stopped by SIGINT/SIGTERM") != std::string::npos);
     int flags = 0;
