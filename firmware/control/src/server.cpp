@@ -374,32 +374,30 @@ Status Server::poll(std::chrono::milliseconds timeout)
             readFrom(c);
         if (!c.closing && limits_.idleTimeout.count() > 0 && now - c.lastInput > limits_.idleTimeout)
             readFrom(c); // a request that arrived since ::poll() returned still counts
-        const bool partial = !c.in.empty() || c.discarding;
-        if (!c.closing && limits_.idleTimeout.count() > 0 && partial && now - c.lineStart > limits_.idleTimeout)
+        // Closes a client that overran the idle timeout, telling it why in one error line.
+        auto closeOverdue = [&](const char* why, const std::string& logged) {
+            const auto seconds = std::chrono::duration<double>(limits_.idleTimeout).count();
+            char text[96];
+            std::snprintf(text, sizeof text, "%s %g s: closed", why, seconds);
+            reply(c, errorLine(nullptr, text));
+            writeTo(c);
+            c.closing = true;
+            ++closedIdle_;
+            note(logged);
+        };
+        const bool timed = limits_.idleTimeout.count() > 0;
+        auto lineOverdue = [&] {
+            return (!c.in.empty() || c.discarding) && now - c.lineStart > limits_.idleTimeout;
+        };
+        if (!c.closing && timed && lineOverdue())
             readFrom(c); // its newline may have arrived since ::poll() returned
-        if (!c.closing && limits_.idleTimeout.count() > 0 && (!c.in.empty() || c.discarding) &&
-            now - c.lineStart > limits_.idleTimeout) {
-            // A client trickling a byte at a time restarts the idle timeout on every byte:
-            // it would hold a slot forever.
-            const auto seconds = std::chrono::duration<double>(limits_.idleTimeout).count();
-            char text[96];
-            std::snprintf(text, sizeof text, "line not complete within %g s: closed", seconds);
-            reply(c, errorLine(nullptr, text));
-            writeTo(c);
-            c.closing = true;
-            ++closedIdle_;
-            note("control: closed client " + c.peer.describe() + ": its line did not complete in time");
-        }
-        if (!c.closing && limits_.idleTimeout.count() > 0 && now - c.lastInput > limits_.idleTimeout) {
-            const auto seconds = std::chrono::duration<double>(limits_.idleTimeout).count();
-            char text[96];
-            std::snprintf(text, sizeof text, "idle for more than %g s: closed", seconds);
-            reply(c, errorLine(nullptr, text));
-            writeTo(c);
-            c.closing = true;
-            ++closedIdle_;
-            note("control: closed idle client " + c.peer.describe());
-        }
+        // A client trickling a byte at a time restarts the idle timeout on every byte: it
+        // would hold a slot forever, so its line must complete within the timeout too.
+        if (!c.closing && timed && lineOverdue())
+            closeOverdue("line not complete within",
+                         "control: closed client " + c.peer.describe() + ": its line did not complete in time");
+        if (!c.closing && timed && now - c.lastInput > limits_.idleTimeout)
+            closeOverdue("idle for more than", "control: closed idle client " + c.peer.describe());
         if (!c.closing)
             writeTo(c);
     }
