@@ -38,6 +38,8 @@ add_subdirectory(output)
 add_subdirectory(diag)
 add_subdirectory(rtl)
 add_subdirectory(service)
+add_subdirectory(pictures)
+add_subdirectory(web)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
 if(CAMHEAD_BENCH)

@@ -1,0 +1,1 @@
+# camhead_pictures: text, legends, charts and annotated maps drawn into images (see include/).

@@ -1,0 +1,1 @@
+# camhead_web: the HTTP server and page of camheadd --http.

@@ -1,0 +1,1 @@
+# Tests of camheadd --http (API, MJPEG stream, the page in headless Chromium).
