@@ -2,8 +2,9 @@
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/lut_file.hpp"
+#include "camhead/image/image.hpp"
+#include "camhead/pictures/lut_pictures.hpp"
 #include "camhead/version.hpp"
-#include "lut_images.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -39,6 +40,8 @@ const char* const kUsage = R"(usage:
                     [--threads N] [--max-design-cameras N]
                     --out FILE.lut [--report FILE.json]
                     [--coverage-png FILE] [--seams-png FILE]
+      (PNG maps with a title and a legend strip below: the cameras' colours, or the
+       number of cameras seeing each pixel and the seams)
   camhead-lut info FILE.lut [--json]
   camhead-lut verify FILE.lut --rig FILE [--format F]
   camhead-lut --version
@@ -198,14 +201,6 @@ Status writeJson(const std::string& file, const json& document)
                                               reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
 }
 
-Status writePng(const std::string& file, const tools::RgbImage& image)
-{
-    auto png = tools::encodePng(image);
-    if (!png)
-        return fail(png.error());
-    return lut::writeFileAtomically(file, *png);
-}
-
 lut::GridParams gridFromArguments(const Arguments& args)
 {
     const auto projectionName = args.required("projection");
@@ -351,10 +346,10 @@ int runBuild(int argc, char** argv)
         if (auto status = writeJson(*file, report); !status)
             return failWith(status.error());
     if (auto file = args.get("coverage-png"))
-        if (auto status = writePng(*file, tools::coverageImage(table)); !status)
+        if (auto status = image::writePng(*file, pictures::annotatedCoverage(table)); !status)
             return failWith(status.error());
     if (auto file = args.get("seams-png"))
-        if (auto status = writePng(*file, tools::seamsImage(table, stats.overlap)); !status)
+        if (auto status = image::writePng(*file, pictures::annotatedSeams(table, stats.overlap)); !status)
             return failWith(status.error());
     std::cout << out << ": " << params.width << "x" << params.height << " "
               << lut::gridTypeName(params.type) << ", " << lut::blendModeName(options.blend)
