@@ -1,4 +1,4 @@
 # camhead-calib: radiometric calibration (camera response curves from exposure brackets).
 add_executable(camhead-calib camhead_calib.cpp)
-target_link_libraries(camhead-calib PRIVATE camhead_exposure camhead_image camhead_version
+target_link_libraries(camhead-calib PRIVATE camhead_exposure camhead_image camhead_pictures camhead_version
     nlohmann_json::nlohmann_json camhead_warnings)

@@ -2,6 +2,7 @@
 #include "camhead/exposure/response.hpp"
 #include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
+#include "camhead/pictures/exposure_charts.hpp"
 #include "camhead/version.hpp"
 
 #include <nlohmann/json.hpp>
@@ -23,7 +24,10 @@ constexpr int kExitUsage = 2;
 const char* const kUsage = R"(usage:
   camhead-calib response --images A.png B.png ... --times T1 T2 ... --out response.json
                          [--lambda L] [--samples 2..100000] [--bits 8..12]
+                         [--plot FILE.png]
     Debevec-Malik response recovery, per channel, hat weights, g(mid) = 0.
+    --plot also writes the curve as a chart: ln exposure g(z) over the pixel value,
+    one line per channel (R, G, B), with axes, units and a legend.
     --times are the exposure times of the images in any one unit.
     --bits 8 (default) reads 8-bit PNGs; 9..12 reads 16-bit PNGs holding codes below 2^bits.
   camhead-calib --version [--json]
@@ -114,7 +118,7 @@ Result<exposure::BracketImage> readImage(const std::string& file, int bits, doub
 int response(int argc, char** argv)
 {
     std::vector<std::string> images, times;
-    std::string out;
+    std::string out, plot;
     exposure::ResponseOptions options;
     int bits = 8;
     std::vector<std::string>* list = nullptr;
@@ -131,6 +135,8 @@ int response(int argc, char** argv)
             list = &times;
         } else if (arg == "--out") {
             out = value(), list = nullptr;
+        } else if (arg == "--plot") {
+            plot = value(), list = nullptr;
         } else if (arg == "--lambda") {
             options.lambda = number(arg, value()), list = nullptr;
         } else if (arg == "--samples") {
@@ -168,20 +174,26 @@ int response(int argc, char** argv)
         return failWith(curve.error().describe(), kExitFailure);
     if (auto written = writeFileAtomic(out, exposure::formatResponseJson(*curve)); !written)
         return failWith(written.error().describe(), kExitFailure);
+    if (!plot.empty())
+        if (auto drawn = image::writePng(plot, pictures::responseChart(*curve)); !drawn)
+            return failWith(drawn.error().describe(), kExitFailure);
     if (jsonOutput) {
-        std::cout << dumpJson({{"ok", true},
-                               {"command", "response"},
-                               {"out", out},
-                               {"channels", curve->g.size()},
-                               {"levels", curve->levels},
-                               {"lambda", curve->lambda},
-                               {"images", bracket.size()}})
-                  << "\n";
+        nlohmann::json result{{"ok", true},
+                              {"command", "response"},
+                              {"out", out},
+                              {"channels", curve->g.size()},
+                              {"levels", curve->levels},
+                              {"lambda", curve->lambda},
+                              {"images", bracket.size()}};
+        if (!plot.empty())
+            result["plot"] = plot;
+        std::cout << dumpJson(result) << "\n";
         return kExitOk;
     }
     std::cout << "camhead-calib: response of " << curve->g.size() << " channel(s), "
               << curve->levels << " levels, lambda " << curve->lambda << " from "
-              << bracket.size() << " images -> " << out << "\n";
+              << bracket.size() << " images -> " << out << (plot.empty() ? "" : ", plot " + plot)
+              << "\n";
     return kExitOk;
 }
 
