@@ -6,6 +6,7 @@
 #include "camhead/control/server.hpp"
 #include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
+#include "camhead/lut/panorama_grid.hpp"
 #include "camhead/output/sinks.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure.hpp"
@@ -17,6 +18,11 @@
 #include "camhead/platform/emu_head.hpp"
 #include "camhead/service/notify.hpp"
 #include "camhead/version.hpp"
+#include "camhead/pictures/exposure_charts.hpp"
+#include "camhead/pictures/flow_pictures.hpp"
+#include "camhead/pictures/lut_pictures.hpp"
+#include "camhead/web/http_server.hpp"
+#include "camhead/web/rig_document.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -28,7 +34,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
 #include <optional>
+#include <set>
 #include <string>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -67,6 +75,7 @@ private:
             std::fprintf(stderr, "%s\n", line.dump(-1, ' ', false, Json::error_handler_t::replace).c_str());
         } else if (std::strcmp(level, "info") == 0) {
             std::fprintf(text_, "camheadd: %s\n", message.c_str());
+            std::fflush(text_); // a log line, not a buffer: journald and pipes see it at once
         } else {
             std::fflush(text_);
             std::fprintf(stderr, "camheadd: %s: %s\n", level, message.c_str());
@@ -136,6 +145,12 @@ struct Daemon {
     hal::Nanos firstFrameDone{0}, lastFrameDone{0}; // virtual time each came out of the stitcher
     image::Image8 panorama;
     std::unique_ptr<control::Server> server;
+    std::unique_ptr<web::Server> web; // --http
+    // Per frame, per rig camera: the exposure and gain set (the newest kSeriesFrames frames),
+    // for --stats-json's "series" and its exposure chart.
+    static constexpr std::size_t kSeriesFrames = 10000;
+    std::deque<std::uint64_t> seriesFrames;
+    std::vector<std::deque<std::pair<double, double>>> series; // (exposure us, gain)
     std::string aeSpec;
     int snapshots = 0;
     // --flow on: the filter over the panorama's grey, and where its pictures go.
@@ -206,6 +221,14 @@ struct Daemon {
             health["control_clients_idle_closed"] = server->closedIdle();
             health["control_writes_refused"] = server->refusedWrite();
         }
+        if (web) {
+            const auto c = web->counters();
+            health["http_requests"] = c.requests;
+            health["http_writes_refused"] = c.writesRefused;
+            health["http_streams_refused"] = c.streamsRefused;
+            health["http_frames_encoded"] = c.framesEncoded;
+            health["http_frames_sent"] = c.framesSent;
+        }
         Json steps = stepsJson(bringup.steps);
         if (streamer)
             for (auto& s : stepsJson(streamer->steps()))
@@ -220,6 +243,7 @@ struct Daemon {
                                  {"sensors", bringup.sensors.size()}}},
                     {"steps", steps},
                     {"ae", aeSpec},
+                    {"blend", streamer ? lut::blendModeName(streamer->config().blend) : ""},
                     {"cameras", cams},
                     {"failed_cameras", failed},
                     {"coverage", streamer ? streamer->coverage() : 0.0},
@@ -272,6 +296,74 @@ struct Daemon {
             out["flow"]["equator"] = {{"window", {w / 16, h / 3, w - w / 16, h - h / 3}},
                                       {"mean_u", band.u}, {"mean_v", band.v}, {"mean_magnitude", band.magnitude}};
         }
+    }
+
+    void recordSeries()
+    {
+        const auto cams = streamer->cameraStatus();
+        series.resize(cams.size());
+        seriesFrames.push_back(frame);
+        for (std::size_t i = 0; i < cams.size(); ++i)
+            series[i].emplace_back(cams[i].exposureUs, cams[i].gain);
+        if (seriesFrames.size() > kSeriesFrames) {
+            seriesFrames.pop_front();
+            for (auto& s : series)
+                s.pop_front();
+        }
+    }
+
+    Json seriesJson() const
+    {
+        Json cams = Json::array();
+        for (std::size_t i = 0; i < series.size(); ++i) {
+            Json exposure = Json::array(), gain = Json::array();
+            for (const auto& [e, g] : series[i]) {
+                exposure.push_back(e);
+                gain.push_back(g);
+            }
+            cams.push_back({{"slot", i}, {"exposure_us", exposure}, {"gain", gain}});
+        }
+        return {{"frames", seriesFrames}, {"cameras", cams}};
+    }
+
+    std::vector<pictures::CameraExposure> seriesForChart() const
+    {
+        std::vector<pictures::CameraExposure> out;
+        for (std::size_t i = 0; i < series.size(); ++i) {
+            pictures::CameraExposure cam{"cam " + std::to_string(i), {}};
+            for (std::size_t f = 0; f < series[i].size(); ++f)
+                cam.samples.push_back({std::int64_t(seriesFrames[f]), series[i][f].first, series[i][f].second});
+            out.push_back(std::move(cam));
+        }
+        return out;
+    }
+
+    // One /events message: the frame, rates, health and per camera what the page charts
+    // (exposure, gain, class, the receiver's mean, clipping and 64-bin histogram).
+    Json frameEvent()
+    {
+        Json out = stats();
+        addHdrAndFlow(out);
+        Json e{{"frame", frame}, {"wall_s", out["wall_s"]}, {"virtual_s", out["virtual_s"]},
+               {"fps_wall", out["fps"]["wall"]}, {"fps_virtual", out["fps"]["virtual"]},
+               {"coverage", out["coverage"]}, {"health", out["health"]}, {"cameras", out["cameras"]}};
+        if (streamer) {
+            const auto& frameStats = streamer->cameraStats();
+            for (std::size_t i = 0; i < e["cameras"].size() && i < frameStats.size(); ++i) {
+                const auto& fs = frameStats[i];
+                if (!fs.statsValid)
+                    continue;
+                std::uint64_t pixels = 0;
+                for (const auto n : fs.histogram)
+                    pixels += n;
+                auto& cam = e["cameras"][i];
+                cam["mean"] = fs.mean;
+                cam["histogram"] = fs.histogram;
+                cam["clip_high_fraction"] = pixels ? double(fs.clipHigh) / double(pixels) : 0.0;
+                cam["clip_low_fraction"] = pixels ? double(fs.clipLow) / double(pixels) : 0.0;
+            }
+        }
+        return e;
     }
 
     // "snapshot": a PNG of the last panorama in --snapshot-dir, under a plain file name
@@ -448,12 +540,25 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
     return fail(Errc::invalid_argument, "unknown cmd '" + cmd + "'");
 }
 
+// --stats-json F: next to it F's stem + "-exposure.png", the exposure and gain chart.
+std::filesystem::path exposureChartPath(const std::string& statsJson)
+{
+    std::filesystem::path p = statsJson;
+    return p.parent_path() / (p.stem().string() + "-exposure.png");
+}
+
 Status writeStats(Daemon& daemon)
 {
     if (daemon.options.statsJson.empty())
         return ok();
     Json stats = daemon.stats();
     daemon.addHdrAndFlow(stats);
+    if (!daemon.seriesFrames.empty()) {
+        stats["series"] = daemon.seriesJson();
+        const auto chart = exposureChartPath(daemon.options.statsJson);
+        if (auto s = image::writePng(chart, pictures::exposureChart(daemon.seriesForChart())); !s)
+            return fail(Errc::io, "--stats-json chart " + s.error().message());
+    }
     const std::string text = stats.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
     if (auto s = writeFileAtomic(daemon.options.statsJson, text); !s)
         return fail(Errc::io, "--stats-json " + s.error().message());
@@ -481,7 +586,8 @@ Status writeFlowPictures(Daemon& d)
     d.flowWritten = d.frame;
     const auto field = d.flow->flow();
     constexpr float maxMagnitude = 4.0f;
-    const image::Image8 pictures[] = {flow::colourWheel(field, maxMagnitude), flow::magnitudeImage(field, maxMagnitude)};
+    const image::Image8 pictures[] = {pictures::annotatedColourWheel(field, maxMagnitude),
+                                      pictures::annotatedMagnitude(field, maxMagnitude)};
     const char* prefixes[] = {"flow", "flowmag"};
     for (const auto& dir : d.flowDirs)
         for (int i = 0; i < 2; ++i) {
@@ -523,6 +629,83 @@ std::filesystem::path defaultLutCache()
     return "lut-cache";
 }
 
+// The commands that change the head: the control socket and HTTP both guard these.
+const std::set<std::string> writeCommands = {"set", "reg.write", "snapshot"};
+
+// --http: the server, answering through the daemon's command() between frames.
+Status startWeb(Daemon& d)
+{
+    const auto& options = d.options;
+    web::ServerOptions web;
+    auto endpoint = web::parseEndpoint(options.http); // checked with the flags
+    if (!endpoint)
+        return fail(endpoint.error());
+    web.endpoint = *endpoint;
+    web.streamFps = options.httpFps;
+    web.writeCommands = writeCommands;
+    if (!options.httpTokenFile.empty()) {
+        auto token = web::readToken(options.httpTokenFile); // checked before bring-up too
+        if (!token)
+            return fail(Error(token.error()).context("--http-token-file "));
+        web.token = *token;
+    }
+    web.log = [&d](const std::string& text) { d.log.info("http", text); };
+    auto server = web::Server::start(web, [&d](const std::string& cmd, const Json& request) {
+        return d.command(cmd, request);
+    });
+    if (!server)
+        return fail(server.error());
+    d.web = std::move(*server);
+    d.log.info("http", "serving " + d.web->url() + (web.token.empty() ? " (read-only: no --http-token-file)" : ""));
+    return ok();
+}
+
+// The rig and the LUT's maps for the page, once the LUT is in.
+void publishStatic(Daemon& d, const calib::Rig& rig)
+{
+    auto lut = d.streamer->lut();
+    if (!lut) {
+        d.log.warn("http", "no LUT for /api/rig: " + lut.error().message());
+        return;
+    }
+    web::StaticContent content;
+    content.rig = web::rigDocument(rig, *lut);
+    content.rig["board"] = d.platform.board().name;
+    content.rig["pictures"] = Json::array();
+    // Cameras seeing each pixel (in the field of view and on the sensor), of those in the
+    // LUT (up), for the seam map's classes; the LUT itself keeps at most K of them.
+    std::vector<std::uint8_t> overlap(lut->pixelCount(), 0);
+    if (auto grid = lut::PanoramaGrid::create(lut->grid)) {
+        std::vector<const calib::Camera*> used;
+        for (const auto& cam : rig.cameras)
+            for (const auto& lc : lut->cameras)
+                if (lc.id == cam.id)
+                    used.push_back(&cam);
+        for (int v = 0; v < lut->grid.height; ++v)
+            for (int u = 0; u < lut->grid.width; ++u) {
+                const Eigen::Vector3d dir = grid->direction(u, v);
+                int n = 0;
+                for (const auto* cam : used)
+                    if (cam->inFieldOfView(dir))
+                        if (const auto px = cam->project(dir); px && cam->inSensor(*px))
+                            ++n;
+                overlap[std::size_t(v) * std::size_t(lut->grid.width) + std::size_t(u)] = std::uint8_t(std::min(n, 255));
+            }
+    }
+    const std::pair<const char*, image::Image8> maps[] = {{"coverage", pictures::annotatedCoverage(*lut)},
+                                                          {"seams", pictures::annotatedSeams(*lut, overlap)}};
+    for (const auto& [name, picture] : maps) {
+        auto png = image::encodePng(picture);
+        if (!png) {
+            d.log.warn("http", std::string("/lut/") + name + ".png: " + png.error().message());
+            continue;
+        }
+        content.pictures[name] = std::move(*png);
+        content.rig["pictures"].push_back(name);
+    }
+    d.web->setStatic(std::move(content));
+}
+
 // Streams until the frame count, an error or a stop signal; returns the exit code.
 int stream(Daemon& d, FILE* out)
 {
@@ -532,6 +715,7 @@ int stream(Daemon& d, FILE* out)
         d.log.error("rig", "rig: " + rig.error().describe());
         return app::exitFailed;
     }
+    const calib::Rig rigCopy = *rig; // for the web page's /api/rig
     d.streamer = std::make_unique<pipeline::Streamer>(d.platform, d.bringup, std::move(*rig));
     auto controller = pipeline::makeExposureController(options.ae);
     if (!controller) {
@@ -558,7 +742,7 @@ int stream(Daemon& d, FILE* out)
             }
             access.group = *gid;
         }
-        access.writeCommands = {"set", "reg.write", "snapshot"};
+        access.writeCommands = writeCommands;
         access.allowWrite = options.controlAllowWrite;
         for (const unsigned uid : options.controlWriteUids)
             access.writeUids.push_back(uid_t(uid));
@@ -575,6 +759,11 @@ int stream(Daemon& d, FILE* out)
         d.server = std::move(*server);
         d.log.info("control", "control socket " + options.control);
     }
+    if (!options.http.empty())
+        if (auto s = startWeb(d); !s) {
+            d.log.error("http", s.error().message());
+            return app::exitFailed;
+        }
     if (!options.noLutCache)
         options.stream.lutCache = options.lutCache.empty() ? defaultLutCache() : std::filesystem::path(options.lutCache);
     if (auto s = d.streamer->start(options.stream); !s) {
@@ -593,6 +782,8 @@ int stream(Daemon& d, FILE* out)
                  double(d.streamer->lutBytes()) / (double(cfg.width) * cfg.height),
                  static_cast<unsigned long long>(d.streamer->lutStats().uncoveredPixels));
     d.log.info("lut", "LUT " + d.streamer->lutSource());
+    if (d.web)
+        publishStatic(d, rigCopy);
     if (options.stream.hdr) {
         // The classes come from the LUT's overlaps, so the pairs controller
         // takes over from the --ae one once the LUT is built (from frame 2).
@@ -668,12 +859,15 @@ int stream(Daemon& d, FILE* out)
                     d.log.error("control", std::string("control socket: ") + e.what());
                 }
             }
+            if (d.web)
+                d.web->poll(); // answerLine catches what a request throws
             if (auto s = d.streamer->frame(d.panorama); !s) {
                 d.log.error("frame", "frame " + std::to_string(d.frame + 1) + ": " + s.error().describe());
                 code = app::exitFailed;
                 break;
             }
             ++d.frame;
+            d.recordSeries();
             d.lastFrameDone = d.platform.clock().now();
             if (d.frame == 1) {
                 d.firstFrameDone = d.lastFrameDone;
@@ -697,6 +891,11 @@ int stream(Daemon& d, FILE* out)
                     if (!d.exposureError.empty())
                         d.log.warn("exposure", "exposure " + pe->spec() + ": " + d.exposureError);
                 }
+            if (d.web) {
+                d.web->publishFrame(d.panorama, d.frame); // copied only while someone watches
+                if (d.web->counters().eventClients > 0)
+                    d.web->publishEvent(d.frameEvent());
+            }
             bool sinkFailed = false;
             for (auto& sink : sinks)
                 if (auto s = sink->write(d.panorama, d.frame); !s) {
@@ -725,6 +924,8 @@ int stream(Daemon& d, FILE* out)
     if (tty)
         std::fprintf(stderr, "\r%60s\r", "");
     d.state = "stopping";
+    if (d.web)
+        d.web->finish(); // streams end, waiting requests are told
     if (stopSignal) {
         d.notifier.stopping();
         d.log.info("signal", std::string("stopping on ") + (stopSignal == SIGINT ? "SIGINT" : "SIGTERM") +
@@ -822,9 +1023,16 @@ Status checkBeforeBringup(const app::Options& options, Log& log)
         if (auto s = control::checkSocketPath(options.control); !s)
             return fail(s.error().code() == Errc::busy ? Errc::busy : Errc::invalid_argument,
                         "--control " + s.error().message());
-    } else if (options.controlAllowWrite || !options.snapshotDir.empty() || !options.controlGroup.empty()) {
+    } else if (options.controlAllowWrite || (!options.snapshotDir.empty() && options.http.empty()) ||
+               !options.controlGroup.empty()) {
         log.warn("control",
                  "--control-allow-write, --control-group and --snapshot-dir have no effect without --control");
+    }
+    if (!options.httpTokenFile.empty()) {
+        if (options.http.empty())
+            return fail(Errc::invalid_argument, "--http-token-file needs --http ADDR:PORT");
+        if (auto token = web::readToken(options.httpTokenFile); !token)
+            return fail(Errc::invalid_argument, "--http-token-file " + token.error().message());
     }
     return ok();
 }

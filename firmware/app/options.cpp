@@ -5,6 +5,7 @@
 #include "camhead/json/reader.hpp"
 #include "camhead/pipeline/exposure.hpp"
 #include "camhead/pipeline/frame_sink.hpp"
+#include "camhead/web/http_server.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -35,7 +36,7 @@ const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", 
                                          "blend", "projection", "size", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "tonemap", "flow",
                                          "scene-yaw-rate", "control-group", "control-idle-timeout",
-                                         "snapshot-dir"};
+                                         "snapshot-dir", "http", "http-token-file", "http-fps"};
 
 void clearList(Options& o, const std::string& key)
 {
@@ -90,7 +91,21 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("a directory");
         o.snapshotDir = value;
     }
-    else if (key == "lut-cache")
+    else if (key == "http") {
+        if (auto e = web::parseEndpoint(value); !e)
+            return fail(e.error());
+        o.http = value;
+    } else if (key == "http-token-file") {
+        if (value.empty())
+            return bad("a file");
+        o.httpTokenFile = value;
+    } else if (key == "http-fps") {
+        char* end = nullptr;
+        const double fps = std::strtod(value.c_str(), &end);
+        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(fps) || fps < 0.1 || fps > 120)
+            return bad("frames per second within 0.1..120");
+        o.httpFps = fps;
+    } else if (key == "lut-cache")
         o.lutCache = value;
     else if (key == "frames") {
         if (value == "inf")
@@ -229,7 +244,8 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--hdr off|pairs] [--hdr-ratio N|adaptive] [--tonemap clip|reinhard|log]\n"
                  "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--control-group GROUP]\n"
                  "                [--control-allow-write] [--control-write-uid UID]... [--snapshot-dir DIR]\n"
-                 "                [--control-idle-timeout S]\n"
+                 "                [--control-idle-timeout S] [--http ADDR:PORT] [--http-token-file FILE]\n"
+                 "                [--http-fps N]\n"
                  "       camheadd --version | --help\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
@@ -257,6 +273,18 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  --snapshot-dir DIR  where \"snapshot\" writes: a plain file name in DIR (no '/',\n"
                  "                   not starting with '.'), never overwriting; without a name\n"
                  "                   snapshot-NNNNNN.png; without --snapshot-dir snapshot is refused\n"
+                 "  --http ADDR:PORT  serve the web page (live 360-degree view, charts, controls)\n"
+                 "                   and the HTTP API while streaming: GET /api/status, /api/stats,\n"
+                 "                   /api/regs, /api/rig, /events (per-frame stats, server-sent events),\n"
+                 "                   /stream.mjpeg, /snapshot.jpg, /lut/coverage.png, /lut/seams.png;\n"
+                 "                   POST /api/set {\"ae\",\"blend\"} and /api/command (a control-socket\n"
+                 "                   request). ADDR 127.0.0.1 (this machine only) or 0.0.0.0 (every\n"
+                 "                   interface); PORT 0 picks a free one (logged)\n"
+                 "  --http-token-file F  writes over HTTP (set, reg.write, snapshot) need\n"
+                 "                   \"Authorization: Bearer <first line of F>\" (F mode 0600, 16..512\n"
+                 "                   printable characters); without it every write is refused\n"
+                 "  --http-fps N     /stream.mjpeg at most N frames per second (default 5; the\n"
+                 "                   encoder runs below the frame loop and skips, never slows it)\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"

@@ -31,6 +31,9 @@ struct Options {
     std::vector<unsigned> controlWriteUids; // --control-write-uid: only these peers may write
     double controlIdleTimeout = 30;        // --control-idle-timeout S: idle clients closed (0: never)
     std::string snapshotDir;               // --snapshot-dir: where "snapshot" writes (relative names)
+    std::string http;          // --http ADDR:PORT: the web page and HTTP API (off when empty)
+    std::string httpTokenFile; // --http-token-file: the credential HTTP writes need
+    double httpFps = 5;        // --http-fps: /stream.mjpeg at most this often
     std::vector<std::string> injects;
     std::string lutCache;   // empty: <build dir>/lut-cache next to the binary's tree
     bool noLutCache = false;

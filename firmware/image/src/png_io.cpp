@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
 
 namespace camhead::image {
 
@@ -46,27 +47,36 @@ Result<std::vector<Sample>> readPngSamples(const std::filesystem::path& file, in
 }
 
 template <typename Image>
-Status writePngImage(const std::filesystem::path& file, const Image& image, bool sixteen)
+Result<std::vector<std::uint8_t>> encodePngImage(const Image& image, bool sixteen, const std::string& what)
 {
     if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
         image.samples.size() != std::size_t(image.width) * std::size_t(image.height) * std::size_t(image.channels))
-        return fail(Errc::invalid_argument, file.string() + ": inconsistent image to write");
+        return fail(Errc::invalid_argument, what + ": inconsistent image to write");
     png_image png{};
     png.version = PNG_IMAGE_VERSION;
     png.width = static_cast<png_uint_32>(image.width);
     png.height = static_cast<png_uint_32>(image.height);
     png.format = (image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY) |
                  (sixteen ? PNG_FORMAT_FLAG_LINEAR : 0u);
-    // Encoded in memory, then written through writeFileAtomic (a unique temporary, fsync,
-    // rename): a crash leaves the old file or the new one, and nothing at FILE.tmp is touched.
     png_alloc_size_t size = 0;
     if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.samples.data(), 0, nullptr))
-        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+        return fail(Errc::io, what + ": cannot encode PNG (" + png.message + ")");
     std::vector<std::uint8_t> bytes(size);
     if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.samples.data(), 0, nullptr))
-        return fail(Errc::io, file.string() + ": cannot encode PNG (" + png.message + ")");
+        return fail(Errc::io, what + ": cannot encode PNG (" + png.message + ")");
     bytes.resize(size);
-    return writeFileAtomic(file.string(), bytes);
+    return bytes;
+}
+
+// Encoded in memory, then written through writeFileAtomic (a unique temporary, fsync,
+// rename): a crash leaves the old file or the new one, and nothing at FILE.tmp is touched.
+template <typename Image>
+Status writePngImage(const std::filesystem::path& file, const Image& image, bool sixteen)
+{
+    auto bytes = encodePngImage(image, sixteen, file.string());
+    if (!bytes)
+        return fail(bytes.error());
+    return writeFileAtomic(file.string(), *bytes);
 }
 
 } // namespace
@@ -96,6 +106,8 @@ Result<Image16> readPng16(const std::filesystem::path& file, int heldBytesPerSam
     image.samples = std::move(*samples);
     return image;
 }
+
+Result<std::vector<std::uint8_t>> encodePng(const Image8& image) { return encodePngImage(image, false, "PNG"); }
 
 Status writePng(const std::filesystem::path& file, const Image8& image)
 {

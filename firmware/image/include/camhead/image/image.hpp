@@ -63,6 +63,8 @@ Result<Image16> readPng16(const std::filesystem::path& file);
 // Encoded in memory and written with writeFileAtomic (unique temporary, fsync, rename), so
 // a failure or a crash never leaves half a file.
 Status writePng(const std::filesystem::path& file, const Image8& image);
+// The PNG file's bytes, in memory (what writePng writes).
+Result<std::vector<std::uint8_t>> encodePng(const Image8& image);
 Status writePng(const std::filesystem::path& file, const Image16& image);
 
 // Linear [0, 1] to 8-bit sRGB, rounded, clipped.
