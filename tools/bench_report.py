@@ -11,6 +11,7 @@ per iteration in the benchmark's own unit; ratio = baseline_value / ours, so
 """
 
 import json
+import re
 import sys
 
 
@@ -42,9 +43,9 @@ def main(argv):
             except json.JSONDecodeError as e:
                 raise SystemExit(f"bench_report: {path}: not benchmark JSON output ({e})")
         for name, row in runs(doc).items():
-            # UseRealTime() appends "/real_time" to the run name.
-            if name.endswith("/real_time"):
-                name = name[: -len("/real_time")]
+            # UseRealTime() and UseManualTime() append "/real_time" or "/manual_time",
+            # Iterations(N) "/iterations:N".
+            name = re.sub(r"(/iterations:\d+)?(/real_time|/manual_time)?$", "", name)
             entry, _, side = name.rpartition("/")
             if side not in ("ours", "baseline") or not entry:
                 continue  # a benchmark outside the pairing convention

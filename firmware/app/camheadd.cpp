@@ -286,7 +286,8 @@ struct Daemon {
             constexpr int cols = 4, rows = 2;
             const auto regions = flow::meanMagnitudePerRegion(field, cols, rows);
             const auto overall = flow::meanMagnitudePerRegion(field, 1, 1);
-            out["flow"] = {{"frames", flow->frames()},
+            out["flow"] = {{"unit", "px/frame"},
+                           {"frames", flow->frames()},
                            {"mean_magnitude", overall.empty() ? 0.0f : overall.front()},
                            {"grid", {cols, rows}},
                            {"region_mean_magnitude", regions}};
@@ -671,6 +672,8 @@ void publishStatic(Daemon& d, const calib::Rig& rig)
     web::StaticContent content;
     content.rig = web::rigDocument(rig, *lut);
     content.rig["board"] = d.platform.board().name;
+    content.rig["emulated"] = d.platform.emulated();
+    content.rig["scene"] = d.options.scene.empty() ? Json(nullptr) : Json(d.options.scene);
     content.rig["pictures"] = Json::array();
     // Cameras seeing each pixel (in the field of view and on the sensor), of those in the
     // LUT (up), for the seam map's classes; the LUT itself keeps at most K of them.

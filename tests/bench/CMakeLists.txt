@@ -43,3 +43,9 @@ camhead_add_bench(bench_hdr SOURCES bench_hdr.cpp
 target_include_directories(bench_hdr SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(bench_hdr PRIVATE CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")
+
+# camheadd with one web viewer attached against the same run without --http (issue 23: within 5 %).
+camhead_add_bench(bench_web SOURCES bench_web.cpp LIBS PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json)
+add_dependencies(bench_web camheadd)
+target_compile_definitions(bench_web PRIVATE CAMHEAD_CAMHEADD="$<TARGET_FILE:camheadd>"
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")

@@ -266,7 +266,7 @@ function startViewer() {
           haov: pano.haov, vaov: pano.vaov, vOffset: pano.vOffset, showControls: true, compass: false, hfov: 100,
         });
         state.viewer.setUpdate(true);
-        $('view-caption').textContent = `Live ${pano.projection} panorama ${pano.width}×${pano.height} px ` +
+        if (!state.rig.emulated || state.rig.scene) $('view-caption').textContent = `Live ${pano.projection} panorama ${pano.width}×${pano.height} px ` +
           `(${pano.haov}° × ${pano.vaov.toFixed(0)}°): drag to look around, scroll to zoom.`;
       } else if (!spherical && !state.viewer) {
         canvas.style.width = '100%';
@@ -305,6 +305,8 @@ async function main() {
   state.rig = rig.body;
   for (const name of state.rig.pictures || []) $(`map-${name}`) && ($(`map-${name}`).src = `/lut/${name}.png`);
   drawRig($('rig'), state.rig, null);
+  if (state.rig.emulated && !state.rig.scene)
+    $('view-caption').textContent = 'The emulated sensors view a black scene: start camheadd with --scene FILE (an equirectangular photo) to see one.';
   connectEvents();
   startViewer();
 }
