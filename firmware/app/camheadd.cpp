@@ -152,6 +152,8 @@ struct Daemon {
     std::deque<std::uint64_t> seriesFrames;
     std::vector<std::deque<std::pair<double, double>>> series; // (exposure us, gain)
     std::string aeSpec;
+    std::string hdrAe;                      // with --hdr pairs: the --ae mode driving the loop
+    exposure::ControllerConfig hdrConfig;   // with --hdr pairs: the pairs controller's config
     int snapshots = 0;
     // --flow on: the filter over the panorama's grey, and where its pictures go.
     std::optional<flow::FlowFilter> flow;
@@ -339,6 +341,36 @@ struct Daemon {
         return out;
     }
 
+    // --hdr pairs (and "set" of hdr_ratio): the classes come from the LUT's overlaps, so the
+    // pairs controller takes over from the --ae one once the LUT is built (from frame 2).
+    Status startHdrPairs(exposure::ControllerConfig config)
+    {
+        auto lut = streamer->lut();
+        if (!lut)
+            return fail(Error(lut.error()).context("--hdr pairs: "));
+        exposure::ClassAssignment assignment;
+        auto pairs = exposure::makeHdrPairsController(config, *lut, &assignment);
+        if (!pairs)
+            return fail(pairs.error());
+        // The LUT holds the cameras that are up (slot order); the controller
+        // takes one class per rig camera, so cameras that are down get one too
+        // (their requests are ignored).
+        std::vector<exposure::ExposureClass> classes;
+        std::size_t next = 0;
+        for (const auto& c : streamer->cameraStatus())
+            classes.push_back(c.state == pipeline::CameraState::up && next < assignment.classes.size()
+                                  ? assignment.classes[next++]
+                                  : exposure::ExposureClass::long_);
+        config.hdr = exposure::HdrMode::pairs;
+        aeSpec = hdrAe + " hdr " + (*pairs)->spec();
+        streamer->setExposureController(
+            std::make_unique<exposure::PipelineExposure>(config, (*pairs)->spec(), std::move(classes)));
+        hdrConfig = config;
+        log.info("hdr", "HDR pairs: " + assignment.describe() + ", tonemap " +
+                            std::string(drivers::tonemapName(streamer->config().tonemap)));
+        return ok();
+    }
+
     // One /events message: the frame, rates, health and per camera what the page charts
     // (exposure, gain, class, the receiver's mean, clipping and 64-bin histogram).
     Json frameEvent()
@@ -493,17 +525,38 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
             return fail(Errc::refused, "not streaming");
         // Every key is checked before anything is applied: a refused set changes nothing.
         for (const auto& [key, value] : request.items())
-            if (key != "cmd" && key != "id" && key != "ae" && key != "blend")
-                return fail(Errc::invalid_argument, "set takes \"ae\" and \"blend\", not \"" + key + "\"");
+            if (key != "cmd" && key != "id" && key != "ae" && key != "blend" && key != "hdr_ratio")
+                return fail(Errc::invalid_argument,
+                            "set takes \"ae\", \"blend\" and \"hdr_ratio\", not \"" + key + "\"");
+        const bool hdr = hdrConfig.hdr == exposure::HdrMode::pairs;
         std::unique_ptr<pipeline::ExposureController> controller;
         std::optional<lut::BlendMode> mode;
+        std::optional<exposure::ControllerConfig> pairs; // HDR: the new pairs controller's config
         if (request.contains("ae")) {
             if (!request["ae"].is_string())
                 return fail(Errc::invalid_argument, "\"ae\" must be a string");
-            auto made = pipeline::makeExposureController(request["ae"].get<std::string>());
-            if (!made)
-                return fail(made.error());
-            controller = std::move(*made);
+            const std::string ae = request["ae"].get<std::string>();
+            if (hdr) { // the mode drives the pairs controller, which stays
+                pairs = hdrConfig;
+                if (auto s = exposure::parseAeMode(ae, *pairs); !s)
+                    return fail(Errc::invalid_argument, "with --hdr pairs \"ae\" takes on, global or fixed:US, got '" +
+                                                            ae.substr(0, 60) + "'");
+            } else {
+                auto made = pipeline::makeExposureController(ae);
+                if (!made)
+                    return fail(made.error());
+                controller = std::move(*made);
+            }
+        }
+        if (request.contains("hdr_ratio")) {
+            if (!hdr)
+                return fail(Errc::refused, "\"hdr_ratio\" needs camheadd --hdr pairs");
+            const Json& r = request["hdr_ratio"];
+            const std::string text = r.is_string() ? r.get<std::string>() : r.is_number() ? r.dump() : std::string();
+            if (!pairs)
+                pairs = hdrConfig;
+            if (text.empty() || !exposure::parseHdrRatio(text, *pairs))
+                return fail(Errc::invalid_argument, "\"hdr_ratio\" takes a ratio 1..256 or \"adaptive\"");
         }
         if (request.contains("blend")) {
             if (!request["blend"].is_string())
@@ -512,9 +565,19 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
             if (!mode)
                 return fail(Errc::invalid_argument, "\"blend\" takes nearest, feather or gaussian");
         }
-        if (!controller && !mode)
-            return fail(Errc::invalid_argument, "set needs \"ae\" or \"blend\"");
-        if (mode) { // the one step that can still fail goes first
+        if (!controller && !mode && !pairs)
+            return fail(Errc::invalid_argument, "set needs \"ae\", \"blend\" or \"hdr_ratio\"");
+        if (pairs) {
+            const std::string before = hdrAe;
+            if (request.contains("ae"))
+                hdrAe = request["ae"].get<std::string>();
+            if (auto s = startHdrPairs(*pairs); !s) {
+                hdrAe = before;
+                return fail(s.error());
+            }
+            log.info("set", "control: exposure " + aeSpec);
+        }
+        if (mode) { // with the pairs controller, the steps that can still fail go first
             if (auto s = streamer->setBlend(*mode); !s)
                 return fail(s.error());
             log.info("set", "control: blend " + request["blend"].get<std::string>());
@@ -524,7 +587,10 @@ Result<Json> Daemon::command(const std::string& cmd, const Json& request)
             aeSpec = request["ae"].get<std::string>();
             log.info("set", "control: exposure " + aeSpec);
         }
-        return Json{{"ae", aeSpec}, {"blend", lut::blendModeName(streamer->config().blend)}};
+        Json reply{{"ae", aeSpec}, {"blend", lut::blendModeName(streamer->config().blend)}};
+        if (hdr)
+            reply["hdr_ratio"] = hdrConfig.hdrRatio > 0 ? Json(hdrConfig.hdrRatio) : Json("adaptive");
+        return reply;
     }
     if (cmd == "snapshot") {
         std::string path;
@@ -728,6 +794,7 @@ int stream(Daemon& d, FILE* out)
     d.aeSpec = options.ae;
     d.streamer->setExposureController(std::move(*controller));
     exposure::ControllerConfig hdrConfig = options.hdr;
+    d.hdrAe = options.ae;
     if (options.stream.hdr)
         if (auto s = exposure::parseAeMode(options.ae, hdrConfig); !s) {
             d.log.error("hdr", "--hdr pairs needs --ae on, global or fixed:US, got --ae " + options.ae);
@@ -787,36 +854,11 @@ int stream(Daemon& d, FILE* out)
     d.log.info("lut", "LUT " + d.streamer->lutSource());
     if (d.web)
         publishStatic(d, rigCopy);
-    if (options.stream.hdr) {
-        // The classes come from the LUT's overlaps, so the pairs controller
-        // takes over from the --ae one once the LUT is built (from frame 2).
-        auto lut = d.streamer->lut();
-        if (!lut) {
-            d.log.error("hdr", "--hdr pairs: " + lut.error().message());
+    if (options.stream.hdr)
+        if (auto s = d.startHdrPairs(hdrConfig); !s) {
+            d.log.error("hdr", s.error().message());
             return app::exitFailed;
         }
-        exposure::ClassAssignment assignment;
-        auto pairs = exposure::makeHdrPairsController(hdrConfig, *lut, &assignment);
-        if (!pairs) {
-            d.log.error("hdr", pairs.error().message());
-            return app::exitFailed;
-        }
-        // The LUT holds the cameras that are up (slot order); the controller
-        // takes one class per rig camera, so cameras that are down get one too
-        // (their requests are ignored).
-        std::vector<exposure::ExposureClass> classes;
-        std::size_t next = 0;
-        for (const auto& c : d.streamer->cameraStatus())
-            classes.push_back(c.state == pipeline::CameraState::up && next < assignment.classes.size()
-                                  ? assignment.classes[next++]
-                                  : exposure::ExposureClass::long_);
-        hdrConfig.hdr = exposure::HdrMode::pairs;
-        d.aeSpec = options.ae + " hdr " + (*pairs)->spec();
-        d.streamer->setExposureController(
-            std::make_unique<exposure::PipelineExposure>(hdrConfig, (*pairs)->spec(), std::move(classes)));
-        d.log.info("hdr", "HDR pairs: " + assignment.describe() + ", tonemap " +
-                              std::string(drivers::tonemapName(cfg.tonemap)));
-    }
     if (options.flow) {
         auto filter = flow::FlowFilter::create(cfg.width, cfg.height, flow::Params::forMaxflow(4, 3));
         if (!filter) {

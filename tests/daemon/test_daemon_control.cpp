@@ -322,3 +322,45 @@ TEST_CASE("camheadd: a y4m path that is a directory, an unknown I2C bus and a re
     CHECK(refused.out.find("rig: ") != std::string::npos);
     CHECK(refused.out.find("bring-up") == std::string::npos);
 }
+
+TEST_CASE("camheadd --control: set hdr_ratio and ae change the HDR pairs controller; refused without --hdr pairs")
+{
+    const auto dir = scratch("control-hdr");
+    const auto sock = socketPath("hdr");
+    Background daemon(quick + " --frames inf --ae on --hdr pairs --control '" + sock + "' --control-allow-write",
+                      dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    waitForFrame(daemon);
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "on hdr pairs:4");
+    auto set = daemon.ask(R"({"cmd": "set", "hdr_ratio": 8})");
+    CHECK(set["ok"] == true);
+    CHECK(set["hdr_ratio"] == 8.0);
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "on hdr pairs:8");
+    set = daemon.ask(R"({"cmd": "set", "hdr_ratio": "adaptive", "ae": "global"})");
+    CHECK(set["ok"] == true);
+    CHECK(set["hdr_ratio"] == "adaptive");
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "global hdr pairs:adaptive");
+    // Refused values change nothing.
+    for (const char* bad : {R"({"cmd": "set", "hdr_ratio": 0.5})", R"({"cmd": "set", "hdr_ratio": [4]})",
+                            R"({"cmd": "set", "hdr_ratio": 8, "ae": "fixed:abc"})",
+                            R"({"cmd": "set", "hdr_ratio": 8, "blend": "bogus"})"}) {
+        INFO(bad);
+        CHECK(daemon.ask(bad)["ok"] == false);
+    }
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "global hdr pairs:adaptive");
+    // Every camera still has a class.
+    for (const auto& cam : daemon.ask(R"({"cmd": "stats"})")["stats"]["cameras"])
+        CHECK((cam["exposure_class"] == "long" || cam["exposure_class"] == "short"));
+}
+
+TEST_CASE("camheadd --control: set hdr_ratio without --hdr pairs is refused")
+{
+    const auto dir = scratch("control-nohdr");
+    const auto sock = socketPath("nohdr");
+    Background daemon(quick + " --frames inf --control '" + sock + "' --control-allow-write", dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    waitForFrame(daemon);
+    const auto r = daemon.ask(R"({"cmd": "set", "hdr_ratio": 8})");
+    CHECK(r["ok"] == false);
+    CHECK(errorOf(r).find("--hdr pairs") != std::string::npos);
+}

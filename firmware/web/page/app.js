@@ -242,6 +242,11 @@ async function loadSettings() {
   if (![...ae.options].some((o) => o.value === s.ae) && s.ae && !s.ae.includes(' hdr ')) ae.add(new Option(s.ae, s.ae));
   if (s.ae) ae.value = s.ae.split(' hdr ')[0];
   if (s.blend) $('blend').value = s.blend;
+  if (s.hdr === 'pairs') {
+    $('hdr-row').hidden = false;
+    const m = /pairs:(\S+)/.exec(s.ae || '');
+    if (m && [...$('hdr-ratio').options].some((o) => o.value === m[1])) $('hdr-ratio').value = m[1];
+  }
 }
 
 // ---- the panorama ----------------------------------------------------------------------
@@ -285,10 +290,13 @@ async function applyControls(event) {
   event.preventDefault();
   const headers = { 'Content-Type': 'application/json' };
   if (token()) headers.Authorization = `Bearer ${token()}`;
-  const res = await fetch('/api/set', { method: 'POST', headers, body: JSON.stringify({ ae: $('ae').value, blend: $('blend').value }) });
+  const request = { ae: $('ae').value, blend: $('blend').value };
+  if (!$('hdr-row').hidden) request.hdr_ratio = $('hdr-ratio').value;
+  const res = await fetch('/api/set', { method: 'POST', headers, body: JSON.stringify(request) });
   const body = await res.json().catch(() => ({ ok: false, error: `HTTP ${res.status}` }));
   const out = $('control-result');
-  out.textContent = body.ok ? `applied: ae ${body.ae}, blend ${body.blend}` : `refused (HTTP ${res.status}): ${body.error}`;
+  out.textContent = body.ok ? `applied: ae ${body.ae}, blend ${body.blend}` + (body.hdr_ratio !== undefined ? `, HDR ratio ${body.hdr_ratio}` : '')
+    : `refused (HTTP ${res.status}): ${body.error}`;
   out.dataset.status = String(res.status);
   refreshStatus();
 }
