@@ -1,6 +1,6 @@
 camhead_add_test(test_daemon_sinks SOURCES test_sinks.cpp LIBS camhead_pipeline camhead_image)
 camhead_add_test(test_daemon_control SOURCES test_control.cpp LIBS camhead_control)
-camhead_add_test(test_daemon_run SOURCES test_daemon_run.cpp LIBS nlohmann_json::nlohmann_json)
+camhead_add_test(test_daemon_run SOURCES test_daemon_run.cpp LIBS nlohmann_json::nlohmann_json camhead_image)
 add_dependencies(test_daemon_run camheadd)
 camhead_add_test(test_daemon_control_run SOURCES test_daemon_control.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_daemon_control_run camheadd)

@@ -1,6 +1,8 @@
 // camheadd end to end on emu-ring8: faults, bad config and board files, SIGTERM, the control socket, y4m, stats.
 #include "camheadd_run.hpp"
 
+#include "camhead/image/image.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -156,6 +158,18 @@ TEST_CASE("camheadd: mid-stream faults are handled, counted and logged once")
     CHECK(s["coverage"].get<double>() > 0.3);
     CHECK(s["coverage"].get<double>() < 0.6);
     CHECK(s["fps"]["virtual"].get<double>() > 10);
+    // The per-frame series and its chart: one value per frame and camera, the failed camera too.
+    REQUIRE(s["series"]["frames"] == Json::array({1, 2, 3, 4}));
+    REQUIRE(s["series"]["cameras"].size() == 8);
+    for (const auto& cam : s["series"]["cameras"]) {
+        CHECK(cam["exposure_us"].size() == 4);
+        CHECK(cam["gain"].size() == 4);
+    }
+    CHECK(s["series"]["cameras"][0]["exposure_us"][3] == s["cameras"][0]["exposure_us"]);
+    const auto chart = camhead::image::readPng8(dir / "s-exposure.png");
+    REQUIRE(chart);
+    CHECK(chart->width >= 600);
+    CHECK(chart->height >= 400);
     // JSON-lines logs: every event once.
     std::istringstream lines(r.out);
     std::string line;
