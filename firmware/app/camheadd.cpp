@@ -1073,6 +1073,8 @@ Status checkBeforeBringup(const app::Options& options, Log& log)
         log.warn("control",
                  "--control-allow-write, --control-group and --snapshot-dir have no effect without --control");
     }
+    if (options.http.empty() && options.httpFpsSet)
+        return fail(Errc::invalid_argument, "--http-fps needs --http ADDR:PORT");
     if (!options.httpTokenFile.empty()) {
         if (options.http.empty())
             return fail(Errc::invalid_argument, "--http-token-file needs --http ADDR:PORT");

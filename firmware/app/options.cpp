@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -25,6 +26,19 @@ bool parseCount(const std::string& text, long max, long& out)
     char* end = nullptr;
     const long v = std::strtol(text.c_str(), &end, 10);
     if (text.empty() || *end || v < 0 || v > max)
+        return false;
+    out = v;
+    return true;
+}
+
+// A finite number within [min, max], the whole text (no leading blanks, no trailing characters).
+bool parseReal(const std::string& text, double min, double max, double& out)
+{
+    if (text.empty() || std::isspace(static_cast<unsigned char>(text.front())))
+        return false;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() + text.size() || !std::isfinite(v) || v < min || v > max)
         return false;
     out = v;
     return true;
@@ -61,11 +75,8 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
     else if (key == "scene")
         o.scene = value;
     else if (key == "scene-yaw-rate") {
-        char* end = nullptr;
-        const double rate = std::strtod(value.c_str(), &end);
-        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(rate) || std::abs(rate) > 3600.0)
+        if (!parseReal(value, -3600, 3600, o.sceneYawRate))
             return bad("degrees per second within -3600..3600");
-        o.sceneYawRate = rate;
     } else if (key == "stats-json")
         o.statsJson = value;
     else if (key == "control")
@@ -75,12 +86,8 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("a group name or number");
         o.controlGroup = value;
     } else if (key == "control-idle-timeout") {
-        char* end = nullptr;
-        const double seconds = std::strtod(value.c_str(), &end);
-        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(seconds) || seconds < 0 ||
-            seconds > 86400)
+        if (!parseReal(value, 0, 86400, o.controlIdleTimeout))
             return bad("seconds within 0..86400 (0: never)");
-        o.controlIdleTimeout = seconds;
     } else if (key == "control-write-uid") {
         long uid = 0;
         if (!parseCount(value, 4294967294L, uid))
@@ -100,11 +107,9 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("a file");
         o.httpTokenFile = value;
     } else if (key == "http-fps") {
-        char* end = nullptr;
-        const double fps = std::strtod(value.c_str(), &end);
-        if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(fps) || fps < 0.1 || fps > 120)
+        if (!parseReal(value, 0.1, 120, o.httpFps))
             return bad("frames per second within 0.1..120");
-        o.httpFps = fps;
+        o.httpFpsSet = true;
     } else if (key == "lut-cache")
         o.lutCache = value;
     else if (key == "frames") {

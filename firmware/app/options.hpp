@@ -34,6 +34,7 @@ struct Options {
     std::string http;          // --http ADDR:PORT: the web page and HTTP API (off when empty)
     std::string httpTokenFile; // --http-token-file: the credential HTTP writes need
     double httpFps = 5;        // --http-fps: /stream.mjpeg at most this often
+    bool httpFpsSet = false;
     std::vector<std::string> injects;
     std::string lutCache;   // empty: <build dir>/lut-cache next to the binary's tree
     bool noLutCache = false;

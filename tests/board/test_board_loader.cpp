@@ -235,6 +235,10 @@ TEST_CASE("a document nested deeper than the limit is refused before parsing", "
     CHECK(parseJsonDocument(atLimit, "a.json"));
     const std::string inString = "{\"s\": \"\\\"" + std::string(1000, '[') + "\"}";
     CHECK(parseJsonDocument(inString, "s.json"));
+    // nlohmann stops at a NUL byte: what follows it must not be ignored.
+    auto nul = parseJsonDocument(std::string("{\"cmd\":\"status\"}\0garbage", 24), "n.json");
+    REQUIRE_FALSE(nul);
+    CHECK(nul.error().message() == "n.json: not valid JSON: a NUL byte at offset 16");
 
     // Through a board file: the value of clock_hz nested 100000 deep.
     auto doc = emuRing8();

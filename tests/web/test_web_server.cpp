@@ -10,6 +10,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <thread>
 #include <unistd.h>
@@ -162,7 +164,7 @@ TEST_CASE("/api/rig: each camera's strongest region, wrapping around the seam")
     CHECK(doc["cameras"][3]["region"].is_null()); // not in the LUT (down)
 }
 
-TEST_CASE("the API answers through the frame loop with the control socket's replies")
+TEST_CASE("the API answers through the frame loop with the control socket's replies", "[socket]")
 {
     Head head;
     auto c = head.client();
@@ -211,7 +213,7 @@ TEST_CASE("the API answers through the frame loop with the control socket's repl
     CHECK(viewer->body.size() > 10000);
 }
 
-TEST_CASE("writes need the token: 401 without, 403 with a wrong one")
+TEST_CASE("writes need the token: 401 without, 403 with a wrong one", "[socket]")
 {
     Head head;
     auto c = head.client();
@@ -239,7 +241,7 @@ TEST_CASE("writes need the token: 401 without, 403 with a wrong one")
     CHECK(notObject->status == 400);
 }
 
-TEST_CASE("a stalled frame loop is a 503, not a hung client; after finish() every request is refused")
+TEST_CASE("a stalled frame loop is a 503, not a hung client; after finish() every request is refused", "[socket]")
 {
     web::ServerOptions options;
     options.answerTimeout = 300ms;
@@ -255,7 +257,7 @@ TEST_CASE("a stalled frame loop is a 503, not a hung client; after finish() ever
     CHECK(after->status == 503);
 }
 
-TEST_CASE("/snapshot.jpg and /stream.mjpeg serve the published frames; the stream count is capped")
+TEST_CASE("/snapshot.jpg and /stream.mjpeg serve the published frames; the stream count is capped", "[socket]")
 {
     web::ServerOptions options;
     options.maxStreams = 1;
@@ -305,10 +307,92 @@ TEST_CASE("/snapshot.jpg and /stream.mjpeg serve the published frames; the strea
     CHECK_THAT(events, Catch::Contains("data: {\"frame\":"));
 }
 
-TEST_CASE("nobody watching: published frames are not copied or encoded")
+TEST_CASE("nobody watching: published frames are not copied or encoded", "[socket]")
 {
     Head head;
     std::this_thread::sleep_for(200ms);
     CHECK(head.server->counters().framesEncoded == 0);
     CHECK_FALSE(head.server->wantsFrame());
+}
+
+TEST_CASE("hostile requests: chunked bodies are capped, the reply's own ok decides, Host is parsed strictly", "[socket]")
+{
+    Head head;
+    auto c = head.client();
+    // A chunked body over 64 KiB (set_payload_max_length alone sees only Content-Length).
+    std::size_t sent = 0;
+    auto chunked = c.Post(
+        "/api/command",
+        [&](std::size_t, httplib::DataSink& sink) {
+            const std::string piece(16384, ' ');
+            if (sent >= 200000) {
+                sink.done();
+                return true;
+            }
+            sent += piece.size();
+            return sink.write(piece.data(), piece.size());
+        },
+        "application/json");
+    REQUIRE(chunked);
+    CHECK(chunked->status == 413);
+    // An echoed id that says ok does not make a refusal a 200.
+    auto echoed = c.Post("/api/command", R"({"cmd":"nope","id":{"ok":true}})", "application/json");
+    REQUIRE(echoed);
+    CHECK(echoed->status == 400);
+    // Bytes after a NUL are not ignored.
+    auto nul = c.Post("/api/command", std::string("{\"cmd\":\"status\"}\0x", 18), "application/json");
+    REQUIRE(nul);
+    CHECK(nul->status == 400);
+    // The scheme is case-insensitive; the refusal says the token is wrong.
+    auto lower = c.Post("/api/set", {{"Authorization", "bearer " + kToken}}, R"({"blend":"nearest"})", "application/json");
+    REQUIRE(lower);
+    CHECK(lower->status == 200);
+    auto wrong = c.Post("/api/set", {{"Authorization", "Bearer nope-nope-nope-nope"}}, "{}", "application/json");
+    REQUIRE(wrong);
+    CHECK_THAT(web::Json::parse(wrong->body)["error"].get<std::string>(), Catch::Contains("not 'Bearer"));
+    const std::string port = std::to_string(head.server->port());
+    for (const auto& [host, status] : std::vector<std::pair<std::string, int>>{
+             {"LOCALHOST:" + port, 200}, {"127.0.0.1", 200}, {"127.0.0.1:" + port + ", evil.example", 421},
+             {"127.0.0.1:", 421}, {"localhost.:" + port, 421}, {"127.0.0.2:" + port, 421}}) {
+        INFO(host);
+        auto res = c.Get("/api/status", {{"Host", host}});
+        REQUIRE(res);
+        CHECK(res->status == status);
+    }
+    httplib::Headers many;
+    for (int i = 0; i < 100; ++i)
+        many.emplace("X-Filler-" + std::to_string(i), "1");
+    auto crowded = c.Get("/api/status", many);
+    REQUIRE(crowded);
+    CHECK(crowded->status == 431);
+}
+
+TEST_CASE("stopping does not wait for a client that trickles its request", "[socket]")
+{
+    auto head = std::make_unique<Head>();
+    const int port = head->server->port();
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    REQUIRE(fd >= 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(std::uint16_t(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0);
+    std::atomic<bool> trickling{true};
+    std::thread slow([&] {
+        const std::string start = "GET /api/status HTTP/1.1\r\n";
+        (void)!::send(fd, start.data(), start.size(), MSG_NOSIGNAL);
+        for (int i = 0; trickling && i < 600; ++i) { // a header line every 100 ms, for up to a minute
+            (void)!::send(fd, "X-A: b\r\n", 8, MSG_NOSIGNAL);
+            std::this_thread::sleep_for(100ms);
+        }
+    });
+    std::this_thread::sleep_for(300ms);
+    const auto before = std::chrono::steady_clock::now();
+    head.reset(); // joins the pool
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
+    trickling = false;
+    slow.join();
+    ::close(fd);
+    CHECK(seconds < 20.0); // it used to wait as long as the client kept sending (a minute here)
 }

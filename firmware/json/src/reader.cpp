@@ -82,6 +82,9 @@ Result<json> parseJsonDocument(const std::string& text, const std::string& sourc
         return fail(Errc::parse, source + ": not valid JSON: nested deeper than " +
                                      std::to_string(kMaxJsonDepth) + " levels at line " +
                                      std::to_string(line));
+    // nlohmann's lexer ends the input at a NUL byte: "{...}\0anything" would parse as "{...}".
+    if (const auto nul = text.find('\0'); nul != std::string::npos)
+        return fail(Errc::parse, source + ": not valid JSON: a NUL byte at offset " + std::to_string(nul));
     try {
         return json::parse(text);
     } catch (const json::exception& e) {

@@ -10,16 +10,23 @@
 #include <httplib.h>
 
 #include <arpa/inet.h>
+#include <dirent.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <future>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 namespace camhead::web {
@@ -29,6 +36,33 @@ namespace {
 constexpr const char* kBoundary = "camheadframe";
 constexpr std::size_t kMaxBody = 65536; // the control socket's longest line
 constexpr std::size_t kMinToken = 16, kMaxToken = 512;
+constexpr std::size_t kMaxHeaders = 64;
+
+// Shuts down every connected TCP socket of this process on `port`: a request still being read
+// (a client that trickles its headers) or written ends at once, so the pool can stop. cpp-httplib
+// 0.11 keeps its client sockets to itself; /proc/self/fd finds them.
+void shutdownConnections(int port)
+{
+    DIR* dir = ::opendir("/proc/self/fd");
+    if (!dir)
+        return;
+    const int own = ::dirfd(dir);
+    while (const dirent* entry = ::readdir(dir)) {
+        char* end = nullptr;
+        const long fd = std::strtol(entry->d_name, &end, 10);
+        if (*end || fd == own)
+            continue;
+        sockaddr_in local{}, peer{};
+        socklen_t size = sizeof local;
+        if (::getsockname(int(fd), reinterpret_cast<sockaddr*>(&local), &size) != 0 || local.sin_family != AF_INET ||
+            ntohs(local.sin_port) != port)
+            continue;
+        size = sizeof peer;
+        if (::getpeername(int(fd), reinterpret_cast<sockaddr*>(&peer), &size) == 0) // connected, not listening
+            ::shutdown(int(fd), SHUT_RDWR);
+    }
+    ::closedir(dir);
+}
 
 bool constantTimeEqual(const std::string& a, const std::string& b)
 {
@@ -36,6 +70,21 @@ bool constantTimeEqual(const std::string& a, const std::string& b)
     for (std::size_t i = 0; i < a.size(); ++i)
         diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
     return diff == 0;
+}
+
+// "127.0.0.1", "localhost" (any case), either with ":PORT" (digits), or no Host at all (HTTP/1.0).
+bool loopbackHost(std::string host)
+{
+    if (host.empty())
+        return true;
+    std::transform(host.begin(), host.end(), host.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (const auto colon = host.rfind(':'); colon != std::string::npos) {
+        const std::string port = host.substr(colon + 1);
+        if (port.empty() || port.size() > 5 || !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            return false;
+        host.resize(colon);
+    }
+    return host == "127.0.0.1" || host == "localhost";
 }
 
 void setNoStore(httplib::Response& res) { res.set_header("Cache-Control", "no-store"); }
@@ -50,6 +99,28 @@ void sendJson(httplib::Response& res, int status, const std::string& body)
 void sendError(httplib::Response& res, int status, const std::string& message)
 {
     sendJson(res, status, Json{{"ok", false}, {"error", message}}.dump(-1, ' ', false, Json::error_handler_t::replace));
+}
+
+// The body, chunked or not, up to kMaxBody bytes (set_payload_max_length checks only a
+// Content-Length, and then the read fails); an error reply otherwise.
+std::optional<std::pair<int, std::string>> readBody(const httplib::Request& req, const httplib::ContentReader& read,
+                                                    std::string& body)
+{
+    bool tooLong = false;
+    const bool ok = read([&](const char* data, std::size_t size) {
+        if (body.size() + size > kMaxBody) {
+            tooLong = true;
+            return false;
+        }
+        body.append(data, size);
+        return true;
+    });
+    const std::string length = req.get_header_value("Content-Length");
+    if (tooLong || (!ok && !length.empty() && length.size() > 5) || (!ok && !length.empty() && std::stoul(length) > kMaxBody))
+        return std::pair<int, std::string>{413, "request body over " + std::to_string(kMaxBody) + " bytes"};
+    if (!ok)
+        return std::pair<int, std::string>{400, "the request body could not be read"};
+    return std::nullopt;
 }
 
 } // namespace
@@ -82,10 +153,12 @@ Result<std::string> readToken(const std::string& file)
         return fail(s.error());
     struct stat st{};
     if (::stat(file.c_str(), &st) != 0)
-        return fail(Errc::io, file + ": cannot stat");
-    if (st.st_mode & 077)
-        return fail(Errc::refused, file + ": the token file may be read by others (mode " + hex(st.st_mode & 0777) +
-                                       "); chmod 600 it");
+        return fail(Errc::io, file + ": " + std::strerror(errno));
+    if (st.st_mode & 077) {
+        char mode[8];
+        std::snprintf(mode, sizeof mode, "%04o", unsigned(st.st_mode & 07777));
+        return fail(Errc::refused, file + ": the token file may be read by others (mode " + mode + "); chmod 600 it");
+    }
     auto text = readTextFileLimited(file, 4096);
     if (!text)
         return fail(text.error());
@@ -112,7 +185,9 @@ struct Server::Impl {
     struct Pending {
         std::string line;
         bool authorized = false;
+        bool wrongToken = false;   // a credential was given, and it is not the token
         bool refusedWrite = false;
+        bool stopping = false;     // answered by finish(): the run is over
         std::promise<std::string> reply;
     };
     std::mutex queueMutex;
@@ -165,10 +240,13 @@ struct Server::Impl {
         if (!req.has_header("Authorization"))
             return Credential::none;
         const std::string value = req.get_header_value("Authorization");
-        const std::string prefix = "Bearer ";
-        if (options.token.empty() || value.rfind(prefix, 0) != 0)
+        // The scheme name is case-insensitive (RFC 7235), the token is not.
+        constexpr std::string_view scheme = "bearer ";
+        if (options.token.empty() || value.size() < scheme.size() ||
+            !std::equal(scheme.begin(), scheme.end(), value.begin(),
+                        [](char a, char b) { return a == std::tolower(static_cast<unsigned char>(b)); }))
             return Credential::wrong;
-        return constantTimeEqual(value.substr(prefix.size()), options.token) ? Credential::valid : Credential::wrong;
+        return constantTimeEqual(value.substr(scheme.size()), options.token) ? Credential::valid : Credential::wrong;
     }
 
     // One control-socket request line through the frame loop; the reply line's ok decides 200/400,
@@ -179,6 +257,7 @@ struct Server::Impl {
         p->line = std::move(line);
         const Credential cred = credential(req);
         p->authorized = cred == Credential::valid;
+        p->wrongToken = cred == Credential::wrong;
         auto future = p->reply.get_future();
         {
             std::lock_guard lock(queueMutex);
@@ -192,12 +271,17 @@ struct Server::Impl {
                                  std::to_string(options.answerTimeout.count()) + " ms (starting up, or busy)");
         std::string reply = future.get();
         int status = 200;
-        if (p->refusedWrite) {
+        if (p->stopping) {
+            status = 503;
+        } else if (p->refusedWrite) {
             status = cred == Credential::none ? 401 : 403;
             if (status == 401)
                 res.set_header("WWW-Authenticate", "Bearer realm=\"camhead\"");
-        } else if (reply.find("\"ok\":true") == std::string::npos) {
-            status = 400;
+        } else {
+            // The reply's own top-level "ok" (an echoed "id" may hold anything).
+            const auto parsed = Json::parse(reply, nullptr, false);
+            if (!parsed.is_object() || parsed.value("ok", false) != true)
+                status = 400;
         }
         sendJson(res, status, reply);
     }
@@ -214,11 +298,16 @@ struct Server::Impl {
                 if (options.writeCommands.count(cmd) && !p->authorized) {
                     p->refusedWrite = true;
                     bump(&Counters::writesRefused);
-                    note("http: refused " + cmd + " (no valid token)");
-                    return fail(Errc::refused,
-                                "\"" + cmd + "\" changes the head and needs the token: Authorization: Bearer <token> " +
-                                    (options.token.empty() ? "(camheadd allows writes over HTTP with --http-token-file FILE)"
-                                                           : "(the one in camheadd's --http-token-file)"));
+                    note("http: refused " + cmd + (p->wrongToken ? " (a wrong token)" : " (no token)"));
+                    if (options.token.empty())
+                        return fail(Errc::refused, "\"" + cmd + "\" changes the head: camheadd allows writes over "
+                                                                 "HTTP only with --http-token-file FILE");
+                    if (p->wrongToken)
+                        return fail(Errc::refused, "\"" + cmd + "\" refused: the Authorization header is not "
+                                                                 "'Bearer <the token in camheadd's --http-token-file>'");
+                    return fail(Errc::refused, "\"" + cmd + "\" changes the head and needs the token: "
+                                                             "Authorization: Bearer <the token in camheadd's "
+                                                             "--http-token-file>");
                 }
                 return handler(cmd, request);
             };
@@ -338,12 +427,16 @@ void Server::Impl::routes()
     http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
         res.set_header("X-Content-Type-Options", "nosniff");
         res.set_header("X-Frame-Options", "DENY");
+        if (req.headers.size() > kMaxHeaders) {
+            sendError(res, 431, "more than " + std::to_string(kMaxHeaders) + " header fields");
+            res.set_header("Connection", "close");
+            return httplib::Server::HandlerResponse::Handled;
+        }
         // Bound to the loopback, only loopback names: a page elsewhere cannot rebind its
         // host name to 127.0.0.1 and read the head through the browser.
         if (options.endpoint.address.rfind("127.", 0) == 0) {
-            const std::string host = req.get_header_value("Host");
-            const std::string name = host.substr(0, host.rfind(':'));
-            if (!host.empty() && name != "127.0.0.1" && name != "localhost") {
+            if (!loopbackHost(req.get_header_value("Host"))) {
+                const std::string name = req.get_header_value("Host").substr(0, 80);
                 sendError(res, 421, "this head answers only to 127.0.0.1 and localhost, not '" + name + "'");
                 return httplib::Server::HandlerResponse::Handled;
             }
@@ -382,8 +475,11 @@ void Server::Impl::routes()
         answer(req, res, R"({"cmd":"regs"})");
     });
     // POST /api/set {"ae": ..., "blend": ...}: the control socket's "set".
-    http.Post("/api/set", [this](const httplib::Request& req, httplib::Response& res) {
-        auto body = parseJsonDocument(req.body, "request");
+    http.Post("/api/set", [this](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read) {
+        std::string text;
+        if (const auto refused = readBody(req, read, text))
+            return sendError(res, refused->first, refused->second);
+        auto body = parseJsonDocument(text, "request");
         if (!body)
             return sendError(res, 400, body.error().message());
         if (!body->is_object())
@@ -392,8 +488,11 @@ void Server::Impl::routes()
         answer(req, res, body->dump(-1, ' ', false, Json::error_handler_t::replace));
     });
     // POST /api/command: any control-socket request line, answered as the socket would.
-    http.Post("/api/command", [this](const httplib::Request& req, httplib::Response& res) {
-        answer(req, res, req.body);
+    http.Post("/api/command", [this](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read) {
+        std::string text;
+        if (const auto refused = readBody(req, read, text))
+            return sendError(res, refused->first, refused->second);
+        answer(req, res, std::move(text));
     });
     http.Get("/api/rig", [this](const httplib::Request&, httplib::Response& res) {
         std::lock_guard lock(frameMutex);
@@ -542,8 +641,18 @@ Server::~Server()
     impl_->frameReady.notify_all();
     impl_->jpegReady.notify_all();
     impl_->http.stop();
+    // The pool joins its threads: wake every one still reading or writing a client.
+    std::atomic<bool> joined{false};
+    std::thread waker([this, &joined] {
+        while (!joined) {
+            shutdownConnections(impl_->port);
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+    });
     if (impl_->listener.joinable())
         impl_->listener.join();
+    joined = true;
+    waker.join();
     if (impl_->encoder.joinable())
         impl_->encoder.join();
 }
@@ -577,8 +686,10 @@ void Server::finish()
         impl_->finished = true;
         left.swap(impl_->queue);
     }
-    for (auto& p : left)
+    for (auto& p : left) {
+        p->stopping = true;
         p->reply.set_value(R"({"id":null,"ok":false,"error":"the head is stopping"})");
+    }
     {
         std::lock_guard lock(impl_->frameMutex); // a waiter between its check and its wait sees the flag
     }
