@@ -149,7 +149,13 @@ TEST_CASE("camheadd --flow on: flow pictures next to the panoramas and near-zero
             const auto file = dir / "png" / (std::string(prefix) + frame + ".png");
             INFO(file);
             REQUIRE(fs::exists(file));
-            CHECK(pngSize(file) == std::pair{128, 64});
+            const auto size = pngSize(file);
+            if (std::string(prefix) == "panorama-") {
+                CHECK(size == std::pair{128, 64});
+            } else { // the flow picture and, below it, its key (colour wheel or scale bar)
+                CHECK(size.first >= 128);
+                CHECK(size.second > 64);
+            }
         }
     CHECK_FALSE(fs::exists(dir / "png" / "flow-0003.png"));
     const Json stats = readJson(dir / "stats.json");
