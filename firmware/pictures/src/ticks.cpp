@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 
 namespace camhead::pictures {
@@ -91,17 +92,21 @@ std::string tickLabel(double value, double step)
     while (decimals < 6 && step > 0 &&
            std::abs(std::round(step * std::pow(10.0, decimals)) - step * std::pow(10.0, decimals)) > 1e-6)
         ++decimals;
-    std::snprintf(text, sizeof text, "%.*f", decimals, value);
-    std::string s = text;
-    if (s.find('.') != std::string::npos) {
-        while (s.back() == '0')
-            s.pop_back();
-        if (s.back() == '.')
-            s.pop_back();
+    const int written = std::snprintf(text, sizeof text, "%.*f", decimals, value);
+    // Trailing zeros (and the point) trimmed on the buffer: g++ 12 with ASan at -O2 raises a
+    // false -Wrestrict inside std::string's pop_back/assign here.
+    std::size_t length = written > 0 ? std::min(std::size_t(written), sizeof text - 1) : 0;
+    if (std::memchr(text, '.', length)) {
+        while (length > 0 && text[length - 1] == '0')
+            --length;
+        if (length > 0 && text[length - 1] == '.')
+            --length;
     }
-    if (s == "-0")
-        s = "0";
-    return s;
+    if (length == 2 && text[0] == '-' && text[1] == '0') { // "-0"
+        text[0] = '0';
+        length = 1;
+    }
+    return std::string(text, length);
 }
 
 } // namespace camhead::pictures
