@@ -259,3 +259,31 @@ TEST_CASE("a FIFO given as an image is refused instead of blocking in open()", "
     std::filesystem::remove(fifo);
     CHECK(image::readLinear("/dev/null").error().message() == "/dev/null: a device, not a regular file");
 }
+
+TEST_CASE("an OpenEXR channel list that does not end at its declared size is refused", "[image]")
+{
+    // The fuzzers' reproducer: OpenEXR read the list past its 55 bytes, and so the next
+    // attribute out of step with the size walk, and allocated 1.8 GB for it.
+    const auto crash = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "tests/fuzz/crashes/exr-channel-list-overrun.bin";
+    auto result = image::readLinear(crash);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().message().find("OpenEXR channel list runs past its 55 bytes") != std::string::npos);
+    // A real file whose channel list is declared 4 bytes longer than it is.
+    std::string bytes = readAll(data / "hdr" / "studio.exr");
+    const std::string attribute("channels\0chlist\0", 16);
+    const auto at = bytes.find(attribute);
+    REQUIRE(at != std::string::npos);
+    const auto sizeAt = at + attribute.size();
+    std::uint32_t size = 0;
+    for (int i = 3; i >= 0; --i)
+        size = size << 8 | static_cast<unsigned char>(bytes[sizeAt + std::size_t(i)]);
+    size += 4;
+    for (int i = 0; i < 4; ++i)
+        bytes[sizeAt + std::size_t(i)] = static_cast<char>((size >> (8 * i)) & 0xff);
+    const auto path = writeTemp("camhead-chlist.exr", bytes);
+    result = image::readLinear(path);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().message().find("OpenEXR channel list ends 4 bytes before its declared size") !=
+          std::string::npos);
+    std::filesystem::remove(path);
+}

@@ -5,13 +5,62 @@
 #include <ImfHeader.h>
 #include <ImfRgbaFile.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 namespace camhead::image {
 
 namespace {
+
+std::uint64_t le64(const unsigned char* b)
+{
+    std::uint64_t v = 0;
+    for (int i = 7; i >= 0; --i)
+        v = v << 8 | b[i];
+    return v;
+}
+
+// A single-part scanline file after its header: the line offset table (one 64-bit offset per
+// chunk), and at each offset the chunk's int32 y and int32 data size. OpenEXR allocates a
+// chunk's declared size before reading it: 629 bytes asked for 1.8 GB (fuzz_exr). Each chunk
+// must lie inside the file. Unknown compressions are left to OpenEXR to refuse.
+Status checkExrChunkSizes(std::ifstream& in, const std::filesystem::path& file, std::uint64_t fileSize,
+                          const std::int32_t window[4], int compression)
+{
+    static constexpr int kLinesPerChunk[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256}; // NONE..DWAB
+    if (compression < 0 || compression >= int(std::size(kLinesPerChunk)))
+        return ok();
+    const std::int64_t height = std::int64_t(window[3]) - window[1] + 1;
+    if (height <= 0 || height > 4 * std::int64_t(kMaxImageSide))
+        return ok(); // OpenEXR's own checks and checkDecodedSize refuse it with their messages
+    const std::int64_t chunks = (height + kLinesPerChunk[compression] - 1) / kLinesPerChunk[compression];
+    const auto tableAt = static_cast<std::uint64_t>(in.tellg());
+    if (tableAt + std::uint64_t(chunks) * 8 > fileSize)
+        return fail(Errc::parse, file.string() + ": OpenEXR line offset table (" + std::to_string(chunks) +
+                                     " chunks) runs past the end of the file");
+    std::vector<unsigned char> table(std::size_t(chunks) * 8);
+    in.read(reinterpret_cast<char*>(table.data()), std::streamsize(table.size()));
+    for (std::int64_t c = 0; c < chunks; ++c) {
+        const std::uint64_t at = le64(table.data() + 8 * c);
+        unsigned char chunk[8];
+        if (at > fileSize || at + 8 > fileSize || !in.seekg(std::streamoff(at)) ||
+            !in.read(reinterpret_cast<char*>(chunk), 8))
+            return fail(Errc::parse, file.string() + ": OpenEXR chunk " + std::to_string(c) + " at " +
+                                         std::to_string(at) + " lies outside the " + std::to_string(fileSize) +
+                                         "-byte file");
+        const std::uint32_t size = std::uint32_t(chunk[4]) | std::uint32_t(chunk[5]) << 8 |
+                                   std::uint32_t(chunk[6]) << 16 | std::uint32_t(chunk[7]) << 24;
+        if (size > 0x7fffffffu || at + 8 + size > fileSize)
+            return fail(Errc::parse, file.string() + ": OpenEXR chunk " + std::to_string(c) + " declares " +
+                                         std::to_string(size) + " bytes, past the end of the " +
+                                         std::to_string(fileSize) + "-byte file");
+    }
+    return ok();
+}
 
 // Walks the attribute list of every header of an OpenEXR file (magic, version, then per
 // header: name\0 type\0 int32 size, value, ... and an empty name) and refuses one whose
@@ -29,6 +78,9 @@ Status checkExrAttributeSizes(const std::filesystem::path& file)
         head[2] != 0x31 || head[3] != 0x01)
         return fail(Errc::parse, file.string() + ": not an OpenEXR file (no magic number)");
     const bool multipart = (head[5] & 0x10) != 0; // version flags, bit 12
+    const bool plainScanlines = (head[5] & (0x02 | 0x08 | 0x10)) == 0; // not tiled (9), deep (11), multipart
+    std::int32_t window[4] = {0, 0, -1, -1}; // dataWindow: xMin yMin xMax yMax
+    int compression = -1;
     const std::size_t maxName = (head[5] & 0x04) ? 255 : 31; // bit 10: long names
     auto readName = [&](std::string& out) {
         out.clear();
@@ -61,8 +113,53 @@ Status checkExrAttributeSizes(const std::filesystem::path& file)
                 return fail(Errc::parse, file.string() + ": OpenEXR attribute " + name + " declares " +
                                              std::to_string(size) + " bytes, past the end of the " +
                                              std::to_string(fileSize) + "-byte file");
+            if (type == "chlist") {
+                // OpenEXR reads a channel list by its own structure, not by its declared size: a
+                // list that does not end exactly there puts OpenEXR's reading elsewhere than this
+                // walk (a 629-byte file then had it allocate 1.8 GB for a later attribute).
+                std::vector<char> list(size);
+                if (!in.read(list.data(), std::streamsize(size)))
+                    return fail(Errc::parse, file.string() + ": OpenEXR channel list cut short");
+                std::size_t pos = 0;
+                for (;;) {
+                    const auto nul = std::find(list.begin() + std::ptrdiff_t(pos), list.end(), '\0');
+                    if (nul == list.end())
+                        return fail(Errc::parse, file.string() + ": OpenEXR channel list runs past its " +
+                                                     std::to_string(size) + " bytes");
+                    const std::size_t length = std::size_t(nul - list.begin()) - pos;
+                    pos += length + 1;
+                    if (length == 0)
+                        break;
+                    if (length > maxName || pos + 16 > size)
+                        return fail(Errc::parse, file.string() + ": OpenEXR channel list runs past its " +
+                                                     std::to_string(size) + " bytes");
+                    pos += 16; // pixel type, pLinear and reserved, x and y sampling
+                }
+                if (pos != size)
+                    return fail(Errc::parse, file.string() + ": OpenEXR channel list ends " +
+                                                 std::to_string(size - pos) + " bytes before its declared size");
+                continue;
+            }
+            if (name == "dataWindow" && type == "box2i" && size == 16) {
+                unsigned char box[16];
+                if (!in.read(reinterpret_cast<char*>(box), 16))
+                    return fail(Errc::parse, file.string() + ": OpenEXR dataWindow cut short");
+                for (int i = 0; i < 4; ++i)
+                    window[i] = std::int32_t(std::uint32_t(box[4 * i]) | std::uint32_t(box[4 * i + 1]) << 8 |
+                                             std::uint32_t(box[4 * i + 2]) << 16 | std::uint32_t(box[4 * i + 3]) << 24);
+                continue;
+            }
+            if (name == "compression" && type == "compression" && size == 1) {
+                char c = 0;
+                if (!in.get(c))
+                    return fail(Errc::parse, file.string() + ": OpenEXR compression cut short");
+                compression = static_cast<unsigned char>(c);
+                continue;
+            }
             in.seekg(static_cast<std::streamoff>(size), std::ios::cur);
         }
+        if (plainScanlines && attributes > 0)
+            return checkExrChunkSizes(in, file, fileSize, window, compression);
         // A single-part file has one header; a multipart one ends its list with an empty one.
         if (!multipart || attributes == 0)
             return ok();
