@@ -93,7 +93,7 @@ try {
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
   page.on('response', (r) => { if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()} for ${r.url()}`); });
   await page.goto(url + '#token=' + token);
-  await until('the viewer to show frames', () => page.evaluate(() => window.camhead.viewerLoaded && window.camhead.framesDrawn >= 5 && window.camhead.lastEventFrame >= 5), 90000);
+  await until('the viewer to show frames', () => page.evaluate(() => window.camhead.viewerLoaded && window.camhead.framesDrawn >= 5 && window.camhead.lastEventFrame >= 5), 300000); // ASan builds stream at about 0.2 fps
   await page.waitForTimeout(1500); // a few more frames into the charts
   await page.screenshot({ path: path.join(args.out, 'page.png'), fullPage: true });
   const viewer = pixelsOf(await page.locator('#viewer').screenshot({ path: path.join(args.out, 'viewer.png') }));

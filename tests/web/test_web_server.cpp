@@ -319,7 +319,9 @@ TEST_CASE("hostile requests: chunked bodies are capped, the reply's own ok decid
 {
     Head head;
     auto c = head.client();
-    // A chunked body over 64 KiB (set_payload_max_length alone sees only Content-Length).
+    // A chunked body over 64 KiB (set_payload_max_length alone sees only Content-Length): 413, or
+    // the connection closed under a client still sending (slow builds); never the handler.
+    const int handledBefore = head.handled;
     std::size_t sent = 0;
     auto chunked = c.Post(
         "/api/command",
@@ -333,8 +335,10 @@ TEST_CASE("hostile requests: chunked bodies are capped, the reply's own ok decid
             return sink.write(piece.data(), piece.size());
         },
         "application/json");
-    REQUIRE(chunked);
-    CHECK(chunked->status == 413);
+    if (chunked)
+        CHECK(chunked->status == 413);
+    CHECK(head.handled == handledBefore);
+    c.stop(); // a fresh connection for the rest
     // An echoed id that says ok does not make a refusal a 200.
     auto echoed = c.Post("/api/command", R"({"cmd":"nope","id":{"ok":true}})", "application/json");
     REQUIRE(echoed);

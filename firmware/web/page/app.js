@@ -309,8 +309,13 @@ async function main() {
   $('controls').addEventListener('submit', applyControls);
   refreshStatus(); loadSettings();
   setInterval(refreshStatus, 5000);
-  const rig = await getJson('/api/rig');
-  state.rig = rig.body;
+  // /api/rig is there once the LUT is (camheadd serves from before it is built or loaded).
+  for (;;) {
+    const rig = await getJson('/api/rig').catch(() => ({ body: {} }));
+    if (rig.body && rig.body.panorama) { state.rig = rig.body; break; }
+    $('view-caption').textContent = 'Waiting for the head to build or load its LUT …';
+    await new Promise((r) => setTimeout(r, 1000));
+  }
   for (const name of state.rig.pictures || []) $(`map-${name}`) && ($(`map-${name}`).src = `/lut/${name}.png`);
   drawRig($('rig'), state.rig, null);
   if (state.rig.emulated && !state.rig.scene)
