@@ -260,6 +260,16 @@ TEST_CASE("a FIFO given as an image is refused instead of blocking in open()", "
     CHECK(image::readLinear("/dev/null").error().message() == "/dev/null: a device, not a regular file");
 }
 
+TEST_CASE("an OpenEXR attribute of a fixed-layout type must declare that layout's size", "[image]")
+{
+    // The fuzzers' reproducer: a box2i declared 144 bytes; OpenEXR read 16, the next attribute
+    // out of step, and asked for 1.7 GB.
+    const auto crash = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "tests/fuzz/crashes/exr-box2i-size.bin";
+    auto result = image::readLinear(crash);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().message().find("of type box2i declares 144 bytes, not 16") != std::string::npos);
+}
+
 TEST_CASE("an OpenEXR channel list that does not end at its declared size is refused", "[image]")
 {
     // The fuzzers' reproducer: OpenEXR read the list past its 55 bytes, and so the next

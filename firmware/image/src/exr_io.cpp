@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,20 @@ Status checkExrChunkSizes(std::ifstream& in, const std::filesystem::path& file, 
     return ok();
 }
 
+// The value size of the attribute types OpenEXR reads by a fixed layout.
+std::optional<std::uint32_t> fixedExrValueSize(const std::string& type)
+{
+    static const std::pair<const char*, std::uint32_t> kSizes[] = {
+        {"box2i", 16}, {"box2f", 16}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12},
+        {"v3d", 24}, {"int", 4}, {"float", 4}, {"double", 8}, {"compression", 1}, {"lineOrder", 1},
+        {"envmap", 1}, {"deepImageState", 1}, {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8},
+        {"rational", 8}, {"tiledesc", 9}, {"m33f", 36}, {"m44f", 64}, {"m33d", 72}, {"m44d", 128}};
+    for (const auto& [name, size] : kSizes)
+        if (type == name)
+            return size;
+    return std::nullopt;
+}
+
 // Walks the attribute list of every header of an OpenEXR file (magic, version, then per
 // header: name\0 type\0 int32 size, value, ... and an empty name) and refuses one whose
 // declared value size runs past the end of the file. OpenEXR allocates a string attribute's
@@ -113,6 +128,28 @@ Status checkExrAttributeSizes(const std::filesystem::path& file)
                 return fail(Errc::parse, file.string() + ": OpenEXR attribute " + name + " declares " +
                                              std::to_string(size) + " bytes, past the end of the " +
                                              std::to_string(fileSize) + "-byte file");
+            // OpenEXR reads the value of a known type by that type's layout, whatever size the
+            // file declares: a declared size that differs puts its reading out of step with this
+            // walk (a box2i declared 144 bytes long had it allocate 1.7 GB for the next one).
+            if (const auto fixed = fixedExrValueSize(type); fixed && *fixed != size)
+                return fail(Errc::parse, file.string() + ": OpenEXR attribute " + name + " of type " + type +
+                                             " declares " + std::to_string(size) + " bytes, not " +
+                                             std::to_string(*fixed));
+            if (type == "preview") {
+                unsigned char wh[8];
+                if (size < 8 || !in.read(reinterpret_cast<char*>(wh), 8))
+                    return fail(Errc::parse, file.string() + ": OpenEXR preview cut short");
+                const std::uint64_t w = std::uint32_t(wh[0]) | std::uint32_t(wh[1]) << 8 | std::uint32_t(wh[2]) << 16 |
+                                        std::uint32_t(wh[3]) << 24;
+                const std::uint64_t h = std::uint32_t(wh[4]) | std::uint32_t(wh[5]) << 8 | std::uint32_t(wh[6]) << 16 |
+                                        std::uint32_t(wh[7]) << 24;
+                if (8 + 4 * w * h != size)
+                    return fail(Errc::parse, file.string() + ": OpenEXR preview of " + std::to_string(w) + "x" +
+                                                 std::to_string(h) + " does not fill its " + std::to_string(size) +
+                                                 " bytes");
+                in.seekg(static_cast<std::streamoff>(size - 8), std::ios::cur);
+                continue;
+            }
             if (type == "chlist") {
                 // OpenEXR reads a channel list by its own structure, not by its declared size: a
                 // list that does not end exactly there puts OpenEXR's reading elsewhere than this
