@@ -270,6 +270,16 @@ TEST_CASE("an OpenEXR attribute of a fixed-layout type must declare that layout'
     CHECK(result.error().message().find("of type box2i declares 144 bytes, not 16") != std::string::npos);
 }
 
+TEST_CASE("an OpenEXR data window far from the origin is refused", "[image]")
+{
+    // The fuzzers' reproducer: min.y 218959117 overflowed min.y * width (UBSan) in the frame
+    // buffer's base pointer.
+    const auto crash = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "tests/fuzz/crashes/exr-window-origin.bin";
+    auto result = image::readLinear(crash);
+    REQUIRE_FALSE(result);
+    CHECK(result.error().code() == Errc::parse);
+}
+
 TEST_CASE("an OpenEXR channel list that does not end at its declared size is refused", "[image]")
 {
     // The fuzzers' reproducer: OpenEXR read the list past its 55 bytes, and so the next

@@ -6,7 +6,9 @@
 #include <ImfRgbaFile.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -16,6 +18,9 @@
 namespace camhead::image {
 
 namespace {
+
+// How far from (0, 0) a data window may start (OpenEXR's own checks allow any int).
+constexpr std::int64_t kMaxWindowOrigin = 1 << 20;
 
 std::uint64_t le64(const unsigned char* b)
 {
@@ -227,11 +232,18 @@ Result<ImageF> readExr(const std::filesystem::path& file)
         // The RGBA buffer (8 bytes a pixel) and the float image (12) are held together.
         if (auto size = checkDecodedSize(file, wide, high, 1, 20); !size)
             return fail(size.error());
+        // OpenEXR addresses the frame buffer from the data window's origin: the base pointer is
+        // the buffer minus (min.y * width + min.x) pixels. An origin millions of pixels away
+        // (218959117 * 14 overflowed int: fuzz_exr) would put it outside any address space.
+        if (std::abs(std::int64_t(window.min.x)) > kMaxWindowOrigin || std::abs(std::int64_t(window.min.y)) > kMaxWindowOrigin)
+            return fail(Errc::parse, file.string() + ": OpenEXR data window origin (" + std::to_string(window.min.x) +
+                                         ", " + std::to_string(window.min.y) + ") is more than " +
+                                         std::to_string(kMaxWindowOrigin) + " pixels from (0, 0)");
         const int width = static_cast<int>(wide);
         const int height = static_cast<int>(high);
         Imf::Array2D<Imf::Rgba> pixels(height, width);
-        in.setFrameBuffer(&pixels[0][0] - window.min.x - window.min.y * width, 1,
-                          static_cast<std::size_t>(width));
+        const std::ptrdiff_t origin = std::ptrdiff_t(window.min.y) * width + window.min.x;
+        in.setFrameBuffer(&pixels[0][0] - origin, 1, static_cast<std::size_t>(width));
         in.readPixels(window.min.y, window.max.y);
         ImageF image{width, height, 3, {}};
         image.samples.resize(std::size_t(width) * height * 3);
