@@ -349,7 +349,8 @@ TEST_CASE("camheadd --control: set hdr_ratio and ae change the HDR pairs control
     }
     CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "global hdr pairs:adaptive");
     // Every camera still has a class.
-    for (const auto& cam : daemon.ask(R"({"cmd": "stats"})")["stats"]["cameras"])
+    const Json stats = daemon.ask(R"({"cmd": "stats"})"); // held: a range-for over a temporary's member dangles
+    for (const auto& cam : stats["stats"]["cameras"])
         CHECK((cam["exposure_class"] == "long" || cam["exposure_class"] == "short"));
 }
 
