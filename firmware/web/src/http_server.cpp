@@ -188,6 +188,7 @@ struct Server::Impl {
         bool wrongToken = false;   // a credential was given, and it is not the token
         bool refusedWrite = false;
         bool stopping = false;     // answered by finish(): the run is over
+        bool ok = false;           // the handler answered (the reply's "ok")
         std::promise<std::string> reply;
     };
     std::mutex queueMutex;
@@ -277,11 +278,8 @@ struct Server::Impl {
             status = cred == Credential::none ? 401 : 403;
             if (status == 401)
                 res.set_header("WWW-Authenticate", "Bearer realm=\"camhead\"");
-        } else {
-            // The reply's own top-level "ok" (an echoed "id" may hold anything).
-            const auto parsed = Json::parse(reply, nullptr, false);
-            if (!parsed.is_object() || parsed.value("ok", false) != true)
-                status = 400;
+        } else if (!p->ok) { // refused by the parser, the handler, or its exception
+            status = 400;
         }
         sendJson(res, status, reply);
     }
@@ -309,7 +307,9 @@ struct Server::Impl {
                                                              "Authorization: Bearer <the token in camheadd's "
                                                              "--http-token-file>");
                 }
-                return handler(cmd, request);
+                auto result = handler(cmd, request);
+                p->ok = result.has_value();
+                return result;
             };
             p->reply.set_value(control::answerLine(p->line, guarded));
             bump(&Counters::requests);
