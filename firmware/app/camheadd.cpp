@@ -35,6 +35,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <string>
@@ -785,6 +786,26 @@ int stream(Daemon& d, FILE* out)
         return app::exitFailed;
     }
     const calib::Rig rigCopy = *rig; // for the web page's /api/rig
+    if (options.latAuto) {
+        // --lat-range auto: the band every camera of the rig sees (up or not, so that it
+        // stays put when a sensor drops out), from the camera models.
+        auto band = lut::coveredLatitudes(*rig);
+        if (!band) {
+            d.log.error("lat-range", "--lat-range auto: " + band.error().message());
+            return app::exitFailed;
+        }
+        constexpr double kPoleLimit = std::numbers::pi / 2 - 1e-6;
+        if (options.stream.projection == lut::GridType::cylinder && (band->min <= -kPoleLimit || band->max >= kPoleLimit)) {
+            d.log.error("lat-range", "--lat-range auto: the rig sees a pole, which a cylinder cannot reach; "
+                                     "give --lat-range MIN,MAX inside -90..90");
+            return app::exitUsage;
+        }
+        options.stream.latitudes = *band;
+        std::fprintf(out, "Latitude range (auto, from rig %s): %.3f to %.3f degrees\n", rig->name.c_str(),
+                     band->min * 180 / std::numbers::pi, band->max * 180 / std::numbers::pi);
+        d.log.info("lat-range", "auto: " + std::to_string(band->min * 180 / std::numbers::pi) + " to " +
+                                    std::to_string(band->max * 180 / std::numbers::pi) + " degrees");
+    }
     d.streamer = std::make_unique<pipeline::Streamer>(d.platform, d.bringup, std::move(*rig));
     auto controller = pipeline::makeExposureController(options.ae);
     if (!controller) {

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <set>
 
 namespace camhead::app {
@@ -47,7 +48,7 @@ bool parseReal(const std::string& text, double min, double max, double& out)
 const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache", "control-allow-write"};
 const std::set<std::string> listKeys = {"output", "inject", "control-write-uid"};
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
-                                         "blend", "projection", "size", "stats-json", "control", "lut-cache",
+                                         "blend", "projection", "size", "lat-range", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "tonemap", "flow",
                                          "scene-yaw-rate", "control-group", "control-idle-timeout",
                                          "snapshot-dir", "http", "http-token-file", "http-fps"};
@@ -156,6 +157,23 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             o.stream.projection = lut::GridType::cylinder;
         else
             return bad("equirect, cpd or cylinder");
+    } else if (key == "lat-range") {
+        if (value == "auto") {
+            o.latAuto = true;
+            o.stream.latitudes.reset();
+            return ok();
+        }
+        const auto comma = value.find(',');
+        double low = 0, high = 0;
+        if (comma == std::string::npos || !parseReal(value.substr(0, comma), -1e300, 1e300, low) ||
+            !parseReal(value.substr(comma + 1), -1e300, 1e300, high))
+            return bad("MIN,MAX (two numbers of degrees) or auto");
+        if (low < -90 || high > 90)
+            return bad("latitudes within -90..90 degrees");
+        if (!(low < high))
+            return bad("MIN,MAX with MIN below MAX");
+        o.latAuto = false;
+        o.stream.latitudes = lut::LatitudeBand{low * std::numbers::pi / 180, high * std::numbers::pi / 180};
     } else if (key == "size") {
         int w = 0, h = 0;
         char x = 0, extra = 0;
@@ -250,7 +268,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--control-group GROUP]\n"
                  "                [--control-allow-write] [--control-write-uid UID]... [--snapshot-dir DIR]\n"
                  "                [--control-idle-timeout S] [--http ADDR:PORT] [--http-token-file FILE]\n"
-                 "                [--http-fps N]\n"
+                 "                [--http-fps N] [--lat-range MIN,MAX|auto]\n"
                  "       camheadd --version | --help\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
@@ -295,6 +313,11 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                   printable characters); without it every write is refused\n"
                  "  --http-fps N     /stream.mjpeg at most N frames per second (default 5; the\n"
                  "                   encoder runs below the frame loop and skips, never slows it)\n"
+                 "  --lat-range MIN,MAX  the latitudes (degrees, -90..90, MIN below MAX) the\n"
+                 "                   equirect, cpd or cylinder panorama spans, its --size rows spread\n"
+                 "                   over them (default the full sphere; a cylinder stays inside\n"
+                 "                   -90..90); auto: the band the rig's cameras see (lowest to highest\n"
+                 "                   latitude some camera images, from their models), printed at start\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
@@ -382,6 +405,10 @@ Result<Options> parseOptions(int argc, char** argv)
         if (auto s = setKey(o, key, value); !s)
             return fail(Errc::invalid_argument, arg + " " + s.error().message());
     }
+    if (o.stream.latitudes && o.stream.projection == lut::GridType::cylinder &&
+        (o.stream.latitudes->min <= -std::numbers::pi / 2 || o.stream.latitudes->max >= std::numbers::pi / 2))
+        return fail(Errc::invalid_argument, "--lat-range: a cylinder cannot reach the poles: "
+                                            "its latitudes must lie inside -90..90 degrees");
     if (o.board.empty() && !o.version)
         return fail(Errc::invalid_argument, "--board is required");
     return o;

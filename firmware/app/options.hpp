@@ -21,6 +21,7 @@ struct Options {
     std::string ae = "fixed:10000";
     exposure::ControllerConfig hdr; // --hdr, --hdr-ratio (hdr.hdr, hdr.hdrRatio); ae from --ae
     bool flow = false;              // --flow on: flow-filter on the panorama
+    bool latAuto = false;           // --lat-range auto: stream.latitudes from the rig at start
     pipeline::StreamConfig stream;
     bool noise = true;
     std::string statsJson;

@@ -1,5 +1,6 @@
 camhead_add_test(test_lut
     SOURCES test_panorama_grid.cpp test_lut_builder.cpp test_lut_file.cpp test_lut_reference.cpp
+        test_lat_range.cpp
     LIBS camhead_lut camhead_calib)
 
 # camhead-lut end to end (tools/lut); in a cross build it runs through the

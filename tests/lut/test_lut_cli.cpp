@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -208,10 +209,10 @@ TEST_CASE("a failing camhead-lut build leaves no output file", "[lut][cli]")
     }
     SECTION("a grid the builder refuses")
     {
-        const auto run = lutTool(smallBuild(s, "a.lut") + " --lat-range 10,-10");
+        const auto run = lutTool(smallBuild(s, "a.lut") + " --lon-range 10,-10");
         INFO(run.output);
         CHECK(run.status == 1);
-        CHECK(contains(run, "grid: latitude range must be increasing"));
+        CHECK(contains(run, "grid: longitude range must be increasing"));
         CHECK(s.listing().empty());
     }
     SECTION("an output that cannot be renamed into place leaves no temporary behind")
@@ -330,4 +331,82 @@ TEST_CASE("camhead-lut --json failures are one JSON object on stdout", "[lut][cl
     run = lutTool("info --json 2>/dev/null");
     CHECK(run.status == 2);
     CHECK(run.output == "{\"error\":\"info takes one LUT file\",\"exit\":2,\"ok\":false}\n");
+}
+
+TEST_CASE("camhead-lut build --lat-range: degrees, auto from the rig, usage errors", "[lut][cli]")
+{
+    Scratch s;
+    SECTION("refusals are usage errors (exit 2) that name the flag, and write nothing")
+    {
+        const std::vector<std::pair<std::string, std::string>> refused{
+            {"10,-10", "MIN must be below MAX"},
+            {"10,10", "MIN must be below MAX"},
+            {"-95,10", "within -90..90"},
+            {"-10,90.5", "within -90..90"},
+            {"low,10", "is not a number"},
+            {"10", "expected 2 comma-separated numbers"},
+            {"1,2,3", "expected 2 comma-separated numbers"},
+            {"auto,10", "is not a number"},
+        };
+        for (const auto& [range, message] : refused) {
+            const auto run = lutTool(smallBuild(s, "a.lut") + " --lat-range " + quote(range));
+            INFO(range << ": " << run.output);
+            CHECK(run.status == 2);
+            CHECK(contains(run, "--lat-range"));
+            CHECK(contains(run, message));
+        }
+        auto run = lutTool("build --rig " + ring8 + " --projection cylinder --width 64 --height 32 --lat-range -90,10 --out " + s.q("a.lut"));
+        INFO(run.output);
+        CHECK(run.status == 2);
+        CHECK(contains(run, "a cylinder cannot reach the poles"));
+        run = lutTool("build --rig " + ring8 + " --projection rectilinear --width 64 --height 32 --lat-range -10,10 --out " + s.q("a.lut"));
+        CHECK(run.status == 2);
+        CHECK(contains(run, "--lat-range applies to equirect, cpd and cylinder"));
+        // The hemisphere sees the zenith: auto cannot make a cylinder of it.
+        run = lutTool("build --rig " + hemisphere + " --projection cylinder --width 64 --height 32 --lat-range auto --out " + s.q("a.lut"));
+        CHECK(run.status == 2);
+        CHECK(contains(run, "sees a pole"));
+        CHECK(s.listing().empty());
+    }
+    SECTION("MIN,MAX in degrees lands in the header, and verify rebuilds it")
+    {
+        const auto run = lutTool(smallBuild(s, "band.lut") + " --lat-range -35.5,42");
+        INFO(run.output);
+        REQUIRE(run.status == 0);
+        const auto info = lutTool("info --json " + s.q("band.lut"));
+        INFO(info.output);
+        CHECK(contains(info, "\"lat_min\": -35.5"));
+        CHECK(contains(info, "\"lat_max\": 42.0"));
+        CHECK(lutTool("verify " + s.q("band.lut") + " --rig " + ring8).status == 0);
+    }
+    SECTION("auto prints the band it chose and builds over it")
+    {
+        const auto run = lutTool(smallBuild(s, "auto.lut") + " --lat-range auto");
+        INFO(run.output);
+        REQUIRE(run.status == 0);
+        CHECK(contains(run, "latitude range (auto, from rig ring8-imx219): -"));
+        const auto at = run.output.find("): ");
+        REQUIRE(at != std::string::npos);
+        double low = 0, high = 0;
+        REQUIRE(std::sscanf(run.output.c_str() + at + 3, "%lf to %lf degrees", &low, &high) == 2);
+        CHECK(low < -20);
+        CHECK(high > 20);
+        CHECK(high < 90); // a ring does not see the poles
+        const auto info = lutTool("info --json " + s.q("auto.lut"));
+        INFO(info.output);
+        const auto key = info.output.find("\"lat_max\": ");
+        REQUIRE(key != std::string::npos);
+        CHECK(std::strtod(info.output.c_str() + key + 11, nullptr) == Approx(high).margin(0.0005)); // printed to 3 decimals
+        CHECK(lutTool("verify " + s.q("auto.lut") + " --rig " + ring8).status == 0);
+    }
+    SECTION("without the flag, or with the full sphere spelled out, the bytes are the same")
+    {
+        REQUIRE(lutTool(smallBuild(s, "default.lut")).status == 0);
+        REQUIRE(lutTool(smallBuild(s, "sphere.lut") + " --lat-range -90,90").status == 0);
+        auto read = [&](const std::string& name) {
+            std::ifstream in(s.dir / name, std::ios::binary);
+            return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        };
+        CHECK(read("default.lut") == read("sphere.lut"));
+    }
 }

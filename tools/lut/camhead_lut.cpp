@@ -35,7 +35,8 @@ const char* const kUsage = R"(usage:
                     --projection equirect|cpd|cylinder|rectilinear --width W --height H
                     [--blend nearest|feather|gaussian] [--sigma-d N] [--sigma-r X]
                     [--confidence X] [--max-cameras K]
-                    [--lon-range MIN,MAX] [--lat-range MIN,MAX]      (degrees; a zoomed region)
+                    [--lon-range MIN,MAX] [--lat-range MIN,MAX|auto] (degrees; a zoomed region;
+                                      auto: the band the rig's cameras see)
                     [--view YAW,PITCH,ROLL,HFOV]                      (degrees; rectilinear)
                     [--threads N] [--max-design-cameras N]
                     --out FILE.lut [--report FILE.json]
@@ -217,9 +218,19 @@ lut::GridParams gridFromArguments(const Arguments& args)
         params.lonMax = v[1] * kDegree;
     }
     if (auto range = args.get("lat-range")) {
-        const auto v = parseList("lat-range", *range, 2);
-        params.latMin = v[0] * kDegree;
-        params.latMax = v[1] * kDegree;
+        if (*type == lut::GridType::rectilinear)
+            throw UsageError{"--lat-range applies to equirect, cpd and cylinder (a rectilinear view takes --view)"};
+        if (*range != "auto") { // auto: set from the rig by applyAutoLatitudes
+            const auto v = parseList("lat-range", *range, 2);
+            if (v[0] < -90 || v[1] > 90)
+                throw UsageError{"--lat-range: " + *range + ": latitudes must lie within -90..90 degrees"};
+            if (!(v[0] < v[1]))
+                throw UsageError{"--lat-range: " + *range + ": MIN must be below MAX"};
+            if (*type == lut::GridType::cylinder && (v[0] <= -90 || v[1] >= 90))
+                throw UsageError{"--lat-range: " + *range + ": a cylinder cannot reach the poles"};
+            params.latMin = v[0] * kDegree;
+            params.latMax = v[1] * kDegree;
+        }
     }
     if (auto view = args.get("view")) {
         if (*type != lut::GridType::rectilinear)
@@ -231,6 +242,23 @@ lut::GridParams gridFromArguments(const Arguments& args)
         params.hfov = v[3] * kDegree;
     }
     return params;
+}
+
+// --lat-range auto: the band the rig's cameras see (lut::coveredLatitudes), printed.
+Status applyAutoLatitudes(const calib::Rig& rig, lut::GridParams& params)
+{
+    auto band = lut::coveredLatitudes(rig);
+    if (!band)
+        return fail(Error(band.error()).context("--lat-range auto: "));
+    constexpr double kPoleLimit = std::numbers::pi / 2 - 1e-6;
+    if (params.type == lut::GridType::cylinder && (band->min <= -kPoleLimit || band->max >= kPoleLimit))
+        throw UsageError{"--lat-range auto: rig \"" + rig.name +
+                         "\" sees a pole, which a cylinder cannot reach; give --lat-range MIN,MAX"};
+    params.latMin = band->min;
+    params.latMax = band->max;
+    std::cout << "latitude range (auto, from rig " << rig.name << "): " << rounded(band->min / kDegree)
+              << " to " << rounded(band->max / kDegree) << " degrees\n";
+    return ok();
 }
 
 lut::BuildOptions optionsFromArguments(const Arguments& args)
@@ -276,7 +304,7 @@ int runBuild(int argc, char** argv)
     const auto rigFile = args.required("rig");
     const auto format = parseFormat(args);
     const auto out = args.required("out");
-    const auto params = gridFromArguments(args);
+    auto params = gridFromArguments(args);
     auto options = optionsFromArguments(args);
     options.recordOverlap = args.has("seams-png") || args.has("report");
     // Before the rig is read or anything allocated: a size the builder would refuse.
@@ -301,6 +329,9 @@ int runBuild(int argc, char** argv)
                   << " cameras, more than the " << *maxDesignCameras
                   << " the design takes (--max-design-cameras); cameras from index "
                   << *maxDesignCameras << " on have no receiver\n";
+    if (args.get("lat-range") == "auto")
+        if (auto status = applyAutoLatitudes(*rig, params); !status)
+            return failWith(status.error());
     auto grid = lut::PanoramaGrid::create(params);
     if (!grid)
         return failWith(grid.error());
@@ -329,6 +360,7 @@ int runBuild(int argc, char** argv)
         {"k", options.k},
         {"width", params.width},
         {"height", params.height},
+        {"lat_range_deg", {params.latMin / kDegree, params.latMax / kDegree}},
         {"cameras", cameraCounts(table)},
         {"uncovered_pixels", stats.uncoveredPixels},
         {"uncovered_fraction", double(stats.uncoveredPixels) / pixels},

@@ -858,4 +858,71 @@ Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
     return result;
 }
 
+
+Result<LatitudeBand> coveredLatitudes(const calib::Rig& rig)
+{
+    if (auto status = rig.validate(); !status)
+        return fail(status.error());
+    double lowest = kInfinity, highest = -kInfinity;
+    for (const auto& camera : rig.cameras) {
+        const double halfFov = camera.fovRadians / 2;
+        const double cosHalfFov = std::cos(halfFov);
+        if (!monotonicOverCone(camera, halfFov))
+            return fail(Errc::unsupported, "camera \"" + camera.id +
+                                               "\": its lens folds back inside the field of view, "
+                                               "the covered latitudes cannot be bounded from its sensor border");
+        double low = kInfinity, high = -kInfinity, step = 0;
+        auto take = [&](const Eigen::Vector3d& ray) { // camera frame, imaged
+            const double z = std::clamp((camera.rotation * ray).z(), -1.0, 1.0);
+            low = std::min(low, std::asin(z));
+            high = std::max(high, std::asin(z));
+        };
+        const double w = camera.width - 1, h = camera.height - 1;
+        const std::array<std::array<double, 4>, 4> edges{{{0, 0, w, 0}, {w, 0, w, h}, {w, h, 0, h}, {0, h, 0, 0}}};
+        for (const auto& e : edges) {
+            const int n = std::max(1, int(std::ceil(std::max(std::abs(e[2] - e[0]), std::abs(e[3] - e[1])) /
+                                                    kBandBorderStep)));
+            Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+            bool havePrevious = false;
+            for (int i = 0; i <= n; ++i) {
+                const double f = double(i) / n;
+                const Eigen::Vector3d ray =
+                    camera.unprojectCameraFrame(Eigen::Vector2d(e[0] + (e[2] - e[0]) * f, e[1] + (e[3] - e[1]) * f));
+                if (!ray.allFinite() || !(ray.z() > cosHalfFov) || !camera.projectCameraFrame(ray)) {
+                    havePrevious = false;
+                    continue;
+                }
+                if (havePrevious)
+                    step = std::max(step, (ray - previous).norm());
+                previous = ray;
+                havePrevious = true;
+                take(ray);
+            }
+        }
+        for (int i = 0; i < kBandRimSamples; ++i) {
+            const double psi = 2 * std::numbers::pi * i / kBandRimSamples;
+            const Eigen::Vector3d ray(std::sin(halfFov) * std::cos(psi), std::sin(halfFov) * std::sin(psi),
+                                      std::cos(halfFov));
+            if (const auto pixel = camera.projectCameraFrame(ray); pixel && camera.inSensor(*pixel)) {
+                step = std::max(step, 2 * std::numbers::pi * std::sin(halfFov) / kBandRimSamples);
+                take(ray);
+            }
+        }
+        for (const double pole : {1.0, -1.0}) {
+            const Eigen::Vector3d ray = camera.rotation.transpose() * Eigen::Vector3d(0, 0, pole);
+            if (const auto pixel = camera.projectCameraFrame(ray);
+                ray.z() > cosHalfFov && pixel && camera.inSensor(*pixel))
+                take(ray);
+        }
+        if (low > high)
+            continue; // images nothing
+        // An angle of `step` on the sphere moves the latitude by at most as much.
+        lowest = std::min(lowest, low - step);
+        highest = std::max(highest, high + step);
+    }
+    if (lowest > highest)
+        return fail(Errc::invalid_argument, "rig \"" + rig.name + "\": no camera images any direction");
+    return LatitudeBand{std::max(lowest, -std::numbers::pi / 2), std::min(highest, std::numbers::pi / 2)};
+}
+
 } // namespace camhead::lut

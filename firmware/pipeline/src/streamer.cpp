@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <numbers>
 #include <optional>
 #include <utility>
 
@@ -357,7 +358,12 @@ Status Streamer::buildLut(const StreamConfig& config)
             working.cameras.push_back(rig_.cameras[std::size_t(camera->slot->slot)]);
     if (working.cameras.empty())
         return fail(Errc::refused, "no camera is up; nothing to stitch");
-    auto grid = lut::PanoramaGrid::create(lut::PanoramaGrid::defaults(config.projection, config.width, config.height));
+    auto params = lut::PanoramaGrid::defaults(config.projection, config.width, config.height);
+    if (config.latitudes) {
+        params.latMin = config.latitudes->min;
+        params.latMax = config.latitudes->max;
+    }
+    auto grid = lut::PanoramaGrid::create(params);
     if (!grid)
         return fail(grid.error());
     lut::BuildOptions options;
@@ -370,11 +376,16 @@ Status Streamer::buildLut(const StreamConfig& config)
         const char* projection = config.projection == lut::GridType::cpd        ? "cpd"
                                  : config.projection == lut::GridType::cylinder ? "cylinder"
                                                                                 : "equirect";
-        char name[160];
-        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d-%s-k%d-of%d-b%d.lut",
+        // A latitude band is part of the key (the header check catches what the rounding hides).
+        char band[64] = "";
+        if (config.latitudes)
+            std::snprintf(band, sizeof band, "-lat%.6f,%.6f", config.latitudes->min * 180 / std::numbers::pi,
+                          config.latitudes->max * 180 / std::numbers::pi);
+        char name[224];
+        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d%s-%s-k%d-of%d-b%d.lut",
                       static_cast<unsigned long long>(working.calibrationHash()), projection, config.width,
-                      config.height, std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK,
-                      lut::kBuilderRevision);
+                      config.height, band, std::string(lut::blendModeName(config.blend)).c_str(), config.k,
+                      options.maxK, lut::kBuilderRevision);
         cached = config.lutCache / name;
         if (loadCachedLut(cached, working, grid->params(), options))
             return ok();

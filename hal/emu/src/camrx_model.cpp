@@ -3,6 +3,8 @@
 
 #include "camhead/regs/panohead/camrx.hpp"
 
+#include "parallel_rows.hpp"
+
 #include <algorithm>
 #include <array>
 
@@ -49,48 +51,85 @@ void CamrxModel::flagError(std::uint32_t flagMask)
     (void)hwSetField("STATUS", "ERR_PENDING", 1);
 }
 
+namespace {
+
+// Little-endian 16-bit sample at `at`.
+[[gnu::always_inline]] inline void put16(std::uint8_t* at, unsigned value)
+{
+    at[0] = static_cast<std::uint8_t>(value);
+    at[1] = static_cast<std::uint8_t>(value >> 8);
+}
+
+// Bilinear RGGB demosaic of one pixel at column x of row `mid` (rows `up` and
+// `down` above and below, columns xl and xr left and right, all clamped to the
+// frame): R at (even, even), B at (odd, odd), G elsewhere.
+template <bool EvenRow, bool EvenCol>
+[[gnu::always_inline]] inline void demosaicPixel(const std::uint16_t* up, const std::uint16_t* mid, const std::uint16_t* down,
+                   int x, int xl, int xr, std::uint8_t* out)
+{
+    const unsigned centre = mid[x];
+    const unsigned left = mid[xl], right = mid[xr], top = up[x], bottom = down[x];
+    if constexpr (EvenRow == EvenCol) {
+        const unsigned cross = (left + right + top + bottom + 2) / 4;
+        const unsigned diagonal = (up[xl] + up[xr] + down[xl] + down[xr] + 2) / 4;
+        put16(out, EvenRow ? centre : diagonal);
+        put16(out + 2, cross);
+        put16(out + 4, EvenRow ? diagonal : centre);
+    } else {
+        const unsigned horizontal = (left + right + 1) / 2, vertical = (top + bottom + 1) / 2;
+        put16(out, EvenRow ? horizontal : vertical); // green on a red row, on a blue row
+        put16(out + 2, centre);
+        put16(out + 4, EvenRow ? vertical : horizontal);
+    }
+}
+
+template <bool EvenRow>
+void demosaicRow(const std::uint16_t* up, const std::uint16_t* mid, const std::uint16_t* down,
+                 int w, std::uint8_t* out)
+{
+    auto pixel = [&](int x, int xl, int xr) {
+        if ((x & 1) == 0)
+            demosaicPixel<EvenRow, true>(up, mid, down, x, xl, xr, out + std::size_t(x) * 6);
+        else
+            demosaicPixel<EvenRow, false>(up, mid, down, x, xl, xr, out + std::size_t(x) * 6);
+    };
+    pixel(0, 0, std::min(1, w - 1));
+    int x = 1;
+    for (; x + 2 < w; x += 2) { // interior pairs (odd, even): no clamping
+        demosaicPixel<EvenRow, false>(up, mid, down, x, x - 1, x + 1, out + std::size_t(x) * 6);
+        demosaicPixel<EvenRow, true>(up, mid, down, x + 1, x, x + 2, out + std::size_t(x + 1) * 6);
+    }
+    for (; x < w; ++x)
+        pixel(x, x - 1, std::min(x + 1, w - 1));
+}
+
+} // namespace
+
 Status CamrxModel::writeFrame(const RawFrame& frame, std::span<std::uint8_t> slot,
                               std::uint32_t stride)
 {
     const int w = frame.width, h = frame.height;
-    auto raw = [&](int x, int y) {
-        x = std::clamp(x, 0, w - 1);
-        y = std::clamp(y, 0, h - 1);
-        return int(frame.pixels[std::size_t(y) * w + x]);
-    };
-    auto put16 = [&](std::size_t at, int value) {
-        slot[at] = static_cast<std::uint8_t>(value);
-        slot[at + 1] = static_cast<std::uint8_t>(value >> 8);
-    };
-    for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-            const std::size_t at = std::size_t(y) * stride + std::size_t(x) * (frame.bayer ? 6 : 2);
+    if (w <= 0 || h <= 0)
+        return ok();
+    const std::uint16_t* pixels = frame.pixels.data();
+    // Rows are independent: bands of them demosaic on every core.
+    parallelRows(h, 8, [&](int begin, int end, unsigned) {
+        for (int y = begin; y < end; ++y) {
+            std::uint8_t* out = slot.data() + std::size_t(y) * stride;
+            const std::uint16_t* mid = pixels + std::size_t(y) * w;
             if (!frame.bayer) {
-                put16(at, raw(x, y));
+                for (int x = 0; x < w; ++x)
+                    put16(out + std::size_t(x) * 2, mid[x]);
                 continue;
             }
-            // RGGB: R at (even, even), B at (odd, odd), G elsewhere.
-            const bool evenRow = (y & 1) == 0, evenCol = (x & 1) == 0;
-            const int centre = raw(x, y);
-            const int cross = (raw(x - 1, y) + raw(x + 1, y) + raw(x, y - 1) + raw(x, y + 1) + 2) / 4;
-            const int diagonal =
-                (raw(x - 1, y - 1) + raw(x + 1, y - 1) + raw(x - 1, y + 1) + raw(x + 1, y + 1) + 2) / 4;
-            const int horizontal = (raw(x - 1, y) + raw(x + 1, y) + 1) / 2;
-            const int vertical = (raw(x, y - 1) + raw(x, y + 1) + 1) / 2;
-            std::array<int, 3> rgb{};
-            if (evenRow && evenCol)
-                rgb = {centre, cross, diagonal};
-            else if (!evenRow && !evenCol)
-                rgb = {diagonal, cross, centre};
-            else if (evenRow) // green on a red row
-                rgb = {horizontal, centre, vertical};
-            else // green on a blue row
-                rgb = {vertical, centre, horizontal};
-            put16(at, rgb[0]);
-            put16(at + 2, rgb[1]);
-            put16(at + 4, rgb[2]);
+            const std::uint16_t* up = pixels + std::size_t(std::max(y - 1, 0)) * w;
+            const std::uint16_t* down = pixels + std::size_t(std::min(y + 1, h - 1)) * w;
+            if ((y & 1) == 0)
+                demosaicRow<true>(up, mid, down, w, out);
+            else
+                demosaicRow<false>(up, mid, down, w, out);
         }
-    }
+    });
     return ok();
 }
 
@@ -99,21 +138,39 @@ void CamrxModel::updateStatistics(const RawFrame& frame, unsigned bits)
     const std::uint32_t thresholds = *peek("STAT_CLIP_THRESH");
     const std::uint32_t low = camrx::STAT_CLIP_THRESH::LOW::get(thresholds);
     const std::uint32_t high = camrx::STAT_CLIP_THRESH::HIGH::get(thresholds);
-    std::array<std::uint32_t, 64> histogram{};
-    std::uint64_t sum = 0;
-    std::uint32_t clipLow = 0, clipHigh = 0;
-    for (auto v : frame.pixels) {
-        histogram[std::min<std::size_t>(v >> (bits - 6), 63)]++;
-        sum += v;
-        clipLow += v <= low ? 1u : 0u;
-        clipHigh += v >= high ? 1u : 0u;
+    struct Partial {
+        std::array<std::uint32_t, 64> histogram{};
+        std::uint64_t sum = 0;
+        std::uint32_t clipLow = 0, clipHigh = 0;
+    };
+    // Integer counts and sums: the bands add up to the same totals in any split.
+    std::array<Partial, 8> partial{};
+    const int n = int(frame.pixels.size());
+    parallelRows(n, unsigned(partial.size()), [&](int begin, int end, unsigned band) {
+        Partial& p = partial[band];
+        const unsigned shift = bits - 6;
+        for (int i = begin; i < end; ++i) {
+            const std::uint32_t v = frame.pixels[std::size_t(i)];
+            p.histogram[std::min<std::uint32_t>(v >> shift, 63)]++;
+            p.sum += v;
+            p.clipLow += v <= low ? 1u : 0u;
+            p.clipHigh += v >= high ? 1u : 0u;
+        }
+    });
+    Partial total;
+    for (const auto& p : partial) {
+        for (std::size_t i = 0; i < total.histogram.size(); ++i)
+            total.histogram[i] += p.histogram[i];
+        total.sum += p.sum;
+        total.clipLow += p.clipLow;
+        total.clipHigh += p.clipHigh;
     }
-    const std::uint64_t meanFixed = frame.pixels.empty() ? 0 : sum * 16 / frame.pixels.size();
+    const std::uint64_t meanFixed = frame.pixels.empty() ? 0 : total.sum * 16 / frame.pixels.size();
     (void)hwSet("STAT_MEAN", static_cast<std::uint32_t>(std::min<std::uint64_t>(meanFixed, 0xffff)));
-    (void)hwSet("STAT_CLIP_LOW", clipLow);
-    (void)hwSet("STAT_CLIP_HIGH", clipHigh);
-    for (std::size_t i = 0; i < histogram.size(); ++i)
-        (void)hwSet("HIST" + std::to_string(i), histogram[i]);
+    (void)hwSet("STAT_CLIP_LOW", total.clipLow);
+    (void)hwSet("STAT_CLIP_HIGH", total.clipHigh);
+    for (std::size_t i = 0; i < total.histogram.size(); ++i)
+        (void)hwSet("HIST" + std::to_string(i), total.histogram[i]);
 }
 
 Status CamrxModel::receive(const RawFrame& frame)

@@ -142,11 +142,36 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
         state ^= state >> 27;
         return normals[static_cast<std::size_t>((state * 0x2545f4914f6cdd1dull) >> 48)];
     };
+    // The usual frame (scene, linear response) in two passes per row: the
+    // serial noise stream first, then the same arithmetic per pixel without
+    // branches, which the compiler can keep in registers.
+    const bool plain = !pattern && linear;
+    std::vector<float> rowNormals(plain && physics.noise ? std::size_t(width_) : 0);
     for (int y = 0; y < height_; ++y) {
         // Electrons per unit of scene value for this row's exposure.
         const double electronsPerUnit = exposure(y) * fullWell;
+        const std::size_t row = std::size_t(y) * std::size_t(width_);
+        if (plain) {
+            const float* irradiance = irradiance_.data() + row;
+            std::uint16_t* codes = out.data() + row;
+            if (physics.noise) {
+                for (auto& n : rowNormals)
+                    n = nextNormal();
+                for (int x = 0; x < width_; ++x) {
+                    double electrons = irradiance[x] * electronsPerUnit;
+                    electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * rowNormals[std::size_t(x)];
+                    codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
+                }
+            } else {
+                for (int x = 0; x < width_; ++x) {
+                    const double electrons = irradiance[x] * electronsPerUnit;
+                    codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
+                }
+            }
+            continue;
+        }
         for (int x = 0; x < width_; ++x) {
-            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+            const std::size_t i = row + std::size_t(x);
             double electrons =
                 pattern ? (*pattern)(x, y) * fullWell : irradiance_[i] * electronsPerUnit;
             // Shot noise (Poisson, variance = mean) and read noise in one draw.

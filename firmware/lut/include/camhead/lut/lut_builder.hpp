@@ -93,4 +93,26 @@ struct BuildResult {
 Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
                              const BuildOptions& options);
 
+// The latitudes the rig sees: the lowest and the highest latitude (radians) of a
+// direction that some camera images, that is inside its field-of-view cone
+// (omega . t > cos(alpha / 2), as buildLut selects) and projecting inside its
+// sensor (0 <= x <= w - 1, 0 <= y <= h - 1). Latitude has no extremum on the
+// sphere but at the poles, so over what a camera images it peaks on that
+// region's boundary: the image of the sensor border (unprojected every
+// kBandBorderStep source pixels) and the cone's rim where it lands on the
+// sensor (kBandRimSamples points), or at a pole the camera images. Each
+// extreme is widened outward by the largest angle between neighbouring border
+// samples (what lies between two samples) and clamped to [-pi/2, pi/2].
+// `--lat-range auto` is this band: every direction some camera images lies in
+// it, and the first and last rows of a grid over it are centred half a row
+// inside the seen extremes. Lenses whose radial mapping folds back over the
+// cone are refused (the border would not bound what they image).
+struct LatitudeBand {
+    double min = 0; // radians
+    double max = 0;
+};
+inline constexpr double kBandBorderStep = 0.5; // source pixels
+inline constexpr int kBandRimSamples = 8192;
+Result<LatitudeBand> coveredLatitudes(const calib::Rig& rig);
+
 } // namespace camhead::lut

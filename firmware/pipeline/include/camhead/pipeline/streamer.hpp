@@ -27,6 +27,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace camhead::pipeline {
@@ -37,6 +38,9 @@ struct StreamConfig {
     int height = 1024;
     lut::BlendMode blend = lut::BlendMode::feather;
     int k = 2;
+    // --lat-range: the latitudes (radians) the equirect, cpd or cylinder grid spans;
+    // unset: the projection's default (the full sphere, the cylinder's square pixels).
+    std::optional<lut::LatitudeBand> latitudes;
     double exposureUs = 10'000; // exposure and gain of the first frame
     double gain = 1.0;
     // LUTs are cached here by calibration hash (of the cameras that are up)
