@@ -6,7 +6,7 @@ if(NOT CAMHEAD_DTC OR NOT CAMHEAD_FDTOVERLAY OR NOT CAMHEAD_FDTGET)
     return()
 endif()
 camhead_add_test(test_bsp_overlays SOURCES test_overlays.cpp
-    LIBS camhead_board camhead_regs nlohmann_json::nlohmann_json)
+    LIBS camhead_board camhead_budget camhead_calib camhead_regs nlohmann_json::nlohmann_json)
 target_compile_definitions(test_bsp_overlays PRIVATE
     CAMHEAD_DTC="${CAMHEAD_DTC}" CAMHEAD_FDTOVERLAY="${CAMHEAD_FDTOVERLAY}"
     CAMHEAD_FDTGET="${CAMHEAD_FDTGET}" CAMHEAD_PYTHON="${Python3_EXECUTABLE}")

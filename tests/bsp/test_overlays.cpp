@@ -2,6 +2,8 @@
 #include "../flash/command.hpp"
 
 #include "camhead/board/board.hpp"
+#include "camhead/budget/budget.hpp"
+#include "camhead/calib/rig_import.hpp"
 #include "camhead/regs/panohead_manifest.hpp"
 
 #include <catch2/catch.hpp>
@@ -211,13 +213,28 @@ TEST_CASE("overlays give the board file's GPIO line names, I2C bus, mux channels
         CHECK(tree.get(pool, "compatible") == "ikwzm,u-dma-buf");
         CHECK(tree.hasNode("/reserved-memory/camhead-dma"));
         CHECK(tree.get(pool, "memory-region", "x") == tree.get("/reserved-memory/camhead-dma", "phandle", "x"));
-        // The pool holds every ring frame, both LUTs and the framebuffers.
+        // The pool is the DDR budget's for the mode the board is sized for: every region the
+        // firmware allocates, as camhead_budget derives it (camhead-diag budget).
         const auto& dma = spec["dma"];
-        const std::uint64_t need = manifest::capability::cameras * manifest::capability::ring_slots *
-                                       dma["frame_bytes"].get<std::uint64_t>() +
-                                   dma["luts"].get<std::uint64_t>() * dma["lut_bytes"].get<std::uint64_t>() +
-                                   manifest::capability::framebuffers * dma["framebuffer_bytes"].get<std::uint64_t>();
-        CHECK(std::stoull(tree.get(pool, "size", "u")) >= need);
+        const auto& mode = dma["mode"];
+        camhead::budget::Mode sized;
+        sized.width = mode["width"].get<int>();
+        sized.height = mode["height"].get<int>();
+        sized.k = mode["k"].get<int>();
+        sized.displayWidth = mode["display_width"].get<int>();
+        sized.displayHeight = mode["display_height"].get<int>();
+        auto rig = camhead::calib::loadRig(board->rig, camhead::calib::RigFormat::camhead);
+        REQUIRE(rig);
+        auto budget = camhead::budget::compute(*board, *rig, *camhead::regs::findDesign(board->design), sized);
+        REQUIRE(budget);
+        REQUIRE(dma["regions"].size() == budget->memory.size());
+        for (std::size_t i = 0; i < budget->memory.size(); ++i) {
+            INFO(c.board << " region " << i << ": overlay.json's dma.regions must be camhead-diag budget's");
+            CHECK(dma["regions"][i]["name"] == budget->memory[i].name);
+            CHECK(dma["regions"][i]["count"] == budget->memory[i].count);
+            CHECK(dma["regions"][i]["bytes"] == budget->memory[i].bytes);
+        }
+        CHECK(std::stoull(tree.get(pool, "size", "u")) == budget->poolBytes);
     }
 }
 

@@ -639,3 +639,29 @@ TEST_CASE("--attach reads and writes registers through a running camheadd", "[di
     CHECK(daemon.log().find("control: wrote 0x00005a5a to sysid.SCRATCH") != std::string::npos);
 }
 #endif
+
+TEST_CASE("budget: DDR traffic and DMA memory from the board file, exit 1 when the mode does not fit", "[diag]")
+{
+    // Eight RGB48 rings at 30 fps are more than the ZedBoard's DDR3 moves; the ZCU104's DDR4 fits.
+    auto zed = diag("--board zed-ring8 --json budget");
+    CHECK(zed.status == 1);
+    auto doc = nlohmann::json::parse(zed.output.substr(zed.output.find('{')));
+    CHECK(doc["fits"] == false);
+    CHECK(doc["ddr"]["name"] == "ddr3-1066-x32");
+    CHECK(doc["max_fps"].get<double>() > 1);
+    CHECK(doc["max_fps"].get<double>() < 30);
+    CHECK(doc["panorama"]["k"] == 2);
+    auto zcu = diag("--board zcu104-ring8 budget --size 1024x512 --k 1 --display none");
+    CHECK(zcu.status == 0);
+    CHECK(contains(zcu, "fits; up to"));
+    CHECK(contains(zcu, "u-dma-buf pool"));
+    CHECK_FALSE(contains(zcu, "scan-out reads"));
+    // Refusals are usage errors, before anything is opened.
+    CHECK(diag("budget").status == 2);
+    CHECK(diag("--board zed-ring8 budget --k 0").status == 2);
+    CHECK(diag("--board zed-ring8 budget --size 100").status == 2);
+    CHECK(diag("--board zed-ring8 budget --display 640x480@0").status == 2);
+    auto unknown = diag("--board zed-ring8 budget --ddr lpddr5");
+    CHECK(unknown.status == 2);
+    CHECK(contains(unknown, "unknown DDR \"lpddr5\""));
+}

@@ -41,7 +41,7 @@ const char* const mainHelp =
     "               \"exit\" and \"error\" to it, or is {\"ok\":false,\"error\":\"...\",\"exit\":N}\n"
     "  -y           do not ask before writing (asked only when stdin is a terminal)\n"
     "  --force      mem: allow addresses outside the board's declared windows\n"
-    "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest edid\n"
+    "commands: regs mem i2c spi gpio sensor fpga sysmon lut stream status selftest edid budget\n"
     "  camhead-diag COMMAND --help   explains one command; camhead-diag --version\n"
     "Every write is logged on stderr. Exit codes: 0 ok, 1 a check failed or the device refused,\n"
     "2 usage error.\n";
@@ -124,6 +124,16 @@ const std::map<std::string, const char*> helps = {
              "  Decodes an EDID (camhead_edid): manufacturer, product, serial, preferred timing as\n"
              "  WxH@Hz with pixel clock, and every mode. --live powers the board's HDMI transmitter\n"
              "  and reads the monitor's EDID over DDC (with --board); a FILE needs no board.\n"},
+    {"budget",
+     "usage: camhead-diag --board NAME budget [--size WxH] [--k K] [--fps F] [--display WxH[@HZ]|none]\n"
+     "                                        [--ddr PRESET] [--ddr-efficiency E]\n"
+     "  The DDR traffic of every DMA master (sensor writes, the stitcher's LUT, source and\n"
+     "  framebuffer traffic, HDMI composition, scan-out) in GB/s and MB per frame, against the\n"
+     "  board's DDR (memory.ddr, or --ddr: ddr3-1066-x32, ddr4-2400-x64) at E of its peak\n"
+     "  (default 0.7), the frame rate that fits, and the DMA memory of the mode (frame rings,\n"
+     "  LUTs, framebuffers) with the u-dma-buf pool it needs. Defaults: 2048x1024, K=2, the\n"
+     "  sensors' frame rate, a 1920x1080@60 display. Reads the board file only; exit 1 when\n"
+     "  the mode does not fit the DDR.\n"},
     {"selftest",
      "usage: camhead-diag selftest [--lut FILE]\n"
      "  Scratch walking ones/zeros, read-only registers at their reset values, bus scan against\n"
@@ -133,7 +143,9 @@ const std::map<std::string, const char*> helps = {
 };
 
 // Options a command may take with a value, and flags.
-const std::set<std::string> valueOptions = {"--mux", "--count", "--interval", "--bytes", "--lut"};
+const std::set<std::string> valueOptions = {"--mux",  "--count", "--interval", "--bytes",
+                                            "--lut",  "--size",  "--k",        "--fps",
+                                            "--display", "--ddr", "--ddr-efficiency"};
 const std::set<std::string> flagOptions = {"--reg16", "--all", "--live"};
 
 using Handler = std::function<int(Session&, const Args&)>;
@@ -298,6 +310,8 @@ int run(int argc, char** argv)
             return mainUsage("--timeout-ms '" + usbTimeout + "' is not 1..600000 ms");
         options.attachTimeoutMs = static_cast<unsigned>(*ms);
     }
+    if (command == "budget")
+        return cmdBudget(options, args);
     auto handler = commands.find(command);
     if (handler == commands.end())
         return mainUsage("unknown command '" + command + "'", !options.json);

@@ -147,5 +147,7 @@ int cmdEdid(Session& session, const Args& args);
 // edid FILE and lut info FILE need no board.
 int cmdEdidFile(const GlobalOptions& options, const Args& args);
 int cmdLutInfo(const GlobalOptions& options, const Args& args);
+// budget reads the board file only.
+int cmdBudget(const GlobalOptions& options, const Args& args);
 
 } // namespace camhead::diag

@@ -183,12 +183,17 @@ class Overlay:
         self.udmabuf = need(need(b, "memory", self.board_file), "udmabuf", f"{self.board_file}: $.memory")
         self.bitstream = need(b, "bitstream", self.board_file)
 
-        caps = d.get("capabilities", {})
         dma = need(s, "dma", self.overlay_file)
+        # The regions are camhead-diag budget's (its --overlay-dma output for the mode the
+        # board is sized for); tests/bsp checks them against the firmware's allocations.
+        regions = need(dma, "regions", f"{self.overlay_file}: $.dma")
+        if not isinstance(regions, list) or not regions:
+            raise GenError(f"{self.overlay_file}: $.dma.regions: not a non-empty list")
         self.dma_parts = [
-            ("frame rings", caps["cameras"] * caps["ring_slots"], num(dma["frame_bytes"], "frame_bytes")),
-            ("LUTs", num(dma["luts"], "luts"), num(dma["lut_bytes"], "lut_bytes")),
-            ("framebuffers", caps["framebuffers"], num(dma["framebuffer_bytes"], "framebuffer_bytes")),
+            (need(r, "name", f"{self.overlay_file}: $.dma.regions[{i}]"),
+             num(need(r, "count", f"{self.overlay_file}: $.dma.regions[{i}]"), "count"),
+             num(need(r, "bytes", f"{self.overlay_file}: $.dma.regions[{i}]"), "bytes"))
+            for i, r in enumerate(regions)
         ]
         self.dma_size = align_up(sum(n * align_up(b_, 4096) for _, n, b_ in self.dma_parts), MiB)
 

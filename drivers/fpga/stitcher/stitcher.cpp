@@ -94,7 +94,7 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
 {
     if (width_ == 0)
         return fail(Errc::invalid_argument, "stitcher: load a LUT before configuring the output");
-    const std::uint32_t stride = output.stride ? output.stride : (std::uint32_t(width_) * 3 + 63) / 64 * 64;
+    const std::uint32_t stride = output.stride ? output.stride : framebufferStride(width_);
     const std::size_t bytes = std::size_t(stride) * std::size_t(height_);
     for (std::size_t i = 0; i < 2; ++i) {
         const auto* fb = output.framebuffers[i];

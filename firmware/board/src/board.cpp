@@ -1,5 +1,6 @@
 // Board file loader: JSON to Board, with path-precise validation errors.
 #include "camhead/board/board.hpp"
+#include "camhead/board/ddr.hpp"
 
 #include "camhead/hal/file_io.hpp"
 #include "camhead/json/reader.hpp"
@@ -281,6 +282,9 @@ void readMemory(Reader& r, const json& root, Board& board)
     } else {
         board.memory.udmabuf = r.string(*memory, "$.memory", "udmabuf", true);
     }
+    board.memory.ddr = r.string(*memory, "$.memory", "ddr", false);
+    if (!r.failed() && !board.memory.ddr.empty() && !findDdrPreset(board.memory.ddr))
+        r.problem("$.memory.ddr", "unknown DDR \"" + board.memory.ddr + "\" (known: " + ddrPresetNames() + ")");
 }
 
 void readHdmi(Reader& r, const json& root, Board& board)

@@ -77,6 +77,8 @@ public:
     // address, size, K, expected CRC (from the header) and output geometry.
     // The IP checks the CRC at the next start.
     Status loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK);
+    // Bytes per line of a panorama framebuffer (RGB888, lines 64-byte aligned) `width` wide.
+    static std::uint32_t framebufferStride(int width) { return (std::uint32_t(width) * 3 + 63) / 64 * 64; }
     Status configureSources(const StitcherSources& sources);
     Status configureOutput(const StitcherOutput& output);
     // Loads the response table (when given) and the merge configuration.

@@ -77,6 +77,7 @@ struct MemoryDesc {
     std::string udmabuf;        // real boards: u-dma-buf device name
     std::uint64_t emuBase = 0;  // emulated boards: DDR window for DMA buffers
     std::uint64_t emuSize = 0;
+    std::string ddr; // optional: the DDR the PL reads and writes, a DdrPreset name (board/ddr.hpp)
 };
 
 // The HDMI transmitter (optional "hdmi" section): its bus, addresses and hot-plug line.
