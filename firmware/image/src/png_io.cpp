@@ -58,9 +58,9 @@ Result<std::vector<std::uint8_t>> encodePngImage(const Image& image, bool sixtee
     png.height = static_cast<png_uint_32>(image.height);
     png.format = (image.channels == 3 ? PNG_FORMAT_RGB : PNG_FORMAT_GRAY) |
                  (sixteen ? PNG_FORMAT_FLAG_LINEAR : 0u);
-    png_alloc_size_t size = 0;
-    if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.samples.data(), 0, nullptr))
-        return fail(Errc::io, what + ": cannot encode PNG (" + png.message + ")");
+    // Encoded once into a buffer of libpng's worst-case size (asking for the size
+    // first encodes the whole image twice).
+    png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(png);
     std::vector<std::uint8_t> bytes(size);
     if (!png_image_write_to_memory(&png, bytes.data(), &size, 0, image.samples.data(), 0, nullptr))
         return fail(Errc::io, what + ": cannot encode PNG (" + png.message + ")");

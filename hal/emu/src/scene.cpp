@@ -63,8 +63,21 @@ Radiance RadianceMap::sampleMap(double u, double v) const
     const double x = u - 0.5, y = v - 0.5;
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-    const Radiance a = texel(x0, y0), b = texel(x0 + 1, y0);
-    const Radiance c = texel(x0, y0 + 1), d = texel(x0 + 1, y0 + 1);
+    Radiance a, b, c, d;
+    if (x0 >= 0 && x0 + 1 < width_ && y0 >= 0 && y0 + 1 < height_) {
+        // Inside the map: the four texels without wrapping or clamping.
+        const float* p = &rgb_[(std::size_t(y0) * std::size_t(width_) + std::size_t(x0)) * 3];
+        const float* q = p + std::size_t(width_) * 3;
+        a = {p[0], p[1], p[2]};
+        b = {p[3], p[4], p[5]};
+        c = {q[0], q[1], q[2]};
+        d = {q[3], q[4], q[5]};
+    } else {
+        a = texel(x0, y0);
+        b = texel(x0 + 1, y0);
+        c = texel(x0, y0 + 1);
+        d = texel(x0 + 1, y0 + 1);
+    }
     auto mix = [&](float pa, float pb, float pc, float pd) {
         return (pa * (1 - fx) + pb * fx) * (1 - fy) + (pc * (1 - fx) + pd * fx) * fy;
     };
