@@ -2,6 +2,7 @@
 #include "options.hpp"
 
 #include "camhead/board/board.hpp"
+#include "camhead/budget/budget.hpp"
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/control/server.hpp"
 #include "camhead/hal/file_io.hpp"
@@ -776,6 +777,29 @@ void publishStatic(Daemon& d, const calib::Rig& rig)
     d.web->setStatic(std::move(content));
 }
 
+// Names a mode whose DDR traffic the board's memory cannot carry (camhead_budget; boards
+// without memory.ddr, the emulated ones, are not checked). It still starts: on a board the
+// receivers then report OVERFLOW and frames drop, and this line says why.
+void warnOverBudget(Daemon& d, const calib::Rig& rig)
+{
+    budget::Mode mode;
+    mode.width = d.options.stream.width;
+    mode.height = d.options.stream.height;
+    mode.k = d.options.stream.k;
+    const bool hdmi = std::any_of(d.options.outputs.begin(), d.options.outputs.end(),
+                                  [](const std::string& spec) { return spec.starts_with("hdmi"); });
+    if (!hdmi)
+        mode.displayWidth = mode.displayHeight = 0; // else the largest display the budget assumes
+    auto report = budget::compute(d.platform.board(), rig, d.platform.design(), mode);
+    if (!report) {
+        d.log.warn("budget", report.error().message());
+        return;
+    }
+    if (!report->fits)
+        d.log.warn("budget_exceeded", budget::summary(*report) + " (camhead-diag --board " +
+                                          d.platform.board().file.string() + " budget)");
+}
+
 // Streams until the frame count, an error or a stop signal; returns the exit code.
 int stream(Daemon& d, FILE* out)
 {
@@ -806,6 +830,7 @@ int stream(Daemon& d, FILE* out)
         d.log.info("lat-range", "auto: " + std::to_string(band->min * 180 / std::numbers::pi) + " to " +
                                     std::to_string(band->max * 180 / std::numbers::pi) + " degrees");
     }
+    warnOverBudget(d, *rig);
     d.streamer = std::make_unique<pipeline::Streamer>(d.platform, d.bringup, std::move(*rig));
     auto controller = pipeline::makeExposureController(options.ae);
     if (!controller) {

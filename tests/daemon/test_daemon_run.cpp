@@ -105,6 +105,31 @@ TEST_CASE("camheadd: bad board files are refused naming the file")
     CHECK(r.out.find("/dev/zero") != std::string::npos);
 }
 
+TEST_CASE("camheadd: a mode the board's DDR cannot carry is named once at start, and still streams")
+{
+    // emu-ring8 as if its PL used the ZedBoard's DDR3: eight full-size RGB48 rings at 30 fps
+    // are more than it moves (camhead_budget), whatever the panorama size.
+    const auto dir = scratch("budget");
+    nlohmann::json board = readJson(std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/emu-ring8/board.json");
+    const std::filesystem::path bsp = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/emu-ring8";
+    board["rig"] = (bsp / board["rig"].get<std::string>()).lexically_normal().string();
+    board["hdmi"]["emu_monitor_edid"] =
+        (bsp / board["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
+    board["memory"]["ddr"] = "ddr3-1066-x32";
+    std::ofstream(dir / "zed-ddr.json") << board.dump(2);
+    auto r = run("--board " + (dir / "zed-ddr.json").string() + " --frames 1 --size 256x128");
+    CHECK(r.code == 0);
+    INFO(r.out);
+    const auto at = r.out.find("warning: budget: emu-ring8 at 256x128 K=2, 30.0 fps moves 7.29 GB/s of "
+                               "ddr3-1066-x32's usable 2.99 GB/s (244 %, does not fit; up to 12.3 fps fit)");
+    CHECK(at != std::string::npos);
+    CHECK(r.out.find("warning: budget", at + 1) == std::string::npos);
+    // The shipped emulated board names no DDR: nothing is said.
+    r = run("--board emu-ring8 --frames 1 --size 64x32");
+    CHECK(r.code == 0);
+    CHECK(r.out.find("budget") == std::string::npos);
+}
+
 TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
 {
     auto r = run("--board emu-ring8 --inject design-mismatch");
