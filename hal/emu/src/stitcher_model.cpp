@@ -29,14 +29,26 @@ std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int si
 // LUT file contract (fpga-bitstreams/panohead/lut-format.md).
 constexpr std::uint32_t lutMagic = 0x54554c43; // "CLUT"
 constexpr std::size_t lutFixedHeader = 128;
+constexpr std::size_t lutSigmaROffset = 44;
+constexpr std::uint64_t lutRangeBit = std::uint64_t(1) << 38;
+// Adaptive Gaussian range term (lut-format.md, "Adaptive Gaussian range term").
+constexpr unsigned rangeRomEntries = 256; // d / sigma_r in 1/32 steps, 0 .. 255/32
+constexpr int rangeRomFracBits = 5;
+constexpr unsigned rangeMaxSlots = 4; // the LUT format's K ceiling
 
 } // namespace
 
 StitcherModel::StitcherModel(std::string instance, const regs::IpCore& ip, EmuMemory& memory,
                              unsigned maxK, std::function<void()> raiseIrq)
     : RegisterFileModel(std::move(instance), ip), memory_(memory), maxK_(maxK),
-      raiseIrq_(std::move(raiseIrq)), gammaTable_(4096), response_(4096, 0u), log2Table_(1025)
+      raiseIrq_(std::move(raiseIrq)), gammaTable_(4096), response_(4096, 0u), log2Table_(1025),
+      rangeTable_(rangeRomEntries)
 {
+    // exp(-x^2 / 2) at x = i / 32 as u1.14, the range term's ROM (entry 0 is exactly 1.0).
+    for (std::size_t i = 0; i < rangeTable_.size(); ++i) {
+        const double x = double(i) / double(1 << rangeRomFracBits);
+        rangeTable_[i] = static_cast<std::uint16_t>(std::lround(16384.0 * std::exp(-x * x / 2)));
+    }
     // log2(1 + i / 1024) as u0.16, the LOG operator's mantissa ROM.
     for (std::size_t i = 0; i < log2Table_.size(); ++i)
         log2Table_[i] = static_cast<std::uint32_t>(std::lround(std::log2(1.0 + double(i) / 1024.0) * 65536.0));
@@ -156,7 +168,8 @@ void StitcherModel::runFrame()
         return;
     }
     std::uint64_t readBytes = lutSize;
-    if (!runPixels(entries, k, cameras, *out, outStride, readBytes))
+    const auto sigmaR = static_cast<std::uint32_t>(le(bytes, lutSigmaROffset, 2)); // u0.16, 0: no range term
+    if (!runPixels(entries, k, cameras, sigmaR, *out, outStride, readBytes))
         return;
 
     const std::uint32_t outIndex = *peek("OUT_INDEX");
@@ -180,7 +193,7 @@ void StitcherModel::runFrame()
 }
 
 bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k, unsigned cameras,
-                              std::span<std::uint8_t> out, std::uint32_t outStride,
+                              std::uint32_t sigmaR, std::span<std::uint8_t> out, std::uint32_t outStride,
                               std::uint64_t& readBytes)
 {
     const std::uint32_t ctrl = *peek("CTRL");
@@ -243,6 +256,12 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
             sources[c] = *frame;
     }
     const std::uint32_t width = *peek("OUT_WIDTH"), height = *peek("OUT_HEIGHT");
+    // Adaptive Gaussian: in GAUSSIAN blend mode without the HDR merge, with a sigma_r in
+    // the header, the pixels whose slot 0 has the range bit weigh each contribution by
+    // its intensity's distance to the strongest one's. 1 / sigma_r once per frame.
+    const bool adaptive = st::CTRL::BLEND::get(ctrl) == st::CTRL::BLEND::GAUSSIAN && !hdr && sigmaR > 0 &&
+                          k <= rangeMaxSlots;
+    const std::uint64_t rangeRecip = adaptive ? ((std::uint64_t(1) << 32) + sigmaR / 2) / sigmaR : 0;
 
     // log2(v) of a u16.16 value v >= 1 as u5.16: exponent from the leading
     // one, mantissa from the 1025-entry table, linear between its entries.
@@ -290,6 +309,11 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                 std::array<std::uint64_t, 3> acc{}, den{}, accLut{};
                 bool any = false, allSat = true, allLow = true;
                 const std::uint8_t* e = entries.data() + (std::size_t(v) * width + u) * k * 8;
+                const bool ranged = adaptive && (le({e, 8}, 0, 8) & lutRangeBit) != 0;
+                // The range path holds each contribution's radiance until all are fetched.
+                std::array<std::array<std::uint64_t, 3>, rangeMaxSlots> rangeR{};
+                std::array<std::uint64_t, rangeMaxSlots> rangeWeight{};
+                unsigned rangeCount = 0;
                 for (unsigned slot = 0; slot < k; ++slot, e += 8) {
                     const std::uint64_t word = le({e, 8}, 0, 8);
                     const unsigned cam = unsigned(word >> 32) & 63u;
@@ -331,9 +355,14 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                         if (!hdr) {
                             std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
                             r = (r * gain) >> 8;
-                            acc[std::size_t(ch)] += r * weight;
+                            if (ranged)
+                                rangeR[rangeCount][std::size_t(ch)] = r;
+                            else
+                                acc[std::size_t(ch)] += r * weight;
                         }
                     }
+                    if (ranged)
+                        rangeWeight[rangeCount++] = weight;
                     // Radiance f^-1(Z) / dt as u8.24 (saturating), for the merge and the statistics.
                     auto radiance24 = [&](std::int64_t z) {
                         const std::uint64_t a = inverse[std::size_t(z)], b = invExposure[cam];
@@ -355,6 +384,36 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                             stats.radMin = std::min(stats.radMin, g);
                         stats.radMax = std::max(stats.radMax, g);
                     }
+                }
+                if (ranged && rangeCount > 0) {
+                    // Intensity Y = (R + 2G + B) / 4 of each contribution's u16.16 radiance;
+                    // the reference is the first fetched, slot 0, the strongest LUT weight.
+                    std::array<std::uint64_t, rangeMaxSlots> combined{}; // LUT weight x range weight, u2.28
+                    std::uint64_t total = 0;
+                    const auto luma = [&](unsigned i) {
+                        return (rangeR[i][0] + 2 * rangeR[i][1] + rangeR[i][2]) >> 2;
+                    };
+                    const std::uint64_t reference = luma(0);
+                    for (unsigned i = 0; i < rangeCount; ++i) {
+                        const std::uint64_t y = luma(i);
+                        const std::uint64_t d = y > reference ? y - reference : reference - y;
+                        const std::uint64_t index = std::min<std::uint64_t>(
+                            (d * rangeRecip + (std::uint64_t(1) << 26)) >> 27, rangeRomEntries - 1);
+                        combined[i] = rangeWeight[i] * rangeTable_[index];
+                        total += combined[i];
+                    }
+                    // Back to u1.14 weights that sum to exactly 1.0: each but the reference
+                    // truncated, the reference takes the rest.
+                    std::uint64_t others = 0;
+                    for (unsigned i = 1; i < rangeCount; ++i) {
+                        const std::uint64_t w = total ? (combined[i] << 14) / total : rangeWeight[i];
+                        others += w;
+                        for (std::size_t ch = 0; ch < 3; ++ch)
+                            acc[ch] += rangeR[i][ch] * w;
+                    }
+                    const std::uint64_t w0 = total ? 16384 - others : rangeWeight[0];
+                    for (std::size_t ch = 0; ch < 3; ++ch)
+                        acc[ch] += rangeR[0][ch] * w0;
                 }
                 if (any) {
                     ++stats.covered;

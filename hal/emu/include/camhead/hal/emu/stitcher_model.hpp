@@ -21,6 +21,10 @@ namespace camhead::hal::emu {
 //   r   = r * gain >> 8                                       (vignetting, u2.8)
 //   acc = sum over contributions of r * weight                (weights u1.14)
 //   r   = acc >> 14
+//   adaptive Gaussian (CTRL.BLEND GAUSSIAN, HDR_ENABLE 0, header sigma_r > 0, the
+//   pixel's slot-0 range bit 38 set): weight *= RANGE[round(32 |Y - Y0| / sigma_r)],
+//   Y = (R + 2G + B) / 4 of r, Y0 slot 0's, RANGE = exp(-x^2 / 2) u1.14 (256 entries);
+//   renormalized to sum to 16384 (others truncated, slot 0 the rest), then as above
 //   HDR (HDR_ENABLE 1):
 //   E   = finv[s] * HDR_INV_EXPOSURE[cam] >> 24, * gain >> 8  u16.16 radiance;
 //         finv the RESPONSE_DATA table (u8.24) or the linear path above
@@ -51,7 +55,7 @@ private:
     Status onWrite(const regs::Register& reg, std::uint32_t before, std::uint32_t after) override;
     void runFrame();
     bool stop(std::uint32_t code, std::string why);
-    bool runPixels(std::span<const std::uint8_t> entries, unsigned k, unsigned cameras,
+    bool runPixels(std::span<const std::uint8_t> entries, unsigned k, unsigned cameras, std::uint32_t sigmaR,
                    std::span<std::uint8_t> out, std::uint32_t outStride, std::uint64_t& readBytes);
 
     EmuMemory& memory_;
@@ -66,6 +70,7 @@ private:
     std::vector<std::uint8_t> gammaTable_; // 4096 entries of u0.12 -> sRGB code
     std::vector<std::uint32_t> response_;  // RESPONSE_DATA: 4096 entries of u8.24
     std::vector<std::uint32_t> log2Table_; // log2(1 + i / 1024), u0.16
+    std::vector<std::uint16_t> rangeTable_; // exp(-(i / 32)^2 / 2), u1.14: the range term's ROM
     FrameStats frameStats_;
 };
 
