@@ -10,7 +10,8 @@ add_library(camhead_calib
     src/kalibr_importer.cpp
     src/surround360_importer.cpp
     src/yaml_reader.cpp
-    src/rig_import.cpp)
+    src/rig_import.cpp
+    src/rig_perturb.cpp)
 target_include_directories(camhead_calib PUBLIC include PRIVATE src)
 target_link_libraries(camhead_calib
     PUBLIC camhead_hal Eigen3::Eigen

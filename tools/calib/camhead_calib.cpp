@@ -1,4 +1,6 @@
 // camhead-calib: recover a camera response curve (Debevec-Malik) from a bracket of PNG images.
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/calib/rig_perturb.hpp"
 #include "camhead/exposure/response.hpp"
 #include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
@@ -8,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cctype>
+#include <cstdio>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -30,6 +33,13 @@ const char* const kUsage = R"(usage:
     one line per channel (R, G, B), with axes, units and a legend.
     --times are the exposure times of the images in any one unit.
     --bits 8 (default) reads 8-bit PNGs; 9..12 reads 16-bit PNGs holding codes below 2^bits.
+  camhead-calib perturb --nominal RIG --out RIG [--seed N] [--rotation-deg D] [--position-mm MM]
+                        [--focal-percent P] [--principal-px PX] [--distortion D] [--vignetting V]
+    A truth rig for the emulator (camheadd --emu-truth-rig): every camera of the nominal
+    rig turned by exactly D degrees (default 0.5) about a random axis, moved by up to MM
+    (2), fx and fy scaled by up to +-P % (1), cx and cy moved by up to PX pixels (2), each
+    distortion coefficient by up to D (0.002), each vignetting coefficient by up to V (0.05);
+    the same seed (default 1) gives the same rig on every machine. Prints what changed.
   camhead-calib --version [--json]
   --json (anywhere)  the result is one JSON object on stdout ({"ok":true,...}); a failure
                      is {"ok":false,"error":"..."} on stdout with the same exit status
@@ -197,6 +207,78 @@ int response(int argc, char** argv)
     return kExitOk;
 }
 
+int perturb(int argc, char** argv)
+{
+    std::string nominalFile, out;
+    calib::PerturbOptions options;
+    for (int i = 2; i < argc; ++i) {
+        const std::string arg = argv[i];
+        auto value = [&]() -> std::string {
+            if (i + 1 >= argc)
+                throw UsageError{arg + " needs a value"};
+            return argv[++i];
+        };
+        auto amount = [&](double max) {
+            const double v = number(arg, value());
+            if (v < 0 || v > max)
+                throw UsageError{arg + ": " + std::string(argv[i]) + " is outside 0.." + std::to_string(max)};
+            return v;
+        };
+        if (arg == "--nominal")
+            nominalFile = value();
+        else if (arg == "--out")
+            out = value();
+        else if (arg == "--seed")
+            options.seed = std::uint64_t(wholeNumber(arg, value(), 0, 999999999999999999ll));
+        else if (arg == "--rotation-deg")
+            options.rotationDeg = amount(45);
+        else if (arg == "--position-mm")
+            options.positionMm = amount(1000);
+        else if (arg == "--focal-percent")
+            options.focalFraction = amount(49) / 100;
+        else if (arg == "--principal-px")
+            options.principalPx = amount(1000);
+        else if (arg == "--distortion")
+            options.distortion = amount(1);
+        else if (arg == "--vignetting")
+            options.vignetting = amount(1);
+        else
+            throw UsageError{"unexpected argument " + arg};
+    }
+    if (nominalFile.empty() || out.empty())
+        throw UsageError{"--nominal and --out are required"};
+    auto nominal = calib::loadRig(nominalFile, calib::RigFormat::camhead);
+    if (!nominal)
+        return failWith(nominal.error().describe(), kExitUsage);
+    auto perturbed = calib::perturbRig(*nominal, options);
+    if (!perturbed)
+        return failWith(perturbed.error().describe(), kExitFailure);
+    if (auto written = writeFileAtomic(out, calib::formatCamheadRig(perturbed->truth)); !written)
+        return failWith(written.error().describe(), kExitFailure);
+    if (jsonOutput) {
+        nlohmann::json cameras = nlohmann::json::array();
+        for (const auto& c : perturbed->changes)
+            cameras.push_back({{"id", c.id},
+                               {"rotation_deg", c.rotationDeg},
+                               {"rotation_axis", {c.axis.x(), c.axis.y(), c.axis.z()}},
+                               {"position_mm", c.positionMm},
+                               {"focal_percent", c.focalFraction * 100},
+                               {"principal_px", {c.principalPx.x(), c.principalPx.y()}}});
+        std::cout << dumpJson({{"ok", true}, {"command", "perturb"}, {"out", out}, {"seed", options.seed},
+                               {"cameras", cameras}})
+                  << "\n";
+        return kExitOk;
+    }
+    std::printf("camhead-calib: truth rig %s (seed %llu) -> %s\n", perturbed->truth.name.c_str(),
+                static_cast<unsigned long long>(options.seed), out.c_str());
+    std::printf("  camera  rotation (deg)  about axis (world x y z)   moved (mm)  focal (%%)  principal point (px)\n");
+    for (const auto& c : perturbed->changes)
+        std::printf("  %-7s %14.3f  %+6.3f %+6.3f %+6.3f        %10.3f  %+9.3f  %+7.3f %+7.3f\n", c.id.c_str(),
+                    c.rotationDeg, c.axis.x(), c.axis.y(), c.axis.z(), c.positionMm, c.focalFraction * 100,
+                    c.principalPx.x(), c.principalPx.y());
+    return kExitOk;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -214,6 +296,8 @@ int main(int argc, char** argv)
         const std::string command = count > 1 ? args[1] : "";
         if (command == "response")
             return response(count, args.data());
+        if (command == "perturb")
+            return perturb(count, args.data());
         if (command == "--version") {
             if (count > 2)
                 throw UsageError{"--version takes no arguments"};
