@@ -43,6 +43,8 @@ camhead_add_rtl_test(test_rtl_vtc TOP vtc SOURCES vtc.sv REGS vtc
     TEST_SOURCES test_rtl_vtc.cpp LIBS camhead_hal_emu camhead_regs)
 camhead_add_rtl_test(test_rtl_scanout TOP scanout SOURCES scanout.sv REGS scanout
     TEST_SOURCES test_rtl_scanout.cpp LIBS camhead_hal_emu camhead_regs)
+camhead_add_rtl_test(test_rtl_camrx TOP camrx SOURCES camrx.sv camrx_linebuf.sv REGS camrx
+    TEST_SOURCES test_rtl_camrx.cpp LIBS camhead_drivers camhead_hal_emu camhead_regs)
 
 # Synthesis: every core through Yosys' synth_xilinx (7-series), no latches, resources printed.
 find_program(YOSYS_PROGRAM yosys REQUIRED)

@@ -3,14 +3,18 @@
 
 #include "verilated.h"
 
+#include "camhead/hal/emu/register_file.hpp"
 #include "camhead/hal/rtl/axi_lite_window.hpp"
 #include "camhead/regs/panohead_manifest.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <random>
 #include <string>
+#include <vector>
 
 namespace camhead::rtltest {
 
@@ -33,5 +37,42 @@ template <typename Top> struct RtlCore {
     }
     void write(std::uint32_t offset, std::uint32_t value) { REQUIRE(window.write32(offset, value)); }
 };
+
+struct RegisterWalk {
+    std::size_t writes = 0, refused = 0;
+};
+
+// `steps` random reads and writes of `offsets`, the same on the RTL window and the plain
+// register file `model` (the golden model of access classes, resets and masks): every answer
+// and every value read must agree. `restrict` takes an offset and a random value and returns
+// what may be written there (bits that would start the core's own behaviour masked out).
+inline RegisterWalk walkRegisters(hal::MmioWindow& window, hal::emu::RegisterFileModel& model,
+                                  const std::vector<std::uint32_t>& offsets, int steps, std::uint32_t seed,
+                                  const std::function<std::uint32_t(std::uint32_t, std::uint32_t)>& restrict)
+{
+    std::mt19937 random(seed);
+    RegisterWalk walk;
+    for (int step = 0; step < steps; ++step) {
+        const std::uint32_t offset = offsets[random() % offsets.size()];
+        if (random() % 2) {
+            const std::uint32_t value =
+                restrict(offset, random() % 4 ? static_cast<std::uint32_t>(random()) : 0xffffffffu);
+            const auto expected = model.mmioWrite(offset, value);
+            const auto got = window.write32(offset, value);
+            INFO("step " << step << " write " << hex(value, 8) << " to " << hex(offset, 3));
+            REQUIRE(bool(got) == bool(expected));
+            ++walk.writes;
+            walk.refused += got ? 0 : 1;
+        } else {
+            const auto expected = model.mmioRead(offset);
+            const auto got = window.read32(offset);
+            INFO("step " << step << " read of " << hex(offset, 3));
+            REQUIRE(bool(got) == bool(expected));
+            if (got)
+                CHECK(*got == *expected);
+        }
+    }
+    return walk;
+}
 
 } // namespace camhead::rtltest
