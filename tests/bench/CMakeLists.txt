@@ -49,3 +49,11 @@ camhead_add_bench(bench_web SOURCES bench_web.cpp LIBS PkgConfig::CPP_HTTPLIB nl
 add_dependencies(bench_web camheadd)
 target_compile_definitions(bench_web PRIVATE CAMHEAD_CAMHEADD="$<TARGET_FILE:camheadd>"
     CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")
+
+# The emulated head's main job (issue 19): the receiver model against capture::importFrame,
+# and camheadd's frame time and first panorama against CAMHEAD_BENCH_BASELINE_DAEMON.
+camhead_add_bench(bench_emu_stream SOURCES bench_emu_stream.cpp
+    LIBS camhead_hal_emu camhead_capture camhead_regs nlohmann_json::nlohmann_json)
+add_dependencies(bench_emu_stream camheadd)
+target_compile_definitions(bench_emu_stream PRIVATE CAMHEAD_CAMHEADD="$<TARGET_FILE:camheadd>"
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")
