@@ -91,6 +91,7 @@ TEST_CASE("camheadd --lat-range auto on emu-ring8: the band printed, no black ro
     INFO(full.out);
     REQUIRE(full.code == 0);
     CHECK(full.out.find("Latitude range") == std::string::npos); // nothing new without the flag
+    CHECK(full.out.find("-lat") == std::string::npos);            // nor in the LUT cache's name
     const auto band = run(common + " --lat-range auto --output png:" + (dir / "band").string());
     INFO(band.out);
     REQUIRE(band.code == 0);

@@ -408,5 +408,11 @@ TEST_CASE("camhead-lut build --lat-range: degrees, auto from the rig, usage erro
             return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         };
         CHECK(read("default.lut") == read("sphere.lut"));
+        // And the same bytes as before --lat-range existed: the fuzz seed was built by an older
+        // camhead-lut with these very arguments (16x8 cpd, gaussian, K=2).
+        REQUIRE(lutTool("build --rig " + ring8 + " --projection cpd --width 16 --height 8 --out " + s.q("seed.lut")).status == 0);
+        std::ifstream seed(fs::path(CAMHEAD_SOURCE_DIR) / "tests/fuzz/seeds/lut/ring8-16x8.lut", std::ios::binary);
+        REQUIRE(seed);
+        CHECK(read("seed.lut") == std::string((std::istreambuf_iterator<char>(seed)), std::istreambuf_iterator<char>()));
     }
 }
