@@ -85,7 +85,7 @@ struct Sources {
 // Runs one frame of `lut` (RGB888, 12-bit sources, black 0, no tone mapping) and returns
 // the framebuffer's pixels, rows packed.
 std::vector<std::uint8_t> runModel(const std::vector<std::uint8_t>& lut, const Sources& sources, std::uint32_t blend,
-                                   bool bilinear)
+                                   bool bilinear, std::uint32_t extraCtrl = 0)
 {
     auto get = [&](std::size_t at, int size) {
         std::uint64_t v = 0;
@@ -132,7 +132,7 @@ std::vector<std::uint8_t> runModel(const std::vector<std::uint8_t>& lut, const S
     REQUIRE(model.mmioWrite(st::OUT_ADDR::offset(0), std::uint32_t(outBase)));
     REQUIRE(model.mmioWrite(st::OUT_STRIDE::offset, outStride));
     REQUIRE(model.mmioWrite(st::CTRL::offset, st::CTRL::START::make(1) | st::CTRL::BLEND::make(blend) |
-                                                  st::CTRL::BILINEAR::make(bilinear ? 1 : 0)));
+                                                  st::CTRL::BILINEAR::make(bilinear ? 1 : 0) | extraCtrl));
     INFO(model.lastError());
     REQUIRE(*model.peek("ERR_CODE") == st::ERR_CODE::CODE::NONE);
     std::vector<std::uint8_t> pixels;
@@ -146,7 +146,7 @@ std::vector<std::uint8_t> runModel(const std::vector<std::uint8_t>& lut, const S
 
 // The hand-made LUT over the random 4x4 cameras, nearest fetch.
 std::vector<std::uint8_t> stitch(const std::vector<Pixel>& pixels, const Texels& texels, std::uint16_t sigmaR,
-                                 std::uint32_t blend)
+                                 std::uint32_t blend, std::uint32_t extraCtrl = 0)
 {
     Sources sources{kSide, kSide, {}};
     for (const auto& camera : texels) {
@@ -155,7 +155,7 @@ std::vector<std::uint8_t> stitch(const std::vector<Pixel>& pixels, const Texels&
             frame.insert(frame.end(), texel.begin(), texel.end());
         sources.cameras.push_back(std::move(frame));
     }
-    return runModel(makeLut(pixels, sigmaR), sources, blend, false);
+    return runModel(makeLut(pixels, sigmaR), sources, blend, false, extraCtrl);
 }
 
 // The spec, read literally, one pixel at a time.
@@ -360,6 +360,12 @@ TEST_CASE("the range term applies only in GAUSSIAN mode, with the range bit and 
     CHECK(stitch(noBits.pixels, noBits.texels, 2185, st::CTRL::BLEND::GAUSSIAN) ==
           stitch(noBits.pixels, noBits.texels, 2185, st::CTRL::BLEND::FEATHER));
     CHECK_FALSE(plain(stitch(c.pixels, c.texels, 2185, st::CTRL::BLEND::GAUSSIAN)));
+    // The HDR merge keeps its code weights: sigma_r changes nothing there.
+    const auto hdr = st::CTRL::HDR_ENABLE::make(1);
+    CHECK(stitch(c.pixels, c.texels, 2185, st::CTRL::BLEND::GAUSSIAN, hdr) ==
+          stitch(c.pixels, c.texels, 0, st::CTRL::BLEND::GAUSSIAN, hdr));
+    CHECK(stitch(c.pixels, c.texels, 2185, st::CTRL::BLEND::GAUSSIAN, hdr) !=
+          stitch(c.pixels, c.texels, 2185, st::CTRL::BLEND::GAUSSIAN)); // and HDR did run
 }
 
 namespace {
