@@ -4,6 +4,7 @@
 #include "camhead/board/board.hpp"
 #include "camhead/budget/budget.hpp"
 #include "camhead/calib/rig_import.hpp"
+#include "camhead/calib/rig_perturb.hpp"
 #include "camhead/control/server.hpp"
 #include "camhead/hal/file_io.hpp"
 #include "camhead/image/image.hpp"
@@ -1209,6 +1210,21 @@ int main(int argc, char** argv)
                               " view a black scene (give --scene FILE; tools/camhead run uses the shared photo)");
     emu.physics.noise = options.noise;
     emu.sceneYawRateDegPerS = options.sceneYawRate;
+    if (!options.emuTruthRig.empty()) {
+        if (!desc.emulated) {
+            log.error("emu-truth-rig", "--emu-truth-rig works on emulated boards only; " + desc.name + " is hardware");
+            return app::exitUsage;
+        }
+        auto truth = calib::loadRig(options.emuTruthRig, calib::RigFormat::camhead);
+        auto nominal = calib::loadRig(desc.rig, calib::RigFormat::camhead);
+        Status usable = !truth ? fail(truth.error()) : !nominal ? fail(nominal.error())
+                                                                : calib::checkTruthRig(*nominal, *truth, options.emuTruthRig);
+        if (!usable) {
+            log.error("emu-truth-rig", "--emu-truth-rig: " + usable.error().describe());
+            return app::exitUsage;
+        }
+        emu.truthRig = options.emuTruthRig;
+    }
     if (options.sceneYawRate != 0.0 && !desc.emulated) {
         log.error("scene", "--scene-yaw-rate works on emulated boards only; " + desc.name + " is hardware");
         return app::exitUsage;

@@ -50,7 +50,7 @@ const std::set<std::string> listKeys = {"output", "inject", "control-write-uid"}
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
                                          "blend", "projection", "size", "lat-range", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "tonemap", "flow",
-                                         "scene-yaw-rate", "control-group", "control-idle-timeout",
+                                         "scene-yaw-rate", "emu-truth-rig", "control-group", "control-idle-timeout",
                                          "snapshot-dir", "http", "http-token-file", "http-fps"};
 
 void clearList(Options& o, const std::string& key)
@@ -75,6 +75,8 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.bspDir = value;
     else if (key == "scene")
         o.scene = value;
+    else if (key == "emu-truth-rig")
+        o.emuTruthRig = value;
     else if (key == "scene-yaw-rate") {
         if (!parseReal(value, -3600, 3600, o.sceneYawRate))
             return bad("degrees per second within -3600..3600");
@@ -265,7 +267,8 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
                  "                [--hdr off|pairs] [--hdr-ratio N|adaptive] [--tonemap clip|reinhard|log]\n"
-                 "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--control-group GROUP]\n"
+                 "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--emu-truth-rig RIG]\n"
+                 "                [--control-group GROUP]\n"
                  "                [--control-allow-write] [--control-write-uid UID]... [--snapshot-dir DIR]\n"
                  "                [--control-idle-timeout S] [--http ADDR:PORT] [--http-token-file FILE]\n"
                  "                [--http-fps N] [--lat-range MIN,MAX|auto]\n"
@@ -335,6 +338,9 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  --scene-yaw-rate R  emulated boards: the scene turns about the vertical at R\n"
                  "                   degrees per second of virtual time, counter-clockwise seen\n"
                  "                   from above (the panorama moves left, negative flow u)\n"
+                 "  --emu-truth-rig RIG  emulated boards: the sensors render through this rig (the\n"
+                 "                   same cameras and sizes as the board's), the firmware keeps the\n"
+                 "                   board's nominal rig, as on a real head (camhead-calib perturb)\n"
                  "Outputs:\n");
     for (const auto& line : pipeline::sinkUsage())
         std::fprintf(out, "  %s\n", line.c_str());

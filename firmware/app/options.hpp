@@ -15,6 +15,7 @@ struct Options {
     std::string bspDir;
     std::string scene;
     double sceneYawRate = 0; // --scene-yaw-rate: emulated scene turning, deg/s of virtual time
+    std::string emuTruthRig; // --emu-truth-rig: the rig the emulated sensors render through
     long frames = 0;        // -1: until a signal (--frames inf)
     std::vector<std::string> outputs;
     int snapshotEvery = 0;

@@ -12,6 +12,8 @@ camhead_add_test(test_daemon_capture SOURCES test_daemon_capture.cpp LIBS nlohma
 add_dependencies(test_daemon_capture camheadd)
 camhead_add_test(test_daemon_lat_range SOURCES test_daemon_lat_range.cpp LIBS nlohmann_json::nlohmann_json camhead_image)
 add_dependencies(test_daemon_lat_range camheadd)
+camhead_add_test(test_daemon_truth_rig SOURCES test_daemon_truth_rig.cpp LIBS nlohmann_json::nlohmann_json camhead_calib)
+add_dependencies(test_daemon_truth_rig camheadd)
 camhead_add_test(test_daemon_imx219 SOURCES test_imx219_sequencing.cpp LIBS camhead_drivers camhead_hal_emu)
 # Cross builds run camheadd under the same qemu-user as the test itself.
 if(CMAKE_CROSSCOMPILING_EMULATOR)
@@ -22,7 +24,9 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
     target_compile_definitions(test_daemon_flow PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
     target_compile_definitions(test_daemon_capture PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
     target_compile_definitions(test_daemon_lat_range PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
+    target_compile_definitions(test_daemon_truth_rig PRIVATE CAMHEAD_RUN_PREFIX="${camhead_run_prefix} ")
     # Every case starts the daemon under qemu-user: about ten times the native time.
     set_tests_properties(test_daemon_run test_daemon_hdr_flow test_daemon_flow PROPERTIES TIMEOUT 1200)
-    set_tests_properties(test_daemon_capture test_daemon_control_run test_daemon_lat_range PROPERTIES TIMEOUT 1200)
+    set_tests_properties(test_daemon_capture test_daemon_control_run test_daemon_lat_range test_daemon_truth_rig
+        PROPERTIES TIMEOUT 1200)
 endif()

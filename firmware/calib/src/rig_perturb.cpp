@@ -56,6 +56,23 @@ double rotationDifferenceDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b)
     return std::abs(delta.angle()) * 180 / std::numbers::pi;
 }
 
+Status checkTruthRig(const Rig& nominal, const Rig& truth, const std::string& source)
+{
+    if (truth.cameras.size() != nominal.cameras.size())
+        return fail(Errc::mismatch, "truth rig " + source + " has " + std::to_string(truth.cameras.size()) +
+                                        " cameras, the nominal rig " + std::to_string(nominal.cameras.size()));
+    for (std::size_t i = 0; i < nominal.cameras.size(); ++i) {
+        const auto& n = nominal.cameras[i];
+        const auto& t = truth.cameras[i];
+        if (t.width != n.width || t.height != n.height || t.model != n.model)
+            return fail(Errc::mismatch, "truth rig " + source + ": camera " + std::to_string(i) + " (" + t.id +
+                                            ") is not a " + std::to_string(n.width) + "x" +
+                                            std::to_string(n.height) + " " + std::string(lensModelName(n.model)) +
+                                            " camera like " + n.id + " of the nominal rig");
+    }
+    return ok();
+}
+
 Result<PerturbedRig> perturbRig(const Rig& nominal, const PerturbOptions& o)
 {
     for (double v : {o.rotationDeg, o.positionMm, o.focalFraction, o.principalPx, o.distortion, o.vignetting})

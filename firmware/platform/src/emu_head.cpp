@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "camhead/calib/rig_import.hpp"
+#include "camhead/calib/rig_perturb.hpp"
 #include "camhead/platform/calibrated_optics.hpp"
 #include "camhead/hal/emu/flow_model.hpp"
 #include "camhead/regs/panohead/sysid.hpp"
@@ -369,6 +370,14 @@ Status EmuHead::attachOptics()
     auto rig = calib::loadRig(board().rig, calib::RigFormat::camhead);
     if (!rig)
         return fail(rig.error());
+    if (!options_.truthRig.empty()) {
+        auto truth = calib::loadRig(options_.truthRig, calib::RigFormat::camhead);
+        if (!truth)
+            return fail(truth.error());
+        if (auto s = calib::checkTruthRig(*rig, *truth, options_.truthRig.string()); !s)
+            return s;
+        rig = std::move(truth);
+    }
     for (const auto& slot : board().sensors) {
         if (slot.slot >= int(rig->cameras.size()))
             return fail(Errc::mismatch, "camera slot " + std::to_string(slot.slot) +

@@ -42,6 +42,11 @@ struct PerturbedRig {
 // large that a focal length or the field of view leaves what the lens model can image).
 Result<PerturbedRig> perturbRig(const Rig& nominal, const PerturbOptions& options);
 
+// A truth rig can stand for the nominal one when it has the same cameras in the same order:
+// sizes and lens models (the sensors' modes come from the board). `source` names the truth
+// rig in the error (mismatch).
+Status checkTruthRig(const Rig& nominal, const Rig& truth, const std::string& source);
+
 // Angle between two orientations, degrees.
 double rotationDifferenceDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
 

@@ -51,6 +51,9 @@ struct EmuOptions {
     hal::emu::SensorPhysics physics;
     bool bayer = true;
     std::vector<EmuFault> faults;
+    // The rig the sensors render through; empty: the board's. The firmware keeps using the
+    // board's (nominal) rig, so the two differ as a real head differs from its CAD numbers.
+    std::filesystem::path truthRig;
 };
 
 // The design id the PL reports under the design-mismatch fault.
