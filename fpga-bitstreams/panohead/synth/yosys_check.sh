@@ -9,13 +9,14 @@
 set -euo pipefail
 yosys="$1" rtl="$2" gen="$3" out="$4"
 mkdir -p "$out"
-# core:generated register banks it instantiates
-cores=(sysid:sysid vtc:vtc scanout:scanout)
+# core:generated register banks it instantiates (a core's sub-modules are <core>_*.sv)
+cores=(sysid:sysid vtc:vtc scanout:scanout camrx:camrx)
 status=0
 for entry in "${cores[@]}"; do
     core="${entry%%:*}"
     banks="${entry#*:}"
     files=("$rtl/$core.sv")
+    for sub in "$rtl/${core}"_*.sv; do [[ -e "$sub" ]] && files+=("$sub"); done
     for bank in ${banks//,/ }; do files+=("$gen/panohead_${bank}_regs.sv"); done
     if ! "$yosys" -q -l "$out/$core.log" -p "read_verilog -sv -I$gen ${files[*]}; \
             synth_xilinx -top $core -family xc7 -noiopad; \
