@@ -813,17 +813,12 @@ int stream(Daemon& d, FILE* out)
     const calib::Rig rigCopy = *rig; // for the web page's /api/rig
     if (options.latAuto) {
         // --lat-range auto: the band every camera of the rig sees (up or not, so that it
-        // stays put when a sensor drops out), from the camera models.
-        auto band = lut::coveredLatitudes(*rig);
+        // stays put when a sensor drops out), from the camera models, fitted to the rows.
+        const auto& sc = options.stream;
+        auto band = lut::autoLatitudes(*rig, lut::PanoramaGrid::defaults(sc.projection, sc.width, sc.height));
         if (!band) {
-            d.log.error("lat-range", "--lat-range auto: " + band.error().message());
-            return app::exitFailed;
-        }
-        constexpr double kPoleLimit = std::numbers::pi / 2 - 1e-6;
-        if (options.stream.projection == lut::GridType::cylinder && (band->min <= -kPoleLimit || band->max >= kPoleLimit)) {
-            d.log.error("lat-range", "--lat-range auto: the rig sees a pole, which a cylinder cannot reach; "
-                                     "give --lat-range MIN,MAX inside -90..90");
-            return app::exitUsage;
+            d.log.error("lat-range", "--lat-range auto: " + band.error().message() + "; give --lat-range MIN,MAX");
+            return band.error().code() == Errc::invalid_argument ? app::exitUsage : app::exitFailed;
         }
         options.stream.latitudes = *band;
         std::fprintf(out, "Latitude range (auto, from rig %s): %.3f to %.3f degrees\n", rig->name.c_str(),

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 using namespace camhead;
 using namespace camhead::lut;
@@ -83,14 +84,26 @@ TEST_CASE("a panorama over the auto band has no all-black row and keeps every pi
 {
     for (const std::string name : {"ring8-imx219", "hemisphere49-vga"}) {
         const auto rig = loadShipped(name);
-        const auto band = coveredLatitudes(rig);
-        REQUIRE(band);
+        const auto seen = coveredLatitudes(rig);
+        REQUIRE(seen);
         for (const auto type : {GridType::equirect, GridType::cpd, GridType::cylinder}) {
-            if (type == GridType::cylinder && band->max >= kPi / 2 - 1e-6)
-                continue; // the hemisphere sees the zenith: no cylinder reaches it
-            for (const auto& [width, height] : {std::pair{256, 128}, std::pair{128, 64}, std::pair{512, 96}}) {
+            if (type == GridType::cylinder && seen->max >= kPi / 2 - 1e-6) {
+                // The hemisphere sees the zenith: no cylinder reaches it, and auto says so.
+                CHECK_FALSE(autoLatitudes(rig, PanoramaGrid::defaults(type, 256, 128)));
+                continue;
+            }
+            // 2048x1024 (the daemon's size): a cylinder's rows there are finer than a
+            // sensor corner's tip, so its edges are pulled in by autoLatitudes.
+            std::vector<std::pair<int, int>> sizes{{256, 128}, {128, 64}, {512, 96}};
+            if (name == "ring8-imx219")
+                sizes.emplace_back(2048, 1024);
+            for (const auto& [width, height] : sizes) {
                 INFO(name << " " << gridTypeName(type) << " " << width << "x" << height);
                 auto params = PanoramaGrid::defaults(type, width, height);
+                const auto band = autoLatitudes(rig, params);
+                REQUIRE(band);
+                CHECK(band->min >= seen->min); // inside what the cameras see
+                CHECK(band->max <= seen->max);
                 auto full = params;
                 if (type == GridType::cylinder) { // the widest band a cylinder grid can take
                     full.latMin = -kPi / 2 + 1e-3;

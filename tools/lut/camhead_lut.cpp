@@ -244,16 +244,14 @@ lut::GridParams gridFromArguments(const Arguments& args)
     return params;
 }
 
-// --lat-range auto: the band the rig's cameras see (lut::coveredLatitudes), printed.
+// --lat-range auto: the band the rig's cameras see, fitted to the grid's rows (lut::autoLatitudes), printed.
 Status applyAutoLatitudes(const calib::Rig& rig, lut::GridParams& params)
 {
-    auto band = lut::coveredLatitudes(rig);
+    auto band = lut::autoLatitudes(rig, params);
+    if (!band && band.error().code() == Errc::invalid_argument) // a cylinder and a pole
+        throw UsageError{"--lat-range auto: " + band.error().message() + "; give --lat-range MIN,MAX"};
     if (!band)
         return fail(Error(band.error()).context("--lat-range auto: "));
-    constexpr double kPoleLimit = std::numbers::pi / 2 - 1e-6;
-    if (params.type == lut::GridType::cylinder && (band->min <= -kPoleLimit || band->max >= kPoleLimit))
-        throw UsageError{"--lat-range auto: rig \"" + rig.name +
-                         "\" sees a pole, which a cylinder cannot reach; give --lat-range MIN,MAX"};
     params.latMin = band->min;
     params.latMax = band->max;
     std::cout << "latitude range (auto, from rig " << rig.name << "): " << rounded(band->min / kDegree)

@@ -925,4 +925,51 @@ Result<LatitudeBand> coveredLatitudes(const calib::Rig& rig)
     return LatitudeBand{std::max(lowest, -std::numbers::pi / 2), std::min(highest, std::numbers::pi / 2)};
 }
 
+
+Result<LatitudeBand> autoLatitudes(const calib::Rig& rig, const GridParams& grid)
+{
+    auto band = coveredLatitudes(rig);
+    if (!band)
+        return band;
+    if (grid.type == GridType::rectilinear)
+        return fail(Errc::invalid_argument, "a rectilinear view has no latitude range");
+    constexpr double kPoleLimit = std::numbers::pi / 2 - 1e-6; // PanoramaGrid's cylinder bound
+    if (grid.type == GridType::cylinder && (band->min <= -kPoleLimit || band->max >= kPoleLimit))
+        return fail(Errc::invalid_argument, "rig \"" + rig.name + "\" sees a pole, which a cylinder cannot reach");
+    auto imaged = [&](const Eigen::Vector3d& direction) {
+        for (const auto& camera : rig.cameras)
+            if (direction.dot(camera.opticalAxis()) > std::cos(camera.fovRadians / 2))
+                if (const auto pixel = camera.project(direction); pixel && camera.inSensor(*pixel))
+                    return true;
+        return false;
+    };
+    GridParams params = grid;
+    // The band's edges in rows of at most 4 x height quarter-row steps each.
+    for (int step = 0; step < 4 * grid.height; ++step) {
+        params.latMin = band->min;
+        params.latMax = band->max;
+        auto g = PanoramaGrid::create(params);
+        if (!g)
+            return fail(g.error());
+        auto rowSeen = [&](int v) {
+            for (int u = 0; u < g->width(); ++u)
+                if (imaged(g->direction(u, v)))
+                    return true;
+            return false;
+        };
+        const bool top = rowSeen(0), bottom = rowSeen(g->height() - 1);
+        if (top && bottom)
+            return *band;
+        // A quarter of a row, in latitude at that edge.
+        if (!top)
+            band->max = g->latitudeAt(0.25);
+        if (!bottom)
+            band->min = g->latitudeAt(g->height() - 0.25);
+        if (!(band->min < band->max))
+            break;
+    }
+    return fail(Errc::invalid_argument, "rig \"" + rig.name + "\": no latitude band of " +
+                                            std::to_string(grid.height) + " rows has a covered pixel in each row");
+}
+
 } // namespace camhead::lut

@@ -103,9 +103,8 @@ Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,
 // sensor (kBandRimSamples points), or at a pole the camera images. Each
 // extreme is widened outward by the largest angle between neighbouring border
 // samples (what lies between two samples) and clamped to [-pi/2, pi/2].
-// `--lat-range auto` is this band: every direction some camera images lies in
-// it, and the first and last rows of a grid over it are centred half a row
-// inside the seen extremes. Lenses whose radial mapping folds back over the
+// Every direction some camera images lies in it (`--lat-range auto` starts
+// from it, see autoLatitudes). Lenses whose radial mapping folds back over the
 // cone are refused (the border would not bound what they image).
 struct LatitudeBand {
     double min = 0; // radians
@@ -114,5 +113,13 @@ struct LatitudeBand {
 inline constexpr double kBandBorderStep = 0.5; // source pixels
 inline constexpr int kBandRimSamples = 8192;
 Result<LatitudeBand> coveredLatitudes(const calib::Rig& rig);
+
+// `--lat-range auto` for a grid (equirect, cpd or cylinder; its type, width and height
+// and longitudes are used): coveredLatitudes, then each edge whose first (last) row of
+// that grid holds no pixel some camera images (the seen extreme is a sensor corner's
+// tip, narrower there than a column) pulled inward a quarter of a row at a time until
+// its row holds one, so the panorama has no all-black row. Refuses a band a cylinder
+// cannot take (a pole seen) and a rig whose rows cannot all be covered.
+Result<LatitudeBand> autoLatitudes(const calib::Rig& rig, const GridParams& grid);
 
 } // namespace camhead::lut
