@@ -179,3 +179,22 @@ TEST_CASE("a board file's memory.ddr must be a known preset", "[budget][board]")
     CHECK(bad.error().message().find("$.memory.ddr: unknown DDR \"ddr2-800-x16\" (known: ddr3-1066-x32, "
                                      "ddr4-2400-x64)") != std::string::npos);
 }
+
+TEST_CASE("what-if: rings of another pixel size scale the receiver and source traffic and the rings", "[budget]")
+{
+    const auto [board, rig, design] = load("zed-ring8");
+    budget::Mode mode;
+    mode.ringBytesPerPixel = 2; // RAW16 Bayer words instead of RGB48
+    auto raw = budget::compute(board, rig, *design, mode);
+    auto rgb = budget::compute(board, rig, *design, budget::Mode{});
+    REQUIRE(raw);
+    REQUIRE(rgb);
+    CHECK(line(*raw, "sensor writes").bytesPerFrame == Approx(8.0 * 1640 * 1232 * 2));
+    CHECK(line(*raw, "stitcher source reads").bytesPerFrame ==
+          Approx(line(*rgb, "stitcher source reads").bytesPerFrame / 3));
+    CHECK(line(*raw, "stitcher LUT reads").bytesPerFrame == line(*rgb, "stitcher LUT reads").bytesPerFrame);
+    CHECK(raw->memory[0].bytes == (3328u * 1232u + 4095u) / 4096u * 4096u); // stride roundup(1640 x 2, 64)
+    CHECK(raw->maxFps > rgb->maxFps);
+    mode.ringBytesPerPixel = 9;
+    CHECK_FALSE(budget::compute(board, rig, *design, mode));
+}

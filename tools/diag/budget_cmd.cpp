@@ -72,6 +72,7 @@ json reportJson(const budget::Report& r)
                                                       {"refresh_hz", r.mode.displayHz}}
                                                 : json(nullptr)},
                 {"source_read_factor", r.mode.sourceReadFactor},
+                {"ring_bytes_per_pixel", r.mode.ringBytesPerPixel ? r.mode.ringBytesPerPixel : 6},
                 {"traffic", traffic},
                 {"total_bytes_per_second", r.totalBytesPerSecond},
                 {"lut_bytes_per_output_pixel", r.lutBytesPerOutputPixel},
@@ -166,6 +167,12 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
             std::tie(mode.displayWidth, mode.displayHeight) = *size;
             mode.displayHz = *hz;
         }
+    }
+    if (const auto* text = option("--ring-bytes")) {
+        const auto bytes = parseNumber(*text, 8);
+        if (!bytes || *bytes == 0)
+            return usageError("budget", "--ring-bytes '" + *text + "' is not 1..8 bytes per pixel");
+        mode.ringBytesPerPixel = int(*bytes);
     }
     if (const auto* text = option("--ddr"))
         mode.ddr = *text;

@@ -126,14 +126,15 @@ const std::map<std::string, const char*> helps = {
              "  and reads the monitor's EDID over DDC (with --board); a FILE needs no board.\n"},
     {"budget",
      "usage: camhead-diag --board NAME budget [--size WxH] [--k K] [--fps F] [--display WxH[@HZ]|none]\n"
-     "                                        [--ddr PRESET] [--ddr-efficiency E]\n"
+     "                                        [--ddr PRESET] [--ddr-efficiency E] [--ring-bytes B]\n"
      "  The DDR traffic of every DMA master (sensor writes, the stitcher's LUT, source and\n"
      "  framebuffer traffic, HDMI composition, scan-out) in GB/s and MB per frame, against the\n"
      "  board's DDR (memory.ddr, or --ddr: ddr3-1066-x32, ddr4-2400-x64) at E of its peak\n"
      "  (default 0.7), the frame rate that fits, and the DMA memory of the mode (frame rings,\n"
      "  LUTs, framebuffers) with the u-dma-buf pool it needs. Defaults: 2048x1024, K=2, the\n"
      "  sensors' frame rate, a 1920x1080@60 display. Reads the board file only; exit 1 when\n"
-     "  the mode does not fit the DDR.\n"},
+     "  the mode does not fit the DDR. --ring-bytes B: what if the receivers stored B bytes a\n"
+     "  pixel (2: RAW16 Bayer, demosaic in the stitcher) instead of RGB48's 6.\n"},
     {"selftest",
      "usage: camhead-diag selftest [--lut FILE]\n"
      "  Scratch walking ones/zeros, read-only registers at their reset values, bus scan against\n"
@@ -145,7 +146,7 @@ const std::map<std::string, const char*> helps = {
 // Options a command may take with a value, and flags.
 const std::set<std::string> valueOptions = {"--mux",  "--count", "--interval", "--bytes",
                                             "--lut",  "--size",  "--k",        "--fps",
-                                            "--display", "--ddr", "--ddr-efficiency"};
+                                            "--display", "--ddr", "--ddr-efficiency", "--ring-bytes"};
 const std::set<std::string> flagOptions = {"--reg16", "--all", "--live"};
 
 using Handler = std::function<int(Session&, const Args&)>;

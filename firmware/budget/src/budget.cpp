@@ -51,6 +51,8 @@ Status checkMode(const regs::Design& design, const Mode& mode)
         return bad("display refresh " + number(mode.displayHz, 3) + " Hz is not in (0, 240]");
     if (!(mode.sourceReadFactor >= 1 && mode.sourceReadFactor <= 64))
         return bad("source read factor " + number(mode.sourceReadFactor, 3) + " is not in [1, 64]");
+    if (mode.ringBytesPerPixel < 0 || mode.ringBytesPerPixel > 8)
+        return bad("ring bytes per pixel " + std::to_string(mode.ringBytesPerPixel) + " is not in 0..8 (0: RGB48)");
     if (!(mode.ddrEfficiency > 0 && mode.ddrEfficiency <= 1))
         return bad("DDR efficiency " + number(mode.ddrEfficiency, 3) + " is not in (0, 1]");
     return ok();
@@ -109,10 +111,14 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
     const std::uint64_t slots = design.capability("ring_slots").value_or(3);
     std::map<std::uint64_t, std::uint64_t> ringSizes; // slot bytes -> slots
     double sensorBytesPerFrame = 0;
+    const unsigned pixelBytes =
+        mode.ringBytesPerPixel ? unsigned(mode.ringBytesPerPixel) : drivers::CamrxDriver::bytesPerPixel(true);
     for (const auto& camera : rig.cameras) {
-        const std::uint64_t line = drivers::CamrxDriver::minimumStride(camera.width, true);
+        const std::uint64_t line = mode.ringBytesPerPixel
+                                       ? (std::uint64_t(camera.width) * pixelBytes + 63) / 64 * 64
+                                       : drivers::CamrxDriver::minimumStride(camera.width, true);
         ringSizes[line * std::uint64_t(camera.height)] += slots;
-        sensorBytesPerFrame += double(camera.width) * camera.height * drivers::CamrxDriver::bytesPerPixel(true);
+        sensorBytesPerFrame += double(camera.width) * camera.height * pixelBytes;
     }
     for (const auto& [bytes, count] : ringSizes)
         report.memory.push_back({"frame rings", count, alignUp(bytes, kPageBytes)});
@@ -139,7 +145,10 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
     auto add = [&](std::string name, std::string detail, double bytesPerFrame, double rate) {
         report.traffic.push_back({std::move(name), std::move(detail), bytesPerFrame, bytesPerFrame * rate});
     };
-    add("sensor writes", std::to_string(report.cameras) + " receivers, RGB48 (6 B/px)", sensorBytesPerFrame,
+    add("sensor writes",
+        std::to_string(report.cameras) + " receivers, " +
+            (mode.ringBytesPerPixel ? std::to_string(pixelBytes) + " B/px (what-if)" : std::string("RGB48 (6 B/px)")),
+        sensorBytesPerFrame,
         report.fps);
     add("stitcher LUT reads", "K=" + std::to_string(mode.k) + " x 8 B per output pixel, header", double(lutBytes),
         report.fps);

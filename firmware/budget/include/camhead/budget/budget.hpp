@@ -37,6 +37,10 @@ struct Mode {
     // for the Zynq PS DDR controllers with several streaming masters; a board measurement
     // replaces it.
     double ddrEfficiency = 0.7;
+    // Bytes per pixel the receivers store in their rings; 0: what this design's receivers
+    // write (RGB48, 6 B/px). 2 asks what RAW16 rings (Bayer words, the demosaic moved into
+    // the stitcher's source fetch) would need: a what-if, not something the IP can do today.
+    int ringBytesPerPixel = 0;
     std::string ddr; // a DdrPreset name; empty: the board's memory.ddr
 };
 
