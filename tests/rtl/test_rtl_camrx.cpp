@@ -553,7 +553,53 @@ TEST_CASE("RTL camrx: frames of the wrong geometry or a ring that cannot hold th
         both(rig, model, cx::RING_ADDR::offset(next), kSlots[next]);
         good();
     }
+    SECTION("more lines than HEIGHT: the frame is already out, its extra lines raise SYNC_LOST")
+    {
+        auto raw = randomFrame(random, width, height + 3, Format::RAW10);
+        CHECK_FALSE(model.receive(raw)); // the model sees the whole frame and drops it
+        rig.send(raw);
+        rig.settle(width);
+        CHECK(rig.read(cx::ERR_FLAGS::offset) == cx::ERR_FLAGS::SYNC_LOST::mask);
+        CHECK(*model.mmioRead(cx::ERR_FLAGS::offset) == cx::ERR_FLAGS::SYNC_LOST::mask);
+        CHECK(rig.read(cx::FRAME_COUNT::offset) == *model.mmioRead(cx::FRAME_COUNT::offset) + 1);
+    }
+    SECTION("a frame start right after a frame's last line, before it is written: skipped as OVERFLOW")
+    {
+        const auto first = randomFrame(random, width, height, Format::RAW10);
+        REQUIRE(model.receive(first));
+        rig.send(first);
+        rig.send(randomFrame(random, width, height, Format::RAW10));
+        rig.settle(width);
+        CHECK(firstDifference(rig.ddr, snapshot(golden.ddr)) == kDdrSize);
+        CHECK(rig.read(cx::ERR_FLAGS::offset) == cx::ERR_FLAGS::OVERFLOW::mask);
+        for (std::uint32_t offset : {cx::FRAME_COUNT::offset, cx::RING_INDEX::offset, cx::STAT_MEAN::offset})
+            CHECK(rig.read(offset) == *model.mmioRead(offset));
+    }
+    SECTION("SOFT_RESET inside a frame: its bursts complete, every register is back at reset")
+    {
+        rig.send(randomFrame(random, width, height, Format::RAW10));
+        while (rig.stream.size() > std::size_t(width) * height / 2)
+            rig.window.run(10);
+        CHECK(rig.read(cx::STATUS::offset) & cx::STATUS::IN_FRAME::mask);
+        both(rig, model, cx::CTRL::offset, cx::CTRL::SOFT_RESET::mask);
+        rig.settle(width);
+        for (const regs::Register& reg : camrxIp().registers) {
+            INFO(reg.name);
+            CHECK(rig.read(reg.offset) == *model.mmioRead(reg.offset));
+        }
+        // Programmed again: the first frame goes to slot 0, the second overwrites slot 1,
+        // which the cut frame had begun; then the DDR is the model's again.
+        configure(rig, model, width, height, Format::RAW10, 0, stride);
+        both(rig, model, cx::CTRL::offset, cx::CTRL::ENABLE::mask | cx::CTRL::STATS_ENABLE::mask);
+        const auto again = randomFrame(random, width, height, Format::RAW10);
+        REQUIRE(model.receive(again));
+        rig.send(again);
+        rig.settle(width);
+        compareFrameRegisters(rig, model);
+        good();
+    }
     CHECK(rig.slave.violations().empty());
+    CHECK(rig.slave.idle());
 }
 
 TEST_CASE("RTL camrx: DDR that cannot keep up overflows the frame, a slow one times out, soft reset")
