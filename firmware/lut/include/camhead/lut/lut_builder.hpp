@@ -21,8 +21,10 @@ struct BuildOptions {
     int k = 2;                 // contributions kept per output pixel, 1..maxK
     int maxK = 4;              // the IP's ceiling (panohead capability max_contributions)
     double sigmaD = 200;       // Gaussian blending spread, source pixels
-    double sigmaR = 1.0 / 30;  // adaptive Gaussian range term, fraction of full scale
-    double confidenceThreshold = 0.9; // range term applies where max omega . t is below it
+    // Adaptive Gaussian range term, fraction of full scale; 0: the stitcher applies none
+    // (plain Gaussian; the range bits are still set). See lut-format.md.
+    double sigmaR = 1.0 / 30;
+    double confidenceThreshold = 0.9; // range bit 38 where max omega . t is below it (0: nowhere)
     int threads = 0;           // 0: one per core
     bool recordOverlap = false; // keep the number of cameras that see each pixel
     // Project every contribution exactly instead of interpolating along the
