@@ -106,71 +106,68 @@ void demosaicRow(const std::uint16_t* up, const std::uint16_t* mid, const std::u
 } // namespace
 
 Status CamrxModel::writeFrame(const RawFrame& frame, std::span<std::uint8_t> slot,
-                              std::uint32_t stride)
+                              std::uint32_t stride, unsigned statsBits, Statistics& stats)
 {
     const int w = frame.width, h = frame.height;
     if (w <= 0 || h <= 0)
         return ok();
     const std::uint16_t* pixels = frame.pixels.data();
-    // Rows are independent: bands of them demosaic on every core.
-    parallelRows(h, 8, [&](int begin, int end, unsigned) {
+    const std::uint32_t thresholds = *peek("STAT_CLIP_THRESH");
+    const std::uint32_t low = camrx::STAT_CLIP_THRESH::LOW::get(thresholds);
+    const std::uint32_t high = camrx::STAT_CLIP_THRESH::HIGH::get(thresholds);
+    auto add = [&](Statistics& p, std::uint32_t v) {
+        p.histogram[std::min<std::uint32_t>(v >> (statsBits - 6), 63)]++;
+        p.sum += v;
+        p.clipLow += v <= low ? 1u : 0u;
+        p.clipHigh += v >= high ? 1u : 0u;
+    };
+    // Rows are independent: bands of them demosaic on every core, each adding
+    // up its own statistics (integer counts and sums: the same totals in any split).
+    std::array<Statistics, 8> partial{};
+    parallelRows(h, unsigned(partial.size()), [&](int begin, int end, unsigned band) {
+        Statistics& p = partial[band];
         for (int y = begin; y < end; ++y) {
             std::uint8_t* out = slot.data() + std::size_t(y) * stride;
             const std::uint16_t* mid = pixels + std::size_t(y) * w;
             if (!frame.bayer) {
                 for (int x = 0; x < w; ++x)
                     put16(out + std::size_t(x) * 2, mid[x]);
-                continue;
+            } else {
+                const std::uint16_t* up = pixels + std::size_t(std::max(y - 1, 0)) * w;
+                const std::uint16_t* down = pixels + std::size_t(std::min(y + 1, h - 1)) * w;
+                if ((y & 1) == 0)
+                    demosaicRow<true>(up, mid, down, w, out);
+                else
+                    demosaicRow<false>(up, mid, down, w, out);
             }
-            const std::uint16_t* up = pixels + std::size_t(std::max(y - 1, 0)) * w;
-            const std::uint16_t* down = pixels + std::size_t(std::min(y + 1, h - 1)) * w;
-            if ((y & 1) == 0)
-                demosaicRow<true>(up, mid, down, w, out);
-            else
-                demosaicRow<false>(up, mid, down, w, out);
+            if (statsBits == 0)
+                continue;
+            for (int x = 0; x < w; ++x)
+                add(p, mid[x]);
         }
     });
+    // Samples past width x height (none from the sensor models) count as before.
+    for (std::size_t i = std::size_t(w) * std::size_t(h); statsBits != 0 && i < frame.pixels.size(); ++i)
+        add(partial[0], frame.pixels[i]);
+    stats = {};
+    for (const auto& p : partial) {
+        for (std::size_t i = 0; i < stats.histogram.size(); ++i)
+            stats.histogram[i] += p.histogram[i];
+        stats.sum += p.sum;
+        stats.clipLow += p.clipLow;
+        stats.clipHigh += p.clipHigh;
+    }
     return ok();
 }
 
-void CamrxModel::updateStatistics(const RawFrame& frame, unsigned bits)
+void CamrxModel::publishStatistics(const Statistics& stats, std::size_t pixels)
 {
-    const std::uint32_t thresholds = *peek("STAT_CLIP_THRESH");
-    const std::uint32_t low = camrx::STAT_CLIP_THRESH::LOW::get(thresholds);
-    const std::uint32_t high = camrx::STAT_CLIP_THRESH::HIGH::get(thresholds);
-    struct Partial {
-        std::array<std::uint32_t, 64> histogram{};
-        std::uint64_t sum = 0;
-        std::uint32_t clipLow = 0, clipHigh = 0;
-    };
-    // Integer counts and sums: the bands add up to the same totals in any split.
-    std::array<Partial, 8> partial{};
-    const int n = int(frame.pixels.size());
-    parallelRows(n, unsigned(partial.size()), [&](int begin, int end, unsigned band) {
-        Partial& p = partial[band];
-        const unsigned shift = bits - 6;
-        for (int i = begin; i < end; ++i) {
-            const std::uint32_t v = frame.pixels[std::size_t(i)];
-            p.histogram[std::min<std::uint32_t>(v >> shift, 63)]++;
-            p.sum += v;
-            p.clipLow += v <= low ? 1u : 0u;
-            p.clipHigh += v >= high ? 1u : 0u;
-        }
-    });
-    Partial total;
-    for (const auto& p : partial) {
-        for (std::size_t i = 0; i < total.histogram.size(); ++i)
-            total.histogram[i] += p.histogram[i];
-        total.sum += p.sum;
-        total.clipLow += p.clipLow;
-        total.clipHigh += p.clipHigh;
-    }
-    const std::uint64_t meanFixed = frame.pixels.empty() ? 0 : total.sum * 16 / frame.pixels.size();
+    const std::uint64_t meanFixed = pixels == 0 ? 0 : stats.sum * 16 / pixels;
     (void)hwSet("STAT_MEAN", static_cast<std::uint32_t>(std::min<std::uint64_t>(meanFixed, 0xffff)));
-    (void)hwSet("STAT_CLIP_LOW", total.clipLow);
-    (void)hwSet("STAT_CLIP_HIGH", total.clipHigh);
-    for (std::size_t i = 0; i < total.histogram.size(); ++i)
-        (void)hwSet("HIST" + std::to_string(i), total.histogram[i]);
+    (void)hwSet("STAT_CLIP_LOW", stats.clipLow);
+    (void)hwSet("STAT_CLIP_HIGH", stats.clipHigh);
+    for (std::size_t i = 0; i < stats.histogram.size(); ++i)
+        (void)hwSet("HIST" + std::to_string(i), stats.histogram[i]);
 }
 
 Status CamrxModel::receive(const RawFrame& frame)
@@ -207,8 +204,6 @@ Status CamrxModel::receive(const RawFrame& frame)
                                        std::to_string(width) + "x" + std::to_string(height) +
                                        " frame");
     }
-    if (auto s = writeFrame(frame, *slot, stride); !s)
-        return s;
     const unsigned bits = format == camrx::PIXEL_FORMAT::FORMAT::RAW8 ||
                                   format == camrx::PIXEL_FORMAT::FORMAT::MONO8
                               ? 8
@@ -216,10 +211,14 @@ Status CamrxModel::receive(const RawFrame& frame)
                                   format == camrx::PIXEL_FORMAT::FORMAT::MONO12
                               ? 12
                               : 10;
+    const bool statistics = camrx::CTRL::STATS_ENABLE::get(ctrl);
+    Statistics stats;
+    if (auto s = writeFrame(frame, *slot, stride, statistics ? bits : 0, stats); !s)
+        return s;
     const std::uint32_t count = *peek("FRAME_COUNT") + 1;
     (void)hwSet("FRAME_COUNT", count);
-    if (camrx::CTRL::STATS_ENABLE::get(ctrl)) {
-        updateStatistics(frame, bits);
+    if (statistics) {
+        publishStatistics(stats, frame.pixels.size());
         (void)hwSet("STAT_FRAME", count);
     }
     (void)hwSet("RING_INDEX", camrx::RING_INDEX::LAST::make(slot_) | camrx::RING_INDEX::VALID::make(1));

@@ -12,9 +12,15 @@ EmuMemory::EmuMemory(std::uint64_t busBase, std::size_t size) : busBase_(busBase
     // MAP_NORESERVE: pages are committed only when a model touches them.
     void* p = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE,
                    -1, 0);
-    if (p != MAP_FAILED) // NOLINT: MAP_FAILED is the kernel ABI's sentinel
+    if (p != MAP_FAILED) { // NOLINT: MAP_FAILED is the kernel ABI's sentinel
         host_ = static_cast<std::uint8_t*>(p);
-    else
+        // Frames and the LUT are megabytes each: transparent huge pages where the
+        // kernel offers them (madvise mode) take one fault per 2 MiB instead of
+        // per 4 KiB when a model first writes them. Advice only: ignored elsewhere.
+#ifdef MADV_HUGEPAGE
+        (void)madvise(p, size, MADV_HUGEPAGE);
+#endif
+    } else
         size_ = 0;
 }
 

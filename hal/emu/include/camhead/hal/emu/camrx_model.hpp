@@ -5,6 +5,9 @@
 #include "camhead/hal/emu/memory.hpp"
 #include "camhead/hal/emu/register_file.hpp"
 
+#include <array>
+#include <cstdint>
+
 namespace camhead::hal::emu {
 
 // Receives a sensor's frames. With a RAW format and a Bayer order it
@@ -29,8 +32,18 @@ public:
 private:
     Status onWrite(const regs::Register& reg, std::uint32_t before, std::uint32_t after) override;
     void flagError(std::uint32_t flagMask);
-    void updateStatistics(const RawFrame& frame, unsigned bits);
-    Status writeFrame(const RawFrame& frame, std::span<std::uint8_t> slot, std::uint32_t stride);
+    // The statistics of a frame's raw samples (histogram of the six most
+    // significant bits, sum, clip counts), accumulated while it is written.
+    struct Statistics {
+        std::array<std::uint32_t, 64> histogram{};
+        std::uint64_t sum = 0;
+        std::uint32_t clipLow = 0, clipHigh = 0;
+    };
+    void publishStatistics(const Statistics& stats, std::size_t pixels);
+    // Writes the frame into the slot; with statsBits (the sample width, 0: no
+    // statistics) also adds up `stats` from each row while it is in cache.
+    Status writeFrame(const RawFrame& frame, std::span<std::uint8_t> slot, std::uint32_t stride,
+                      unsigned statsBits, Statistics& stats);
 
     EmuMemory& memory_;
     std::uint32_t slot_ = 0;
