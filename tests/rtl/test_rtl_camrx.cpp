@@ -246,7 +246,7 @@ std::size_t firstDifference(hal::emu::EmuMemory& rtl, std::span<const std::uint8
 // RGGB only, so it gets the frame with its first column (GRBG, BGGR) and/or first row (GBRG,
 // BGGR) repeated in front, which puts red where the order says and leaves the clamped borders
 // as they were; its pixel (x + dx, y + dy) is ours at (x, y). The bytes between lines stay.
-std::vector<std::uint8_t> reorderedImage(const hal::emu::RawFrame& frame, std::uint32_t order,
+std::vector<std::uint8_t> reorderedImage(const hal::emu::RawFrame& frame, std::uint32_t format, std::uint32_t order,
                                          std::uint32_t stride, std::uint32_t slot, std::vector<std::uint8_t> image)
 {
     const int dx = int(order & 1), dy = int(order >> 1);
@@ -263,7 +263,7 @@ std::vector<std::uint8_t> reorderedImage(const hal::emu::RawFrame& frame, std::u
     auto& m = shifted.model;
     REQUIRE(m.mmioWrite(cx::GEOMETRY::offset, cx::GEOMETRY::WIDTH::make(std::uint32_t(padded.width)) |
                                                   cx::GEOMETRY::HEIGHT::make(std::uint32_t(padded.height))));
-    REQUIRE(m.mmioWrite(cx::PIXEL_FORMAT::offset, Format::make(Format::RAW10)));
+    REQUIRE(m.mmioWrite(cx::PIXEL_FORMAT::offset, Format::make(format)));
     REQUIRE(m.mmioWrite(cx::RING_ADDR::offset(0), std::uint32_t(kDdrBase)));
     REQUIRE(m.mmioWrite(cx::RING_STRIDE::offset, wideStride));
     REQUIRE(m.mmioWrite(cx::CTRL::offset, cx::CTRL::ENABLE::mask));
@@ -338,9 +338,12 @@ TEST_CASE("RTL camrx: every format lands in the ring byte for byte as the model 
                                  Format::MONO12})
         for (auto [w, h] : {std::pair{64, 48}, std::pair{37, 21}})
             cases.push_back({format, 0, w, h});
-    for (std::uint32_t order = 1; order < 4; ++order)
+    for (std::uint32_t order = 1; order < 4; ++order) {
         for (auto [w, h] : {std::pair{64, 48}, std::pair{37, 21}})
             cases.push_back({Format::RAW10, order, w, h});
+        cases.push_back({Format::RAW8, order, 37, 21});
+        cases.push_back({Format::RAW12, order, 37, 21});
+    }
     std::mt19937 random(4242);
     for (const Case& c : cases) {
         INFO("format " << c.format << " order " << c.order << " " << c.width << "x" << c.height);
@@ -357,7 +360,7 @@ TEST_CASE("RTL camrx: every format lands in the ring byte for byte as the model 
             REQUIRE(model.receive(raw));
             rig.send(raw);
             rig.settle(c.width);
-            expected = c.order ? reorderedImage(raw, c.order, stride, frame, expected)
+            expected = c.order ? reorderedImage(raw, c.format, c.order, stride, frame, expected)
                                : snapshot(golden.ddr);
             const std::size_t diff = firstDifference(rig.ddr, expected);
             INFO("frame " << frame << ": first difference at DDR offset " << hex(diff));
