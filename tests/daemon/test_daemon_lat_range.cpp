@@ -15,7 +15,7 @@ namespace {
 
 using namespace camhead::test;
 
-const std::string scene = "/work/shared/data/scenes/pannellum_examplepano.jpg";
+const std::string scene = std::string(CAMHEAD_DATA_DIR) + "/scenes/pannellum_examplepano.jpg";
 const std::string quick = " --board emu-ring8 --size 128x64 --no-noise --scene " + scene;
 
 unsigned long long uncoveredOf(const Run& r)
