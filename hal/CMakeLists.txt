@@ -13,5 +13,6 @@ target_include_directories(camhead_hal PUBLIC include)
 target_link_libraries(camhead_hal PRIVATE camhead_warnings)
 
 add_subdirectory(linux)
+add_subdirectory(kernels)
 add_subdirectory(emu)
 add_subdirectory(rtl)

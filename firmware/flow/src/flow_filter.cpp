@@ -1,25 +1,36 @@
-// Flow-filter golden model: image pyramid, propagation, update, smoothing; float and fixed point.
+// Flow-filter golden model: the float reference over the pipeline of camhead_flow_kernel
+// (hal/kernels), and the fixed-point variant, which is that library's FixedFlowKernel.
 #include "camhead/flow/flow_filter.hpp"
+
+#include "camhead/kernels/flow_pipeline.hpp"
 
 #include <algorithm>
 #include <array>
-#include <barrier>
 #include <cmath>
-#include <functional>
 #include <string>
-#include <thread>
 
 namespace camhead::flow {
 
 namespace {
 
-// ---------------------------------------------------------------------------
-// Arithmetic of the two variants. Every stage of the pipeline below is written
-// once; these policies say how a sum of integer filter taps is normalised,
-// how flow is stored and how the update divides.
-template <typename T> struct Arith;
+using kernels::detail::RowPool;
 
-template <> struct Arith<float> {
+// ---------------------------------------------------------------------------
+// The float arithmetic policy of kernels::FlowPipeline (the fixed-point one is
+// kernels::FixedFlowArith): how a sum of integer filter taps is normalised,
+// how flow is stored and how the update divides.
+struct FloatArith {
+    // Its own fused row kernels for the image model, update and smoothing
+    // (defined below); the generic separable passes are the IP's.
+    static constexpr bool fusedPasses = true;
+    static void imageModel(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Plane<float>& ax,
+                           Plane<float>& ay);
+    static void updateRows(const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
+                           const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
+                           Plane<float>& u, Plane<float>& v, float gamma, float max, int y0, int y1);
+    static void smooth(RowPool& pool, Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
+                       int iterations);
+
     using Acc = float;
     static constexpr float one = 1.0f; // intensity 1.0 in the image model
     static float fromU8(std::uint8_t c) { return float(c) * (1.0f / 255.0f); }
@@ -70,195 +81,8 @@ template <> struct Arith<float> {
     }
 };
 
-template <> struct Arith<std::int32_t> {
-    using Acc = std::int32_t;
-    static constexpr int flowBits = 10;
-    static constexpr std::int32_t one = 1 << 16;
-    static std::int32_t fromU8(std::uint8_t c) { return std::int32_t((std::uint32_t(c) * 4096u * 2u + 255u) / 510u); }
-    static std::int32_t smoothFirst(std::int32_t s) { return s; } // Q12 x 16 = Q16
-    static std::int32_t smoothSecond(std::int32_t s) { return (s + 8) >> 4; }
-    static std::int32_t derivative(std::int32_t s) { return (s + 4) >> 3; }
-    static std::int32_t down(std::int32_t s) { return (s + 2) >> 2; }
-    static std::int32_t box(std::int32_t s)
-    {
-        return std::int32_t((std::int64_t(s) * 52429 + (1 << 17)) >> 18); // / 5
-    }
-    static std::int32_t upFinish(std::int32_t s) { return (s + 4) >> 3; }
-    static std::int32_t pixels(float px) { return std::int32_t(std::lround(px * (1 << flowBits))); }
-    static float toPixels(std::int32_t q) { return float(q) * (1.0f / (1 << flowBits)); }
-    static std::int64_t gamma(float g) { return std::llround(double(g) * 4294967296.0); }
-    using Flux = std::int64_t;
-    struct Step {
-        std::int64_t recip; // round(2^16 / n)
-        explicit Step(int n) : recip((65536 + n / 2) / n) {}
-        // flux: velocity times difference, Q20
-        std::int32_t operator()(std::int32_t q, std::int64_t flux) const
-        {
-            const std::int64_t p = flux * recip; // Q20 * Q16
-            return q - std::int32_t((p + (std::int64_t(1) << 25)) >> 26);
-        }
-    };
-    static std::int64_t roundDiv(std::int64_t num, std::int64_t den)
-    {
-        return num >= 0 ? (2 * num + den) / (2 * den) : -((-2 * num + den) / (2 * den));
-    }
-    static void update(std::int32_t gx, std::int32_t gy, std::int32_t r, std::int64_t gamma,
-                       std::int32_t max, std::int32_t& u, std::int32_t& v)
-    {
-        const std::int64_t den = gamma + std::int64_t(gx) * gx + std::int64_t(gy) * gy; // Q32
-        if (den <= 0)
-            return;
-        const std::int64_t num = std::int64_t(r) << flowBits; // Q26
-        const std::int64_t nu = u + roundDiv(num * gx, den), nv = v + roundDiv(num * gy, den);
-        u = std::int32_t(std::clamp<std::int64_t>(nu, -max, max));
-        v = std::int32_t(std::clamp<std::int64_t>(nv, -max, max));
-    }
-    static std::int32_t clampFlow(std::int32_t q, std::int32_t max) { return std::min(std::max(q, -max), max); }
-    static std::int32_t bilinear(const Plane<std::int32_t>& p, int x, int y, std::int32_t dx, std::int32_t dy)
-    {
-        const std::int32_t sx = (x << flowBits) - dx, sy = (y << flowBits) - dy;
-        const int ix = sx >> flowBits, iy = sy >> flowBits;
-        const std::int64_t fx = (sx & ((1 << flowBits) - 1)) >> (flowBits - 8);
-        const std::int64_t fy = (sy & ((1 << flowBits) - 1)) >> (flowBits - 8);
-        const int x0 = std::clamp(ix, 0, p.width - 1), x1 = std::clamp(ix + 1, 0, p.width - 1);
-        const int y0 = std::clamp(iy, 0, p.height - 1), y1 = std::clamp(iy + 1, 0, p.height - 1);
-        const std::int32_t* r0 = p.row(y0);
-        const std::int32_t* r1 = p.row(y1);
-        const std::int64_t s = (r0[x0] * (256 - fx) + r0[x1] * fx) * (256 - fy) +
-                               (r1[x0] * (256 - fx) + r1[x1] * fx) * fy;
-        return std::int32_t((s + (1 << 15)) >> 16);
-    }
-};
-
 // ---------------------------------------------------------------------------
-// Rows split over a fixed set of worker threads that wait on a barrier
-// between jobs, so a pass costs no thread creation.
-class RowPool {
-public:
-    explicit RowPool(int threads) : count_(std::max(threads, 1))
-    {
-        if (count_ == 1)
-            return;
-        start_ = std::make_unique<std::barrier<>>(count_);
-        finish_ = std::make_unique<std::barrier<>>(count_);
-        for (int t = 1; t < count_; ++t)
-            workers_.emplace_back([this, t] {
-                for (;;) {
-                    start_->arrive_and_wait();
-                    if (quit_)
-                        return;
-                    runSlice(t);
-                    finish_->arrive_and_wait();
-                }
-            });
-    }
-    RowPool(const RowPool&) = delete;
-    RowPool& operator=(const RowPool&) = delete;
-    ~RowPool()
-    {
-        if (count_ == 1)
-            return;
-        quit_ = true;
-        start_->arrive_and_wait();
-        for (auto& w : workers_)
-            w.join();
-    }
-
-    // fn(y0, y1) over [0, rows) in count_ slices.
-    void run(int rows, const std::function<void(int, int)>& fn)
-    {
-        if (count_ == 1 || rows < 4 * count_) {
-            fn(0, rows);
-            return;
-        }
-        rows_ = rows;
-        fn_ = &fn;
-        start_->arrive_and_wait();
-        runSlice(0);
-        finish_->arrive_and_wait();
-    }
-
-private:
-    void runSlice(int t) { (*fn_)(rows_ * t / count_, rows_ * (t + 1) / count_); }
-
-    int count_;
-    int rows_ = 0;
-    const std::function<void(int, int)>* fn_ = nullptr;
-    bool quit_ = false;
-    std::unique_ptr<std::barrier<>> start_, finish_;
-    std::vector<std::jthread> workers_;
-};
-
-// ---------------------------------------------------------------------------
-// Separable passes. Horizontal passes copy a row into a clamped, padded line
-// so the inner loop is branch-free; vertical passes combine whole rows.
-
-template <typename T, typename Norm, std::size_t N>
-void horizontal(RowPool& pool, const Plane<T>& in, Plane<T>& out, const std::array<int, N>& taps, Norm norm)
-{
-    constexpr int r = int(N / 2);
-    const int w = in.width;
-    if (out.width != w || out.height != in.height)
-        out = Plane<T>(w, in.height);
-    pool.run(in.height, [&](int y0, int y1) {
-        std::vector<T> line(std::size_t(w) + 2 * r);
-        for (int y = y0; y < y1; ++y) {
-            const T* src = in.row(y);
-            for (int i = 0; i < r; ++i) {
-                line[std::size_t(i)] = src[0]; // clamp to edge
-                line[std::size_t(w + r + i)] = src[w - 1];
-            }
-            std::copy(src, src + w, line.begin() + r);
-            T* dst = out.row(y);
-            const T* l = line.data();
-            for (int x = 0; x < w; ++x) {
-                typename Arith<T>::Acc s = 0;
-                for (int k = 0; k < int(N); ++k)
-                    s += T(taps[std::size_t(k)]) * l[x + k];
-                dst[x] = norm(s);
-            }
-        }
-    });
-}
-
-template <typename T, typename Norm, std::size_t N>
-void vertical(RowPool& pool, const Plane<T>& in, Plane<T>& out, const std::array<int, N>& taps, Norm norm)
-{
-    constexpr int r = int(N / 2);
-    const int w = in.width, h = in.height;
-    if (out.width != w || out.height != h)
-        out = Plane<T>(w, h);
-    pool.run(h, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y) {
-            std::array<const T*, N> rows;
-            for (int k = 0; k < int(N); ++k)
-                rows[std::size_t(k)] = in.row(std::clamp(y + k - r, 0, h - 1));
-            T* dst = out.row(y);
-            for (int x = 0; x < w; ++x) {
-                typename Arith<T>::Acc s = 0;
-                for (int k = 0; k < int(N); ++k)
-                    s += T(taps[std::size_t(k)]) * rows[std::size_t(k)][x];
-                dst[x] = norm(s);
-            }
-        }
-    });
-}
-
-// One row of an upwind pass over [x0, x1): the backward difference (stride d)
-// for positive velocity, the forward one for negative, written branch-free as
-// max(c,0)*back + min(c,0)*fwd. Restrict pointers and a by-value step let the
-// loop vectorise (c may be qu or qv: they are only read).
-template <typename T, typename Step>
-void upwindRow(const T* __restrict qu, const T* __restrict qv, const T* __restrict c, T* __restrict pu,
-               T* __restrict pv, std::ptrdiff_t d, int x0, int x1, const Step step)
-{
-    using F = typename Arith<T>::Flux;
-    for (int x = x0; x < x1; ++x) {
-        const T cp = std::max(c[x], T(0)), cn = std::min(c[x], T(0));
-        pu[x] = step(qu[x], F(cp) * F(qu[x] - qu[x - d]) + F(cn) * F(qu[x + d] - qu[x]));
-        pv[x] = step(qv[x], F(cp) * F(qv[x] - qv[x - d]) + F(cn) * F(qv[x + d] - qv[x]));
-    }
-}
+// The float row kernels.
 
 // Scratch of updateRowFloat, one row long.
 struct GatherRows {
@@ -326,30 +150,10 @@ void updateRowFloat(const Plane<float>& old, int y, const float* __restrict a0, 
         const float top = d[0] + fx[x] * (d[1] - d[0]), bottom = d[2] + fx[x] * (d[3] - d[2]);
         const float r = top + fy[x] * (bottom - top) - a0[x];
         float nu = pu[x], nv = pv[x];
-        Arith<float>::update(gx[x], gy[x], r, gamma, max, nu, nv);
+        FloatArith::update(gx[x], gy[x], r, gamma, max, nu, nv);
         u[x] = Delta ? nu - baseU[x] : nu;
         v[x] = Delta ? nv - baseV[x] : nv;
     }
-}
-
-template <typename T> void addRow(const T* __restrict a, const T* __restrict b, T* __restrict out, int n)
-{
-    for (int x = 0; x < n; ++x)
-        out[x] = a[x] + b[x];
-}
-template <typename T> void subtractRow(const T* __restrict a, const T* __restrict b, T* __restrict out, int n)
-{
-    for (int x = 0; x < n; ++x)
-        out[x] = a[x] - b[x];
-}
-
-// The closed-form update over one row, restrict pointers so it vectorises.
-template <typename T, typename G>
-void updateRow(const T* __restrict gx, const T* __restrict gy, const T* __restrict r, T* __restrict u,
-               T* __restrict v, int n, const G gamma, const T max)
-{
-    for (int x = 0; x < n; ++x)
-        Arith<T>::update(gx[x], gy[x], r[x], gamma, max, u[x], v[x]);
 }
 
 // One pass of the separable 5x5 box filter of the float variant over both
@@ -424,292 +228,81 @@ void imageModelFloat(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Pl
     });
 }
 
-constexpr std::array<int, 5> smoothTaps{1, 4, 6, 4, 1};
-constexpr std::array<int, 5> derivativeTaps{-1, -2, 0, 2, 1};
-constexpr std::array<int, 5> boxTaps{1, 1, 1, 1, 1};
-
-// [1/4 1/2 1/4] blur and decimation by two in both directions (edges clamp):
-// a vertical pass over three input rows, then the horizontal pass at even columns.
-template <typename T> void downsample(RowPool& pool, const Plane<T>& in, Plane<T>& out)
+void FloatArith::imageModel(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Plane<float>& ax,
+                            Plane<float>& ay)
 {
-    pool.run(out.height, [&](int y0, int y1) {
-        std::vector<T> line(std::size_t(in.width) + 1);
-        for (int y = y0; y < y1; ++y) {
-            const T* r0 = in.row(std::max(2 * y - 1, 0));
-            const T* r1 = in.row(std::min(2 * y, in.height - 1));
-            const T* r2 = in.row(std::min(2 * y + 1, in.height - 1));
-            for (int x = 0; x < in.width; ++x)
-                line[std::size_t(x)] = Arith<T>::down(r0[x] + 2 * r1[x] + r2[x]);
-            line[std::size_t(in.width)] = line[std::size_t(in.width - 1)];
-            T* dst = out.row(y);
-            dst[0] = Arith<T>::down(line[0] + 2 * line[0] + line[1]);
-            for (int x = 1; x < out.width; ++x)
-                dst[x] = Arith<T>::down(line[std::size_t(2 * x - 1)] + 2 * line[std::size_t(2 * x)] +
-                                        line[std::size_t(2 * x + 1)]);
-        }
-    });
+    imageModelFloat(pool, in, a0, ax, ay);
 }
 
-// Bilinear x2 up-sampling of a flow component, values doubled and clamped to
-// +-max: fine pixel x
-// sits at coarse (x + 0.5) / 2 - 0.5, i.e. taps 3/4 and 1/4 (9 3 3 1 / 16).
-template <typename T> void upsampleFlow(RowPool& pool, const Plane<T>& in, Plane<T>& out, T max)
+void FloatArith::updateRows(const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
+                            const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
+                            Plane<float>& u, Plane<float>& v, float gamma, float max, int y0, int y1)
 {
-    pool.run(out.height, [&](int y0, int y1) {
-        const int cw = in.width;
-        std::vector<T> line(std::size_t(cw) + 2);
-        for (int y = y0; y < y1; ++y) {
-            const int cy = std::min(y / 2, in.height - 1);
-            const int ny = std::clamp(y % 2 ? y / 2 + 1 : y / 2 - 1, 0, in.height - 1);
-            const T* r0 = in.row(cy);
-            const T* r1 = in.row(ny);
-            T* l = line.data() + 1; // l[-1] and l[cw] clamp to the edge
-            for (int x = 0; x < cw; ++x)
-                l[x] = 3 * r0[x] + r1[x];
-            l[-1] = l[0];
-            l[cw] = l[cw - 1];
-            T* dst = out.row(y);
-            const int pairs = std::min(out.width / 2, cw);
-            for (int i = 0; i < pairs; ++i) {
-                dst[2 * i] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[i] + l[i - 1]), max);
-                dst[2 * i + 1] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[i] + l[i + 1]), max);
-            }
-            for (int x = 2 * pairs; x < out.width; ++x) // odd fine width: the last column clamps
-                dst[x] = Arith<T>::clampFlow(Arith<T>::upFinish(3 * l[cw - 1] + l[cw - 1]), max);
-        }
-    });
+    GatherRows rows(old.width);
+    for (int y = y0; y < y1; ++y)
+        if (baseU)
+            updateRowFloat<true>(old, y, a0.row(y), ax.row(y), ay.row(y), baseU->row(y), baseV->row(y), u.row(y),
+                                 v.row(y), gamma, max, rows);
+        else
+            updateRowFloat<false>(old, y, a0.row(y), ax.row(y), ay.row(y), nullptr, nullptr, u.row(y), v.row(y),
+                                  gamma, max, rows);
+}
+
+void FloatArith::smooth(RowPool& pool, Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
+                        int iterations)
+{
+    for (int i = 0; i < iterations; ++i) {
+        boxSmoothFloat(pool, u, v, tmpU, tmpV);
+        std::swap(u.data, tmpU.data);
+        std::swap(v.data, tmpV.data);
+    }
 }
 
 } // namespace
 
 // ---------------------------------------------------------------------------
 
-Params Params::forMaxflow(float maxflow, int levels)
-{
-    Params p;
-    for (int l = 0; l < levels; ++l) {
-        const bool coarsest = l == levels - 1;
-        LevelParams lp;
-        lp.gamma = (coarsest ? 250.0f : 100.0f) / (255.0f * 255.0f);
-        lp.smoothIterations = coarsest ? 2 : 3;
-        lp.maxflow = maxflow / float(1 << l);
-        p.levels.push_back(lp);
-    }
-    return p;
-}
-
 Status validate(const Params& params, int width, int height)
 {
-    if (params.levels.empty() || params.levels.size() > 6)
-        return fail(Errc::invalid_argument, "flow: levels must be 1 to 6, got " +
-                                                std::to_string(params.levels.size()));
-    if (params.threads < 1 || params.threads > 64)
-        return fail(Errc::invalid_argument, "flow: threads must be 1 to 64, got " + std::to_string(params.threads));
-    if (params.iterations < 1 || params.iterations > 32)
-        return fail(Errc::invalid_argument, "flow: iterations must be 1 to 32, got " +
-                                                std::to_string(params.iterations));
-    if (params.finestLevel < 0 || params.finestLevel >= int(params.levels.size()))
-        return fail(Errc::invalid_argument, "flow: finestLevel must be 0 to " +
-                                                std::to_string(params.levels.size() - 1) + " for " +
-                                                std::to_string(params.levels.size()) + " levels, got " +
-                                                std::to_string(params.finestLevel));
-    if (params.border < 0 || params.border > 16)
-        return fail(Errc::invalid_argument, "flow: border must be 0 to 16 pixels, got " +
-                                                std::to_string(params.border));
-    const int minSide = 8 << (params.levels.size() - 1);
-    if (width < minSide || height < minSide || width > 8192 || height > 8192)
-        return fail(Errc::invalid_argument, "flow: image " + std::to_string(width) + "x" +
-                                                std::to_string(height) + " is outside " +
-                                                std::to_string(minSide) + ".." + "8192 for " +
-                                                std::to_string(params.levels.size()) + " levels");
-    for (std::size_t l = 0; l < params.levels.size(); ++l) {
-        const LevelParams& lp = params.levels[l];
-        const std::string at = "flow: level " + std::to_string(l) + ": ";
-        if (!(lp.gamma > 0.0f) || !std::isfinite(lp.gamma))
-            return fail(Errc::invalid_argument, at + "gamma must be positive, got " + std::to_string(lp.gamma));
-        if (lp.smoothIterations < 0 || lp.smoothIterations > 16)
-            return fail(Errc::invalid_argument, at + "smoothIterations must be 0 to 16, got " +
-                                                    std::to_string(lp.smoothIterations));
-        if (!(lp.maxflow > 0.0f) || lp.maxflow > 64.0f)
-            return fail(Errc::invalid_argument, at + "maxflow must be in (0, 64] pixels, got " +
-                                                    std::to_string(lp.maxflow));
-    }
+    if (std::string why = kernels::checkFlowParams(params, width, height); !why.empty())
+        return fail(Errc::invalid_argument, std::move(why));
     return ok();
 }
 
-template <typename T> struct BasicFlowFilter<T>::State {
-    using A = Arith<T>;
+// float: the reference pipeline, instantiated here; int32: the IP's datapath,
+// compiled once in camhead_flow_kernel. Both give the same small interface.
+template <> struct BasicFlowFilter<float>::State {
+    kernels::FlowPipeline<float, FloatArith> impl;
 
-    // Every buffer is allocated once in create(); a frame allocates nothing.
-    struct Level {
-        int w = 0, h = 0;
-        LevelParams params;
-        int substeps = 1;
-        T maxflow{};
-        decltype(A::gamma(1.0f)) gamma{};
-        Plane<T> intensity;
-        Plane<T> a0, ax, ay, a0Old;
-        Plane<T> flowU, flowV;   // total flow at this level (the coarsest's filter state)
-        Plane<T> du, dv;         // finer levels: delta against the up-sampled coarser flow
-        Plane<T> baseU, baseV;   // finer levels: the up-sampled coarser flow
-        Plane<T> tA, tB;         // scratch of the separable passes
-    };
-
-    int width = 0, height = 0;
-    Params params;
-    std::vector<Level> levels;
-    std::uint64_t frames = 0;
-    RowPool pool;
-
-    explicit State(int threads) : pool(threads) {}
-
-    void imageModel(Level& L)
+    State(int width, int height, Params params) : impl(width, height, std::move(params)) {}
+    std::expected<void, std::string> push(std::span<const std::uint8_t> grey, std::size_t stride)
     {
-        // A0 = Sx Sy I, Ax = Dx Sy I, Ay = Dy Sx I
-        if constexpr (std::is_floating_point_v<T>) {
-            imageModelFloat(pool, L.intensity, L.a0, L.ax, L.ay);
-            return;
-        }
-        horizontal(pool, L.intensity, L.tA, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
-        vertical(pool, L.intensity, L.tB, smoothTaps, [](auto s) { return A::smoothFirst(T(s)); });
-        vertical(pool, L.tA, L.a0, smoothTaps, [](auto s) { return A::smoothSecond(T(s)); });
-        horizontal(pool, L.tB, L.ax, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
-        vertical(pool, L.tA, L.ay, derivativeTaps, [](auto s) { return A::derivative(T(s)); });
+        return impl.push(grey, stride);
     }
+    const Plane<float>& flowU() const { return impl.levels[0].flowU; }
+    const Plane<float>& flowV() const { return impl.levels[0].flowV; }
+    int width() const { return impl.width; }
+    int height() const { return impl.height; }
+    const Params& params() const { return impl.params; }
+    std::uint64_t frames() const { return impl.frames; }
+    static float toPixels(float q) { return FloatArith::toPixels(q); }
+};
 
-    // One upwind pass of (iu, iv) along x (dy = 0) or y (dy = 1) by velocity
-    // `vel` (null: iu for x, iv for y, the flow's own transport) into (ou, ov).
-    // Pixels within `e` of an edge are copied unchanged.
-    void upwindPass(const Plane<T>& iu, const Plane<T>& iv, const Plane<T>* vel, bool alongY,
-                    Plane<T>& ou, Plane<T>& ov, const typename A::Step& step)
-    {
-        const int w = iu.width, h = iu.height, e = std::max(params.border, 1);
-        const std::ptrdiff_t d = alongY ? w : 1;
-        pool.run(h, [&](int y0, int y1) {
-            for (int y = y0; y < y1; ++y) {
-                const T* qu = iu.row(y);
-                const T* qv = iv.row(y);
-                T* pu = ou.row(y);
-                T* pv = ov.row(y);
-                if (y < e || y >= h - e || w <= 2 * e) {
-                    std::copy(qu, qu + w, pu);
-                    std::copy(qv, qv + w, pv);
-                    continue;
-                }
-                const T* c = vel ? vel->row(y) : alongY ? qv : qu;
-                for (int x = 0; x < e; ++x) {
-                    pu[x] = qu[x];
-                    pv[x] = qv[x];
-                    pu[w - 1 - x] = qu[w - 1 - x];
-                    pv[w - 1 - x] = qv[w - 1 - x];
-                }
-                upwindRow(qu, qv, c, pu, pv, d, e, w - e, step);
-            }
-        });
-    }
+template <> struct BasicFlowFilter<std::int32_t>::State {
+    kernels::FixedFlowKernel impl;
 
-    // Upwind transport of (pu, pv) by velocity (vu, vv) over one frame in
-    // `substeps` steps of dt = 1/substeps, X then Y pass per step. Without a
-    // velocity the flow transports itself (Burgers).
-    void propagate(Level& L, Plane<T>& pu, Plane<T>& pv, const Plane<T>* vu, const Plane<T>* vv)
+    explicit State(kernels::FixedFlowKernel kernel) : impl(std::move(kernel)) {}
+    std::expected<void, std::string> push(std::span<const std::uint8_t> grey, std::size_t stride)
     {
-        const typename A::Step step(L.substeps);
-        for (int s = 0; s < L.substeps; ++s) {
-            upwindPass(pu, pv, vu, false, L.tA, L.tB, step);
-            upwindPass(L.tA, L.tB, vv, true, pu, pv, step);
-        }
+        return impl.push(grey, stride);
     }
-
-    // Prior (u, v) in, posterior out: w = w_p + g r / (gamma + |g|^2) with the
-    // residual r = A0_old(x - w_p) - A0_new(x), the exact form of
-    // Y_t - g.w_p of the closed-form 2x2 solve. With a base (finer levels),
-    // (u, v) is the delta: the prior is base + delta and the delta is updated.
-    void update(Level& L, Plane<T>& u, Plane<T>& v, const Plane<T>* baseU, const Plane<T>* baseV)
-    {
-        // per row: the prior, the residuals by bilinear fetch (a gather), then
-        // the closed form over the row (vectorised)
-        pool.run(L.h, [&](int y0, int y1) {
-            if constexpr (std::is_floating_point_v<T>) {
-                GatherRows rows(L.w);
-                for (int y = y0; y < y1; ++y)
-                    if (baseU)
-                        updateRowFloat<true>(L.a0Old, y, L.a0.row(y), L.ax.row(y), L.ay.row(y), baseU->row(y),
-                                             baseV->row(y), u.row(y), v.row(y), L.gamma, L.maxflow, rows);
-                    else
-                        updateRowFloat<false>(L.a0Old, y, L.a0.row(y), L.ax.row(y), L.ay.row(y), nullptr, nullptr,
-                                              u.row(y), v.row(y), L.gamma, L.maxflow, rows);
-            } else {
-            std::vector<T> residual(std::size_t(L.w)), rowU(std::size_t(L.w)), rowV(std::size_t(L.w));
-            for (int y = y0; y < y1; ++y) {
-                T* du = u.row(y);
-                T* dv = v.row(y);
-                T* pu = du;
-                T* pv = dv;
-                if (baseU) {
-                    pu = rowU.data();
-                    pv = rowV.data();
-                    addRow(baseU->row(y), du, pu, L.w);
-                    addRow(baseV->row(y), dv, pv, L.w);
-                }
-                const T* a0 = L.a0.row(y);
-                T* r = residual.data();
-                for (int x = 0; x < L.w; ++x)
-                    r[x] = A::bilinear(L.a0Old, x, y, pu[x], pv[x]) - a0[x];
-                updateRow(L.ax.row(y), L.ay.row(y), r, pu, pv, L.w, L.gamma, L.maxflow);
-                if (baseU) {
-                    subtractRow(pu, baseU->row(y), du, L.w);
-                    subtractRow(pv, baseV->row(y), dv, L.w);
-                }
-            }
-            }
-        });
-    }
-
-    void smooth(Level& L, Plane<T>& u, Plane<T>& v)
-    {
-        if constexpr (std::is_floating_point_v<T>) {
-            for (int i = 0; i < L.params.smoothIterations; ++i) {
-                boxSmoothFloat(pool, u, v, L.tA, L.tB);
-                std::swap(u.data, L.tA.data);
-                std::swap(v.data, L.tB.data);
-            }
-            return;
-        }
-        for (Plane<T>* p : {&u, &v})
-            for (int i = 0; i < L.params.smoothIterations; ++i) {
-                horizontal(pool, *p, L.tA, boxTaps, [](auto s) { return A::box(T(s)); });
-                vertical(pool, L.tA, *p, boxTaps, [](auto s) { return A::box(T(s)); });
-            }
-    }
-
-    void runCoarsest(Level& L, bool newFrame)
-    {
-        if (newFrame)
-            propagate(L, L.flowU, L.flowV, nullptr, nullptr);
-        update(L, L.flowU, L.flowV, nullptr, nullptr);
-        smooth(L, L.flowU, L.flowV);
-    }
-
-    void runFiner(Level& L, const Level& coarse, bool newFrame)
-    {
-        upsampleFlow(pool, coarse.flowU, L.baseU, L.maxflow);
-        upsampleFlow(pool, coarse.flowV, L.baseV, L.maxflow);
-        if (newFrame && params.propagateDeltas)
-            propagate(L, L.du, L.dv, &L.baseU, &L.baseV);
-        update(L, L.du, L.dv, &L.baseU, &L.baseV);
-        smooth(L, L.du, L.dv);
-        const std::size_t n = L.baseU.data.size();
-        const T* bu = L.baseU.data.data();
-        const T* bv = L.baseV.data.data();
-        const T* du = L.du.data.data();
-        const T* dv = L.dv.data.data();
-        T* fu = L.flowU.data.data();
-        T* fv = L.flowV.data.data();
-        for (std::size_t i = 0; i < n; ++i) {
-            fu[i] = A::clampFlow(bu[i] + du[i], L.maxflow);
-            fv[i] = A::clampFlow(bv[i] + dv[i], L.maxflow);
-        }
-    }
+    const Plane<std::int32_t>& flowU() const { return impl.flowU(); }
+    const Plane<std::int32_t>& flowV() const { return impl.flowV(); }
+    int width() const { return impl.width(); }
+    int height() const { return impl.height(); }
+    const Params& params() const { return impl.params(); }
+    std::uint64_t frames() const { return impl.frames(); }
+    static float toPixels(std::int32_t q) { return kernels::FixedFlowArith::toPixels(q); }
 };
 
 template <typename T>
@@ -717,27 +310,14 @@ Result<BasicFlowFilter<T>> BasicFlowFilter<T>::create(int width, int height, Par
 {
     if (auto s = validate(params, width, height); !s)
         return fail(s.error());
-    auto state = std::make_unique<State>(params.threads);
-    state->width = width;
-    state->height = height;
-    int w = width, h = height;
-    for (const LevelParams& lp : params.levels) {
-        typename State::Level L;
-        L.w = w;
-        L.h = h;
-        L.params = lp;
-        L.substeps = std::max(1, int(std::ceil(lp.maxflow)));
-        L.maxflow = Arith<T>::pixels(lp.maxflow);
-        L.gamma = Arith<T>::gamma(lp.gamma);
-        for (Plane<T>* p : {&L.intensity, &L.a0, &L.ax, &L.ay, &L.a0Old, &L.flowU, &L.flowV, &L.du,
-                            &L.dv, &L.baseU, &L.baseV, &L.tA, &L.tB})
-            *p = Plane<T>(w, h);
-        state->levels.push_back(std::move(L));
-        w /= 2;
-        h /= 2;
+    if constexpr (std::is_floating_point_v<T>) {
+        return BasicFlowFilter(std::make_unique<State>(width, height, std::move(params)));
+    } else {
+        auto kernel = kernels::FixedFlowKernel::create(width, height, std::move(params));
+        if (!kernel)
+            return fail(Errc::invalid_argument, std::move(kernel.error()));
+        return BasicFlowFilter(std::make_unique<State>(std::move(*kernel)));
     }
-    state->params = std::move(params);
-    return BasicFlowFilter(std::move(state));
 }
 
 template <typename T> BasicFlowFilter<T>::BasicFlowFilter(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -747,58 +327,29 @@ template <typename T> BasicFlowFilter<T>::~BasicFlowFilter() = default;
 
 template <typename T> Status BasicFlowFilter<T>::push(std::span<const std::uint8_t> grey, std::size_t stride)
 {
-    State& s = *state_;
-    if (stride < std::size_t(s.width) || grey.size() < stride * std::size_t(s.height - 1) + std::size_t(s.width))
-        return fail(Errc::invalid_argument, "flow: frame of " + std::to_string(grey.size()) +
-                                                " bytes with stride " + std::to_string(stride) +
-                                                " cannot hold " + std::to_string(s.width) + "x" +
-                                                std::to_string(s.height) + " grey pixels");
-    auto& L0 = s.levels[0];
-    for (int y = 0; y < s.height; ++y) {
-        const std::uint8_t* src = grey.data() + std::size_t(y) * stride;
-        T* dst = L0.intensity.row(y);
-        for (int x = 0; x < s.width; ++x)
-            dst[x] = Arith<T>::fromU8(src[x]);
-    }
-    for (std::size_t l = 1; l < s.levels.size(); ++l)
-        downsample(s.pool, s.levels[l - 1].intensity, s.levels[l].intensity);
-    const std::size_t finest = std::size_t(s.params.finestLevel);
-    for (std::size_t l = finest; l < s.levels.size(); ++l)
-        s.imageModel(s.levels[l]);
-
-    for (int it = 0; s.frames > 0 && it < s.params.iterations; ++it) {
-        s.runCoarsest(s.levels.back(), it == 0);
-        for (std::size_t l = s.levels.size() - 1; l-- > finest;)
-            s.runFiner(s.levels[l], s.levels[l + 1], it == 0);
-    }
-    for (std::size_t l = finest; s.frames > 0 && l-- > 0;) { // below the finest level: up-sampled only
-        auto& L = s.levels[l];
-        upsampleFlow(s.pool, s.levels[l + 1].flowU, L.flowU, L.maxflow);
-        upsampleFlow(s.pool, s.levels[l + 1].flowV, L.flowV, L.maxflow);
-    }
-    for (auto& L : s.levels)
-        std::swap(L.a0Old, L.a0);
-    ++s.frames;
+    if (auto pushed = state_->push(grey, stride); !pushed)
+        return fail(Errc::invalid_argument, std::move(pushed.error()));
     return ok();
 }
 
 template <typename T> FlowField BasicFlowFilter<T>::flow() const
 {
-    const auto& L = state_->levels[0];
-    FlowField f{Plane<float>(L.w, L.h), Plane<float>(L.w, L.h)};
+    const Plane<T>& u = state_->flowU();
+    const Plane<T>& v = state_->flowV();
+    FlowField f{Plane<float>(u.width, u.height), Plane<float>(u.width, u.height)};
     for (std::size_t i = 0; i < f.u.data.size(); ++i) {
-        f.u.data[i] = Arith<T>::toPixels(L.flowU.data[i]);
-        f.v.data[i] = Arith<T>::toPixels(L.flowV.data[i]);
+        f.u.data[i] = State::toPixels(u.data[i]);
+        f.v.data[i] = State::toPixels(v.data[i]);
     }
     return f;
 }
 
-template <typename T> const Plane<T>& BasicFlowFilter<T>::flowU() const { return state_->levels[0].flowU; }
-template <typename T> const Plane<T>& BasicFlowFilter<T>::flowV() const { return state_->levels[0].flowV; }
-template <typename T> int BasicFlowFilter<T>::width() const { return state_->width; }
-template <typename T> int BasicFlowFilter<T>::height() const { return state_->height; }
-template <typename T> const Params& BasicFlowFilter<T>::params() const { return state_->params; }
-template <typename T> std::uint64_t BasicFlowFilter<T>::frames() const { return state_->frames; }
+template <typename T> const Plane<T>& BasicFlowFilter<T>::flowU() const { return state_->flowU(); }
+template <typename T> const Plane<T>& BasicFlowFilter<T>::flowV() const { return state_->flowV(); }
+template <typename T> int BasicFlowFilter<T>::width() const { return state_->width(); }
+template <typename T> int BasicFlowFilter<T>::height() const { return state_->height(); }
+template <typename T> const Params& BasicFlowFilter<T>::params() const { return state_->params(); }
+template <typename T> std::uint64_t BasicFlowFilter<T>::frames() const { return state_->frames(); }
 
 template class BasicFlowFilter<float>;
 template class BasicFlowFilter<std::int32_t>;
@@ -810,7 +361,7 @@ std::vector<float> warpBackward(std::span<const float> image, int width, int hei
     std::vector<float> out(in.data.size());
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x)
-            out[std::size_t(y) * width + x] = Arith<float>::bilinear(in, x, y, flow.u.at(x, y), flow.v.at(x, y));
+            out[std::size_t(y) * width + x] = FloatArith::bilinear(in, x, y, flow.u.at(x, y), flow.v.at(x, y));
     return out;
 }
 

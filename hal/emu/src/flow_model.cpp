@@ -64,7 +64,7 @@ void FlowModel::runFrame()
                  " for " + std::to_string(count) + " levels");
         return;
     }
-    flow::Params params;
+    kernels::FlowParams params;
     params.border = int(fl::LEVELS::BORDER::get(levels));
     params.iterations = int(std::max(1u, fl::LEVELS::ITERATIONS::get(levels)));
     params.propagateDeltas = fl::LEVELS::PROPAGATE_DELTAS::get(levels) != 0;
@@ -81,7 +81,7 @@ void FlowModel::runFrame()
                                                      " within 1/16..64 pixels");
             return;
         }
-        flow::LevelParams level;
+        kernels::FlowLevelParams level;
         level.gamma = float(double(gamma) / 4294967296.0);
         level.maxflow = float(maxflow) / 16.0f;
         level.smoothIterations = int(fl::LEVEL_PARAMS::SMOOTH::get(lp));
@@ -122,9 +122,9 @@ void FlowModel::runFrame()
     }
 
     if (!filter_ || configuration != configuration_) {
-        auto created = flow::FixedFlowFilter::create(int(width), int(height), params);
+        auto created = kernels::FixedFlowKernel::create(int(width), int(height), params);
         if (!created) {
-            stop(fl::ERR_CODE::CODE::BAD_PARAMS, created.error().message());
+            stop(fl::ERR_CODE::CODE::BAD_PARAMS, created.error());
             return;
         }
         filter_.emplace(std::move(*created));
@@ -147,7 +147,7 @@ void FlowModel::runFrame()
         }
     }
     if (auto s = filter_->push(luma_, width); !s) {
-        stop(fl::ERR_CODE::CODE::BAD_GEOMETRY, s.error().message());
+        stop(fl::ERR_CODE::CODE::BAD_GEOMETRY, s.error());
         return;
     }
 

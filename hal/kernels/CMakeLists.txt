@@ -1,0 +1,13 @@
+# camhead_flow_kernel: the flow IP's fixed-point datapath (the flow-filter pipeline
+# written once over an arithmetic policy, instantiated with the IP's integer
+# arithmetic), shared by the golden model (firmware/flow: FixedFlowFilter, and its
+# float reference through the same pipeline header) and the flow IP model (hal/emu).
+# A leaf: the C++ standard library only (std::jthread for the row threads); no
+# Eigen, the datapath is separable row passes over plain planes. Built at -O3 so
+# the separable row passes vectorise, as camhead_flow.
+find_package(Threads REQUIRED)
+
+add_library(camhead_flow_kernel src/flow_fixed.cpp)
+target_include_directories(camhead_flow_kernel PUBLIC include)
+target_link_libraries(camhead_flow_kernel PUBLIC Threads::Threads PRIVATE camhead_warnings)
+target_compile_options(camhead_flow_kernel PRIVATE -O3)
