@@ -48,6 +48,8 @@ pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 enable_testing()
+# The layers of the tree (hal < drivers < firmware < tools, tests), checked by test_layering.
+include(cmake/layers.cmake)
 
 add_subdirectory(hal)
 add_subdirectory(fpga-bitstreams)
@@ -59,3 +61,7 @@ add_subdirectory(tests)
 if(CAMHEAD_FUZZ)
     add_subdirectory(tests/fuzz)
 endif()
+
+# The link graph test_layering (tests/layering) judges against the layer table:
+# written last, when every target exists.
+camhead_write_link_graph("${CAMHEAD_LINK_GRAPH}")

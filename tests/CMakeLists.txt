@@ -40,6 +40,7 @@ add_subdirectory(rtl)
 add_subdirectory(service)
 add_subdirectory(pictures)
 add_subdirectory(web)
+add_subdirectory(layering)
 
 # Benchmarks (Google Benchmark): built only on request, run by tools/camhead bench.
 if(CAMHEAD_BENCH)
