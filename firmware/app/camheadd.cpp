@@ -797,8 +797,10 @@ void warnOverBudget(Daemon& d, const calib::Rig& rig)
         return;
     }
     if (!report->fits)
-        d.log.warn("budget_exceeded", budget::summary(*report) + " (camhead-diag --board " +
-                                          d.platform.board().file.string() + " budget)");
+        d.log.warn("budget_exceeded", budget::summary(*report) + " (details: camhead-diag --board " +
+                                          d.platform.board().file.string() + " budget --size " +
+                                          std::to_string(mode.width) + "x" + std::to_string(mode.height) + " --k " +
+                                          std::to_string(mode.k) + (hdmi ? "" : " --display none") + ")");
 }
 
 // Streams until the frame count, an error or a stop signal; returns the exit code.

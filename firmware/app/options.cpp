@@ -412,9 +412,10 @@ Result<Options> parseOptions(int argc, char** argv)
             return fail(Errc::invalid_argument, arg + " " + s.error().message());
     }
     if (o.stream.latitudes && o.stream.projection == lut::GridType::cylinder &&
-        (o.stream.latitudes->min <= -std::numbers::pi / 2 || o.stream.latitudes->max >= std::numbers::pi / 2))
+        (o.stream.latitudes->min <= -lut::kCylinderLatitudeLimit ||
+         o.stream.latitudes->max >= lut::kCylinderLatitudeLimit))
         return fail(Errc::invalid_argument, "--lat-range: a cylinder cannot reach the poles: "
-                                            "its latitudes must lie inside -90..90 degrees");
+                                            "its latitudes must lie strictly within +-89.9999 degrees");
     if (o.board.empty() && !o.version)
         return fail(Errc::invalid_argument, "--board is required");
     return o;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -99,6 +101,21 @@ Result<std::string> readTextFileLimited(const std::string& path, std::size_t max
 
 Status writeFileAtomic(const std::string& path, std::span<const std::uint8_t> data, bool exclusive)
 {
+    // Only a regular file is replaced: renaming over a device (/dev/full, /dev/stdout run as
+    // root), a FIFO or a socket would destroy the node, over a symlink the link itself.
+    // A symlink is followed to its final target, which is then replaced (next to it).
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) == 0) {
+        if (S_ISLNK(st.st_mode) && !exclusive) {
+            std::vector<char> resolved(PATH_MAX + 1, '\0');
+            if (!::realpath(path.c_str(), resolved.data()))
+                return fail(Errc::io, sysError(path, "is a symlink whose target cannot be resolved"));
+            return writeFileAtomic(std::string(resolved.data()), data, exclusive);
+        }
+        if (!S_ISREG(st.st_mode) && !S_ISLNK(st.st_mode))
+            return fail(Errc::invalid_argument,
+                        path + ": is not a regular file (a directory, device, FIFO or socket): not replaced");
+    }
     const std::string dir = directoryOf(path);
     std::string tmpl = path + ".XXXXXX";
     std::vector<char> name(tmpl.begin(), tmpl.end());

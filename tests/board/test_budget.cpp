@@ -154,6 +154,29 @@ TEST_CASE("the budget refuses modes the design cannot run and unknown memories",
     mode = {};
     mode.fps = std::nan("");
     refused(mode, "frame rate");
+    // The streaming cameras are the board's slots, each its rig camera; at most the design's receivers.
+    auto fewer = board;
+    fewer.sensors.resize(2);
+    auto two = budget::compute(fewer, rig, *design, budget::Mode{});
+    REQUIRE(two);
+    CHECK(two->cameras == 2);
+    CHECK(two->memory[0].count == 6);
+    auto big = rig;
+    while (big.cameras.size() < 12)
+        big.cameras.push_back(big.cameras.front());
+    auto many = board;
+    for (int s = 8; s < 12; ++s) {
+        many.sensors.push_back(many.sensors.front());
+        many.sensors.back().slot = s;
+    }
+    auto tooMany = budget::compute(many, big, *design, budget::Mode{});
+    REQUIRE_FALSE(tooMany);
+    CHECK(tooMany.error().message().find("12 sensors, design panohead 8 receivers") != std::string::npos);
+    auto small = rig;
+    small.cameras.resize(4);
+    auto noCamera = budget::compute(board, small, *design, budget::Mode{});
+    REQUIRE_FALSE(noCamera);
+    CHECK(noCamera.error().message().find("sensor slot 4 has no camera in rig") != std::string::npos);
     // A part without known timing needs the frame rate.
     auto other = board;
     other.sensors.at(3).part = "cmv12000";

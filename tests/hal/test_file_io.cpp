@@ -54,6 +54,38 @@ TEST_CASE("readFileLimited stops an endless device at the cap instead of filling
     CHECK(directory.error().code() == Errc::invalid_argument);
 }
 
+TEST_CASE("writeFileAtomic replaces only regular files: devices and FIFOs are refused, symlinks followed")
+{
+    const fs::path dir = scratchDir() / "special";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    // A FIFO stands for any special file (a device as root would be destroyed the same way).
+    const fs::path fifo = dir / "fifo";
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    auto refused = writeFileAtomic(fifo.string(), std::string("x"));
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().code() == Errc::invalid_argument);
+    CHECK(refused.error().message().find("not a regular file") != std::string::npos);
+    CHECK(fs::is_fifo(fs::symlink_status(fifo)));
+    CHECK_FALSE(writeFileAtomic(dir.string(), std::string("x"))); // a directory
+    CHECK_FALSE(writeFileAtomic("/dev/null", std::string("x")));
+    CHECK(fs::is_character_file("/dev/null"));
+    // A symlink (two deep) is followed: its target gets the bytes, the links stay links.
+    const fs::path target = dir / "target.json";
+    std::ofstream(target) << "old";
+    fs::create_symlink(target, dir / "link1");
+    fs::create_symlink(dir / "link1", dir / "link2");
+    REQUIRE(writeFileAtomic((dir / "link2").string(), std::string("new")));
+    CHECK(fs::is_symlink(dir / "link1"));
+    CHECK(fs::is_symlink(dir / "link2"));
+    CHECK(*readTextFileLimited(target.string()) == "new");
+    // A dangling symlink cannot be resolved: refused, nothing created.
+    fs::create_symlink(dir / "missing" / "x", dir / "dangling");
+    CHECK_FALSE(writeFileAtomic((dir / "dangling").string(), std::string("x")));
+    CHECK(fs::is_symlink(dir / "dangling"));
+    fs::remove_all(dir);
+}
+
 TEST_CASE("writeFileAtomic replaces a file, leaves no temporary, and refuses in exclusive mode")
 {
     const fs::path dir = scratchDir();

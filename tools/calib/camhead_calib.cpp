@@ -224,6 +224,10 @@ int perturb(int argc, char** argv)
                 throw UsageError{arg + ": " + std::string(argv[i]) + " is outside 0.." + std::to_string(max)};
             return v;
         };
+        if (arg == "--help" || arg == "-h") {
+            std::cout << kUsage;
+            return kExitOk;
+        }
         if (arg == "--nominal")
             nominalFile = value();
         else if (arg == "--out")

@@ -206,7 +206,11 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
         printJson(reportJson(*report));
     else
         printReport(*report);
-    return report->fits ? exitOk : exitFailed;
+    if (!report->fits) {
+        noteError(budget::summary(*report));
+        return exitFailed;
+    }
+    return exitOk;
 }
 
 } // namespace camhead::diag

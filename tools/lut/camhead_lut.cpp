@@ -226,8 +226,10 @@ lut::GridParams gridFromArguments(const Arguments& args)
                 throw UsageError{"--lat-range: " + *range + ": latitudes must lie within -90..90 degrees"};
             if (!(v[0] < v[1]))
                 throw UsageError{"--lat-range: " + *range + ": MIN must be below MAX"};
-            if (*type == lut::GridType::cylinder && (v[0] <= -90 || v[1] >= 90))
-                throw UsageError{"--lat-range: " + *range + ": a cylinder cannot reach the poles"};
+            const double limit = lut::kCylinderLatitudeLimit * 180 / std::numbers::pi;
+            if (*type == lut::GridType::cylinder && (v[0] <= -limit || v[1] >= limit))
+                throw UsageError{"--lat-range: " + *range +
+                                 ": a cylinder cannot reach the poles (latitudes strictly within +-89.9999 degrees)"};
             params.latMin = v[0] * kDegree;
             params.latMax = v[1] * kDegree;
         }

@@ -74,15 +74,31 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
 {
     if (auto s = checkMode(design, mode); !s)
         return fail(s.error());
-    if (rig.cameras.empty())
-        return fail(Errc::invalid_argument, "budget: the rig has no cameras");
+    // The cameras that stream are the board's sensor slots, each the rig camera of its number
+    // (as the streamer pairs them), at most one per receiver of the design.
+    if (board.sensors.empty())
+        return fail(Errc::invalid_argument, "budget: board " + board.name + " has no sensors");
+    const auto receivers = design.capability("cameras").value_or(0);
+    if (board.sensors.size() > receivers)
+        return fail(Errc::invalid_argument, "budget: board " + board.name + " has " +
+                                                std::to_string(board.sensors.size()) + " sensors, design " +
+                                                std::string(design.name) + " " + std::to_string(receivers) +
+                                                " receivers");
+    std::vector<const calib::Camera*> cameras;
+    for (const auto& slot : board.sensors) {
+        if (slot.slot < 0 || std::size_t(slot.slot) >= rig.cameras.size())
+            return fail(Errc::invalid_argument, "budget: sensor slot " + std::to_string(slot.slot) +
+                                                    " has no camera in rig " + rig.name + " (" +
+                                                    std::to_string(rig.cameras.size()) + " cameras)");
+        cameras.push_back(&rig.cameras[std::size_t(slot.slot)]);
+    }
     Report report;
     report.board = board.name;
     report.mode = mode;
-    report.cameras = int(rig.cameras.size());
-    for (const auto& camera : rig.cameras) {
-        report.sensorWidth = std::max(report.sensorWidth, camera.width);
-        report.sensorHeight = std::max(report.sensorHeight, camera.height);
+    report.cameras = int(cameras.size());
+    for (const auto* camera : cameras) {
+        report.sensorWidth = std::max(report.sensorWidth, camera->width);
+        report.sensorHeight = std::max(report.sensorHeight, camera->height);
     }
     // The frame rate: given, or the slowest sensor's (the frame sync waits for every one).
     report.fps = mode.fps;
@@ -95,8 +111,6 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
                                                         " has no known frame timing: give the frame rate");
             report.fps = report.fps == 0 ? *rate : std::min(report.fps, *rate);
         }
-        if (report.fps == 0)
-            return fail(Errc::invalid_argument, "budget: board " + board.name + " has no sensors: give the frame rate");
     }
     const std::string ddrName = mode.ddr.empty() ? board.memory.ddr : mode.ddr;
     if (!ddrName.empty()) {
@@ -113,18 +127,18 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
     double sensorBytesPerFrame = 0;
     const unsigned pixelBytes =
         mode.ringBytesPerPixel ? unsigned(mode.ringBytesPerPixel) : drivers::CamrxDriver::bytesPerPixel(true);
-    for (const auto& camera : rig.cameras) {
+    for (const auto* camera : cameras) {
         const std::uint64_t line = mode.ringBytesPerPixel
-                                       ? (std::uint64_t(camera.width) * pixelBytes + 63) / 64 * 64
-                                       : drivers::CamrxDriver::minimumStride(camera.width, true);
-        ringSizes[line * std::uint64_t(camera.height)] += slots;
-        sensorBytesPerFrame += double(camera.width) * camera.height * pixelBytes;
+                                       ? (std::uint64_t(camera->width) * pixelBytes + 63) / 64 * 64
+                                       : drivers::CamrxDriver::minimumStride(camera->width, true);
+        ringSizes[line * std::uint64_t(camera->height)] += slots;
+        sensorBytesPerFrame += double(camera->width) * camera->height * pixelBytes;
     }
     for (const auto& [bytes, count] : ringSizes)
         report.memory.push_back({"frame rings", count, alignUp(bytes, kPageBytes)});
     const std::uint64_t pixels = std::uint64_t(mode.width) * std::uint64_t(mode.height);
     const std::uint64_t lutBytes =
-        lut::LutFormat::headerBytes(rig.cameras.size()) + pixels * std::uint64_t(mode.k) * lut::LutFormat::kEntryBytes;
+        lut::LutFormat::headerBytes(cameras.size()) + pixels * std::uint64_t(mode.k) * lut::LutFormat::kEntryBytes;
     // Two LUTs: a rebuilt one is loaded while the old one is still the stitcher's.
     report.memory.push_back({"LUTs", 2, alignUp(lutBytes, kPageBytes)});
     const std::uint64_t fbBytes =

@@ -106,7 +106,7 @@ Result<PanoramaGrid> PanoramaGrid::create(const GridParams& p)
     if (!(p.latMin < p.latMax) || p.latMin < -kPi / 2 - kAngleSlack ||
         p.latMax > kPi / 2 + kAngleSlack)
         return bad("latitude range must be increasing within [-90, 90] degrees");
-    if (p.type == GridType::cylinder && (p.latMin <= -kPi / 2 + 1e-6 || p.latMax >= kPi / 2 - 1e-6))
+    if (p.type == GridType::cylinder && (p.latMin <= -kCylinderLatitudeLimit || p.latMax >= kCylinderLatitudeLimit))
         return bad("a cylinder cannot reach the poles: latitude range must be inside (-90, 90) degrees");
     return PanoramaGrid(p);
 }

@@ -33,7 +33,9 @@ Status requireRegularFile(const std::string& path);
 // file, never a torn one: a unique temporary next to it (mkstemp, mode 0644 less the umask),
 // fsync, rename over `path`, fsync of the directory. With `exclusive`, an existing `path` is
 // refused (Errc::busy) instead of replaced, and the final link is made with O_NOFOLLOW
-// semantics (link(2), which never follows a symlink at the destination).
+// semantics (link(2), which never follows a symlink at the destination). Only a regular file
+// is replaced: a directory, device, FIFO or socket at `path` is refused (invalid_argument);
+// a symlink is followed and its target replaced.
 Status writeFileAtomic(const std::string& path, std::span<const std::uint8_t> data,
                        bool exclusive = false);
 Status writeFileAtomic(const std::string& path, const std::string& text, bool exclusive = false);

@@ -11,6 +11,10 @@
 
 namespace camhead::lut {
 
+// A cylinder grid's latitudes must lie strictly inside +-this (radians; tan() of the poles is
+// infinite): +-89.99994 degrees.
+inline constexpr double kCylinderLatitudeLimit = 1.5707963267948966 - 1e-6;
+
 enum class GridType : std::uint8_t {
     equirect = 0,    // equiangular: latitude linear in the row
     cpd = 1,         // constant pixel density: sin(latitude) linear in the row (equal solid angle)
