@@ -121,8 +121,8 @@ Status CamrxModel::writeFrame(const RawFrame& frame, std::span<std::uint8_t> slo
         p.clipLow += v <= low ? 1u : 0u;
         p.clipHigh += v >= high ? 1u : 0u;
     };
-    // Rows are independent: bands of them demosaic on every core, each adding
-    // up its own statistics (integer counts and sums: the same totals in any split).
+    // Rows are independent: chunks of them demosaic on every core, each worker
+    // adding up its own statistics (integer counts and sums: the same totals in any split).
     std::array<Statistics, 8> partial{};
     parallelRows(h, unsigned(partial.size()), [&](int begin, int end, unsigned band) {
         Statistics& p = partial[band];
