@@ -32,10 +32,12 @@ bool parseCount(const std::string& text, long max, long& out)
     return true;
 }
 
-// A finite number within [min, max], the whole text (no leading blanks, no trailing characters).
+// A finite decimal number within [min, max], the whole text (no leading blanks, no trailing
+// characters, no hexadecimal: strtod would read "0x10" as 16).
 bool parseReal(const std::string& text, double min, double max, double& out)
 {
-    if (text.empty() || std::isspace(static_cast<unsigned char>(text.front())))
+    if (text.empty() || std::isspace(static_cast<unsigned char>(text.front())) ||
+        text.find_first_of("xX") != std::string::npos)
         return false;
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
@@ -75,8 +77,11 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.bspDir = value;
     else if (key == "scene")
         o.scene = value;
-    else if (key == "emu-truth-rig")
+    else if (key == "emu-truth-rig") {
+        if (value.empty())
+            return bad("a rig file");
         o.emuTruthRig = value;
+    }
     else if (key == "scene-yaw-rate") {
         if (!parseReal(value, -3600, 3600, o.sceneYawRate))
             return bad("degrees per second within -3600..3600");

@@ -71,6 +71,11 @@ TEST_CASE("camheadd: --emu-truth-rig is refused on hardware and for other camera
             "/bsp/rigs/ring8-imx219.json");
     CHECK(r.code == 2);
     CHECK(r.out.find("is not a 410x308 fisheye camera like cam0") != std::string::npos);
+    r = run("--board emu-ring8 --frames 1 --emu-truth-rig ''");
+    CHECK(r.code == 2); // an empty name is not "no truth rig"
+    CHECK(r.out.find("--emu-truth-rig takes a rig file") != std::string::npos);
+    r = run("--board emu-ring8 --frames 1 --lat-range 0x10,20"); // decimal degrees only
+    CHECK(r.code == 2);
     r = run("--board emu-ring8 --frames 1 --emu-truth-rig /nonexistent.json");
     CHECK(r.code == 2);
     CHECK(r.out.find("/nonexistent.json") != std::string::npos);

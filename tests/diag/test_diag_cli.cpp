@@ -661,6 +661,10 @@ TEST_CASE("budget: DDR traffic and DMA memory from the board file, exit 1 when t
     CHECK(diag("--board zed-ring8 budget --k 0").status == 2);
     CHECK(diag("--board zed-ring8 budget --size 100").status == 2);
     CHECK(diag("--board zed-ring8 budget --display 640x480@0").status == 2);
+    // Decimal only: "0x10" is not read as 16 on either side, nor blanks taken.
+    for (const char* bad : {"--size 16x0x10", "--size 0x10", "--k 0x2", "--fps 0x10", "--fps ' 30'",
+                            "--display 1920x1080@0x3c", "--ddr ''", "--ring-bytes 0x2"})
+        CHECK(diag(std::string("--board zed-ring8 budget ") + bad).status == 2);
     auto unknown = diag("--board zed-ring8 budget --ddr lpddr5");
     CHECK(unknown.status == 2);
     CHECK(contains(unknown, "unknown DDR \"lpddr5\""));

@@ -15,9 +15,10 @@ using nlohmann::json;
 
 namespace {
 
+// A decimal number, the whole text (strtod would also take blanks and hexadecimal).
 std::optional<double> parseReal(const std::string& text, double min, double max)
 {
-    if (text.empty())
+    if (text.empty() || text.find_first_not_of("0123456789.+-eE") != std::string::npos)
         return std::nullopt;
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
@@ -26,11 +27,13 @@ std::optional<double> parseReal(const std::string& text, double min, double max)
     return v;
 }
 
-// "WxH" with each side 1..limit.
+// "WxH" in decimal with each side 1..limit.
 std::optional<std::pair<int, int>> parseSize(const std::string& text, std::uint64_t limit)
 {
     const auto x = text.find('x');
-    if (x == std::string::npos)
+    if (x == std::string::npos || x == 0 || x + 1 == text.size() ||
+        text.find_first_not_of("0123456789", x + 1) != std::string::npos ||
+        text.substr(0, x).find_first_not_of("0123456789") != std::string::npos)
         return std::nullopt;
     const auto w = parseNumber(text.substr(0, x), limit);
     const auto h = parseNumber(text.substr(x + 1), limit);
@@ -144,7 +147,8 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
         std::tie(mode.width, mode.height) = *size;
     }
     if (const auto* text = option("--k")) {
-        const auto k = parseNumber(*text, 255);
+        const auto k = text->find_first_not_of("0123456789") == std::string::npos ? parseNumber(*text, 255)
+                                                                                 : std::nullopt;
         if (!k || *k == 0)
             return usageError("budget", "--k '" + *text + "' is not a number of contributions from 1");
         mode.k = int(*k);
@@ -169,13 +173,17 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
         }
     }
     if (const auto* text = option("--ring-bytes")) {
-        const auto bytes = parseNumber(*text, 8);
+        const auto bytes =
+            text->find_first_not_of("0123456789") == std::string::npos ? parseNumber(*text, 8) : std::nullopt;
         if (!bytes || *bytes == 0)
             return usageError("budget", "--ring-bytes '" + *text + "' is not 1..8 bytes per pixel");
         mode.ringBytesPerPixel = int(*bytes);
     }
-    if (const auto* text = option("--ddr"))
+    if (const auto* text = option("--ddr")) {
+        if (text->empty())
+            return usageError("budget", "--ddr needs a preset name (" + board::ddrPresetNames() + ")");
         mode.ddr = *text;
+    }
     if (const auto* text = option("--ddr-efficiency")) {
         const auto e = parseReal(*text, 0.01, 1);
         if (!e)
