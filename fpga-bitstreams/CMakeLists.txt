@@ -47,6 +47,30 @@ add_custom_command(
     VERBATIM)
 add_custom_target(camhead_regs_generated DEPENDS ${regmap_outputs})
 
+# The LUT file layout (panohead/lut-header.json, the one definition of
+# lut-format.md's tables) as camhead/regs/lut_format.hpp, by tools/regmap/lutfmt_gen.py:
+# generated at configure time too, so that it exists before any consumer compiles.
+set(lutfmt_generator ${CMAKE_SOURCE_DIR}/tools/regmap/lutfmt_gen.py)
+set(lutfmt_source ${CMAKE_CURRENT_SOURCE_DIR}/panohead/lut-header.json)
+set(lutfmt_header ${regmap_out}/include/camhead/regs/lut_format.hpp)
+execute_process(
+    COMMAND ${Python3_EXECUTABLE} ${lutfmt_generator} ${lutfmt_source} --out ${regmap_out}
+    RESULT_VARIABLE lutfmt_rc)
+if(NOT lutfmt_rc EQUAL 0)
+    message(FATAL_ERROR "lutfmt_gen.py failed on ${lutfmt_source} (see its errors above)")
+endif()
+add_custom_command(
+    OUTPUT ${lutfmt_header}
+    COMMAND ${Python3_EXECUTABLE} ${lutfmt_generator} ${lutfmt_source} --out ${regmap_out}
+    DEPENDS ${lutfmt_generator} ${lutfmt_source}
+    COMMENT "Generating the LUT format header"
+    VERBATIM)
+add_custom_target(camhead_lutfmt_generated DEPENDS ${lutfmt_header})
+# Header only: what firmware/lut (which has no use for the register maps) links.
+add_library(camhead_lutfmt INTERFACE)
+add_dependencies(camhead_lutfmt camhead_lutfmt_generated)
+target_include_directories(camhead_lutfmt INTERFACE ${regmap_out}/include)
+
 add_library(camhead_regs
     src/regmap.cpp
     ${regmap_outputs})
@@ -54,7 +78,7 @@ add_dependencies(camhead_regs camhead_regs_generated)
 target_include_directories(camhead_regs PUBLIC
     ${CMAKE_CURRENT_SOURCE_DIR}/include
     ${regmap_out}/include)
-target_link_libraries(camhead_regs PRIVATE camhead_warnings)
+target_link_libraries(camhead_regs PUBLIC camhead_lutfmt PRIVATE camhead_warnings)
 
 # Where the generated register banks of the RTL cores are (tests/rtl verilates them).
 set(CAMHEAD_REGMAP_RTL_DIR ${regmap_out}/rtl CACHE INTERNAL "generated SystemVerilog register banks")

@@ -12,3 +12,15 @@ if(TARGET camhead-lut)
         CAMHEAD_LUT="$<TARGET_FILE:camhead-lut>" CAMHEAD_LUT_EMULATOR="${lut_emulator}")
     add_dependencies(test_lut_cli camhead-lut)
 endif()
+
+# lut-format.md's layout tables are generated from fpga-bitstreams/panohead/lut-header.json
+# (tools/regmap/lutfmt_gen.py --doc): fails when the prose page has drifted from the JSON.
+add_test(NAME test_lut_format_doc
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/regmap/lutfmt_gen.py
+        ${CMAKE_SOURCE_DIR}/fpga-bitstreams/panohead/lut-header.json
+        --check-doc ${CMAKE_SOURCE_DIR}/fpga-bitstreams/panohead/lut-format.md)
+
+# The generated LUT layout against lut-header.json, and serializeLut's bytes through it.
+camhead_add_test(test_lut_format
+    SOURCES test_lut_format.cpp
+    LIBS camhead_lut camhead_regs nlohmann_json::nlohmann_json)
