@@ -10,5 +10,5 @@ add_library(camhead_lut
     src/lut_builder.cpp)
 target_include_directories(camhead_lut PUBLIC include)
 target_link_libraries(camhead_lut
-    PUBLIC camhead_calib camhead_hal
+    PUBLIC camhead_calib camhead_hal camhead_lutfmt
     PRIVATE Threads::Threads camhead_warnings)

@@ -1,6 +1,7 @@
 // Stitcher driver on the generated stitcher register map and the LUT file contract.
 #include "camhead/drivers/stitcher.hpp"
 
+#include "camhead/regs/lut_format.hpp"
 #include "camhead/regs/panohead/stitcher.hpp"
 #include "camhead/regs/regmap.hpp"
 
@@ -11,16 +12,9 @@
 namespace camhead::drivers {
 
 namespace st = regs::panohead::stitcher;
+namespace hdr = lutfmt::header;
 
 namespace {
-
-std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int size)
-{
-    std::uint64_t v = 0;
-    for (int i = 0; i < size; ++i)
-        v |= std::uint64_t(bytes[offset + std::size_t(i)]) << (8 * i);
-    return v;
-}
 
 std::uint32_t fixed16(double value)
 {
@@ -31,15 +25,15 @@ std::uint32_t fixed16(double value)
 
 Status StitcherDriver::loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK)
 {
-    // The fields the IP needs, at their offsets in lut-format.md.
-    if (lutFile.size() < 128 || le(lutFile, 0, 4) != 0x54554c43)
+    // The fields the IP needs (lut-format.md, generated from lut-header.json).
+    if (lutFile.size() < lutfmt::FIXED_HEADER_BYTES || hdr::MAGIC::read(lutFile) != lutfmt::MAGIC)
         return fail(Errc::parse, "stitcher: not a camhead LUT (" + std::to_string(lutFile.size()) + " bytes)");
-    const auto headerBytes = static_cast<std::size_t>(le(lutFile, 6, 2));
-    const auto width = int(le(lutFile, 8, 4)), height = int(le(lutFile, 12, 4));
-    const auto k = unsigned(le(lutFile, 16, 1));
-    const auto cameras = unsigned(le(lutFile, 17, 1));
-    const auto entryBytes = static_cast<std::size_t>(le(lutFile, 24, 4));
-    const auto entriesCrc = std::uint32_t(le(lutFile, 28, 4));
+    const auto headerBytes = static_cast<std::size_t>(hdr::HEADER_BYTES::read(lutFile));
+    const auto width = int(hdr::WIDTH::read(lutFile)), height = int(hdr::HEIGHT::read(lutFile));
+    const auto k = unsigned(hdr::K::read(lutFile));
+    const auto cameras = unsigned(hdr::CAMERA_COUNT::read(lutFile));
+    const auto entryBytes = static_cast<std::size_t>(hdr::ENTRY_BYTES::read(lutFile));
+    const auto entriesCrc = hdr::ENTRIES_CRC::read(lutFile);
     if (headerBytes + entryBytes != lutFile.size())
         return fail(Errc::parse, "stitcher: LUT header says " + std::to_string(headerBytes + entryBytes) +
                                      " bytes, the file has " + std::to_string(lutFile.size()));

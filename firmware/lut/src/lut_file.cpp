@@ -19,35 +19,22 @@ namespace camhead::lut {
 
 namespace {
 
-constexpr std::size_t kHeaderCrcOffset = 124;
-constexpr std::size_t kGridParamsOffset = 48;
+// The layout of lut-format.md, generated from fpga-bitstreams/panohead/lut-header.json.
+namespace hdr = lutfmt::header;
+namespace cam = lutfmt::camera;
+namespace ent = lutfmt::entry;
 
-class ByteWriter {
-public:
-    explicit ByteWriter(std::vector<std::uint8_t>& bytes) : bytes_(bytes) {}
-    void put(std::size_t offset, std::uint64_t value, int size)
-    {
-        for (int i = 0; i < size; ++i)
-            bytes_[offset + std::size_t(i)] = static_cast<std::uint8_t>(value >> (8 * i));
-    }
-    void putDouble(std::size_t offset, double value) { put(offset, std::bit_cast<std::uint64_t>(value), 8); }
-
-private:
-    std::vector<std::uint8_t>& bytes_;
-};
-
-std::uint64_t get(std::span<const std::uint8_t> bytes, std::size_t offset, int size)
-{
-    std::uint64_t value = 0;
-    for (int i = 0; i < size; ++i)
-        value |= std::uint64_t(bytes[offset + std::size_t(i)]) << (8 * i);
-    return value;
-}
-
-double getDouble(std::span<const std::uint8_t> bytes, std::size_t offset)
-{
-    return std::bit_cast<double>(get(bytes, offset, 8));
-}
+// Contribution's word (lut.hpp) and the formats the header declares are the JSON's.
+static_assert(Contribution::kPositionFracBits == hdr::POSITION_FRAC_BITS::value &&
+              Contribution::kPositionFracBits == ent::X::fracBits);
+static_assert(Contribution::kWeightFracBits == hdr::WEIGHT_FRAC_BITS::value &&
+              Contribution::kWeightFracBits == ent::WEIGHT::fracBits);
+static_assert(Contribution::kGainFracBits == hdr::GAIN_FRAC_BITS::value &&
+              Contribution::kGainFracBits == ent::GAIN::fracBits);
+static_assert(LutFormat::kEntryBytes == hdr::ENTRY_SIZE::value);
+static_assert(Contribution::kEmptyCamera == ent::CAMERA::empty && Contribution::kMaxPosition == ent::X::max &&
+              Contribution::kMaxGain == ent::GAIN::max);
+static_assert(LutCamera::kMaxIdBytes + 1 == cam::ID::size);
 
 std::uint32_t toFixed(double value, int fracBits, std::uint64_t max)
 {
@@ -64,7 +51,7 @@ double fromFixed(std::uint64_t value, int fracBits)
 
 std::uint32_t headerCrc(std::span<const std::uint8_t> bytes, std::size_t headerBytes)
 {
-    const auto crc = crc32(bytes.subspan(0, kHeaderCrcOffset));
+    const auto crc = crc32(bytes.subspan(0, hdr::HEADER_CRC::offset));
     return crc32(bytes.subspan(LutFormat::kFixedHeaderBytes, headerBytes - LutFormat::kFixedHeaderBytes), crc);
 }
 
@@ -90,44 +77,44 @@ Result<std::vector<std::uint8_t>> serializeLut(const Lut& lut)
         return fail(Errc::invalid_argument, "LUT: entries exceed 4 GiB");
     const std::size_t headerBytes = LutFormat::headerBytes(lut.cameras.size());
     std::vector<std::uint8_t> bytes(headerBytes + entryBytes, 0);
-    ByteWriter w(bytes);
-    w.put(0, LutFormat::kMagic, 4);
-    w.put(4, LutFormat::kVersion, 2);
-    w.put(6, headerBytes, 2);
-    w.put(8, std::uint64_t(lut.grid.width), 4);
-    w.put(12, std::uint64_t(lut.grid.height), 4);
-    w.put(16, std::uint64_t(lut.k), 1);
-    w.put(17, lut.cameras.size(), 1);
-    w.put(18, static_cast<std::uint8_t>(lut.blend), 1);
-    w.put(19, static_cast<std::uint8_t>(lut.grid.type), 1);
-    w.put(20, LutFormat::kEntryBytes, 1);
-    w.put(21, Contribution::kPositionFracBits, 1);
-    w.put(22, Contribution::kWeightFracBits, 1);
-    w.put(23, Contribution::kGainFracBits, 1);
-    w.put(24, entryBytes, 4);
-    w.put(32, lut.calibrationHash, 8);
-    w.put(40, toFixed(lut.sigmaD, 16, 0xffffffffu), 4);
-    w.put(44, toFixed(lut.sigmaR, 16, 0xffff), 2);
-    w.put(46, toFixed(lut.confidenceThreshold, 16, 0xffff), 2);
-    const double grid[] = {lut.grid.lonMin, lut.grid.lonMax, lut.grid.latMin, lut.grid.latMax,
-                           lut.grid.yaw,    lut.grid.pitch,  lut.grid.roll,   lut.grid.hfov};
-    for (std::size_t i = 0; i < 8; ++i)
-        w.putDouble(kGridParamsOffset + 8 * i, grid[i]);
+    const std::span<std::uint8_t> w(bytes);
+    hdr::MAGIC::write(w, hdr::MAGIC::value);
+    hdr::VERSION::write(w, hdr::VERSION::value);
+    hdr::HEADER_BYTES::write(w, static_cast<std::uint16_t>(headerBytes));
+    hdr::WIDTH::write(w, static_cast<std::uint32_t>(lut.grid.width));
+    hdr::HEIGHT::write(w, static_cast<std::uint32_t>(lut.grid.height));
+    hdr::K::write(w, static_cast<std::uint8_t>(lut.k));
+    hdr::CAMERA_COUNT::write(w, static_cast<std::uint8_t>(lut.cameras.size()));
+    hdr::BLEND::write(w, static_cast<std::uint8_t>(lut.blend));
+    hdr::GRID_TYPE::write(w, static_cast<std::uint8_t>(lut.grid.type));
+    hdr::ENTRY_SIZE::write(w, hdr::ENTRY_SIZE::value);
+    hdr::POSITION_FRAC_BITS::write(w, hdr::POSITION_FRAC_BITS::value);
+    hdr::WEIGHT_FRAC_BITS::write(w, hdr::WEIGHT_FRAC_BITS::value);
+    hdr::GAIN_FRAC_BITS::write(w, hdr::GAIN_FRAC_BITS::value);
+    hdr::ENTRY_BYTES::write(w, static_cast<std::uint32_t>(entryBytes));
+    hdr::CALIBRATION_HASH::write(w, lut.calibrationHash);
+    hdr::SIGMA_D::write(w, toFixed(lut.sigmaD, hdr::SIGMA_D::fracBits, 0xffffffffu));
+    hdr::SIGMA_R::write(w, static_cast<std::uint16_t>(toFixed(lut.sigmaR, hdr::SIGMA_R::fracBits, 0xffff)));
+    hdr::CONFIDENCE::write(w, static_cast<std::uint16_t>(toFixed(lut.confidenceThreshold,
+                                                                 hdr::CONFIDENCE::fracBits, 0xffff)));
+    const double grid[hdr::GRID::count] = {lut.grid.lonMin, lut.grid.lonMax, lut.grid.latMin, lut.grid.latMax,
+                                           lut.grid.yaw,    lut.grid.pitch,  lut.grid.roll,   lut.grid.hfov};
+    for (std::size_t i = 0; i < hdr::GRID::count; ++i)
+        hdr::GRID::write(w, grid[i], i);
     for (std::size_t i = 0; i < lut.cameras.size(); ++i) {
         const auto& camera = lut.cameras[i];
         if (camera.id.size() > LutCamera::kMaxIdBytes || camera.id.empty())
             return fail(Errc::invalid_argument, "LUT: camera id \"" + camera.id +
                                                     "\" is empty or longer than 19 bytes");
-        const std::size_t record = LutFormat::kFixedHeaderBytes + i * LutFormat::kCameraRecordBytes;
-        std::memcpy(bytes.data() + record, camera.id.data(), camera.id.size());
-        w.put(record + 20, camera.width, 2);
-        w.put(record + 22, camera.height, 2);
-        w.put(record + 24, camera.pixels, 4);
+        std::memcpy(bytes.data() + cam::ID::at(i), camera.id.data(), camera.id.size());
+        cam::WIDTH::write(w, camera.width, i);
+        cam::HEIGHT::write(w, camera.height, i);
+        cam::PIXELS::write(w, camera.pixels, i);
     }
     for (std::size_t i = 0; i < lut.entries.size(); ++i)
-        w.put(headerBytes + i * 8, lut.entries[i], 8);
-    w.put(28, crc32(std::span<const std::uint8_t>(bytes).subspan(headerBytes)), 4);
-    w.put(kHeaderCrcOffset, headerCrc(bytes, headerBytes), 4);
+        lutfmt::storeLe(bytes.data() + headerBytes + i * LutFormat::kEntryBytes, lut.entries[i]);
+    hdr::ENTRIES_CRC::write(w, crc32(std::span<const std::uint8_t>(bytes).subspan(headerBytes)));
+    hdr::HEADER_CRC::write(w, headerCrc(bytes, headerBytes));
     return bytes;
 }
 
@@ -137,15 +124,15 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
     if (bytes.size() < LutFormat::kFixedHeaderBytes)
         return bad("truncated: " + std::to_string(bytes.size()) + " bytes is shorter than the " +
                    "128-byte header");
-    if (get(bytes, 0, 4) != LutFormat::kMagic)
-        return bad("not a camhead LUT (magic " + hex(get(bytes, 0, 4), 8) + ", expected " +
+    if (hdr::MAGIC::read(bytes) != LutFormat::kMagic)
+        return bad("not a camhead LUT (magic " + hex(hdr::MAGIC::read(bytes), 8) + ", expected " +
                    hex(LutFormat::kMagic, 8) + " \"CLUT\")");
-    if (get(bytes, 4, 2) != LutFormat::kVersion)
-        return bad("format version " + std::to_string(get(bytes, 4, 2)) +
+    if (hdr::VERSION::read(bytes) != LutFormat::kVersion)
+        return bad("format version " + std::to_string(hdr::VERSION::read(bytes)) +
                    " is not the supported version 1");
     Lut lut;
-    const auto headerBytes = static_cast<std::size_t>(get(bytes, 6, 2));
-    const auto cameraCount = static_cast<std::size_t>(get(bytes, 17, 1));
+    const auto headerBytes = static_cast<std::size_t>(hdr::HEADER_BYTES::read(bytes));
+    const auto cameraCount = static_cast<std::size_t>(hdr::CAMERA_COUNT::read(bytes));
     if (cameraCount < 1 || cameraCount > LutFormat::kMaxCameras)
         return bad("camera count " + std::to_string(cameraCount) + " is not 1..63");
     if (headerBytes != LutFormat::headerBytes(cameraCount))
@@ -155,33 +142,35 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
     if (bytes.size() < headerBytes)
         return bad("truncated: " + std::to_string(bytes.size()) + " bytes is shorter than the " +
                    std::to_string(headerBytes) + "-byte header");
-    const auto storedHeaderCrc = static_cast<std::uint32_t>(get(bytes, kHeaderCrcOffset, 4));
+    const auto storedHeaderCrc = hdr::HEADER_CRC::read(bytes);
     if (headerCrc(bytes, headerBytes) != storedHeaderCrc)
         return bad("header CRC32 mismatch (stored " + hex(storedHeaderCrc, 8) + ", computed " +
                    hex(headerCrc(bytes, headerBytes), 8) + "): the header is corrupted");
-    lut.grid.width = static_cast<int>(get(bytes, 8, 4));
-    lut.grid.height = static_cast<int>(get(bytes, 12, 4));
-    lut.k = static_cast<int>(get(bytes, 16, 1));
+    lut.grid.width = static_cast<int>(hdr::WIDTH::read(bytes));
+    lut.grid.height = static_cast<int>(hdr::HEIGHT::read(bytes));
+    lut.k = static_cast<int>(hdr::K::read(bytes));
     if (lut.k < 1 || lut.k > LutFormat::kMaxK)
         return bad("K = " + std::to_string(lut.k) + " is not 1..4");
-    const auto blend = get(bytes, 18, 1);
+    const auto blend = hdr::BLEND::read(bytes);
     if (blend > 2)
         return bad("blend mode " + std::to_string(blend) + " is not 0..2");
     lut.blend = static_cast<BlendMode>(blend);
-    const auto gridType = get(bytes, 19, 1);
+    const auto gridType = hdr::GRID_TYPE::read(bytes);
     if (gridType > 3)
         return bad("grid type " + std::to_string(gridType) + " is not 0..3");
     lut.grid.type = static_cast<GridType>(gridType);
-    if (get(bytes, 20, 1) != LutFormat::kEntryBytes || get(bytes, 21, 1) != Contribution::kPositionFracBits ||
-        get(bytes, 22, 1) != Contribution::kWeightFracBits || get(bytes, 23, 1) != Contribution::kGainFracBits)
+    if (hdr::ENTRY_SIZE::read(bytes) != hdr::ENTRY_SIZE::value ||
+        hdr::POSITION_FRAC_BITS::read(bytes) != hdr::POSITION_FRAC_BITS::value ||
+        hdr::WEIGHT_FRAC_BITS::read(bytes) != hdr::WEIGHT_FRAC_BITS::value ||
+        hdr::GAIN_FRAC_BITS::read(bytes) != hdr::GAIN_FRAC_BITS::value)
         return bad("fixed-point formats (entry bytes, position, weight, gain fraction bits) are not 8, 4, 14, 8");
-    double* grid[] = {&lut.grid.lonMin, &lut.grid.lonMax, &lut.grid.latMin, &lut.grid.latMax,
+    double* grid[hdr::GRID::count] = {&lut.grid.lonMin, &lut.grid.lonMax, &lut.grid.latMin, &lut.grid.latMax,
                       &lut.grid.yaw,    &lut.grid.pitch,  &lut.grid.roll,   &lut.grid.hfov};
-    for (std::size_t i = 0; i < 8; ++i)
-        *grid[i] = getDouble(bytes, kGridParamsOffset + 8 * i);
+    for (std::size_t i = 0; i < hdr::GRID::count; ++i)
+        *grid[i] = hdr::GRID::read(bytes, i);
     if (auto checked = PanoramaGrid::create(lut.grid); !checked)
         return bad(checked.error().message());
-    const auto entryBytes = static_cast<std::size_t>(get(bytes, 24, 4));
+    const auto entryBytes = static_cast<std::size_t>(hdr::ENTRY_BYTES::read(bytes));
     const std::size_t expected = lut.pixelCount() * std::size_t(lut.k) * LutFormat::kEntryBytes;
     if (entryBytes != expected)
         return bad("entry size " + std::to_string(entryBytes) + " does not match " +
@@ -191,30 +180,29 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
         return bad((bytes.size() < headerBytes + entryBytes ? "truncated: " : "trailing bytes: ") +
                    std::to_string(bytes.size()) + " bytes, expected " +
                    std::to_string(headerBytes + entryBytes));
-    const auto storedCrc = static_cast<std::uint32_t>(get(bytes, 28, 4));
+    const auto storedCrc = hdr::ENTRIES_CRC::read(bytes);
     const auto computedCrc = crc32(bytes.subspan(headerBytes));
     if (storedCrc != computedCrc)
         return bad("entries CRC32 mismatch (stored " + hex(storedCrc, 8) + ", computed " +
                    hex(computedCrc, 8) + "): the entries are corrupted");
-    lut.calibrationHash = get(bytes, 32, 8);
-    lut.sigmaD = fromFixed(get(bytes, 40, 4), 16);
-    lut.sigmaR = fromFixed(get(bytes, 44, 2), 16);
-    lut.confidenceThreshold = fromFixed(get(bytes, 46, 2), 16);
+    lut.calibrationHash = hdr::CALIBRATION_HASH::read(bytes);
+    lut.sigmaD = fromFixed(hdr::SIGMA_D::read(bytes), hdr::SIGMA_D::fracBits);
+    lut.sigmaR = fromFixed(hdr::SIGMA_R::read(bytes), hdr::SIGMA_R::fracBits);
+    lut.confidenceThreshold = fromFixed(hdr::CONFIDENCE::read(bytes), hdr::CONFIDENCE::fracBits);
     for (std::size_t i = 0; i < cameraCount; ++i) {
-        const std::size_t record = LutFormat::kFixedHeaderBytes + i * LutFormat::kCameraRecordBytes;
         LutCamera camera;
-        const char* id = reinterpret_cast<const char*>(bytes.data() + record);
+        const char* id = reinterpret_cast<const char*>(bytes.data() + cam::ID::at(i));
         camera.id.assign(id, strnlen(id, LutCamera::kMaxIdBytes + 1));
         if (camera.id.empty() || camera.id.size() > LutCamera::kMaxIdBytes)
             return bad("camera " + std::to_string(i) + ": id is empty or not NUL-terminated");
-        camera.width = static_cast<std::uint16_t>(get(bytes, record + 20, 2));
-        camera.height = static_cast<std::uint16_t>(get(bytes, record + 22, 2));
-        camera.pixels = static_cast<std::uint32_t>(get(bytes, record + 24, 4));
+        camera.width = cam::WIDTH::read(bytes, i);
+        camera.height = cam::HEIGHT::read(bytes, i);
+        camera.pixels = cam::PIXELS::read(bytes, i);
         lut.cameras.push_back(camera);
     }
     lut.entries.resize(lut.pixelCount() * std::size_t(lut.k));
     for (std::size_t i = 0; i < lut.entries.size(); ++i)
-        lut.entries[i] = get(bytes, headerBytes + 8 * i, 8);
+        lut.entries[i] = lutfmt::loadLe<std::uint64_t>(bytes.data() + headerBytes + LutFormat::kEntryBytes * i);
     // Entries that passed the CRC can still be wrong if the writer was: check the contract.
     for (std::size_t pixel = 0; pixel < lut.pixelCount(); ++pixel) {
         std::uint32_t sum = 0;
@@ -260,14 +248,14 @@ Result<Lut> readLutFile(const std::filesystem::path& file)
     std::vector<std::uint8_t> head(LutFormat::kFixedHeaderBytes);
     in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
     head.resize(static_cast<std::size_t>(in.gcount()));
-    if (head.size() < LutFormat::kFixedHeaderBytes || get(head, 0, 4) != LutFormat::kMagic ||
-        get(head, 4, 2) != LutFormat::kVersion)
+    if (head.size() < LutFormat::kFixedHeaderBytes || hdr::MAGIC::read(head) != LutFormat::kMagic ||
+        hdr::VERSION::read(head) != LutFormat::kVersion)
         return parseLut(head, source); // names what is wrong with the header
     in.close();
-    const auto cameraCount = static_cast<std::size_t>(get(head, 17, 1));
+    const auto cameraCount = static_cast<std::size_t>(hdr::CAMERA_COUNT::read(head));
     const std::uint64_t declared =
         std::uint64_t(LutFormat::headerBytes(std::min(cameraCount, LutFormat::kMaxCameras))) +
-        get(head, 24, 4);
+        hdr::ENTRY_BYTES::read(head);
     if (declared > std::numeric_limits<std::size_t>::max())
         return fail(Errc::refused, source + ": its header declares " + std::to_string(declared) +
                                        " bytes, more than this system can hold");

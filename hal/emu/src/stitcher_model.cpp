@@ -2,6 +2,7 @@
 #include "camhead/hal/emu/stitcher_model.hpp"
 
 #include "camhead/hal/crc32.hpp"
+#include "camhead/regs/lut_format.hpp"
 #include "camhead/regs/panohead/stitcher.hpp"
 
 #include <algorithm>
@@ -15,26 +16,16 @@
 namespace camhead::hal::emu {
 
 namespace st = regs::panohead::stitcher;
+// The LUT file contract (lut-format.md), generated from fpga-bitstreams/panohead/lut-header.json.
+namespace hdr = lutfmt::header;
+namespace ent = lutfmt::entry;
 
 namespace {
 
-std::uint64_t le(std::span<const std::uint8_t> bytes, std::size_t offset, int size)
-{
-    std::uint64_t v = 0;
-    for (int i = 0; i < size; ++i)
-        v |= std::uint64_t(bytes[offset + std::size_t(i)]) << (8 * i);
-    return v;
-}
-
-// LUT file contract (fpga-bitstreams/panohead/lut-format.md).
-constexpr std::uint32_t lutMagic = 0x54554c43; // "CLUT"
-constexpr std::size_t lutFixedHeader = 128;
-constexpr std::size_t lutSigmaROffset = 44;
-constexpr std::uint64_t lutRangeBit = std::uint64_t(1) << 38;
 // Adaptive Gaussian range term (lut-format.md, "Adaptive Gaussian range term").
 constexpr unsigned rangeRomEntries = 256; // d / sigma_r in 1/32 steps, 0 .. 255/32
 constexpr int rangeRomFracBits = 5;
-constexpr unsigned rangeMaxSlots = 4; // the LUT format's K ceiling
+constexpr unsigned rangeMaxSlots = lutfmt::MAX_K; // the LUT format's K ceiling
 
 } // namespace
 
@@ -97,24 +88,24 @@ void StitcherModel::runFrame()
     const std::uint64_t lutAddr = std::uint64_t(*peek("LUT_ADDR_HI")) << 32 | *peek("LUT_ADDR_LO");
     const std::uint32_t lutSize = *peek("LUT_SIZE");
     auto lut = memory_.map(lutAddr, lutSize);
-    if (!lut || lutSize < lutFixedHeader) {
+    if (!lut || lutSize < lutfmt::FIXED_HEADER_BYTES) {
         stop(st::ERR_CODE::CODE::DDR_READ, "LUT of " + std::to_string(lutSize) + " bytes at " +
                                                hex(lutAddr, 8) + " is not readable");
         return;
     }
     const std::span<const std::uint8_t> bytes = *lut;
-    if (le(bytes, 0, 4) != lutMagic || le(bytes, 4, 2) != 1) {
+    if (hdr::MAGIC::read(bytes) != lutfmt::MAGIC || hdr::VERSION::read(bytes) != lutfmt::VERSION) {
         stop(st::ERR_CODE::CODE::LUT_FORMAT, "no version-1 LUT header at " + hex(lutAddr, 8));
         return;
     }
-    const auto headerBytes = static_cast<std::size_t>(le(bytes, 6, 2));
-    const std::uint32_t width = std::uint32_t(le(bytes, 8, 4));
-    const std::uint32_t height = std::uint32_t(le(bytes, 12, 4));
-    const unsigned k = unsigned(le(bytes, 16, 1));
-    const unsigned cameras = unsigned(le(bytes, 17, 1));
-    const auto entryBytes = static_cast<std::size_t>(le(bytes, 24, 4));
-    if (headerBytes < lutFixedHeader || headerBytes + entryBytes != lutSize ||
-        entryBytes != std::size_t(width) * height * k * 8) {
+    const auto headerBytes = static_cast<std::size_t>(hdr::HEADER_BYTES::read(bytes));
+    const std::uint32_t width = hdr::WIDTH::read(bytes);
+    const std::uint32_t height = hdr::HEIGHT::read(bytes);
+    const unsigned k = unsigned(hdr::K::read(bytes));
+    const unsigned cameras = unsigned(hdr::CAMERA_COUNT::read(bytes));
+    const auto entryBytes = static_cast<std::size_t>(hdr::ENTRY_BYTES::read(bytes));
+    if (headerBytes < lutfmt::FIXED_HEADER_BYTES || headerBytes + entryBytes != lutSize ||
+        entryBytes != std::size_t(width) * height * k * lutfmt::ENTRY_BYTES) {
         stop(st::ERR_CODE::CODE::LUT_SIZE, "LUT_SIZE " + std::to_string(lutSize) +
                                                " does not match its header (" +
                                                std::to_string(headerBytes) + " + " +
@@ -168,7 +159,7 @@ void StitcherModel::runFrame()
         return;
     }
     std::uint64_t readBytes = lutSize;
-    const auto sigmaR = static_cast<std::uint32_t>(le(bytes, lutSigmaROffset, 2)); // u0.16, 0: no range term
+    const std::uint32_t sigmaR = hdr::SIGMA_R::read(bytes); // u0.16, 0: no range term
     if (!runPixels(entries, k, cameras, sigmaR, *out, outStride, readBytes))
         return;
 
@@ -308,24 +299,24 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
             for (std::uint32_t u = 0; u < width; ++u) {
                 std::array<std::uint64_t, 3> acc{}, den{}, accLut{};
                 bool any = false, allSat = true, allLow = true;
-                const std::uint8_t* e = entries.data() + (std::size_t(v) * width + u) * k * 8;
-                const bool ranged = adaptive && (le({e, 8}, 0, 8) & lutRangeBit) != 0;
+                const std::uint8_t* e = entries.data() + (std::size_t(v) * width + u) * k * lutfmt::ENTRY_BYTES;
+                const bool ranged = adaptive && ent::RANGE::get(lutfmt::loadLe<std::uint64_t>(e)) != 0;
                 // The range path holds each contribution's radiance until all are fetched.
                 std::array<std::array<std::uint64_t, 3>, rangeMaxSlots> rangeR{};
                 std::array<std::uint64_t, rangeMaxSlots> rangeWeight{};
                 unsigned rangeCount = 0;
-                for (unsigned slot = 0; slot < k; ++slot, e += 8) {
-                    const std::uint64_t word = le({e, 8}, 0, 8);
-                    const unsigned cam = unsigned(word >> 32) & 63u;
-                    if (cam == 63)
+                for (unsigned slot = 0; slot < k; ++slot, e += lutfmt::ENTRY_BYTES) {
+                    const std::uint64_t word = lutfmt::loadLe<std::uint64_t>(e);
+                    const auto cam = unsigned(ent::CAMERA::get(word));
+                    if (cam == ent::CAMERA::empty)
                         continue;
                     if (cam >= cameras || sources[cam].empty()) {
                         badIndex = true;
                         continue;
                     }
-                    const std::uint32_t x = std::uint32_t(word & 0xffff), y = std::uint32_t(word >> 16) & 0xffff;
-                    const std::uint64_t weight = (word >> 39) & 0x7fff;
-                    const std::uint64_t gain = (word >> 54) & 0x3ff;
+                    const auto x = std::uint32_t(ent::X::get(word)), y = std::uint32_t(ent::Y::get(word));
+                    const std::uint64_t weight = ent::WEIGHT::get(word);
+                    const std::uint64_t gain = ent::GAIN::get(word);
                     int x0 = int(x >> 4), y0 = int(y >> 4);
                     int fx = int(x & 15), fy = int(y & 15);
                     if (!bilinear) {

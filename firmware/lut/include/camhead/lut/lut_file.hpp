@@ -3,6 +3,7 @@
 
 #include "camhead/hal/result.hpp"
 #include "camhead/lut/lut.hpp"
+#include "camhead/regs/lut_format.hpp" // generated from fpga-bitstreams/panohead/lut-header.json
 
 #include <cstdint>
 #include <filesystem>
@@ -11,15 +12,16 @@
 
 namespace camhead::lut {
 
+// The format's constants, from the generated layout (namespace lutfmt).
 struct LutFormat {
-    static constexpr std::uint32_t kMagic = 0x54554c43; // "CLUT" in file order
-    static constexpr std::uint16_t kVersion = 1;        // panohead capability lut_format_version
-    static constexpr std::size_t kFixedHeaderBytes = 128;
-    static constexpr std::size_t kCameraRecordBytes = 32;
-    static constexpr std::size_t kAlignment = 64;
-    static constexpr std::size_t kEntryBytes = 8;
-    static constexpr int kMaxK = 4;
-    static constexpr std::size_t kMaxCameras = 63;
+    static constexpr std::uint32_t kMagic = lutfmt::MAGIC; // "CLUT" in file order
+    static constexpr std::uint16_t kVersion = lutfmt::VERSION; // panohead capability lut_format_version
+    static constexpr std::size_t kFixedHeaderBytes = lutfmt::FIXED_HEADER_BYTES;
+    static constexpr std::size_t kCameraRecordBytes = lutfmt::CAMERA_RECORD_BYTES;
+    static constexpr std::size_t kAlignment = lutfmt::ALIGNMENT;
+    static constexpr std::size_t kEntryBytes = lutfmt::ENTRY_BYTES;
+    static constexpr int kMaxK = int(lutfmt::MAX_K);
+    static constexpr std::size_t kMaxCameras = lutfmt::MAX_CAMERAS;
 
     // Header size for `cameras` cameras: 128 + 32 per camera, rounded up to 64.
     static std::size_t headerBytes(std::size_t cameras);
