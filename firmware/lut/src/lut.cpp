@@ -94,13 +94,14 @@ std::optional<BlendMode> blendModeFromName(std::string_view name)
 
 Contribution Contribution::unpack(std::uint64_t word)
 {
+    namespace e = lutfmt::entry;
     Contribution c;
-    c.x = static_cast<std::uint16_t>(word & 0xffff);
-    c.y = static_cast<std::uint16_t>((word >> 16) & 0xffff);
-    c.camera = static_cast<std::uint8_t>((word >> 32) & 0x3f);
-    c.rangeTerm = ((word >> 38) & 1) != 0;
-    c.weight = static_cast<std::uint16_t>((word >> 39) & 0x7fff);
-    c.gain = static_cast<std::uint16_t>((word >> 54) & 0x3ff);
+    c.x = static_cast<std::uint16_t>(e::X::get(word));
+    c.y = static_cast<std::uint16_t>(e::Y::get(word));
+    c.camera = static_cast<std::uint8_t>(e::CAMERA::get(word));
+    c.rangeTerm = e::RANGE::get(word) != 0;
+    c.weight = static_cast<std::uint16_t>(e::WEIGHT::get(word));
+    c.gain = static_cast<std::uint16_t>(e::GAIN::get(word));
     return c;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "camhead/lut/panorama_grid.hpp"
+#include "camhead/regs/lut_format.hpp" // generated from fpga-bitstreams/panohead/lut-header.json
 
 #include <cstdint>
 #include <memory>
@@ -93,11 +94,12 @@ struct Contribution {
     double weightValue() const { return weight / double(kWeightOne); }
     double gainValue() const { return gain / double(1 << kGainFracBits); }
 
+    // The entry word of fpga-bitstreams/panohead/lut-header.json (generated lutfmt::entry).
     std::uint64_t pack() const
     {
-        return std::uint64_t(x) | std::uint64_t(y) << 16 | std::uint64_t(camera & 0x3f) << 32 |
-               std::uint64_t(rangeTerm ? 1 : 0) << 38 | std::uint64_t(weight & 0x7fff) << 39 |
-               std::uint64_t(gain & 0x3ff) << 54;
+        namespace e = lutfmt::entry;
+        return e::X::make(x) | e::Y::make(y) | e::CAMERA::make(camera) | e::RANGE::make(rangeTerm ? 1 : 0) |
+               e::WEIGHT::make(weight) | e::GAIN::make(gain);
     }
     static Contribution unpack(std::uint64_t word);
 };
