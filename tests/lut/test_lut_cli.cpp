@@ -190,9 +190,12 @@ TEST_CASE("camhead-lut usage errors exit 2 with a message", "[lut][cli]")
 
 TEST_CASE("camhead-lut --help exits 0", "[lut][cli]")
 {
-    const auto run = lutTool("--help");
-    CHECK(run.status == 0);
-    CHECK(contains(run, "camhead-lut build --rig FILE"));
+    for (const char* help : {"--help", "build --help", "info -h", "verify --help"}) {
+        const auto run = lutTool(help);
+        INFO(help);
+        CHECK(run.status == 0);
+        CHECK(contains(run, "camhead-lut build --rig FILE"));
+    }
 }
 
 TEST_CASE("a failing camhead-lut build leaves no output file", "[lut][cli]")
@@ -207,12 +210,12 @@ TEST_CASE("a failing camhead-lut build leaves no output file", "[lut][cli]")
         CHECK(contains(run, "not valid JSON"));
         CHECK(s.listing() == std::vector<std::string>{"broken.json"});
     }
-    SECTION("a grid the builder refuses")
+    SECTION("a longitude range that is not a range: a usage error, before anything is built")
     {
         const auto run = lutTool(smallBuild(s, "a.lut") + " --lon-range 10,-10");
         INFO(run.output);
-        CHECK(run.status == 1);
-        CHECK(contains(run, "grid: longitude range must be increasing"));
+        CHECK(run.status == 2);
+        CHECK(contains(run, "--lon-range: 10,-10: MIN,MAX with MIN below MAX"));
         CHECK(s.listing().empty());
     }
     SECTION("an output that cannot be renamed into place leaves no temporary behind")

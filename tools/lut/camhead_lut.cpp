@@ -214,6 +214,8 @@ lut::GridParams gridFromArguments(const Arguments& args)
     auto params = lut::PanoramaGrid::defaults(*type, width, height);
     if (auto range = args.get("lon-range")) {
         const auto v = parseList("lon-range", *range, 2);
+        if (!(v[0] < v[1]) || v[0] < -180 || v[1] > 180)
+            throw UsageError{"--lon-range: " + *range + ": MIN,MAX with MIN below MAX, within -180..180 degrees"};
         params.lonMin = v[0] * kDegree;
         params.lonMax = v[1] * kDegree;
     }
@@ -510,6 +512,12 @@ int main(int argc, char** argv)
         if (argc < 2)
             throw UsageError{"missing command"};
         const std::string command = argv[1];
+        // COMMAND --help: the usage, as for camhead-lut --help.
+        for (int i = 2; i < argc; ++i)
+            if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
+                std::cout << kUsage;
+                return kExitOk;
+            }
         if (command == "build")
             return runBuild(argc, argv);
         if (command == "info")
