@@ -92,22 +92,37 @@ Result<PerturbedRig> perturbRig(const Rig& nominal, const PerturbOptions& o)
         change.id = camera.id;
         change.axis = random.direction();
         change.rotationDeg = o.rotationDeg;
+        // Every draw is made whatever the amounts (a seed gives the same draws), but a zero
+        // amount leaves its field's bits alone: turning by an exact identity can still flip
+        // the sign of a zero entry, which changes the calibration hash.
         const Eigen::Matrix3d turn =
             Eigen::AngleAxisd(o.rotationDeg * std::numbers::pi / 180, change.axis).toRotationMatrix();
-        camera.rotation = turn * camera.rotation;
+        if (o.rotationDeg > 0)
+            camera.rotation = turn * camera.rotation;
         const Eigen::Vector3d move = random.direction() * (o.positionMm * random.unit());
-        camera.position += move / 1000;
+        if (o.positionMm > 0)
+            camera.position += move / 1000;
         change.positionMm = move.norm();
         change.focalFraction = o.focalFraction * random.symmetric();
-        camera.fx *= 1 + change.focalFraction;
-        camera.fy *= 1 + change.focalFraction;
+        if (o.focalFraction > 0) {
+            camera.fx *= 1 + change.focalFraction;
+            camera.fy *= 1 + change.focalFraction;
+        }
         change.principalPx = {o.principalPx * random.symmetric(), o.principalPx * random.symmetric()};
-        camera.cx += change.principalPx.x();
-        camera.cy += change.principalPx.y();
-        for (int i = 0; i < distortionTerms(camera.model); ++i)
-            camera.distortion[std::size_t(i)] += o.distortion * random.symmetric();
-        for (auto& v : camera.vignetting)
-            v += o.vignetting * random.symmetric();
+        if (o.principalPx > 0) {
+            camera.cx += change.principalPx.x();
+            camera.cy += change.principalPx.y();
+        }
+        for (int i = 0; i < distortionTerms(camera.model); ++i) {
+            const double d = o.distortion * random.symmetric();
+            if (o.distortion > 0)
+                camera.distortion[std::size_t(i)] += d;
+        }
+        for (auto& v : camera.vignetting) {
+            const double d = o.vignetting * random.symmetric();
+            if (o.vignetting > 0)
+                v += d;
+        }
         out.changes.push_back(change);
     }
     if (auto s = out.truth.validate(); !s) {
