@@ -39,7 +39,7 @@ const char* const kUsage = R"(usage:
     rig turned by exactly D degrees (default 0.5) about a random axis, moved by up to MM
     (2), fx and fy scaled by up to +-P % (1), cx and cy moved by up to PX pixels (2), each
     distortion coefficient by up to D (0.002), each vignetting coefficient by up to V (0.05);
-    the same seed (default 1) gives the same rig on every machine. Prints what changed.
+    the same seed (default 1) gives the same draws on every machine. Prints what changed.
   camhead-calib --version [--json]
   --json (anywhere)  the result is one JSON object on stdout ({"ok":true,...}); a failure
                      is {"ok":false,"error":"..."} on stdout with the same exit status
