@@ -97,6 +97,14 @@ long long wholeNumber(const std::string& option, const std::string& text, long l
     return v;
 }
 
+// The value after option argv[i] (i moves onto it), or a usage error naming the option.
+std::string optionValue(int argc, char** argv, int& i)
+{
+    if (i + 1 >= argc)
+        throw UsageError{std::string(argv[i]) + " needs a value"};
+    return argv[++i];
+}
+
 Result<exposure::BracketImage> readImage(const std::string& file, int bits, double time)
 {
     exposure::BracketImage im;
@@ -134,11 +142,7 @@ int response(int argc, char** argv)
     std::vector<std::string>* list = nullptr;
     for (int i = 2; i < argc; ++i) {
         const std::string arg = argv[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= argc)
-                throw UsageError{arg + " needs a value"};
-            return argv[++i];
-        };
+        auto value = [&] { return optionValue(argc, argv, i); };
         if (arg == "--images") {
             list = &images;
         } else if (arg == "--times") {
@@ -213,11 +217,7 @@ int perturb(int argc, char** argv)
     calib::PerturbOptions options;
     for (int i = 2; i < argc; ++i) {
         const std::string arg = argv[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= argc)
-                throw UsageError{arg + " needs a value"};
-            return argv[++i];
-        };
+        auto value = [&] { return optionValue(argc, argv, i); };
         auto amount = [&](double max) {
             const double v = number(arg, value());
             if (v < 0 || v > max)

@@ -145,8 +145,9 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
         std::uint64_t(drivers::StitcherDriver::framebufferStride(mode.width)) * std::uint64_t(mode.height);
     report.memory.push_back(
         {"panorama framebuffers", design.capability("framebuffers").value_or(2), alignUp(fbBytes, kPageBytes)});
+    // The HDMI output's framebuffers (HdmiOutput::allocate): XRGB8888 at the scan-out's stride.
     const unsigned displayPixelBytes = drivers::bytesPerPixel(drivers::ScanoutFormat::xrgb8888);
-    const std::uint64_t displayStride = (std::uint64_t(mode.displayWidth) * displayPixelBytes + 63) / 64 * 64;
+    const std::uint64_t displayStride = drivers::minimumStride(mode.displayWidth, drivers::ScanoutFormat::xrgb8888);
     const std::uint64_t displayBytes = displayStride * std::uint64_t(mode.displayHeight);
     if (displayBytes)
         report.memory.push_back({"display framebuffers", 2, alignUp(displayBytes, kPageBytes)});

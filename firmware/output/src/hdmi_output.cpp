@@ -78,7 +78,7 @@ Status HdmiOutput::start()
 
 Status HdmiOutput::allocate(const VideoTiming& timing)
 {
-    const std::uint32_t stride = (static_cast<std::uint32_t>(timing.width()) * 4 + 63) / 64 * 64;
+    const std::uint32_t stride = drivers::minimumStride(timing.width(), drivers::ScanoutFormat::xrgb8888);
     const std::size_t size = static_cast<std::size_t>(stride) * static_cast<std::size_t>(timing.height());
     if (buffers_[0] && buffers_[0]->size() >= size && stride_ == stride)
         return ok();

@@ -484,7 +484,7 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     stitcher_ = std::make_unique<drivers::StitcherDriver>(**window, irq ? *irq : nullptr, platform_.dma());
     if (auto s = uploadLut(); !s)
         return s;
-    const std::uint32_t stride = (std::uint32_t(config.width) * 3 + 63) / 64 * 64;
+    const std::uint32_t stride = drivers::StitcherDriver::framebufferStride(config.width);
     for (std::size_t i = 0; i < 2; ++i) {
         auto fb = platform_.dma().allocate(std::size_t(stride) * std::size_t(config.height),
                                            "framebuffer" + std::to_string(i));

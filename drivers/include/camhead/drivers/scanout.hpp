@@ -9,6 +9,11 @@ namespace camhead::drivers {
 
 enum class ScanoutFormat : std::uint8_t { rgb888 = 0, xrgb8888 = 1, yuyv = 2, mono8 = 3 };
 unsigned bytesPerPixel(ScanoutFormat format);
+// The smallest stride the scan-out takes for `width` pixels: a line rounded up to 64 bytes.
+inline std::uint32_t minimumStride(int width, ScanoutFormat format)
+{
+    return (std::uint32_t(width) * bytesPerPixel(format) + 63) / 64 * 64;
+}
 
 struct ScanoutConfig {
     std::array<std::uint64_t, 2> framebuffers{}; // DDR bus addresses, 64-byte aligned
