@@ -115,6 +115,33 @@ TEST_CASE("checkFault refuses what the board or its design does not have", "[fau
     }
 }
 
+TEST_CASE("hw-set on a co-simulated instance is refused before bring-up; other windows and fault kinds are not",
+          "[faults]")
+{
+    // As rtl-ring8 is (its board file needs an RTL build; the check needs only the board's data).
+    auto board = board::loadBoard("emu-ring8", board::defaultBspDir()).value();
+    board.name = "cosim-ring8";
+    board.cosim = board::Board::Cosim::verilator;
+    const auto* design = regs::findDesign(board.design);
+    REQUIRE(design);
+    CHECK(board::isCosimulated(board, "camrx"));
+    CHECK(board::isCosimulated(board, "stitcher"));
+    CHECK_FALSE(board::isCosimulated(board, "sysid"));
+    auto check = [&](const char* spec) { return platform::checkFault(platform::parseFault(spec).value(), board, *design); };
+    auto refused = check("hw-set:stitcher.STATUS=0x1");
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().code() == Errc::invalid_argument);
+    CHECK(refused.error().message() ==
+          "hw-set:stitcher.STATUS=0x1: stitcher is co-simulated RTL on board cosim-ring8: hw-set needs a model's "
+          "register file (stuck-low and ignore-writes work on any window)");
+    CHECK_FALSE(check("hw-set:camrx0.STATUS=0x1"));
+    CHECK(check("hw-set:sysid.SCRATCH=0x1"));
+    CHECK(check("stuck-low:stitcher.CTRL:0x1"));
+    CHECK(check("ignore-writes:camrx0.CTRL"));
+    board.cosim = board::Board::Cosim::none;
+    CHECK(check("hw-set:stitcher.STATUS=0x1"));
+}
+
 TEST_CASE("the emulated head offers its capabilities through Platform and plays injected faults",
           "[faults][platform]")
 {

@@ -8,6 +8,7 @@
 #include "camhead/base/json.hpp"
 #include "camhead/regs/regmap.hpp"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include <cstdlib>
@@ -384,6 +385,20 @@ const GpioLineDesc* Board::findGpio(const std::string& lineName) const
         if (line.line == lineName)
             return &line;
     return nullptr;
+}
+
+std::span<const std::string_view> cosimulatedIpTypes(Board::Cosim cosim)
+{
+    static constexpr std::string_view verilator[] = {"camrx", "stitcher"};
+    if (cosim == Board::Cosim::verilator)
+        return verilator;
+    return {};
+}
+
+bool isCosimulated(const Board& board, std::string_view ipType)
+{
+    const auto types = cosimulatedIpTypes(board.cosim);
+    return std::find(types.begin(), types.end(), ipType) != types.end();
 }
 
 Result<Board> parseBoard(const std::string& text, const fs::path& file)

@@ -12,7 +12,7 @@ set(panohead_gen ${CAMHEAD_REGMAP_RTL_DIR}/panohead)
 add_library(camhead_platform_rtl STATIC src/verilator_backend.cpp)
 target_include_directories(camhead_platform_rtl PUBLIC include)
 target_link_libraries(camhead_platform_rtl
-    PUBLIC camhead_hal_rtl camhead_hal_emu camhead_regs
+    PUBLIC camhead_hal_rtl camhead_hal_emu camhead_regs camhead_board
     PRIVATE camhead_warnings)
 add_dependencies(camhead_platform_rtl camhead_regs_generated)
 

@@ -520,11 +520,7 @@ Status EmuHead::applyFault(const EmuFault& fault)
         return addFaultHook(bus->root(), mux->address, [](const hal::I2cMessage&) { return I2cFault::stuck_sda; });
     }
     case EmuFault::Kind::hwSet: {
-        auto* model = ipModel(instance);
-        if (!model && cosimCores_.count(instance))
-            return fail(Errc::unsupported, "fault " + fault.spec + ": " + instance +
-                                               " is co-simulated RTL on this board: hw-set needs a model's "
-                                               "register file (stuck-low and ignore-writes work on any window)");
+        auto* model = ipModel(instance); // checkFault() above refused co-simulated instances
         if (!model)
             return fail(Errc::not_found, "fault " + fault.spec + ": no model of " + instance);
         return model->hwSet(reg, fault.value);

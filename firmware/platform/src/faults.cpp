@@ -258,6 +258,11 @@ Status checkFault(const EmuFault& fault, const board::Board& board, const regs::
         if (!instance->ip->findRegister(fault.target.substr(dot + 1)))
             return fail(Errc::invalid_argument, fault.spec + ": " + std::string(instance->ip->name) +
                                                     " has no register " + fault.target.substr(dot + 1));
+        if (fault.kind == Kind::hwSet && board::isCosimulated(board, instance->ip->name))
+            return fail(Errc::invalid_argument,
+                        fault.spec + ": " + std::string(instance->name) + " is co-simulated RTL on board " +
+                            board.name + ": hw-set needs a model's register file (stuck-low and "
+                                         "ignore-writes work on any window)");
         break;
     }
     case Kind::lutCrc:

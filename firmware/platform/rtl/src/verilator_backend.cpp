@@ -6,6 +6,7 @@
 #include "Vstitcher.h"
 #include "verilated.h"
 
+#include "camhead/board/board.hpp"
 #include "camhead/hal/rtl/axi4_read_slave.hpp"
 #include "camhead/hal/rtl/axi4_write_slave.hpp"
 #include "camhead/hal/rtl/axi_lite_window.hpp"
@@ -268,6 +269,9 @@ public:
     Result<std::unique_ptr<hal::rtl::CosimCore>> make(const hal::rtl::CoreSite& site) override
     {
         const std::string_view ip = site.instance.ip->name;
+        const auto types = board::cosimulatedIpTypes(board::Board::Cosim::verilator);
+        if (std::find(types.begin(), types.end(), ip) == types.end())
+            return std::unique_ptr<hal::rtl::CosimCore>(); // a model's window
         // one DDR for every core (they run one after another, so they never contend)
         if (site.ddr && !ddr_)
             ddr_ = std::make_unique<hal::rtl::DdrModel>(*site.ddr);
@@ -275,7 +279,7 @@ public:
             return std::unique_ptr<hal::rtl::CosimCore>(std::make_unique<CamrxCore>(site, camrx_, ddr_.get()));
         if (ip == "stitcher")
             return std::unique_ptr<hal::rtl::CosimCore>(std::make_unique<StitcherCore>(site, stitcher_, ddr_.get()));
-        return std::unique_ptr<hal::rtl::CosimCore>();
+        return fail(Errc::unsupported, "the verilator backend lists " + std::string(ip) + " as co-simulated but has no core for it");
     }
 
     std::string summary() const override

@@ -6,7 +6,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -120,6 +122,12 @@ struct Board {
 
 // Load and validate. Errors name the file, the JSON path and what is wrong:
 // "bsp/x/board.json: $.sensors[2].address: 0x90 is not a 7-bit I2C address".
+// The IP types a co-simulation backend takes from simulated RTL (the other windows stay models):
+// one list for the backend that builds the cores and for the checks that refuse, before bring-up,
+// what needs a model's register file (hw-set).
+std::span<const std::string_view> cosimulatedIpTypes(Board::Cosim cosim);
+bool isCosimulated(const Board& board, std::string_view ipType);
+
 Result<Board> loadBoardFile(const std::filesystem::path& file);
 Result<Board> parseBoard(const std::string& text, const std::filesystem::path& file);
 
