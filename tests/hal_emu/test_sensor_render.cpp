@@ -1,5 +1,7 @@
 // IMX219 physics side and the receiver: frames from the scene into DDR with statistics.
+#include "camhead/base/crc32.hpp"
 #include "camhead/hal/emu/camrx_model.hpp"
+#include "camhead/hal/emu/sensor_renderer.hpp"
 #include "camhead/hal/emu/imx219_model.hpp"
 #include "camhead/regs/panohead/camrx.hpp"
 #include "camhead/regs/regmap.hpp"
@@ -132,6 +134,38 @@ TEST_CASE("noise is seeded: the same seed gives the same frame", "[emu][sensor]"
     };
     CHECK(render(7) == render(7));
     CHECK(render(7) != render(8));
+}
+
+TEST_CASE("a seeded noisy frame is pinned: rows render in parallel from the same noise stream",
+          "[emu][sensor]")
+{
+    // The renderer splits rows across cores, each starting the serial xorshift stream at
+    // its row (a jump of y x width draws); these CRCs are the serial renderer's frames.
+    TinyPinhole optics;
+    const auto scene = uniformScene(0.3f);
+    SensorRenderer renderer;
+    renderer.prepare(optics, scene.get(), true);
+    SensorPhysics physics;
+    physics.seed = 7;
+    std::vector<std::uint16_t> pixels(std::size_t(optics.width()) * std::size_t(optics.height()));
+    const SensorRenderer::RowExposure exposure = [](int row) { return row & 2 ? 0.5 : 1.0; };
+    auto crc = [&pixels] {
+        return camhead::crc32({reinterpret_cast<const std::uint8_t*>(pixels.data()), pixels.size() * 2});
+    };
+    // Pinned on x86-64 only: elsewhere the compiler may fuse the ADC's multiply-add.
+    std::vector<std::uint32_t> crcs;
+    renderer.render(physics, 3, exposure, 1.5, nullptr, pixels);
+    crcs.push_back(crc());
+    const SensorRenderer::Pattern ramp = [](int x, int y) { return (x + 2 * y) / 160.0; };
+    renderer.render(physics, 4, exposure, 1.0, &ramp, pixels);
+    crcs.push_back(crc());
+    physics.responseExponent = 0.8;
+    renderer.render(physics, 5, exposure, 1.0, nullptr, pixels);
+    crcs.push_back(crc());
+    CHECK(crcs[0] != crcs[1]);
+#if defined(__x86_64__)
+    CHECK(crcs == std::vector<std::uint32_t>{0x84a3f8c7u, 0xce4a5b59u, 0x0540f14eu});
+#endif
 }
 
 TEST_CASE("out-of-range gain codes are refused by the model", "[emu][sensor]")

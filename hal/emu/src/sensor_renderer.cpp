@@ -1,7 +1,10 @@
 // Shared sensor physics: irradiance table, table-driven seeded noise, quantisation.
 #include "camhead/hal/emu/sensor_renderer.hpp"
 
+#include "parallel_rows.hpp"
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -14,6 +17,41 @@ float filtered(const Radiance& r, int c)
 {
     return c < 0 ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b : c == 0 ? r.r : c == 3 ? r.b : r.g;
 }
+
+// The noise stream's state step (xorshift64, shifts 12, 25, 27).
+[[gnu::always_inline]] inline std::uint64_t xorshift(std::uint64_t state)
+{
+    state ^= state >> 12;
+    state ^= state << 25;
+    state ^= state >> 27;
+    return state;
+}
+
+// The step is linear over GF(2): n steps at once are a 64x64 bit matrix, kept as the
+// images of the 64 unit vectors, so the state at row y is y such jumps of one row's draws.
+struct Jump {
+    std::array<std::uint64_t, 64> column{};
+
+    explicit Jump(int steps)
+    {
+        for (unsigned bit = 0; bit < 64; ++bit) {
+            std::uint64_t v = std::uint64_t(1) << bit;
+            for (int i = 0; i < steps; ++i)
+                v = xorshift(v);
+            column[bit] = v;
+        }
+    }
+    std::uint64_t operator()(std::uint64_t state) const
+    {
+        std::uint64_t out = 0;
+        for (unsigned bit = 0; bit < 64; ++bit)
+            out ^= column[bit] & (0 - ((state >> bit) & 1));
+        return out;
+    }
+};
+
+// Rows of a sensor frame per worker: the 8 cores the receiver model also uses at most.
+constexpr unsigned maxRenderWorkers = 8;
 
 } // namespace
 
@@ -57,19 +95,22 @@ void SensorRenderer::buildMapTable(const SensorOptics& optics, const RadianceMap
     mapU_.assign(n, -1.0f);
     mapV_.assign(n, 0.0f);
     vignetting_.assign(n, 0.0f);
-    for (int y = 0; y < height_; ++y)
-        for (int x = 0; x < width_; ++x) {
-            const double px = x + 0.5, py = y + 0.5;
-            Direction ray;
-            if (!optics.pixelRay(px, py, ray))
-                continue;
-            double u = 0, v = 0;
-            RadianceMap::directionToMap(ray, scene.width(), scene.height(), u, v);
-            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
-            mapU_[i] = static_cast<float>(u);
-            mapV_[i] = static_cast<float>(v);
-            vignetting_[i] = static_cast<float>(optics.vignetting(px, py));
-        }
+    // Each pixel's ray on its own: rows on every core (pixelRay and vignetting are const).
+    parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
+        for (int y = begin; y < end; ++y)
+            for (int x = 0; x < width_; ++x) {
+                const double px = x + 0.5, py = y + 0.5;
+                Direction ray;
+                if (!optics.pixelRay(px, py, ray))
+                    continue;
+                double u = 0, v = 0;
+                RadianceMap::directionToMap(ray, scene.width(), scene.height(), u, v);
+                const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+                mapU_[i] = static_cast<float>(u);
+                mapV_[i] = static_cast<float>(v);
+                vignetting_[i] = static_cast<float>(optics.vignetting(px, py));
+            }
+    });
     tableOptics_ = &optics;
     tableScene_ = &scene;
 }
@@ -82,15 +123,17 @@ void SensorRenderer::turnTable(const RadianceMap& scene, double yaw)
     double shift = std::fmod(scene.yawToU(yaw), w);
     if (shift < 0)
         shift += w;
-    for (int y = 0; y < height_; ++y)
-        for (int x = 0; x < width_; ++x) {
-            const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
-            if (mapU_[i] < 0)
-                continue;
-            const Radiance r = scene.sampleMap(mapU_[i] + shift, mapV_[i]);
-            const float value = filtered(r, channel(x, y));
-            irradiance_[i] = value * vignetting_[i];
-        }
+    parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
+        for (int y = begin; y < end; ++y)
+            for (int x = 0; x < width_; ++x) {
+                const std::size_t i = std::size_t(y) * std::size_t(width_) + std::size_t(x);
+                if (mapU_[i] < 0)
+                    continue;
+                const Radiance r = scene.sampleMap(mapU_[i] + shift, mapV_[i]);
+                const float value = filtered(r, channel(x, y));
+                irradiance_[i] = value * vignetting_[i];
+            }
+    });
     tableYaw_ = yaw;
 }
 
@@ -99,17 +142,19 @@ void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* s
     width_ = optics.width();
     height_ = optics.height();
     irradiance_.assign(std::size_t(width_) * std::size_t(height_), 0.0f);
-    for (int y = 0; y < height_; ++y)
-        for (int x = 0; x < width_; ++x) {
-            const double px = x + 0.5, py = y + 0.5;
-            Direction ray;
-            if (!scene || !optics.pixelRay(px, py, ray))
-                continue;
-            const Radiance r = scene->sample(ray);
-            const float value = filtered(r, channel(x, y));
-            irradiance_[std::size_t(y) * std::size_t(width_) + std::size_t(x)] =
-                value * static_cast<float>(optics.vignetting(px, py));
-        }
+    parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
+        for (int y = begin; y < end; ++y)
+            for (int x = 0; x < width_; ++x) {
+                const double px = x + 0.5, py = y + 0.5;
+                Direction ray;
+                if (!scene || !optics.pixelRay(px, py, ray))
+                    continue;
+                const Radiance r = scene->sample(ray);
+                const float value = filtered(r, channel(x, y));
+                irradiance_[std::size_t(y) * std::size_t(width_) + std::size_t(x)] =
+                    value * static_cast<float>(optics.vignetting(px, py));
+            }
+    });
     tableOptics_ = &optics;
     tableScene_ = scene;
 }
@@ -135,54 +180,64 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
             v = unit(rng);
         return table;
     }();
-    std::uint64_t state = (physics.seed * 0x9e3779b97f4a7c15ull + sequence) | 1u;
-    auto nextNormal = [&state]() {
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        return normals[static_cast<std::size_t>((state * 0x2545f4914f6cdd1dull) >> 48)];
-    };
+    // Row y starts the stream y x width draws in (one draw per pixel when noise is on), so
+    // rows render on every core from states found by jumping, the same frame as one serial
+    // stream.
+    std::vector<std::uint64_t> rowState(std::size_t(std::max(height_, 0)));
+    if (physics.noise && height_ > 0) {
+        const Jump row(width_);
+        rowState[0] = (physics.seed * 0x9e3779b97f4a7c15ull + sequence) | 1u;
+        for (std::size_t y = 1; y < rowState.size(); ++y)
+            rowState[y] = row(rowState[y - 1]);
+    }
     // The usual frame (scene, linear response) in two passes per row: the
     // serial noise stream first, then the same arithmetic per pixel without
     // branches, which the compiler can keep in registers.
     const bool plain = !pattern && linear;
-    std::vector<float> rowNormals(plain && physics.noise ? std::size_t(width_) : 0);
-    for (int y = 0; y < height_; ++y) {
-        // Electrons per unit of scene value for this row's exposure.
-        const double electronsPerUnit = exposure(y) * fullWell;
-        const std::size_t row = std::size_t(y) * std::size_t(width_);
-        if (plain) {
-            const float* irradiance = irradiance_.data() + row;
-            std::uint16_t* codes = out.data() + row;
-            if (physics.noise) {
-                for (auto& n : rowNormals)
-                    n = nextNormal();
-                for (int x = 0; x < width_; ++x) {
-                    double electrons = irradiance[x] * electronsPerUnit;
-                    electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * rowNormals[std::size_t(x)];
-                    codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
+    parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
+        std::vector<float> rowNormals(plain && physics.noise ? std::size_t(width_) : 0);
+        for (int y = begin; y < end; ++y) {
+            std::uint64_t state = rowState[std::size_t(y)];
+            auto nextNormal = [&state]() {
+                state = xorshift(state);
+                return normals[static_cast<std::size_t>((state * 0x2545f4914f6cdd1dull) >> 48)];
+            };
+            // Electrons per unit of scene value for this row's exposure.
+            const double electronsPerUnit = exposure(y) * fullWell;
+            const std::size_t row = std::size_t(y) * std::size_t(width_);
+            if (plain) {
+                const float* irradiance = irradiance_.data() + row;
+                std::uint16_t* codes = out.data() + row;
+                if (physics.noise) {
+                    for (auto& n : rowNormals)
+                        n = nextNormal();
+                    for (int x = 0; x < width_; ++x) {
+                        double electrons = irradiance[x] * electronsPerUnit;
+                        electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * rowNormals[std::size_t(x)];
+                        codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
+                    }
+                } else {
+                    for (int x = 0; x < width_; ++x) {
+                        const double electrons = irradiance[x] * electronsPerUnit;
+                        codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
+                    }
                 }
-            } else {
-                for (int x = 0; x < width_; ++x) {
-                    const double electrons = irradiance[x] * electronsPerUnit;
-                    codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
-                }
+                continue;
             }
-            continue;
+            for (int x = 0; x < width_; ++x) {
+                const std::size_t i = row + std::size_t(x);
+                double electrons =
+                    pattern ? (*pattern)(x, y) * fullWell : irradiance_[i] * electronsPerUnit;
+                // Shot noise (Poisson, variance = mean) and read noise in one draw.
+                if (physics.noise)
+                    electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
+                const double dn =
+                    linear ? std::clamp(black + electrons * dnPerElectron, 0.0, white)
+                           : black + (white - black) * physics.respond(electrons * dnPerElectron / (white - black));
+                out[i] = static_cast<std::uint16_t>(dn + 0.5);
+            }
         }
-        for (int x = 0; x < width_; ++x) {
-            const std::size_t i = row + std::size_t(x);
-            double electrons =
-                pattern ? (*pattern)(x, y) * fullWell : irradiance_[i] * electronsPerUnit;
-            // Shot noise (Poisson, variance = mean) and read noise in one draw.
-            if (physics.noise)
-                electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * nextNormal();
-            const double dn =
-                linear ? std::clamp(black + electrons * dnPerElectron, 0.0, white)
-                       : black + (white - black) * physics.respond(electrons * dnPerElectron / (white - black));
-            out[i] = static_cast<std::uint16_t>(dn + 0.5);
-        }
-    }
+    });
 }
 
 } // namespace camhead::hal::emu

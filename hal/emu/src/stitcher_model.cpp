@@ -237,6 +237,11 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
             w = 0;
         codeWeight[zi] = std::uint32_t(w);
     }
+    // The linear path's (s - black) * 65536 / fullScale per interpolated code s, a division
+    // per channel and contribution otherwise; codes past 12 bits (not from the receivers) divide.
+    std::vector<std::uint64_t> linear(4096);
+    for (std::size_t z = 0; z < linear.size(); ++z)
+        linear[z] = std::uint64_t(std::max<std::int64_t>(std::int64_t(z) - black, 0) * 65536 / fullScale);
     std::array<std::uint64_t, 8> invExposure{};
     for (unsigned c = 0; c < 8; ++c)
         invExposure[c] = *peek<st::HDR_INV_EXPOSURE>(std::uint32_t(c));
@@ -344,7 +349,8 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                         sat = sat || s >= clipHigh;
                         low = low && s <= clipLow;
                         if (!hdr) {
-                            std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+                            std::uint64_t r = s < 4096 ? linear[std::size_t(s)]
+                                                       : std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
                             r = (r * gain) >> 8;
                             if (ranged)
                                 rangeR[rangeCount][std::size_t(ch)] = r;
