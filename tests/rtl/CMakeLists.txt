@@ -40,7 +40,7 @@ camhead_add_rtl_test(test_rtl_scanout TOP scanout SOURCES scanout.sv REGS scanou
     TEST_SOURCES test_rtl_scanout.cpp LIBS camhead_hal_emu camhead_regs)
 camhead_add_rtl_test(test_rtl_camrx TOP camrx SOURCES camrx.sv camrx_linebuf.sv REGS camrx
     TEST_SOURCES test_rtl_camrx.cpp LIBS camhead_drivers camhead_hal_emu camhead_regs)
-camhead_add_rtl_test(test_rtl_stitcher TOP stitcher SOURCES stitcher.sv stitcher_gamma_rom.sv stitcher_range_rom.sv REGS stitcher
+camhead_add_rtl_test(test_rtl_stitcher TOP stitcher SOURCES stitcher.sv stitcher_gamma_rom.sv stitcher_range_rom.sv stitcher_log2_rom.sv REGS stitcher
     TEST_SOURCES test_rtl_stitcher.cpp LIBS camhead_drivers camhead_hal_emu camhead_regs camhead_lut camhead_calib camhead_board)
 
 # Synthesis: every core through Yosys' synth_xilinx (7-series), no latches, resources printed.

@@ -8,12 +8,13 @@
 // latency, RVALID gaps) and the write port (AWREADY, WREADY, response delay), burst rules
 // checked on both. Every error path the model reports, with the model's ERR_CODE, STATUS,
 // IRQ_STATUS and LUT_CRC_COMPUTED; the HDR merge (response table or linear, HAT/SAT/FLAT,
-// per-camera inverse exposures, saturating radiance) and the REINHARD tone map in random
-// scenes; the adaptive Gaussian range term (GAUSSIAN, sigma_r > 0, bit 38 on a random
+// per-camera inverse exposures, saturating radiance), the REINHARD and LOG tone maps in random
+// scenes (LOG also with scales and whites that reach every exponent of its log2, up to the
+// 2^40 radiance cap); the adaptive Gaussian range term (GAUSSIAN, sigma_r > 0, bit 38 on a random
 // subset of pixels) in random scenes and on ring8 LUTs built with the adaptive option, and
 // its ROM (stitcher_range_rom.sv) entry for entry against the model's formula, the gamma
-// ROM likewise; what the core does not implement yet (LOG) stops with BAD_GEOMETRY and
-// writes nothing.
+// and LOG mantissa ROMs likewise; what the core does not implement (OUT_WIDTH above its line
+// buffer) stops with BAD_GEOMETRY and writes nothing.
 #include "Vstitcher.h"
 #include "rtl_core.hpp"
 
@@ -315,8 +316,10 @@ Scene randomScene(std::mt19937& random, std::size_t ddrSize)
     s.white = pick(0, 3) == 0 ? 0x10000 : pick(0, 9) == 0 ? pick(0, 2) : pick(0x100, 0x80000);
     s.scale = pick(0, 3) == 0 ? 0x10000 : pick(0x100, 0x40000);
     s.tonemapCtrl = st::TONEMAP_CTRL::GAMMA_ENABLE::make(pick(0, 1)) |
-                    st::TONEMAP_CTRL::OPERATOR::make(pick(0, 2) == 0 ? st::TONEMAP_CTRL::OPERATOR::REINHARD
-                                                                      : st::TONEMAP_CTRL::OPERATOR::CLIP);
+                    st::TONEMAP_CTRL::OPERATOR::make(std::array<unsigned, 4>{st::TONEMAP_CTRL::OPERATOR::REINHARD,
+                                                                             st::TONEMAP_CTRL::OPERATOR::LOG,
+                                                                             st::TONEMAP_CTRL::OPERATOR::CLIP,
+                                                                             st::TONEMAP_CTRL::OPERATOR::CLIP}[pick(0, 3)]);
     s.ctrl = st::CTRL::BILINEAR::make(pick(0, 2) != 0) | st::CTRL::TONEMAP_ENABLE::make(pick(0, 1)) |
              st::CTRL::BLEND::make(pick(0, 2));
     s.clip = st::HDR_CLIP::LOW::make(pick(0, 200)) | st::HDR_CLIP::HIGH::make(pick(500, 4095));
@@ -896,7 +899,7 @@ std::size_t rangedPixels(std::span<const std::uint8_t> lut)
 
 // The ROMs hold the model's tables: computed here with the model's own expressions
 // (stitcher_model.cpp's constructor), every index, the defaults (0) included.
-TEST_CASE("RTL stitcher: the range and gamma ROMs hold the model's tables", "[rtl][stitcher]")
+TEST_CASE("RTL stitcher: the range, gamma and LOG mantissa ROMs hold the model's tables", "[rtl][stitcher]")
 {
     const auto range = romEntries("stitcher_range_rom.sv");
     CHECK(range.size() == 146); // 0 from 146: the default
@@ -916,6 +919,68 @@ TEST_CASE("RTL stitcher: the range and gamma ROMs hold the model's tables", "[rt
         INFO("gamma ROM entry " << i);
         CHECK((found == gamma.end() ? 0u : found->second) == unsigned(std::lround(e * 255.0)));
     }
+    // LOG's mantissa ROM: log2(1 + i / 1024) u0.16, all 1025 entries; the core interpolates
+    // with a 7-bit difference of consecutive entries
+    const auto log2 = romEntries("stitcher_log2_rom.sv");
+    CHECK(log2.size() == 1025);
+    for (unsigned i = 0; i < 1025; ++i) {
+        const auto found = log2.find(i);
+        INFO("log2 ROM entry " << i);
+        REQUIRE(found != log2.end());
+        CHECK(found->second == unsigned(std::lround(std::log2(1.0 + double(i) / 1024.0) * 65536.0)));
+        if (i > 0) {
+            CHECK(found->second > log2.at(i - 1));
+            CHECK(found->second - log2.at(i - 1) < 128);
+        }
+    }
+    CHECK(log2.at(1024) == 65536);
+}
+
+// LOG in random scenes: TONEMAP_SCALE from 2^-16 to almost 2^16 (log-uniform) so that the
+// radiances 2^16 + r reach every exponent of the log2 (r from 0 to the 2^40 cap: HDR with
+// inverse exposures up to 2^32 - 1 in half of the large-scale rounds), white from 0 (taken
+// as 1) and small values to 2^32 - 1, gamma on and off.
+TEST_CASE("RTL stitcher: LOG tone map in random scenes, byte for byte as the model", "[rtl][stitcher]")
+{
+    std::mt19937 random(1848);
+    Rig rig(kSmallDdr, kBusy, 17);
+    Golden golden(kSmallDdr);
+    loadResponse(rig, golden, random);
+    int frames = 0;
+    std::uint32_t minScale = ~0u, maxScale = 0, minWhite = ~0u, maxWhite = 0;
+    for (int round = 0; round < 16; ++round) {
+        Scene s = randomScene(random, kSmallDdr);
+        const unsigned shift = unsigned(round * 32 / 15); // 0, 2, 4, .. 29, 32
+        s.scale = shift == 0 ? 1 : (1u << (shift - 1)) + std::uint32_t(random() % (1u << (shift - 1)));
+        // HDR radiances (up to 2^34) in half of the large-scale rounds reach the 2^40 cap
+        if (round >= 8)
+            s.ctrl = round % 2 ? s.ctrl | st::CTRL::HDR_ENABLE::mask : s.ctrl & ~st::CTRL::HDR_ENABLE::mask;
+        for (unsigned c = 0; c < 8; ++c) // inverse exposures up to 2^32 - 1: E up to 2^34
+            s.invExposure[c] = c % 2 ? 0xffffffffu : std::uint32_t(random()) >> (random() % 24);
+        const unsigned w = unsigned(round % 5);
+        s.white = w == 0 ? 0 : w == 1 ? 1 + unsigned(random() % 16) : w == 2 ? 0xffffffffu
+                  : w == 3 ? unsigned(random() % 0x100000) : std::uint32_t(random());
+        s.tonemapCtrl = st::TONEMAP_CTRL::GAMMA_ENABLE::make(round % 2) |
+                        st::TONEMAP_CTRL::OPERATOR::make(st::TONEMAP_CTRL::OPERATOR::LOG);
+        s.ctrl |= st::CTRL::TONEMAP_ENABLE::mask;
+        minScale = std::min(minScale, s.scale);
+        maxScale = std::max(maxScale, s.scale);
+        minWhite = std::min(minWhite, s.white);
+        maxWhite = std::max(maxWhite, s.white);
+        INFO("round " << round << ": " << s.width << "x" << s.height << " K=" << s.k << " scale " << hex(s.scale, 8)
+                      << " white " << hex(s.white, 8) << " ctrl " << hex(s.ctrl, 2));
+        loadScene(rig, golden, s, random);
+        programScene(rig, golden, s);
+        startBoth(rig, golden, s.ctrl);
+        REQUIRE(golden.model.lastError().empty());
+        compareFrame(rig, golden);
+        ++frames;
+    }
+    CHECK(golden.irqs == frames);
+    CHECK(minScale == 1);
+    CHECK(maxScale >= 0x80000000u);
+    CHECK(minWhite == 0);
+    CHECK(maxWhite == 0xffffffffu);
 }
 
 // Random scenes with the range term on: GAUSSIAN, no HDR, sigma_r from 1 (every index
@@ -1029,29 +1094,25 @@ TEST_CASE("RTL stitcher: what the core does not implement stops with BAD_GEOMETR
     Golden golden(kSmallDdr); // holds the DDR as it was before the frame
     Scene s = baseScene(random);
     s.ctrl &= ~st::CTRL::HDR_ENABLE::mask;
-    struct Unsupported {
-        const char* name;
-        std::uint32_t tonemapCtrl, ctrl;
-        unsigned sigmaR;
-    };
-    const Unsupported cases[] = {
-        {"LOG", st::TONEMAP_CTRL::OPERATOR::LOG, st::CTRL::TONEMAP_ENABLE::mask, 0},
-    };
-    for (const Unsupported& c : cases) {
-        INFO(c.name);
-        s.lut = lutFile(s.width, s.height, s.k, s.cameras, s.entries, c.sigmaR);
-        loadScene(rig, golden, s, random);
-        programScene(rig, golden, s);
-        both(rig, golden, st::TONEMAP_CTRL::offset, c.tonemapCtrl);
-        rig.write(st::IRQ_STATUS::offset, 0xffffffffu);
-        rig.write(st::CTRL::offset, (s.ctrl & ~st::CTRL::BLEND::mask) | c.ctrl | st::CTRL::START::mask);
-        REQUIRE(rig.irq.wait(hal::Nanos(0)));
-        CHECK(rig.read(st::ERR_CODE::offset) == st::ERR_CODE::CODE::BAD_GEOMETRY);
-        CHECK(rig.read(st::STATUS::offset) == (st::STATUS::ERROR::mask | st::STATUS::LUT_VALID::mask));
-        CHECK(rig.read(st::IRQ_STATUS::offset) == st::IRQ_STATUS::ERROR::mask);
-        CHECK(firstDifference(rig, golden) == rig.ddr.size());
-        // the model does run it (it is the reference for when the core does)
-        startBoth(rig, golden, (s.ctrl & ~st::CTRL::BLEND::mask) | c.ctrl);
-        CHECK(golden.model.lastError().empty());
-    }
+    // OUT_WIDTH one above the line buffer (MAX_OUT_WIDTH 4096), one line, K = 1
+    s.width = 4097;
+    s.height = 1;
+    s.k = 1;
+    s.entries.assign(s.width, entry(0, 0, 0, 16384, 256));
+    s.outStride = (s.width * 3 + 63) / 64 * 64;
+    s.outAddr[1] = s.outAddr[0] + s.outStride;
+    REQUIRE(s.outAddr[1] + s.outStride < kDdrBase + kSmallDdr);
+    s.lut = lutFile(s.width, s.height, s.k, s.cameras, s.entries);
+    loadScene(rig, golden, s, random);
+    programScene(rig, golden, s);
+    rig.write(st::IRQ_STATUS::offset, 0xffffffffu);
+    rig.write(st::CTRL::offset, s.ctrl | st::CTRL::START::mask);
+    REQUIRE(rig.irq.wait(hal::Nanos(0)));
+    CHECK(rig.read(st::ERR_CODE::offset) == st::ERR_CODE::CODE::BAD_GEOMETRY);
+    CHECK(rig.read(st::STATUS::offset) == (st::STATUS::ERROR::mask | st::STATUS::LUT_VALID::mask));
+    CHECK(rig.read(st::IRQ_STATUS::offset) == st::IRQ_STATUS::ERROR::mask);
+    CHECK(firstDifference(rig, golden) == rig.ddr.size());
+    // the model does run it (it is the reference for when the core does)
+    startBoth(rig, golden, s.ctrl);
+    CHECK(golden.model.lastError().empty());
 }

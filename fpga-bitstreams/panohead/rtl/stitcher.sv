@@ -1,7 +1,8 @@
 // stitcher: LUT-driven panorama stitcher. Walks the output panorama, reads each output
 // pixel's K LUT contributions, fetches their RGB48 source texels (bilinear or nearest)
 // through a block cache, normalises, applies the vignetting gain, blends with the LUT
-// weights, maps to 8-bit codes (CLIP tone map and the sRGB ROM) and writes the framebuffer.
+// weights, maps to 8-bit codes (CLIP, REINHARD or LOG tone map and the sRGB ROM) and writes
+// the framebuffer.
 // Registers: ip/stitcher.json (bank panohead_stitcher_regs generated from it); arithmetic
 // bit-exact with the golden model hal/emu/src/stitcher_model.cpp (tests/rtl checks frames
 // byte for byte). One clock (aclk) for registers and DDR.
@@ -22,10 +23,9 @@
 //     OUT_WIDTH/OUT_HEIGHT BAD_GEOMETRY; OUT_FORMAT not RGB888/XRGB8888/MONO8 BAD_GEOMETRY;
 //     framebuffer (stride < W*bpp, stride or address not a multiple of 64) DDR_WRITE;
 //     tone-map operator > LOG LUT_FORMAT; source geometry/levels BAD_GEOMETRY; HDR weight
-//     mode > FLAT LUT_FORMAT. Then what this core does not implement yet stops the frame
-//     with BAD_GEOMETRY (the model's code for configurations it does not model) instead of
-//     writing wrong pixels: the LOG tone-map operator (with
-//     TONEMAP_ENABLE), OUT_WIDTH above MAX_OUT_WIDTH (the line buffer).
+//     mode > FLAT LUT_FORMAT. Then what this core does not implement stops the frame with
+//     BAD_GEOMETRY (the model's code for configurations it does not model) instead of
+//     writing wrong pixels: OUT_WIDTH above MAX_OUT_WIDTH (the line buffer).
 //  4. Per output pixel and slot: camera 63 is empty; a camera >= min(camera_count, 8) is
 //     skipped and the frame ends with CAM_INDEX after every pixel is written (as the model).
 //     Texels: nearest ((x + 8) >> 4) or the four bilinear taps with 4-bit weights (taps of
@@ -36,7 +36,16 @@
 //     (mod 2^64) >> 16, at most 2^40; t = min(r, 65535) or, with TONEMAP_ENABLE (CLIP),
 //     min((r << 16) / TONEMAP_WHITE, 65535) (a 16-step divider, saturation tested first),
 //     or REINHARD: x = min(r, 2^24), num = x (2^16 + min((x << 16) / W2, 2^24)) >> 16,
-//     t = min((num << 16) / (2^16 + x), 65535), W2 = max(W^2 >> 16, 1) (two 64-step dividers);
+//     t = min((num << 16) / (2^16 + x), 65535), W2 = max(W^2 >> 16, 1) (two 64-step dividers),
+//     or LOG: t = min((L(2^16 + r) << 16) / LW, 65535), LW = max(L(2^16 + TONEMAP_WHITE), 1)
+//     computed once per frame (during the 2^48 / FS reciprocal, no extra cycles), with
+//     L(v) = log2 of a u16.16 v >= 1 as u5.16: exponent = leading one - 16 (a leading-one
+//     detector over 41 bits), the 26 bits below the leading one split into i (10) and f (16),
+//     mantissa ROM[i] + ((ROM[i+1] - ROM[i]) f >> 16) (stitcher_log2_rom.sv, 1025 entries
+//     log2(1 + i/1024) u0.16; equal to the model's (ROM[i] (2^16 - f) + ROM[i+1] f) >> 16).
+//     One datapath for the three channels, 3 cycles each (normalize, ROM[i], ROM[i+1]), then
+//     the CLIP divider (16 steps, saturation tested first) with LW as divisor: LOG costs
+//     9 cycles per pixel more than CLIP;
 //     code = GAMMA_ROM[t >> 4] (stitcher_gamma_rom.sv) or (t * 255 + 32767) / 65535.
 //     HDR (CTRL.HDR_ENABLE), per channel: E = min(f^-1(z) * HDR_INV_EXPOSUREn >> 24
 //     (saturating), 2^32 - 1) * gain >> 8 with f^-1 the RESPONSE_DATA table or the linear
@@ -327,7 +336,7 @@ module stitcher #(
         S_PIX, S_ENT, S_DEC, S_TEX, S_W0, S_W1, S_TACC, S_NORM1, S_NORM2, S_RAD, S_SLOT,
         S_VAL, S_TM, S_DIV, S_GAM, S_PACK, S_FLUSH, S_WL_AW, S_WL_RD, S_WL_W, S_LINE,
         S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_CWF, S_WL_RD2, S_HA, S_HB, S_HDIV, S_RDIV,
-        S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF
+        S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF, S_LOG
     } state_t;
     state_t state, lw_ret, cw_ret;
 
@@ -418,6 +427,14 @@ module stitcher #(
     logic [29:0] rc [4];               // LUT weight x range weight, u2.28
     logic [31:0] rtotal;               // N = sum rc
     logic [15:0] rothers;              // sum of the renormalized weights of k >= 1
+    // LOG tone map: log2 of a u16.16 value v >= 1 as u5.16 through one shared datapath
+    logic [1:0]  lch, lph;             // channel in work, its phase (normalize, ROM i, ROM i + 1)
+    logic [9:0]  li;                   // mantissa ROM index: the 10 bits below the leading one
+    logic [15:0] lf;                   // the 16 bits below those (interpolation weight)
+    logic [4:0]  lexp;                 // leading one's position - 16 (0 .. 24)
+    logic [16:0] lt0;                  // ROM[li]
+    logic [20:0] log_white;            // max(log2(2^16 + TONEMAP_WHITE), 1), once per frame
+    logic [36:0] log_white_sat;        // log_white * 65535: (L << 16) at or above it saturates
     logic [7:0]  ridx;
     logic [14:0] rom_w, gq;
     logic [32:0] grem;
@@ -552,6 +569,51 @@ module stitcher #(
     assign white = tm_white_q == 32'd0 ? 32'd1 : tm_white_q;
     assign white_sq = {32'd0, white} * {32'd0, white};
     assign white2 = white_sq[63:16] == 48'd0 ? 48'd1 : white_sq[63:16];
+
+    // LOG: v = 2^16 + r (r <= 2^40, at most 41 bits) in S_LOG, 2^16 + TONEMAP_WHITE while the
+    // frame's reciprocal is computed (S_RECIP). Leading one at bit msb (16 .. 40); v shifted up
+    // so that it sits at bit 40: the model's 26 fraction bits are vn[39:14], i = vn[39:30],
+    // f = vn[29:14]. m = (ROM[i] (2^16 - f) + ROM[i+1] f) >> 16 of the model is computed as
+    // ROM[i] + ((ROM[i+1] - ROM[i]) f >> 16) (the same value: ROM[i] 2^16 is a multiple of 2^16),
+    // a 7 x 16-bit multiply (consecutive entries differ by at most 93, stitcher_log2_rom.sv).
+    logic [40:0] log_in;
+    /* verilator lint_off UNUSEDSIGNAL */
+    logic [40:0] log_vn;               // bit 40 is the leading one, [13:0] below the model's bits
+    logic [22:0] log_interp;           // [15:0] are the fraction the model drops
+    /* verilator lint_on UNUSEDSIGNAL */
+    logic [5:0]  log_msb;
+    logic [16:0] log_rom;
+    logic [6:0]  log_delta;
+    logic [20:0] log_val;              // (exponent << 16) + m, u5.16 (below 25 * 2^16)
+    assign log_in = state == S_LOG ? 41'h1_0000 + vscaled[lch][40:0] : 41'h1_0000 + {9'd0, white};
+    always_comb begin
+        log_msb = 6'd16;
+        for (int b = 17; b < 41; b++)
+            if (log_in[b]) log_msb = 6'(b);
+    end
+    assign log_vn = log_in << (6'd40 - log_msb);
+    stitcher_log2_rom log2_rom (.i(lph == 2'd1 ? {1'b0, li} : {1'b0, li} + 11'd1), .m(log_rom));
+    assign log_delta = 7'(log_rom - lt0);
+    assign log_interp = {16'd0, log_delta} * {7'd0, lf};
+    assign log_val = {lexp, 16'd0} + {4'd0, lt0 + {10'd0, log_interp[22:16]}};
+    // phases while log_run: 0 normalize (li, lf, lexp), 1 ROM[i], 2 ROM[i+1] and log_val valid;
+    // back to 0 in any other cycle, so every run starts at phase 0
+    logic log_run;
+    assign log_run = state == S_LOG || (state == S_RECIP && div_n <= 6'd2);
+    always_ff @(posedge aclk) begin
+        if (!log_run || lph == 2'd2) lph <= 2'd0;
+        else lph <= lph + 2'd1;
+        if (log_run && lph == 2'd0) begin
+            li <= log_vn[39:30];
+            lf <= log_vn[29:14];
+            lexp <= 5'(log_msb - 6'd16);
+        end
+        if (log_run && lph == 2'd1) lt0 <= log_rom;
+    end
+
+    // S_DIV's divisor: TONEMAP_WHITE (CLIP) or log_white (LOG)
+    logic [31:0] div_white;
+    assign div_white = tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG ? {11'd0, log_white} : white;
 
     // pixel packing
     logic [7:0] mono;
@@ -761,8 +823,7 @@ module stitcher #(
                     else if (ctrl_q[CTRL_HDR_ENABLE_LSB] && hdr_ctrl_q[2:1] > 2'd2)
                         `STITCHER_FAIL(ERR_CODE_CODE_LUT_FORMAT)
                     // not implemented in this core: stop instead of writing wrong pixels
-                    else if ((ctrl_q[CTRL_TONEMAP_ENABLE_LSB] && tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG) ||
-                             lut_w > 32'(MAX_OUT_WIDTH))
+                    else if (lut_w > 32'(MAX_OUT_WIDTH))
                         `STITCHER_FAIL(ERR_CODE_CODE_BAD_GEOMETRY)
                     else begin
                         div_rem <= 50'd0;
@@ -793,6 +854,9 @@ module stitcher #(
                         div_rem <= q[49:0];
                         recip <= {recip[47:0], q[50]};
                     end
+                    // meanwhile log_white through the LOG datapath (log_run for div_n 0 .. 2)
+                    if (div_n == 6'd2) log_white <= log_val == 21'd0 ? 21'd1 : log_val;
+                    if (div_n == 6'd3) log_white_sat <= {log_white, 16'd0} - {16'd0, log_white};
                     div_n <= div_n + 6'd1;
                     if (div_n == 6'd48) begin
                         pu <= 32'd0;
@@ -1110,7 +1174,19 @@ module stitcher #(
                     end
                     rstep <= 7'd0;
                     rphase <= 1'b0;
-                    state <= !tonemap ? S_GAM : tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_REINHARD ? S_RDIV : S_DIV;
+                    lch <= 2'd0;
+                    state <= !tonemap ? S_GAM : tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_REINHARD ? S_RDIV :
+                             tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG ? S_LOG : S_DIV;
+                end
+                S_LOG: begin  // L = log2(2^16 + r) per channel, 3 cycles each; then S_DIV's L / log_white
+                    if (lph == 2'd2) begin
+                        // min((L << 16) / log_white, 65535): saturation first, else L < log_white
+                        // and the 16 steps of S_DIV give the quotient
+                        drem[lch] <= {12'd0, log_val};
+                        tval[lch] <= {log_val, 16'd0} >= log_white_sat ? 16'hffff : 16'd0;
+                        lch <= lch + 2'd1;
+                        if (lch == 2'd2) state <= S_DIV;
+                    end
                 end
                 S_RDIV: begin  // REINHARD's two divisions, 64 steps each, three channels at once
                     if (rstep == 7'd64) begin
@@ -1145,15 +1221,15 @@ module stitcher #(
                         rstep <= rstep + 7'd1;
                     end
                 end
-                S_DIV: begin  // (r << 16) / white for the channels below saturation, 16 steps
+                S_DIV: begin  // (r << 16) / white (CLIP) or (L << 16) / log_white (LOG), below saturation, 16 steps
                     if (dstep == 5'd16) begin
                         for (int c = 0; c < 3; c++)
                             if (tval[c] != 16'hffff) tval[c] <= dq[c];
                         state <= S_GAM;
                     end else begin
                         for (int c = 0; c < 3; c++) begin
-                            if ({drem[c][31:0], 1'b0} >= {1'b0, white}) begin
-                                drem[c] <= {drem[c][31:0], 1'b0} - {1'b0, white};
+                            if ({drem[c][31:0], 1'b0} >= {1'b0, div_white}) begin
+                                drem[c] <= {drem[c][31:0], 1'b0} - {1'b0, div_white};
                                 dq[c] <= {dq[c][14:0], 1'b1};
                             end else begin
                                 drem[c] <= {drem[c][31:0], 1'b0};
