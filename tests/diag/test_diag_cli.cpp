@@ -665,9 +665,17 @@ TEST_CASE("lut info reads a LUT file without a board and selftest checks it thro
         f.put(char(last ^ 1));
     }
     auto corrupt = diag("lut info " + shellQuote(file.string()));
+    // selftest refuses a --lut it cannot use before it touches the head: a usage error, no checks run.
+    auto refused = onRing8("selftest --lut " + shellQuote(file.string()));
     fs::remove(file);
     CHECK(corrupt.status == 1);
     CHECK(contains(corrupt, "CRC"));
+    CHECK(refused.status == 2);
+    CHECK(contains(refused, "camhead-diag selftest: --lut "));
+    CHECK_FALSE(contains(refused, "ro-reset"));
+    auto missing = onRing8("selftest --lut " + shellQuote(file.string()));
+    CHECK(missing.status == 2);
+    CHECK(contains(missing, "cannot open"));
 }
 #endif
 

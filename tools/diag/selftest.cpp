@@ -10,7 +10,10 @@
 #include "camhead/lut/panorama_grid.hpp"
 
 #include <cstdio>
+#include <optional>
 #include <set>
+#include <string>
+#include <vector>
 
 namespace camhead::diag {
 
@@ -277,26 +280,29 @@ Result<std::vector<std::uint8_t>> testLut(const board::Board& board)
     return lut::serializeLut(table);
 }
 
-Check lutCheck(Session& session, const Args& args)
+// The LUT a --lut FILE names, read and checked before the selftest touches the head: a file
+// that cannot be read or is not a LUT is a usage error, not a failed check.
+Result<std::vector<std::uint8_t>> userLut(const std::string& file)
+{
+    auto parsed = lut::readLutFile(file);
+    if (!parsed)
+        return fail(parsed.error());
+    // The verified file's bytes again, without a second read: the format is deterministic.
+    auto serialized = lut::serializeLut(*parsed);
+    if (!serialized)
+        return fail(Errc::invalid_argument, file + ": " + serialized.error().message());
+    return serialized;
+}
+
+// Uploads `bytes` (the --lut file's, or none: the board's test LUT) and checks the stitcher's CRC.
+Check lutCheck(Session& session, std::optional<std::vector<std::uint8_t>> given, const std::string& givenName)
 {
     Check check{"lut-crc"};
     std::vector<std::uint8_t> bytes;
     std::string what = "test LUT 16x8 K=1";
-    if (args.has("--lut")) {
-        const std::string file = args.options.at("--lut");
-        auto parsed = lut::readLutFile(file);
-        if (!parsed) {
-            check.problem(parsed.error().message());
-            return check;
-        }
-        // The verified file's bytes again, without a second read: the format is deterministic.
-        auto serialized = lut::serializeLut(*parsed);
-        if (!serialized) {
-            check.problem(file + ": " + serialized.error().message());
-            return check;
-        }
-        bytes = std::move(*serialized);
-        what = file;
+    if (given) {
+        bytes = std::move(*given);
+        what = givenName;
     } else {
         auto made = testLut(session.board());
         if (!made) {
@@ -406,6 +412,15 @@ int cmdSelftest(Session& session, const Args& args)
 {
     if (!args.positional.empty())
         return usageError("selftest", "takes no arguments besides --lut FILE");
+    std::optional<std::vector<std::uint8_t>> given;
+    std::string givenName;
+    if (args.has("--lut")) {
+        givenName = args.options.at("--lut");
+        auto bytes = userLut(givenName);
+        if (!bytes)
+            return usageError("selftest", "--lut " + bytes.error().message());
+        given = std::move(*bytes);
+    }
     std::vector<Check> checks;
     // Register checks first, while the head is as reset (or bring-up) left it.
     checks.push_back(roResetCheck(session));
@@ -419,7 +434,7 @@ int cmdSelftest(Session& session, const Args& args)
         checks.push_back(busScanCheck(session));
         checks.push_back(sensorIdCheck(**report));
     }
-    checks.push_back(lutCheck(session, args));
+    checks.push_back(lutCheck(session, std::move(given), givenName));
     Check counters{"frame-counters"};
     Check irq{"irq"};
     frameChecks(session, counters, irq);
