@@ -7,6 +7,9 @@
 #include <array>
 #include <cmath>
 #include <random>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace camhead::hal::emu {
 
@@ -52,6 +55,8 @@ struct Jump {
 
 // Rows of a sensor frame per worker: the 8 cores the receiver model also uses at most.
 constexpr unsigned maxRenderWorkers = 8;
+// Rows whose noise streams are drawn together.
+constexpr std::size_t kNoiseRows = 4;
 
 } // namespace
 
@@ -195,8 +200,21 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
     // branches, which the compiler can keep in registers.
     const bool plain = !pattern && linear;
     parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
-        std::vector<float> rowNormals(plain && physics.noise ? std::size_t(width_) : 0);
+        // The noisy plain path draws four rows' streams at once (independent xorshift
+        // chains interleaved: the serial dependency of one chain no longer sets the pace).
+        const std::size_t w = std::size_t(width_);
+        std::vector<float> rowNormals(plain && physics.noise ? kNoiseRows * w : 0);
         for (int y = begin; y < end; ++y) {
+            if (plain && physics.noise && (y - begin) % int(kNoiseRows) == 0) {
+                std::array<std::uint64_t, kNoiseRows> chain{};
+                for (std::size_t j = 0; j < kNoiseRows; ++j)
+                    chain[j] = y + int(j) < end ? rowState[std::size_t(y) + j] : 1u;
+                for (std::size_t x = 0; x < w; ++x)
+                    for (std::size_t j = 0; j < kNoiseRows; ++j) {
+                        chain[j] = xorshift(chain[j]);
+                        rowNormals[j * w + x] = normals[static_cast<std::size_t>((chain[j] * 0x2545f4914f6cdd1dull) >> 48)];
+                    }
+            }
             std::uint64_t state = rowState[std::size_t(y)];
             auto nextNormal = [&state]() {
                 state = xorshift(state);
@@ -209,11 +227,28 @@ void SensorRenderer::render(const SensorPhysics& physics, std::uint64_t sequence
                 const float* irradiance = irradiance_.data() + row;
                 std::uint16_t* codes = out.data() + row;
                 if (physics.noise) {
-                    for (auto& n : rowNormals)
-                        n = nextNormal();
-                    for (int x = 0; x < width_; ++x) {
+                    const float* n = rowNormals.data() + std::size_t((y - begin) % int(kNoiseRows)) * w;
+                    int x = 0;
+#if defined(__SSE2__)
+                    // Two pixels per step, the same IEEE operations in the same order
+                    // (max, clamp and the truncating conversion as the scalar code has them).
+                    const __m128d zero = _mm_setzero_pd(), top = _mm_set1_pd(white);
+                    const __m128d perUnit = _mm_set1_pd(electronsPerUnit), variance = _mm_set1_pd(readVariance);
+                    const __m128d base = _mm_set1_pd(black), gainDn = _mm_set1_pd(dnPerElectron), half = _mm_set1_pd(0.5);
+                    for (; x + 2 <= width_; x += 2) {
+                        const __m128d irr = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(irradiance + x))));
+                        const __m128d normal = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(n + x))));
+                        __m128d electrons = _mm_mul_pd(irr, perUnit);
+                        electrons = _mm_add_pd(electrons, _mm_mul_pd(_mm_sqrt_pd(_mm_add_pd(_mm_max_pd(zero, electrons), variance)), normal));
+                        const __m128d dn = _mm_max_pd(zero, _mm_min_pd(top, _mm_add_pd(base, _mm_mul_pd(electrons, gainDn))));
+                        const __m128i code = _mm_cvttpd_epi32(_mm_add_pd(dn, half));
+                        codes[x] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(code));
+                        codes[x + 1] = static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_srli_si128(code, 4)));
+                    }
+#endif
+                    for (; x < width_; ++x) {
                         double electrons = irradiance[x] * electronsPerUnit;
-                        electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * rowNormals[std::size_t(x)];
+                        electrons += std::sqrt(std::max(electrons, 0.0) + readVariance) * n[x];
                         codes[x] = static_cast<std::uint16_t>(std::clamp(black + electrons * dnPerElectron, 0.0, white) + 0.5);
                     }
                 } else {
