@@ -11,6 +11,13 @@ camhead_add_test(test_hdr_maps SOURCES test_hdr_maps.cpp
     LIBS camhead_exposure camhead_lut camhead_calib camhead_hal_emu camhead_drivers camhead_image
          camhead_platform camhead_regs)
 
+# HDR placement over >= 20 generated scenes (issue 21): run by hand, not by ctest (CPU budget).
+add_executable(hdr_scene_sweep hdr_scene_sweep.cpp)
+target_link_libraries(hdr_scene_sweep PRIVATE camhead_warnings camhead_exposure camhead_lut camhead_calib
+    camhead_hal_emu camhead_drivers camhead_image camhead_platform camhead_regs)
+target_compile_definitions(hdr_scene_sweep PRIVATE
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
 # camhead-calib end to end (tools/calib), through the emulator in a cross build.
 if(TARGET camhead-calib)
     camhead_add_test(test_calib_cli SOURCES test_calib_cli.cpp

@@ -149,9 +149,12 @@ public:
     HdrResult run(const ControllerConfig& config, int frames)
     {
         std::vector<ExposureClass> classes;
-        if (config.hdr == HdrMode::pairs)
+        ControllerConfig withPixels = config;
+        if (config.hdr == HdrMode::pairs) {
             classes = assignClasses(buildOverlapGraph(lut_)).classes;
-        auto ctl = ExposureController::create(config, cameras(), classes);
+            withPixels.classPixels = classCoverage(lut_, classes);
+        }
+        auto ctl = ExposureController::create(withPixels, cameras(), classes);
         if (!ctl)
             throw std::runtime_error(ctl.error().describe());
         drivers::StitcherHdr hdr;

@@ -4,7 +4,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 using namespace camhead;
 using namespace camhead::exposure;
@@ -37,6 +39,11 @@ TEST_CASE("mode arguments", "[exposure]")
     CHECK(c.hdrRatio == 8);
     REQUIRE(parseHdrRatio("adaptive", c));
     CHECK(c.hdrRatio == 0);
+    CHECK_FALSE(c.coverage);
+    REQUIRE(parseHdrRatio("coverage", c));
+    CHECK(c.coverage);
+    REQUIRE(parseHdrRatio("4", c));
+    CHECK_FALSE(c.coverage);
     auto r = parseHdrRatio("0.5", c);
     REQUIRE_FALSE(r);
     CHECK(r.error().message().find("--hdr-ratio 0.5") != std::string::npos);
@@ -57,6 +64,18 @@ struct Head {
         return s;
     }
 };
+
+// A long and a short camera both looking at `scene`, the controller after `frames` frames.
+ExposureController settledPair(const ControllerConfig& c, const std::vector<double>& scene, int frames)
+{
+    Head head;
+    head.scenes = {scene, scene};
+    auto ctl = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
+    REQUIRE(ctl);
+    for (std::uint64_t f = 0; f < std::uint64_t(frames); ++f)
+        REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
+    return std::move(*ctl);
+}
 
 Head fourCameras()
 {
@@ -163,14 +182,9 @@ TEST_CASE("HDR pairs: the short class holds highlights a few of its pixels see, 
     const double median = 1.0 / 40000.0;
     // Median of the short camera's levels after 40 frames on `scene`.
     auto settle = [&](const std::vector<double>& scene, double& brightLevel) {
-        Head head;
-        head.scenes = {scene, scene};
-        auto ctl = ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_});
-        REQUIRE(ctl);
-        for (std::uint64_t f = 0; f < 40; ++f)
-            REQUIRE(ctl->onFrame(f, head.frame(f, ctl->inEffect(f))));
-        const double total = ctl->inEffect(40)[1].setting.total();
-        CHECK(ctl->inEffect(40)[0].setting.total() == Approx(4 * total));
+        const auto ctl = settledPair(c, scene, 40);
+        const double total = ctl.inEffect(40)[1].setting.total();
+        CHECK(ctl.inEffect(40)[0].setting.total() == Approx(4 * total));
         brightLevel = scene.back() * total;
         return median * total;
     };
@@ -203,4 +217,41 @@ TEST_CASE("HDR pairs: the short class holds highlights a few of its pixels see, 
     c.shortHighlightPercentile = 0.999;
     c.shortHighlightMaxStops = -1;
     CHECK_FALSE(ExposureController::create(c, 2, {ExposureClass::long_, ExposureClass::short_}));
+}
+
+TEST_CASE("coverage placement: both ends of a scene wider than one exposure, not a lamp", "[exposure]")
+{
+    // Both cameras see every pixel (one overlap): 3/4 of the scene around a median, 1/4 ten
+    // stops brighter; one exposure holds ~5.9 stops, so the pair needs a ratio of ~2^4 or more.
+    const double median = 1.0 / 40000.0;
+    auto scene = test::logNormalScene(2048, median, 0.3, 3);
+    for (std::size_t i = 0; i < scene.size() / 4; ++i)
+        scene[i] *= 1024;
+    ControllerConfig c;
+    c.hdr = HdrMode::pairs;
+    c.coverage = true;
+    c.classPixels = {0, 0, 1};
+    auto inWindow = [](double level) { return level > 0.02 && level < 0.98; };
+    auto settle = [&](const std::vector<double>& s) {
+        const auto ctl = settledPair(c, s, 30);
+        return std::pair{ctl.inEffect(30)[0].setting.total(), ctl.inEffect(30)[1].setting.total()};
+    };
+    auto [tl, ts] = settle(scene);
+    INFO("long " << tl << " us, short " << ts << " us");
+    CHECK(tl / ts >= 16);
+    CHECK(inWindow(median * tl));
+    CHECK(inWindow(1024 * median * ts));
+    // A lamp (0.2 % of the pixels 2^20 over the median, beyond the sensor's shortest
+    // exposure) costs less than the rest would: the pair keeps both ends.
+    for (std::size_t i = scene.size() - 4; i < scene.size(); ++i)
+        scene[i] = median * 1048576;
+    std::tie(tl, ts) = settle(scene);
+    CHECK(inWindow(median * tl));
+    CHECK(inWindow(1024 * median * ts));
+    // A scene one exposure holds: both classes hold all of it.
+    const auto narrow = test::logNormalScene(2048, median, 0.3, 4);
+    std::tie(tl, ts) = settle(narrow);
+    const auto [lo, hi] = std::minmax_element(narrow.begin(), narrow.end());
+    CHECK(inWindow(*lo * tl));
+    CHECK(inWindow(*hi * ts));
 }

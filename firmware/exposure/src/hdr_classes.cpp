@@ -245,9 +245,9 @@ ClassAssignment assignClasses(const OverlapGraph& g)
     return a;
 }
 
-std::uint64_t hdrCoveredPixels(const lut::Lut& lut, const std::vector<ExposureClass>& classes)
+ClassCoverage classCoverage(const lut::Lut& lut, const std::vector<ExposureClass>& classes)
 {
-    std::uint64_t covered = 0;
+    ClassCoverage out;
     const std::size_t k = std::size_t(lut.k);
     for (std::size_t p = 0; p < lut.pixelCount(); ++p) {
         bool hasLong = false, hasShort = false;
@@ -257,9 +257,16 @@ std::uint64_t hdrCoveredPixels(const lut::Lut& lut, const std::vector<ExposureCl
                 continue;
             (classes[c.camera] == ExposureClass::long_ ? hasLong : hasShort) = true;
         }
-        covered += hasLong && hasShort ? 1 : 0;
+        out.both += hasLong && hasShort ? 1 : 0;
+        out.longOnly += hasLong && !hasShort ? 1 : 0;
+        out.shortOnly += hasShort && !hasLong ? 1 : 0;
     }
-    return covered;
+    return out;
+}
+
+std::uint64_t hdrCoveredPixels(const lut::Lut& lut, const std::vector<ExposureClass>& classes)
+{
+    return classCoverage(lut, classes).both;
 }
 
 } // namespace camhead::exposure

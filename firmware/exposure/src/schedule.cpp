@@ -54,6 +54,9 @@ Status parseHdrMode(std::string_view text, ControllerConfig& config)
 
 Status parseHdrRatio(std::string_view text, ControllerConfig& config)
 {
+    config.coverage = text == "coverage";
+    if (config.coverage)
+        return ok();
     if (text == "adaptive") {
         config.hdrRatio = 0;
         return ok();
@@ -61,9 +64,170 @@ Status parseHdrRatio(std::string_view text, ControllerConfig& config)
     const auto r = number(text);
     if (!r || *r < 1 || *r > 256)
         return fail(Errc::invalid_argument,
-                    "--hdr-ratio " + std::string(text) + ": expected a ratio 1..256 (4, 8) or adaptive");
+                    "--hdr-ratio " + std::string(text) + ": expected a ratio 1..256 (4, 8), adaptive or coverage");
     config.hdrRatio = *r;
     return ok();
+}
+
+namespace {
+
+// Histogram bins as level spans (fraction of the range above black): the window is the
+// bins strictly above black up to the top bin (exclusive); below and above it, masses.
+struct Window {
+    double lo = 0, hi = 0;   // levels of the window's edges
+    double below = 0, above = 0; // fractions of the pixels
+    std::vector<std::pair<double, double>> bins; // in-window [level0, level1) with its fraction
+};
+
+Window window(const FrameStats& st)
+{
+    Window w;
+    const double n = double(st.pixels());
+    const double binCodes = double(1u << st.bits) / double(FrameStats::kBins);
+    const double full = double((1u << st.bits) - 1 - st.black);
+    auto level = [&](double code) { return (code - double(st.black)) / full; };
+    for (std::size_t i = 0; i < FrameStats::kBins; ++i) {
+        const double e0 = double(i) * binCodes, f = n > 0 ? st.histogram[i] / n : 0;
+        if (i + 1 == FrameStats::kBins) {
+            w.above += f;
+            w.hi = level(e0);
+        } else if (e0 <= double(st.black)) {
+            w.below += f;
+        } else {
+            if (w.lo == 0)
+                w.lo = level(e0);
+            w.bins.push_back({level(e0), std::min(level(e0 + binCodes), 1.0)});
+            w.bins.back().second = std::max(w.bins.back().second, w.bins.back().first);
+        }
+    }
+    return w;
+}
+
+} // namespace
+
+CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTaken,
+                                  const FrameStats& longStats, double longTaken,
+                                  const ClassCoverage& pixels, const SensorLimits& limits)
+{
+    const Window ws = window(shortStats), wl = window(longStats);
+    const double minTotal = std::max(limits.minExposureUs, 1e-3);
+    const double maxTotal = std::max(limits.maxExposureUs * limits.maxAnalogGain * limits.maxDigitalGain, minTotal);
+    CoveragePlacement out{shortTaken, longTaken, 1};
+    if (ws.lo <= 0 || ws.hi <= ws.lo || !(shortTaken > 0) || !(longTaken > 0) || shortStats.pixels() == 0 ||
+        longStats.pixels() == 0)
+        return out;
+    const double span = std::log2(ws.hi / ws.lo); // one window in stops
+    // The log2 radiance axis (level per us) in eighth stops, wide enough for every candidate window.
+    constexpr double kStep = 0.125;
+    const double x0 = std::log2(ws.lo / maxTotal) - 2 * span - 1;
+    const double x1 = std::log2(ws.hi / minTotal) + 2 * span + 1;
+    const std::size_t n = std::size_t(std::ceil((x1 - x0) / kStep));
+    auto cell = [&](double x) { return (x - x0) / kStep; };
+    // Adds `mass` spread uniformly over [xa, xb) to `d`.
+    auto spread = [&](std::vector<double>& d, double xa, double xb, double mass) {
+        const double ca = std::clamp(cell(xa), 0.0, double(n)), cb = std::clamp(cell(xb), 0.0, double(n));
+        if (mass <= 0)
+            return;
+        if (cb - ca < 1e-9) {
+            d[std::min(std::size_t(ca), n - 1)] += mass;
+            return;
+        }
+        for (std::size_t i = std::size_t(ca); i < n && double(i) < cb; ++i)
+            d[i] += mass * (std::min(double(i + 1), cb) - std::max(double(i), ca)) / (cb - ca);
+    };
+    struct Class {
+        const Window* w;
+        double a, b; // window edges on the axis
+        std::vector<double> density;
+    };
+    auto make = [&](const Window& w, double taken) {
+        Class c{&w, std::log2(w.lo / taken), std::log2(w.hi / taken), std::vector<double>(n)};
+        return c;
+    };
+    Class cs = make(ws, shortTaken), cl = make(wl, longTaken);
+    auto fill = [&](Class& c, const FrameStats& st, double taken) {
+        const double total = double(st.pixels());
+        std::size_t k = 0;
+        const double binCodes = double(1u << st.bits) / double(FrameStats::kBins);
+        for (std::size_t i = 0; i + 1 < FrameStats::kBins; ++i) {
+            if (double(i) * binCodes <= double(st.black))
+                continue;
+            const auto [l0, l1] = c.w->bins[k++];
+            spread(c.density, std::log2(l0 / taken), std::log2(l1 / taken), st.histogram[i] / total);
+        }
+    };
+    fill(cs, shortStats, shortTaken);
+    fill(cl, longStats, longTaken);
+    std::vector<double> pooled(n);
+    std::vector<bool> seen(n); // a window saw a pixel there (not what the priors spread)
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = x0 + (double(i) + 0.5) * kStep;
+        const bool inS = x >= cs.a && x < cs.b, inL = x >= cl.a && x < cl.b;
+        pooled[i] = inS && inL ? (cs.density[i] + cl.density[i]) / 2 : inS ? cs.density[i] : inL ? cl.density[i] : 0;
+        seen[i] = pooled[i] > 0;
+    }
+    // What no window saw: below the lowest window, above the highest, between disjoint ones.
+    const Class& low = cl.a <= cs.a ? cl : cs;
+    const Class& high = cl.a <= cs.a ? cs : cl;
+    spread(pooled, low.a - span, low.a, low.w->below);
+    spread(pooled, high.b, high.b + span, high.w->above);
+    if (high.a > low.b)
+        spread(pooled, low.b, high.a, std::max(0.0, low.w->above + high.w->below - 1));
+    double sum = 0;
+    for (double v : pooled)
+        sum += v;
+    if (!(sum > 0))
+        return out;
+    // Occupied cells: a window saw at least one pixel's worth of mass there (the range the
+    // scene is known to span; what lies beyond every window counts in pixels only).
+    const double onePixel = 1.0 / double(shortStats.pixels() + longStats.pixels());
+    std::vector<double> cum(n + 1), occupied(n + 1);
+    std::size_t first = n, last = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        cum[i + 1] = cum[i] + pooled[i] / sum;
+        occupied[i + 1] = occupied[i] + (seen[i] && pooled[i] / sum >= onePixel ? 1 : 0);
+        if (pooled[i] > 0) {
+            first = std::min(first, i);
+            last = i;
+        }
+    }
+    const double xFirst = x0 + double(first) * kStep, xLast = x0 + double(last + 1) * kStep;
+    auto at = [&](const std::vector<double>& prefix, double x) {
+        const double c = std::clamp(cell(x), 0.0, double(n));
+        const std::size_t i = std::min(std::size_t(c), n - 1);
+        return prefix[i] + (prefix[i + 1] - prefix[i]) * (c - double(i));
+    };
+    auto F = [&](double x) { return at(cum, x); };
+    auto O = [&](double x) { return at(occupied, x) / std::max(occupied[n], 1.0); };
+    double fl = double(pixels.longOnly), fs = double(pixels.shortOnly), fb = double(pixels.both);
+    if (fl + fs + fb <= 0)
+        fb = 1;
+    const double fsum = fl + fs + fb;
+    fl /= fsum, fs /= fsum, fb /= fsum;
+    const double loLog = std::log2(ws.lo), hiLog = std::log2(ws.hi);
+    const double tolerance = onePixel;
+    struct Candidate {
+        double ts, tl, bad, margin;
+    };
+    std::vector<Candidate> all;
+    for (double s = std::log2(minTotal); s <= std::log2(maxTotal) + 1e-9; s += 0.25)
+        for (double r = 0; r <= 8 + 1e-9 && s + r <= std::log2(maxTotal) + 1e-9; r += 0.25) {
+            const double aS = loLog - s, bS = hiLog - s, aL = aS - r, bL = bS - r;
+            const double clipS = F(aS) + 1 - F(bS), clipL = F(aL) + 1 - F(bL);
+            const double both = F(aL) + 1 - F(bS) + std::max(0.0, F(aS) - F(bL));
+            // The stops of the scene no exposure of the pair captures (the panorama's range).
+            const double range = O(aL) + 1 - O(bS) + std::max(0.0, O(aS) - O(bL));
+            all.push_back({std::exp2(s), std::exp2(s + r), fl * clipL + fs * clipS + fb * both + range,
+                           std::min(xFirst - aL, bS - xLast)});
+        }
+    double best = 2;
+    for (const auto& c : all)
+        best = std::min(best, c.bad);
+    const Candidate* pick = nullptr;
+    for (const auto& c : all)
+        if (c.bad <= best + tolerance && (!pick || c.margin > pick->margin))
+            pick = &c;
+    return pick ? CoveragePlacement{pick->ts, pick->tl, pick->bad} : out;
 }
 
 Result<ExposureController> ExposureController::create(const ControllerConfig& config, int cameras,
@@ -192,6 +356,25 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
     for (std::size_t c = 0; c < next.size(); ++c)
         if (classes_[c] == ExposureClass::short_)
             shortTotal = next[c].setting.total();
+    if (config_.coverage && config_.ae != AeMode::fixed) {
+        if (!shortStats || !longStats)
+            return next; // a class without statistics: hold
+        double longTotal = shortTotal * ratio_;
+        for (std::size_t c = 0; c < next.size(); ++c)
+            if (classes_[c] == ExposureClass::long_)
+                longTotal = next[c].setting.total();
+        const CoveragePlacement place = placeByCoverage(*shortStats, shortTaken.total(), *longStats,
+                                                        longTaken.total(), config_.classPixels, p.limits);
+        const bool fast = frames_ < p.fastStartFrames;
+        shortTotal = dampedTotal(shortTotal, place.shortTotal, p.damping, p.fastStartStops, fast, p.deadbandStops);
+        longTotal = dampedTotal(longTotal, place.longTotal, p.damping, p.fastStartStops, fast, p.deadbandStops);
+        const ExposureSetting longSetting = splitExposure(std::max(longTotal, shortTotal), p.limits, p.flicker);
+        const ExposureSetting shortSetting = splitExposure(shortTotal, p.limits, p.flicker);
+        ratio_ = longSetting.total() / shortSetting.total();
+        for (std::size_t c = 0; c < next.size(); ++c)
+            next[c].setting = classes_[c] == ExposureClass::long_ ? longSetting : shortSetting;
+        return next;
+    }
     if (config_.ae == AeMode::fixed) {
         shortTotal = config_.fixedExposureUs / ratio_;
     } else if (shortStats) {

@@ -100,7 +100,9 @@ Result<std::unique_ptr<PipelineExposure>> makeHdrPairsController(ControllerConfi
         *assignment = a;
     if (a.classes.empty())
         return fail(Errc::invalid_argument, "--hdr pairs: the LUT names no cameras");
-    const std::string ratio = config.hdrRatio == 0 ? "adaptive" : std::to_string(int(config.hdrRatio));
+    config.classPixels = classCoverage(lut, a.classes);
+    const std::string ratio = config.coverage ? "coverage"
+                              : config.hdrRatio == 0 ? "adaptive" : std::to_string(int(config.hdrRatio));
     return std::make_unique<PipelineExposure>(config, "pairs:" + ratio, a.classes);
 }
 

@@ -52,6 +52,13 @@ struct ClassAssignment {
 // deterministic for a graph.
 ClassAssignment assignClasses(const OverlapGraph& graph);
 
+// Output pixels of `lut` by the classes among their contributions.
+struct ClassCoverage {
+    std::uint64_t longOnly = 0, shortOnly = 0, both = 0;
+    std::uint64_t total() const { return longOnly + shortOnly + both; }
+};
+ClassCoverage classCoverage(const lut::Lut& lut, const std::vector<ExposureClass>& classes);
+
 // Output pixels of `lut` whose contributions include both classes.
 std::uint64_t hdrCoveredPixels(const lut::Lut& lut, const std::vector<ExposureClass>& classes);
 

@@ -30,14 +30,45 @@ struct ControllerConfig {
     // but goes at most this many stops under what that usual percentile asks.
     double shortHighlightPercentile = 0.999;
     double shortHighlightMaxStops = 1.5;
+    // --hdr-ratio coverage: both classes' exposures (and so the ratio) placed by
+    // placeByCoverage from the two classes' histograms each frame; hdrRatio, the
+    // adaptive shadow fields and the short-class highlight fields are not used.
+    bool coverage = false;
+    // Output pixels seen by the long class only, the short only and both (from the
+    // LUT: classCoverage); coverage placement weighs its predicted clipping by them.
+    // All zero: every pixel counts as seen by both.
+    ClassCoverage classPixels;
     int latencyFrames = 2;        // plans made after frame N apply from frame N + latency
     AeParams params;
 };
 
+// Exposure placement that maximises correctly exposed coverage. The two classes'
+// histograms, each taken at its class's total exposure, are pooled into one
+// distribution of radiance (per unit exposure, on a log2 axis): where both classes'
+// windows (the codes between the bin above black and the top bin) see a radiance
+// the two densities are averaged, where one does its density is used, and the mass a
+// class reports beyond every window (below the long window, above the short one, in a
+// gap between them) is spread over the next sensor window's worth of stops (one
+// window's span: the furthest one exposure step can reveal). Every candidate pair
+// (short, long) on a quarter-stop grid within the sensor's limits (ratio 1..256) is
+// scored by the predicted fraction of output pixels not correctly exposed: long-only
+// pixels outside the long window, short-only outside the short window, pixels of both
+// outside the union. Among the candidates within one pixel of the best (one part in
+// the statistics' pixel count), the one with the widest margin between the pooled
+// distribution's extremes and the union's edges is taken. No scene constants: the
+// window comes from the histogram's bins, the search range from the limits.
+struct CoveragePlacement {
+    double shortTotal = 0, longTotal = 0; // us at unit gain
+    double predictedBad = 0;              // fraction of output pixels not correctly exposed
+};
+CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTaken,
+                                  const FrameStats& longStats, double longTaken,
+                                  const ClassCoverage& pixels, const SensorLimits& limits);
+
 // The longest exposure --ae fixed:US takes (10 s), for every controller that parses it.
 inline constexpr double kMaxFixedExposureUs = 10'000'000;
 
-// "on", "global", "fixed:US" / "off", "pairs" / "4", "8", "adaptive"; errors name the value.
+// "on", "global", "fixed:US" / "off", "pairs" / "4", "8", "adaptive", "coverage"; errors name the value.
 Status parseAeMode(std::string_view text, ControllerConfig& config);
 Status parseHdrMode(std::string_view text, ControllerConfig& config);
 Status parseHdrRatio(std::string_view text, ControllerConfig& config);
