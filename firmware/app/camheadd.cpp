@@ -17,6 +17,7 @@
 #include "camhead/platform/emu_head.hpp"
 #include "camhead/version.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -103,11 +104,33 @@ int run(const app::Options& options, FILE* out, app::Log& log)
         return code;
     // The rig calibration the emulated head renders through and the streamer stitches with:
     // values it refuses are a configuration error, reported before bring-up.
-    if (!desc.rig.empty() && (desc.emulated || options.frames != 0))
-        if (auto rig = calib::loadRig(desc.rig, calib::RigFormat::camhead); !rig) {
+    if (!desc.rig.empty() && (desc.emulated || options.frames != 0)) {
+        auto rig = calib::loadRig(desc.rig, calib::RigFormat::camhead);
+        if (!rig) {
             log.error("rig", "rig: " + rig.error().describe());
             return app::exitUsage;
         }
+        // Rig camera i is the sensor of slot i: every slot needs its camera, and a camera
+        // without a slot would be stitched from a receiver the board does not have.
+        const int cameras = int(rig->cameras.size());
+        int slots = 0;
+        for (const auto& slot : desc.sensors) {
+            slots = std::max(slots, slot.slot + 1);
+            if (slot.slot >= cameras) {
+                log.error("rig", "rig " + desc.rig.string() + " has " + std::to_string(cameras) +
+                                     " cameras: camera slot " + std::to_string(slot.slot) + " of board " +
+                                     desc.name + " has none");
+                return app::exitUsage;
+            }
+        }
+        if (cameras > slots) {
+            log.error("rig", "rig " + desc.rig.string() + " has " + std::to_string(cameras) + " cameras but board " +
+                                 desc.name + " has camera slots 0.." + std::to_string(slots - 1) + ": cameras " +
+                                 std::to_string(slots) + ".." + std::to_string(cameras - 1) +
+                                 " have no receiver (split a larger rig over boards with camhead-lut partition)");
+            return app::exitUsage;
+        }
+    }
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
         log.error("platform", platform.error().describe());

@@ -130,6 +130,29 @@ TEST_CASE("camheadd: a mode the board's DDR cannot carry is named once at start,
     CHECK(r.out.find("budget") == std::string::npos);
 }
 
+TEST_CASE("camheadd: a rig whose cameras do not match the board's slots is refused before bring-up")
+{
+    const auto dir = scratch("rig-slots");
+    nlohmann::json board = readJson(std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/emu-ring8/board.json");
+    const std::filesystem::path bsp = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp";
+    board["hdmi"]["emu_monitor_edid"] =
+        (bsp / "emu-ring8" / board["hdmi"]["emu_monitor_edid"].get<std::string>()).lexically_normal().string();
+    board["rig"] = (bsp / "rigs/hemisphere49-vga.json").string(); // 49 cameras on 8 slots
+    std::ofstream(dir / "more.json") << board.dump(2);
+    auto r = run("--board " + (dir / "more.json").string() + " --frames 1 --size 64x32");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("has 49 cameras but board emu-ring8 has camera slots 0..7: cameras 8..48 have no receiver") !=
+          std::string::npos);
+    CHECK(r.out.find("bring-up") == std::string::npos);
+    board["rig"] = (bsp / "rigs/ring4-mixed-320.json").string(); // 4 cameras on 8 slots
+    std::ofstream(dir / "fewer.json") << board.dump(2);
+    r = run("--board " + (dir / "fewer.json").string() + " --frames 1 --size 64x32");
+    CHECK(r.code == 2);
+    INFO(r.out);
+    CHECK(r.out.find("has 4 cameras: camera slot 4 of board emu-ring8 has none") != std::string::npos);
+    CHECK(r.out.find("bring-up") == std::string::npos);
+}
+
 TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
 {
     auto r = run("--board emu-ring8 --inject design-mismatch");
