@@ -43,9 +43,9 @@
 //     detector over 41 bits), the 26 bits below the leading one split into i (10) and f (16),
 //     mantissa ROM[i] + ((ROM[i+1] - ROM[i]) f >> 16) (stitcher_log2_rom.sv, 1025 entries
 //     log2(1 + i/1024) u0.16; equal to the model's (ROM[i] (2^16 - f) + ROM[i+1] f) >> 16).
-//     One datapath for the three channels, 3 cycles each (normalize, ROM[i], ROM[i+1]), then
-//     the CLIP divider (16 steps, saturation tested first) with LW as divisor: LOG costs
-//     9 cycles per pixel more than CLIP;
+//     The ROM's read is registered. One datapath for the three channels, 3 cycles each
+//     (normalize and address ROM[i], ROM[i+1], interpolate), then the CLIP divider (16 steps,
+//     saturation tested first) with LW as divisor: LOG costs 9 cycles per pixel more than CLIP;
 //     code = GAMMA_ROM[t >> 4] (stitcher_gamma_rom.sv) or (t * 255 + 32767) / 65535.
 //     HDR (CTRL.HDR_ENABLE), per channel: E = min(f^-1(z) * HDR_INV_EXPOSUREn >> 24
 //     (saturating), 2^32 - 1) * gain >> 8 with f^-1 the RESPONSE_DATA table or the linear
@@ -428,7 +428,7 @@ module stitcher #(
     logic [31:0] rtotal;               // N = sum rc
     logic [15:0] rothers;              // sum of the renormalized weights of k >= 1
     // LOG tone map: log2 of a u16.16 value v >= 1 as u5.16 through one shared datapath
-    logic [1:0]  lch, lph;             // channel in work, its phase (normalize, ROM i, ROM i + 1)
+    logic [1:0]  lch, lph;             // channel in work, its phase (normalize, ROM[i] read, ROM[i+1] read)
     logic [9:0]  li;                   // mantissa ROM index: the 10 bits below the leading one
     logic [15:0] lf;                   // the 16 bits below those (interpolation weight)
     logic [4:0]  lexp;                 // leading one's position - 16 (0 .. 24)
@@ -592,7 +592,10 @@ module stitcher #(
             if (log_in[b]) log_msb = 6'(b);
     end
     assign log_vn = log_in << (6'd40 - log_msb);
-    stitcher_log2_rom log2_rom (.i(lph == 2'd1 ? {1'b0, li} : {1'b0, li} + 11'd1), .m(log_rom));
+    // the ROM's read is registered: ROM[i] is addressed in phase 0 (from the normalized
+    // value), ROM[i+1] in phase 1
+    stitcher_log2_rom log2_rom (.clk(aclk), .i(lph == 2'd0 ? {1'b0, log_vn[39:30]} : {1'b0, li} + 11'd1),
+                                .m(log_rom));
     assign log_delta = 7'(log_rom - lt0);
     assign log_interp = {16'd0, log_delta} * {7'd0, lf};
     assign log_val = {lexp, 16'd0} + {4'd0, lt0 + {10'd0, log_interp[22:16]}};
