@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <numbers>
 #include <random>
@@ -184,6 +185,10 @@ int main(int argc, char** argv)
     std::vector<int> meets(ms.size());
     std::printf("%-32s %-9s %11s %11s %7s %7s %6s %8s %6s\n", "scene", "mode", "glob hi/lo", "hdr hi/lo",
                 "st_glob", "st_hdr", "ratio", "clip_red", "gain");
+    const auto px = classCoverage(head.lut(), assignClasses(buildOverlapGraph(head.lut())).classes);
+    std::printf("output pixels by class: long only %.3f, short only %.3f, both %.3f\n",
+                double(px.longOnly) / double(px.total()), double(px.shortOnly) / double(px.total()),
+                double(px.both) / double(px.total()));
     std::vector<Scene> scenes; // alive together: the renderers key on the map's address
     scenes.reserve(std::size_t(nScenes));
     for (int s = 0; s < nScenes; ++s) {
@@ -205,6 +210,13 @@ int main(int argc, char** argv)
                         scene.name.c_str(), ms[m].name.c_str(), g.stats.clippedHighFraction(),
                         g.stats.clippedLowFraction(), p.stats.clippedHighFraction(), p.stats.clippedLowFraction(), g.stats.dynamicRangeStops(), p.stats.dynamicRangeStops(),
                         p.ratio, red, st, red >= 80 && st >= 4 ? "  ok" : "");
+            if (std::getenv("HDR_SWEEP_EXPOSURES")) {
+                double ts = 0, tl = 0;
+                for (const auto& e : p.exposures)
+                    (e.cls == ExposureClass::short_ ? ts : tl) = e.setting.total();
+                std::printf("    exposures (us at unit gain): global %.0f, short %.0f, long %.0f\n",
+                            g.exposures[0].setting.total(), ts, tl);
+            }
             std::fflush(stdout);
         }
     }

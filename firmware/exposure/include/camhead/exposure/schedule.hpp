@@ -51,9 +51,10 @@ struct ControllerConfig {
 // gap between them) is spread over the next sensor window's worth of stops (one
 // window's span: the furthest one exposure step can reveal). Every candidate pair
 // (short, long) on a quarter-stop grid within the sensor's limits (ratio 1..256) is
-// scored by the predicted fraction of output pixels not correctly exposed: long-only
+// scored by the predicted fraction of output pixels not correctly exposed (long-only
 // pixels outside the long window, short-only outside the short window, pixels of both
-// outside the union. Among the candidates within one pixel of the best (one part in
+// outside the union) plus the fraction of the radiance range a window saw occupied (at
+// least one pixel per eighth stop) that the pair's windows do not hold. Among the candidates within one pixel of the best (one part in
 // the statistics' pixel count), the one with the widest margin between the pooled
 // distribution's extremes and the union's edges is taken. No scene constants: the
 // window comes from the histogram's bins, the search range from the limits.
