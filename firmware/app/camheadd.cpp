@@ -11,6 +11,7 @@
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/calib/rig_perturb.hpp"
 #include "camhead/image/image.hpp"
+#include "camhead/lut/lut_builder.hpp"
 #include "camhead/output/sinks.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure_modes.hpp"
@@ -19,6 +20,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <numbers>
 #include <string>
 
 using namespace camhead;
@@ -84,6 +86,37 @@ int emulatorOptions(const app::Options& options, const board::Board& desc, app::
     return app::exitOk;
 }
 
+// --lat-range MIN,MAX against the band the rig's cameras see (lut::coveredLatitudes, a bound
+// that errs wide): a range no camera sees would stream black panoramas, a usage error; one
+// partly outside it (by a row or more) is said once, with the rows that stay black.
+int checkLatitudes(const app::Options& options, const calib::Rig& rig, app::Log& log)
+{
+    if (!options.stream.latitudes || options.latAuto)
+        return app::exitOk;
+    const auto band = lut::coveredLatitudes(rig);
+    if (!band)
+        return app::exitOk; // the LUT builder says why when it builds
+    const auto degrees = [](double radians) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.1f", radians * 180 / std::numbers::pi);
+        return std::string(text);
+    };
+    const auto& want = *options.stream.latitudes;
+    const std::string seen = "rig " + rig.name + " sees latitudes " + degrees(band->min) + ".." + degrees(band->max) +
+                             " degrees (--lat-range auto is that band)";
+    if (want.max <= band->min || want.min >= band->max) {
+        log.error("lat-range", "--lat-range " + degrees(want.min) + "," + degrees(want.max) +
+                                   ": no camera sees these latitudes, the panorama would be black: " + seen);
+        return app::exitUsage;
+    }
+    // Less than a row outside the band (a band copied from auto's printout) leaves no row black.
+    const double row = (want.max - want.min) / std::max(options.stream.height, 1);
+    if (band->min - want.min > row || want.max - band->max > row)
+        log.warn("lat-range", "--lat-range " + degrees(want.min) + "," + degrees(want.max) +
+                                  ": rows outside the cameras' band stay black: " + seen);
+    return app::exitOk;
+}
+
 // The board, its platform and the bring-up, each step's refusal logged; then the inventory
 // and the Daemon's run. Returns the exit code.
 int run(const app::Options& options, FILE* out, app::Log& log)
@@ -130,6 +163,8 @@ int run(const app::Options& options, FILE* out, app::Log& log)
                                  " have no receiver (split a larger rig over boards with camhead-lut partition)");
             return app::exitUsage;
         }
+        if (const int code = checkLatitudes(options, *rig, log); code != app::exitOk)
+            return code;
     }
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {

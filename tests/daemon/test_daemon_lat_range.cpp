@@ -60,6 +60,8 @@ TEST_CASE("camheadd --lat-range: refusals are usage errors before bring-up")
         {"0,95", "within -90..90"},   {"north,10", "two numbers"},  {"10", "two numbers"},
         {"1,2,3", "two numbers"},     {"' 1,2'", "two numbers"},    {"nan,1", "two numbers"},
         {"AUTO", "two numbers"},
+        // no camera of ring8-imx219 (about -50..50 degrees) sees these: black panoramas
+        {"80,90", "no camera sees these latitudes"}, {"-90,-60", "no camera sees these latitudes"},
     };
     for (const auto& [range, message] : refused) {
         const auto r = run("--board emu-ring8 --frames 1 --lat-range " + range);
@@ -70,7 +72,13 @@ TEST_CASE("camheadd --lat-range: refusals are usage errors before bring-up")
         CHECK(r.out.find("PL design id") == std::string::npos); // refused before the platform opens
         CHECK(r.out.find("Streaming") == std::string::npos);
     }
-    auto r = run("--board emu-ring8 --frames 1 --projection cylinder --lat-range -90,20");
+    // A range partly outside the cameras' band streams, and says which rows stay black.
+    auto r = run("--board emu-ring8 --frames 0 --lat-range -90,30");
+    INFO(r.out);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("warning: --lat-range -90.0,30.0: rows outside the cameras' band stay black: rig ring8-imx219 "
+                     "sees latitudes -") != std::string::npos);
+    r = run("--board emu-ring8 --frames 1 --projection cylinder --lat-range -90,20");
     INFO(r.out);
     CHECK(r.code == 2);
     CHECK(r.out.find("a cylinder cannot reach the poles") != std::string::npos);
@@ -118,5 +126,6 @@ TEST_CASE("camheadd --lat-range auto on emu-ring8: the band printed, no black ro
                             (dir / "manual").string());
     INFO(manual.out);
     REQUIRE(manual.code == 0);
+    CHECK(manual.out.find("stay black") == std::string::npos); // the band is inside what the cameras see
     CHECK(blackRows(lastPanorama(dir / "manual")) == 0);
 }
