@@ -189,6 +189,31 @@ int main(int argc, char** argv)
     std::printf("output pixels by class: long only %.3f, short only %.3f, both %.3f\n",
                 double(px.longOnly) / double(px.total()), double(px.shortOnly) / double(px.total()),
                 double(px.both) / double(px.total()));
+    {
+        // Where the single-class pixels are: their mean latitude (degrees, + up).
+        const auto& lut = head.lut();
+        const auto cls = assignClasses(buildOverlapGraph(lut)).classes;
+        double sum[2] = {0, 0}, up[2] = {0, 0}, count[2] = {0, 0};
+        for (int v = 0; v < lut.grid.height; ++v)
+            for (int u = 0; u < lut.grid.width; ++u) {
+                bool has[2] = {false, false};
+                for (int slot = 0; slot < lut.k; ++slot) {
+                    const auto c = lut.at(u, v, slot);
+                    if (!c.empty() && c.weight > 0)
+                        has[int(cls[c.camera])] = true;
+                }
+                for (int k = 0; k < 2; ++k)
+                    if (has[k] && !has[1 - k]) {
+                        const double lat = 90.0 - 180.0 * (v + 0.5) / lut.grid.height;
+                        sum[k] += lat;
+                        up[k] += lat > 0 ? 1 : 0;
+                        count[k] += 1;
+                    }
+            }
+        for (int k = 0; k < 2; ++k)
+            std::printf("%s-only pixels: mean latitude %.1f deg, %.0f %% above the horizon\n",
+                        k == 0 ? "long" : "short", sum[k] / std::max(count[k], 1.0), 100 * up[k] / std::max(count[k], 1.0));
+    }
     std::vector<Scene> scenes; // alive together: the renderers key on the map's address
     scenes.reserve(std::size_t(nScenes));
     for (int s = 0; s < nScenes; ++s) {
