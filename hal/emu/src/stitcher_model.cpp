@@ -11,6 +11,7 @@
 #include <bit>
 #include <functional>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 namespace camhead::hal::emu {
@@ -26,6 +27,16 @@ namespace {
 constexpr unsigned rangeRomEntries = 256; // d / sigma_r in 1/32 steps, 0 .. 255/32
 constexpr int rangeRomFracBits = 5;
 constexpr unsigned rangeMaxSlots = lutfmt::MAX_K; // the LUT format's K ceiling
+
+// A little-endian 16-bit sample in one load (not two byte loads, shifted and or-ed).
+[[gnu::always_inline]] inline std::uint16_t le16(const std::uint8_t* at)
+{
+    std::uint16_t v;
+    std::memcpy(&v, at, sizeof v);
+    if constexpr (std::endian::native == std::endian::big)
+        v = static_cast<std::uint16_t>(v >> 8 | v << 8);
+    return v;
+}
 
 } // namespace
 
@@ -335,7 +346,7 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                     const auto& src = sources[cam];
                     auto texel = [&](int tx, int ty, int ch) {
                         const std::size_t at = std::size_t(ty) * camStride + std::size_t(tx) * 6 + std::size_t(ch) * 2;
-                        return std::int64_t(src[at] | src[at + 1] << 8);
+                        return std::int64_t(le16(src.data() + at));
                     };
                     localFetched += bilinear ? 24 : 6;
                     any = true;
