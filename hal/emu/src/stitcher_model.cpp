@@ -124,7 +124,13 @@ void StitcherModel::runFrame()
         return;
     }
     const auto entries = bytes.subspan(headerBytes, entryBytes);
-    const std::uint32_t computed = crc32(entries);
+    const bool unchanged = !entries.empty() && entries.size() == checkedEntries_.size() &&
+                           std::memcmp(entries.data(), checkedEntries_.data(), entries.size()) == 0;
+    if (!unchanged) {
+        checkedEntries_.assign(entries.begin(), entries.end());
+        checkedCrc_ = crc32(entries);
+    }
+    const std::uint32_t computed = checkedCrc_;
     (void)hwSet<st::LUT_CRC_COMPUTED>(computed);
     if (computed != *peek<st::LUT_CRC_EXPECTED>()) {
         (void)hwSet<st::STATUS>(0);

@@ -72,6 +72,11 @@ private:
     std::vector<std::uint32_t> log2Table_; // log2(1 + i / 1024), u0.16
     std::vector<std::uint16_t> rangeTable_; // exp(-(i / 32)^2 / 2), u1.14: the range term's ROM
     FrameStats frameStats_;
+    // The LUT entries whose CRC was last computed, and that CRC: a frame over the same
+    // bytes (compared in full, so any write to the LUT is seen) reuses it. Costs one copy
+    // of the entries (33.5 MB at 2048x1024, K = 2).
+    std::vector<std::uint8_t> checkedEntries_;
+    std::uint32_t checkedCrc_ = 0;
 };
 
 } // namespace camhead::hal::emu
