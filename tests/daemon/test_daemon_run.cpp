@@ -255,6 +255,31 @@ TEST_CASE("camheadd: mid-stream faults are handled, counted and logged once")
     CHECK(events["stop"] == 1);
 }
 
+TEST_CASE("camheadd: a camera whose first frame is lost is waited for; one that never sends is dropped")
+{
+    const auto dir = scratch("first-frame");
+    const auto stats = (dir / "s.json").string();
+    // The receive path restarts and the first panorama waits one frame period for camera 0.
+    auto r = run(quick + " --frames 3 --stats-json " + stats + " --inject frame-timeout:0@1");
+    INFO(r.out);
+    CHECK(r.code == 0);
+    auto s = readJson(stats);
+    CHECK(s["frames"] == 3);
+    CHECK(s["cameras"][0]["state"] == "up");
+    CHECK(s["health"]["frame_timeouts"] == 1);
+    CHECK(s["health"]["receiver_restarts"] == 1);
+    CHECK(r.out.find("receiver camrx0 got no frame at frame 1; restarting its receive path") != std::string::npos);
+    // A receiver that cannot be enabled never has a frame: dropped after its restarts, the run goes on.
+    r = run(quick + " --frames 3 --stats-json " + stats + " --inject stuck-low:camrx1.CTRL:0x1");
+    INFO(r.out);
+    CHECK(r.code == 3); // a camera is down
+    s = readJson(stats);
+    CHECK(s["frames"] == 3);
+    CHECK(s["cameras"][1]["state"] == "failed");
+    CHECK(s["failed_cameras"] == Json::array({1}));
+    CHECK(r.out.find("camera 1 failed after frame 0: no frames after 2 receive-path restarts") != std::string::npos);
+}
+
 TEST_CASE("camheadd: y4m on stdout reads back in ffprobe, text goes to stderr")
 {
     const auto dir = scratch("y4m");

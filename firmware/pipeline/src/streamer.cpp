@@ -19,6 +19,9 @@ namespace {
 // level of 64 codes (SOURCE_LEVELS; the inverse response table is built for the same).
 constexpr unsigned kSourceBits = 10;
 constexpr unsigned kSourceBlack = 64;
+// Frame periods a frame() waits for a camera whose receiver has none yet (its health check
+// drops it after fewer: camera_port.cpp kMaxStalls).
+constexpr int kFirstFramePeriods = 8;
 
 } // namespace
 
@@ -321,16 +324,12 @@ Status Streamer::start(const StreamConfig& config)
     return time("frame sync and streaming on", [&] { return startFrameSync(); });
 }
 
-Status Streamer::frame(image::Image8& out)
+// Waits for the next frame sync and acquires every camera up (dropping those that stopped).
+Status Streamer::nextFrameSync(hal::EventSource& irq)
 {
-    if (!sysid_ || !stitcher_)
-        return fail(Errc::refused, "frame() before start()");
-    auto irq = platform_.irq("sysid");
-    if (!irq)
-        return fail(irq.error());
-    if (auto s = (*irq)->enable(); !s)
+    if (auto s = irq.enable(); !s)
         return s;
-    if (auto waited = (*irq)->wait(framePeriod_ * 3); !waited)
+    if (auto waited = irq.wait(framePeriod_ * 3); !waited)
         return fail(Error(waited.error()).context("frame sync"));
     if (auto s = sysid_->acknowledgeFrameSync(); !s)
         return s;
@@ -352,6 +351,42 @@ Status Streamer::frame(image::Image8& out)
     if (!lost.empty())
         if (auto s = rebuildWithout(lost); !s)
             return s;
+    return ok();
+}
+
+Status Streamer::frame(image::Image8& out)
+{
+    if (!sysid_ || !stitcher_)
+        return fail(Errc::refused, "frame() before start()");
+    auto irq = platform_.irq("sysid");
+    if (!irq)
+        return fail(irq.error());
+    // A camera up whose receiver holds no frame yet (its first frame lost) is waited for, a
+    // frame period at a time: its health check restarts the receive path and, after a few
+    // periods without a frame, drops it; the panorama comes when every camera up has a frame.
+    for (int period = 0;; ++period) {
+        if (auto s = nextFrameSync(**irq); !s)
+            return s;
+        const CameraPort* waiting = nullptr;
+        for (const auto& camera : cameras_) {
+            if (!camera->up)
+                continue;
+            auto address = camera->frameAddress();
+            if (!address && address.error().code() != Errc::not_found)
+                return fail(Error(address.error()).context(camera->who()));
+            if (!address) {
+                waiting = camera.get();
+                break;
+            }
+        }
+        if (!waiting)
+            break;
+        if (period >= kFirstFramePeriods)
+            return fail(Errc::timeout, waiting->who() + ": no frame in " + std::to_string(period + 1) +
+                                           " frame periods, and its health check did not drop it");
+        if (auto s = checkHealth(frames_ + 1); !s)
+            return s;
+    }
     std::vector<std::uint64_t> sources;
     stitched_.clear();
     for (std::size_t c = 0; c < cameras_.size(); ++c) {
@@ -389,7 +424,7 @@ Status Streamer::frame(image::Image8& out)
         std::memcpy(out.samples.data() + std::size_t(y) * std::size_t(out.width) * 3,
                     fb->cpu() + std::size_t(y) * stitcher_->outputStride(), std::size_t(out.width) * 3);
     ++frames_;
-    if (auto s = checkHealth(); !s)
+    if (auto s = checkHealth(frames_); !s)
         return s;
     return runExposureControl();
 }
@@ -419,14 +454,14 @@ Result<SourceFrames> Streamer::lastSources() const
     return out;
 }
 
-Status Streamer::checkHealth()
+Status Streamer::checkHealth(std::uint64_t frame)
 {
     std::string lost;
     for (auto& camera : cameras_) {
         if (!camera->up)
             continue;
         std::optional<std::string> dropped;
-        if (auto s = camera->checkHealth(frames_, dropped); !s)
+        if (auto s = camera->checkHealth(frame, dropped); !s)
             return s;
         if (dropped)
             dropCamera(*camera, *dropped, lost);

@@ -128,7 +128,8 @@ private:
     Status startFrameSync();
     Status setInverseExposures();
     Status runExposureControl();
-    Status checkHealth();
+    Status checkHealth(std::uint64_t frame); // the frame (1, 2, ...) just stitched or being waited for
+    Status nextFrameSync(hal::EventSource& irq);
     int controlDelay() const;
     void dropCamera(CameraPort& camera, const std::string& why, std::string& lost);
     Status rebuildWithout(const std::string& lost);
