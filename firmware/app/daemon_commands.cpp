@@ -5,6 +5,7 @@
 #include "camhead/control/register_request.hpp"
 #include "camhead/base/file_io.hpp"
 #include "camhead/lut/lut.hpp"
+#include "camhead/exposure/schedule.hpp"
 #include "camhead/pipeline/exposure.hpp"
 
 #include <cerrno>
@@ -103,7 +104,7 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         if (!pairs)
             pairs = hdrConfig_;
         if (text.empty() || !exposure::parseHdrRatio(text, *pairs))
-            return fail(Errc::invalid_argument, "\"hdr_ratio\" takes a ratio 1..256 or \"adaptive\"");
+            return fail(Errc::invalid_argument, "\"hdr_ratio\" takes a ratio 1..256, \"adaptive\" or \"coverage\"");
     }
     if (request.contains("blend")) {
         if (!request["blend"].is_string())
@@ -136,7 +137,8 @@ Result<nlohmann::json> Daemon::set(const Json& request)
     }
     Json reply{{"ae", aeSpec_}, {"blend", lut::blendModeName(streamer_->config().blend)}};
     if (hdr)
-        reply["hdr_ratio"] = hdrConfig_.hdrRatio > 0 ? Json(hdrConfig_.hdrRatio) : Json("adaptive");
+        reply["hdr_ratio"] = hdrConfig_.coverage || hdrConfig_.hdrRatio == 0 ? Json(exposure::hdrRatioName(hdrConfig_))
+                                                                             : Json(hdrConfig_.hdrRatio);
     return reply;
 }
 

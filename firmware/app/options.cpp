@@ -142,7 +142,7 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.stream.hdr = o.hdr.hdr == exposure::HdrMode::pairs;
     } else if (key == "hdr-ratio") {
         if (auto s = exposure::parseHdrRatio(value, o.hdr); !s)
-            return bad("a ratio 1..256 (4, 8) or adaptive");
+            return bad("a ratio 1..256 (4, 8), adaptive or coverage");
     } else if (key == "response") {
         auto text = readTextFileLimited(value);
         if (!text)
@@ -285,7 +285,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--blend nearest|feather|gaussian] [--projection equirect|cpd|cylinder]\n"
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
-                 "                [--hdr off|pairs] [--hdr-ratio N|adaptive] [--response FILE]\n"
+                 "                [--hdr off|pairs] [--hdr-ratio N|adaptive|coverage] [--response FILE]\n"
                  "                [--tonemap clip|reinhard|log]\n"
                  "                [--flow on|off] [--scene-yaw-rate DEG_PER_S] [--emu-truth-rig RIG]\n"
                  "                [--control-group GROUP]\n"
@@ -346,10 +346,11 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
                  "  --hdr pairs      long/short exposure classes over the LUT's overlaps (the --ae\n"
                  "                   mode drives the loop) and the stitcher's HDR merge; --hdr-ratio\n"
-                 "                   is long/short, 1..256 (default 4; 4 and 8 as in the reference\n"
-                 "                   systems), adaptive (from the histograms, up to 32) or\n"
-                 "                   coverage (both exposures placed from the classes' histograms\n"
-                 "                   for the most correctly exposed pixels; hdr-datapath.md);\n"
+                 "                   is coverage (the default: both exposures, and so the ratio,\n"
+                 "                   placed each frame from the classes' histograms for the most\n"
+                 "                   correctly exposed pixels; hdr-datapath.md), a fixed ratio\n"
+                 "                   long/short 1..256 (4 and 8 as in the reference systems) or\n"
+                 "                   adaptive (from the histograms, up to 32);\n"
                  "                   --response FILE (camhead-calib response) is the curve the merge\n"
                  "                   inverts instead of the linear path: one table (RESPONSE_DATA)\n"
                  "                   for every camera, the mean of the file's channels;\n"
@@ -388,6 +389,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
 Result<Options> parseOptions(int argc, char** argv)
 {
     Options o;
+    o.hdr.coverage = true; // --hdr-ratio coverage unless given (hdr-datapath.md)
     // The config file first, so the flags override it.
     for (int i = 1; i < argc; ++i)
         if (std::string(argv[i]) == "--config") {

@@ -331,7 +331,7 @@ TEST_CASE("camheadd --control: set hdr_ratio and ae change the HDR pairs control
                       dir / "log.txt", sock);
     REQUIRE(daemon.connect());
     waitForFrame(daemon);
-    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "on hdr pairs:4");
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "on hdr pairs:coverage"); // the default placement
     auto set = daemon.ask(R"({"cmd": "set", "hdr_ratio": 8})");
     CHECK(set["ok"] == true);
     CHECK(set["hdr_ratio"] == 8.0);
@@ -340,6 +340,11 @@ TEST_CASE("camheadd --control: set hdr_ratio and ae change the HDR pairs control
     CHECK(set["ok"] == true);
     CHECK(set["hdr_ratio"] == "adaptive");
     CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "global hdr pairs:adaptive");
+    set = daemon.ask(R"({"cmd": "set", "hdr_ratio": "coverage"})");
+    CHECK(set["hdr_ratio"] == "coverage");
+    CHECK(daemon.ask(R"({"cmd": "stats"})")["stats"]["ae"] == "global hdr pairs:coverage");
+    set = daemon.ask(R"({"cmd": "set", "hdr_ratio": "adaptive"})");
+    CHECK(set["hdr_ratio"] == "adaptive");
     // Refused values change nothing.
     for (const char* bad : {R"({"cmd": "set", "hdr_ratio": 0.5})", R"({"cmd": "set", "hdr_ratio": [4]})",
                             R"({"cmd": "set", "hdr_ratio": 8, "ae": "fixed:abc"})",

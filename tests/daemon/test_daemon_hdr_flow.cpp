@@ -44,8 +44,8 @@ TEST_CASE("camheadd: bad --hdr, --hdr-ratio, --tonemap and --flow values are usa
     const auto dir = scratch("hdr-flags");
     for (const auto& [args, expected] : std::initializer_list<std::pair<std::string, std::string>>{
              {"--hdr sometimes", "--hdr takes off or pairs, got 'sometimes'"},
-             {"--hdr-ratio 0", "--hdr-ratio takes a ratio 1..256 (4, 8) or adaptive, got '0'"},
-             {"--hdr-ratio fast", "--hdr-ratio takes a ratio 1..256 (4, 8) or adaptive, got 'fast'"},
+             {"--hdr-ratio 0", "--hdr-ratio takes a ratio 1..256 (4, 8), adaptive or coverage, got '0'"},
+             {"--hdr-ratio fast", "--hdr-ratio takes a ratio 1..256 (4, 8), adaptive or coverage, got 'fast'"},
              {"--tonemap filmic", "--tonemap takes clip, reinhard or log, got 'filmic'"},
              {"--flow yes", "--flow takes on or off, got 'yes'"},
              {"--hdr", "--hdr needs a value"}}) {

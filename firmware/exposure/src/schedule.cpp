@@ -1,6 +1,7 @@
 // Exposure controller: per-camera, global and HDR-pair metering, plans that switch every camera on one frame.
 #include "camhead/exposure/schedule.hpp"
 
+#include <cstdio>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -50,6 +51,17 @@ Status parseHdrMode(std::string_view text, ControllerConfig& config)
     else
         return fail(Errc::invalid_argument, "--hdr " + std::string(text) + ": expected off or pairs");
     return ok();
+}
+
+std::string hdrRatioName(const ControllerConfig& config)
+{
+    if (config.coverage)
+        return "coverage";
+    if (config.hdrRatio == 0)
+        return "adaptive";
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", config.hdrRatio);
+    return text;
 }
 
 Status parseHdrRatio(std::string_view text, ControllerConfig& config)

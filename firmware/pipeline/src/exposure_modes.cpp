@@ -101,9 +101,7 @@ Result<std::unique_ptr<PipelineExposure>> makeHdrPairsController(ControllerConfi
     if (a.classes.empty())
         return fail(Errc::invalid_argument, "--hdr pairs: the LUT names no cameras");
     config.classPixels = classCoverage(lut, a.classes);
-    const std::string ratio = config.coverage ? "coverage"
-                              : config.hdrRatio == 0 ? "adaptive" : std::to_string(int(config.hdrRatio));
-    return std::make_unique<PipelineExposure>(config, "pairs:" + ratio, a.classes);
+    return std::make_unique<PipelineExposure>(config, "pairs:" + exposure::hdrRatioName(config), a.classes);
 }
 
 nlohmann::json hdrStatsJson(const PipelineExposure& exposure, const drivers::StitcherFrameStats& frame)

@@ -69,6 +69,9 @@ CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTake
 // The longest exposure --ae fixed:US takes (10 s), for every controller that parses it.
 inline constexpr double kMaxFixedExposureUs = 10'000'000;
 
+// The --hdr-ratio of a config as written: "coverage", "adaptive" or the ratio ("4").
+std::string hdrRatioName(const ControllerConfig& config);
+
 // "on", "global", "fixed:US" / "off", "pairs" / "4", "8", "adaptive", "coverage"; errors name the value.
 Status parseAeMode(std::string_view text, ControllerConfig& config);
 Status parseHdrMode(std::string_view text, ControllerConfig& config);
