@@ -193,7 +193,7 @@ int run(const app::Options& options, FILE* out, app::Log& log)
     if (options.frames != 0)
         if (const int streamed = daemon.stream(out); streamed != app::exitOk)
             code = streamed;
-    if (auto s = daemon.writeStats(); !s) {
+    if (auto s = daemon.writeStats(code); !s) {
         log.error("stats", s.error().message());
         return app::exitFailed;
     }

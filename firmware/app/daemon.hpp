@@ -48,7 +48,8 @@ public:
     int stream(FILE* out);
     // --stats-json F: the stats with the exposure series, and the series' chart next to F
     // (nothing without the flag).
-    Status writeStats();
+    // The stats document of the run that ends with `exitCode` (its first error logged with it).
+    Status writeStats(int exitCode);
 
 private:
     using Json = nlohmann::json;

@@ -195,11 +195,13 @@ Json Daemon::frameEvent()
     return e;
 }
 
-Status Daemon::writeStats()
+Status Daemon::writeStats(int exitCode)
 {
     if (options_.statsJson.empty())
         return ok();
     Json stats = statsJson();
+    stats["exit_code"] = exitCode;
+    stats["error"] = log_.firstError().empty() ? Json() : Json(log_.firstError());
     addHdrAndFlow(stats);
     if (!seriesFrames_.empty())
         stats["series"] = seriesJson();

@@ -22,8 +22,15 @@ public:
     void setClock(hal::Clock* clock) { clock_ = clock; }
     void info(const std::string& event, const std::string& message) { emit("info", event, message); }
     void warn(const std::string& event, const std::string& message) { emit("warning", event, message); }
-    void error(const std::string& event, const std::string& message) { emit("error", event, message); }
+    void error(const std::string& event, const std::string& message)
+    {
+        if (firstError_.empty())
+            firstError_ = event + ": " + message;
+        emit("error", event, message);
+    }
     bool json() const { return json_; }
+    // The run's first error ("frame: frame 3: ..."), "" when there was none.
+    const std::string& firstError() const { return firstError_; }
 
 private:
     using Json = nlohmann::json;
@@ -46,6 +53,7 @@ private:
     bool json_;
     FILE* text_;
     hal::Clock* clock_ = nullptr;
+    std::string firstError_;
     std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 

@@ -213,6 +213,8 @@ TEST_CASE("camheadd: mid-stream faults are handled, counted and logged once")
     INFO(r.out);
     CHECK(r.code == 3); // a sensor is down
     const auto s = readJson(stats);
+    CHECK(s["exit_code"] == 3);
+    CHECK(s["error"].is_null()); // degraded, not failed
     CHECK(s["frames"] == 4);
     CHECK(s["cameras"][3]["state"] == "failed");
     CHECK(s["cameras"][2]["state"] == "up");
@@ -278,6 +280,15 @@ TEST_CASE("camheadd: a camera whose first frame is lost is waited for; one that 
     CHECK(s["cameras"][1]["state"] == "failed");
     CHECK(s["failed_cameras"] == Json::array({1}));
     CHECK(r.out.find("camera 1 failed after frame 0: no frames after 2 receive-path restarts") != std::string::npos);
+    // A stitcher that never starts ends the run; its stats say with which exit code and why.
+    r = run(quick + " --frames 3 --stats-json " + stats + " --inject ignore-writes:stitcher.CTRL");
+    INFO(r.out);
+    CHECK(r.code == 1);
+    s = readJson(stats);
+    CHECK(s["exit_code"] == 1);
+    CHECK(s["frames"] == 0);
+    REQUIRE(s["error"].is_string());
+    CHECK(s["error"].get<std::string>().rfind("frame: frame 1: timeout: stitcher: frame did not complete", 0) == 0);
 }
 
 TEST_CASE("camheadd: y4m on stdout reads back in ffprobe, text goes to stderr")
