@@ -12,6 +12,7 @@
 #include "camhead/calib/rig_perturb.hpp"
 #include "camhead/image/image.hpp"
 #include "camhead/lut/lut_builder.hpp"
+#include "camhead/lut/panorama_grid.hpp"
 #include "camhead/output/sinks.hpp"
 #include "camhead/pipeline/bringup.hpp"
 #include "camhead/pipeline/exposure_modes.hpp"
@@ -19,9 +20,11 @@
 #include "camhead/version.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <string>
+#include <vector>
 
 using namespace camhead;
 
@@ -87,8 +90,8 @@ int emulatorOptions(const app::Options& options, const board::Board& desc, app::
 }
 
 // --lat-range MIN,MAX against the band the rig's cameras see (lut::coveredLatitudes, a bound
-// that errs wide): a range no camera sees would stream black panoramas, a usage error; one
-// partly outside it (by a row or more) is said once, with the rows that stay black.
+// that errs wide), row by row of the grid: a range where every row is outside the band would
+// stream black panoramas, a usage error; some rows outside it are said once, with their count.
 int checkLatitudes(const app::Options& options, const calib::Rig& rig, app::Log& log)
 {
     if (!options.stream.latitudes || options.latAuto)
@@ -98,22 +101,34 @@ int checkLatitudes(const app::Options& options, const calib::Rig& rig, app::Log&
         return app::exitOk; // the LUT builder says why when it builds
     const auto degrees = [](double radians) {
         char text[32];
-        std::snprintf(text, sizeof text, "%.1f", radians * 180 / std::numbers::pi);
+        std::snprintf(text, sizeof text, "%.3f", radians * 180 / std::numbers::pi);
         return std::string(text);
     };
     const auto& want = *options.stream.latitudes;
     const std::string seen = "rig " + rig.name + " sees latitudes " + degrees(band->min) + ".." + degrees(band->max) +
                              " degrees (--lat-range auto is that band)";
-    if (want.max <= band->min || want.min >= band->max) {
+    // The rows of the panorama as the streamer builds it: a row is black when its centre's
+    // latitude is outside the band.
+    auto params = lut::PanoramaGrid::defaults(options.stream.projection, options.stream.width, options.stream.height);
+    params.latMin = want.min;
+    params.latMax = want.max;
+    auto grid = lut::PanoramaGrid::create(params);
+    if (!grid || options.stream.projection == lut::GridType::rectilinear)
+        return app::exitOk; // the streamer says why it refuses the grid
+    int black = 0;
+    for (int v = 0; v < grid->height(); ++v) {
+        const double latitude = std::asin(std::clamp(grid->direction(0, v).z(), -1.0, 1.0));
+        black += latitude < band->min || latitude > band->max ? 1 : 0;
+    }
+    if (black == grid->height()) {
         log.error("lat-range", "--lat-range " + degrees(want.min) + "," + degrees(want.max) +
                                    ": no camera sees these latitudes, the panorama would be black: " + seen);
         return app::exitUsage;
     }
-    // Less than a row outside the band (a band copied from auto's printout) leaves no row black.
-    const double row = (want.max - want.min) / std::max(options.stream.height, 1);
-    if (band->min - want.min > row || want.max - band->max > row)
-        log.warn("lat-range", "--lat-range " + degrees(want.min) + "," + degrees(want.max) +
-                                  ": rows outside the cameras' band stay black: " + seen);
+    if (black > 0)
+        log.warn("lat-range", "--lat-range " + degrees(want.min) + "," + degrees(want.max) + ": " +
+                                  std::to_string(black) + " of " + std::to_string(grid->height()) +
+                                  " rows are outside the cameras' band and stay black: " + seen);
     return app::exitOk;
 }
 
@@ -146,9 +161,10 @@ int run(const app::Options& options, FILE* out, app::Log& log)
         // Rig camera i is the sensor of slot i: every slot needs its camera, and a camera
         // without a slot would be stitched from a receiver the board does not have.
         const int cameras = int(rig->cameras.size());
-        int slots = 0;
+        std::vector<bool> slotted(std::size_t(cameras), false);
         for (const auto& slot : desc.sensors) {
-            slots = std::max(slots, slot.slot + 1);
+            if (slot.slot >= 0 && slot.slot < cameras)
+                slotted[std::size_t(slot.slot)] = true;
             if (slot.slot >= cameras) {
                 log.error("rig", "rig " + desc.rig.string() + " has " + std::to_string(cameras) +
                                      " cameras: camera slot " + std::to_string(slot.slot) + " of board " +
@@ -156,11 +172,23 @@ int run(const app::Options& options, FILE* out, app::Log& log)
                 return app::exitUsage;
             }
         }
-        if (cameras > slots) {
+        std::string unslotted; // "3, 8..48"
+        for (int c = 0; c < cameras;) {
+            if (slotted[std::size_t(c)]) {
+                ++c;
+                continue;
+            }
+            int last = c;
+            while (last + 1 < cameras && !slotted[std::size_t(last + 1)])
+                ++last;
+            unslotted += (unslotted.empty() ? "" : ", ") + std::to_string(c) +
+                         (last > c ? ".." + std::to_string(last) : std::string());
+            c = last + 1;
+        }
+        if (!unslotted.empty()) {
             log.error("rig", "rig " + desc.rig.string() + " has " + std::to_string(cameras) + " cameras but board " +
-                                 desc.name + " has camera slots 0.." + std::to_string(slots - 1) + ": cameras " +
-                                 std::to_string(slots) + ".." + std::to_string(cameras - 1) +
-                                 " have no receiver (split a larger rig over boards with camhead-lut partition)");
+                                 desc.name + " has no camera slot for cameras " + unslotted +
+                                 ": they have no receiver (split a larger rig over boards with camhead-lut partition)");
             return app::exitUsage;
         }
         if (const int code = checkLatitudes(options, *rig, log); code != app::exitOk)

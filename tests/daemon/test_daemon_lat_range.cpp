@@ -62,6 +62,8 @@ TEST_CASE("camheadd --lat-range: refusals are usage errors before bring-up")
         {"AUTO", "two numbers"},
         // no camera of ring8-imx219 (about -50..50 degrees) sees these: black panoramas
         {"80,90", "no camera sees these latitudes"}, {"-90,-60", "no camera sees these latitudes"},
+        // overlaps the band (about -49.8..49.8) by less than the 1024-row default's top row centre
+        {"49.79,90", "no camera sees these latitudes"},
     };
     for (const auto& [range, message] : refused) {
         const auto r = run("--board emu-ring8 --frames 1 --lat-range " + range);
@@ -76,8 +78,8 @@ TEST_CASE("camheadd --lat-range: refusals are usage errors before bring-up")
     auto r = run("--board emu-ring8 --frames 0 --lat-range -90,30");
     INFO(r.out);
     CHECK(r.code == 0);
-    CHECK(r.out.find("warning: --lat-range -90.0,30.0: rows outside the cameras' band stay black: rig ring8-imx219 "
-                     "sees latitudes -") != std::string::npos);
+    CHECK(r.out.find("warning: --lat-range -90.000,30.000: 343 of 1024 rows are outside the cameras' band and stay "
+                     "black: rig ring8-imx219 sees latitudes -") != std::string::npos);
     r = run("--board emu-ring8 --frames 1 --projection cylinder --lat-range -90,20");
     INFO(r.out);
     CHECK(r.code == 2);

@@ -141,8 +141,8 @@ TEST_CASE("camheadd: a rig whose cameras do not match the board's slots is refus
     std::ofstream(dir / "more.json") << board.dump(2);
     auto r = run("--board " + (dir / "more.json").string() + " --frames 1 --size 64x32");
     CHECK(r.code == 2);
-    CHECK(r.out.find("has 49 cameras but board emu-ring8 has camera slots 0..7: cameras 8..48 have no receiver") !=
-          std::string::npos);
+    CHECK(r.out.find("has 49 cameras but board emu-ring8 has no camera slot for cameras 8..48: they have no "
+                     "receiver") != std::string::npos);
     CHECK(r.out.find("bring-up") == std::string::npos);
     board["rig"] = (bsp / "rigs/ring4-mixed-320.json").string(); // 4 cameras on 8 slots
     std::ofstream(dir / "fewer.json") << board.dump(2);
@@ -151,6 +151,15 @@ TEST_CASE("camheadd: a rig whose cameras do not match the board's slots is refus
     INFO(r.out);
     CHECK(r.out.find("has 4 cameras: camera slot 4 of board emu-ring8 has none") != std::string::npos);
     CHECK(r.out.find("bring-up") == std::string::npos);
+    // A slot missing in the middle leaves its rig camera without a receiver just the same.
+    board["rig"] = (bsp / "rigs/ring8-imx219.json").string();
+    auto& sensors = board["sensors"];
+    sensors.erase(sensors.begin() + 3);
+    std::ofstream(dir / "gap.json") << board.dump(2);
+    r = run("--board " + (dir / "gap.json").string() + " --frames 1 --size 64x32");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("has 8 cameras but board emu-ring8 has no camera slot for cameras 3: they have no receiver") !=
+          std::string::npos);
 }
 
 TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
