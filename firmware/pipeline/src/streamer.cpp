@@ -367,17 +367,19 @@ Status Streamer::frame(image::Image8& out)
     for (int period = 0;; ++period) {
         if (auto s = nextFrameSync(**irq); !s)
             return s;
+        stitched_.clear(); // the cameras up and the frame each stitches from, read once a period
         const CameraPort* waiting = nullptr;
-        for (const auto& camera : cameras_) {
-            if (!camera->up)
+        for (std::size_t c = 0; c < cameras_.size() && !waiting; ++c) {
+            const auto& camera = *cameras_[c];
+            if (!camera.up)
                 continue;
-            auto address = camera->frameAddress();
+            auto address = camera.frameAddress();
             if (!address && address.error().code() != Errc::not_found)
-                return fail(Error(address.error()).context(camera->who()));
-            if (!address) {
-                waiting = camera.get();
-                break;
-            }
+                return fail(Error(address.error()).context(camera.who()));
+            if (!address)
+                waiting = &camera;
+            else
+                stitched_.push_back({c, *address, exposures_[c], gains_[c]});
         }
         if (!waiting)
             break;
@@ -388,17 +390,8 @@ Status Streamer::frame(image::Image8& out)
             return s;
     }
     std::vector<std::uint64_t> sources;
-    stitched_.clear();
-    for (std::size_t c = 0; c < cameras_.size(); ++c) {
-        auto& camera = *cameras_[c];
-        if (!camera.up)
-            continue;
-        auto address = camera.frameAddress();
-        if (!address)
-            return fail(Error(address.error()).context(camera.who()));
-        sources.push_back(*address);
-        stitched_.push_back({c, *address, exposures_[c], gains_[c]});
-    }
+    for (const Stitched& s : stitched_)
+        sources.push_back(s.address);
     if (config_.hdr)
         if (auto s = setInverseExposures(); !s)
             return fail(Error(s.error()).context("HDR exposures"));

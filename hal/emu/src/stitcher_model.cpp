@@ -256,9 +256,12 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     }
     // The linear path's (s - black) * 65536 / fullScale per interpolated code s, a division
     // per channel and contribution otherwise; codes past 12 bits (not from the receivers) divide.
+    const auto linearOf = [&](std::int64_t s) {
+        return std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+    };
     std::vector<std::uint64_t> linear(4096);
     for (std::size_t z = 0; z < linear.size(); ++z)
-        linear[z] = std::uint64_t(std::max<std::int64_t>(std::int64_t(z) - black, 0) * 65536 / fullScale);
+        linear[z] = linearOf(std::int64_t(z));
     std::array<std::uint64_t, 8> invExposure{};
     for (unsigned c = 0; c < 8; ++c)
         invExposure[c] = *peek<st::HDR_INV_EXPOSURE>(std::uint32_t(c));
@@ -366,8 +369,7 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                         sat = sat || s >= clipHigh;
                         low = low && s <= clipLow;
                         if (!hdr) {
-                            std::uint64_t r = s < 4096 ? linear[std::size_t(s)]
-                                                       : std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+                            std::uint64_t r = s < 4096 ? linear[std::size_t(s)] : linearOf(s);
                             r = (r * gain) >> 8;
                             if (ranged)
                                 rangeR[rangeCount][std::size_t(ch)] = r;
