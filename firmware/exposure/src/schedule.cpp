@@ -88,7 +88,10 @@ namespace {
 struct Window {
     double lo = 0, hi = 0;   // levels of the window's edges
     double below = 0, above = 0; // fractions of the pixels
-    std::vector<std::pair<double, double>> bins; // in-window [level0, level1) with its fraction
+    struct Bin {
+        double level0, level1, fraction; // in-window [level0, level1) and its fraction of the pixels
+    };
+    std::vector<Bin> bins;
 };
 
 Window window(const FrameStats& st)
@@ -108,8 +111,8 @@ Window window(const FrameStats& st)
         } else {
             if (w.lo == 0)
                 w.lo = level(e0);
-            w.bins.push_back({level(e0), std::min(level(e0 + binCodes), 1.0)});
-            w.bins.back().second = std::max(w.bins.back().second, w.bins.back().first);
+            const double l0 = level(e0);
+            w.bins.push_back({l0, std::max(std::min(level(e0 + binCodes), 1.0), l0), f});
         }
     }
     return w;
@@ -157,19 +160,12 @@ CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTake
         return c;
     };
     Class cs = make(ws, shortTaken), cl = make(wl, longTaken);
-    auto fill = [&](Class& c, const FrameStats& st, double taken) {
-        const double total = double(st.pixels());
-        std::size_t k = 0;
-        const double binCodes = double(1u << st.bits) / double(FrameStats::kBins);
-        for (std::size_t i = 0; i + 1 < FrameStats::kBins; ++i) {
-            if (double(i) * binCodes <= double(st.black))
-                continue;
-            const auto [l0, l1] = c.w->bins[k++];
-            spread(c.density, std::log2(l0 / taken), std::log2(l1 / taken), st.histogram[i] / total);
-        }
+    auto fill = [&](Class& c, double taken) {
+        for (const auto& bin : c.w->bins)
+            spread(c.density, std::log2(bin.level0 / taken), std::log2(bin.level1 / taken), bin.fraction);
     };
-    fill(cs, shortStats, shortTaken);
-    fill(cl, longStats, longTaken);
+    fill(cs, shortTaken);
+    fill(cl, longTaken);
     std::vector<double> pooled(n);
     std::vector<bool> seen(n); // a window saw a pixel there (not what the priors spread)
     for (std::size_t i = 0; i < n; ++i) {
