@@ -9,6 +9,9 @@
 #include "camhead/pictures/exposure_charts.hpp"
 #include "camhead/version.hpp"
 
+#include "cli.hpp"
+#include "raw_frames.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -26,10 +29,7 @@
 namespace {
 
 using namespace camhead;
-
-constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;
-constexpr int kExitUsage = 2;
+using namespace camhead::calibcli;
 
 const char* const kUsage = R"(usage:
   camhead-calib response --images A.png B.png ... --times T1 T2 ... --out response.json
@@ -58,65 +58,6 @@ const char* const kUsage = R"(usage:
                      is {"ok":false,"error":"..."} on stdout with the same exit status
 exit status: 0 ok, 1 failure, 2 usage
 )";
-
-bool jsonOutput = false;
-
-std::string dumpJson(const nlohmann::json& j)
-{
-    // File names and messages may hold bytes that are not UTF-8: replaced, never thrown.
-    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-// A failure: the one-line message on stderr, or the JSON error object on stdout.
-int failWith(const std::string& message, int status)
-{
-    if (jsonOutput)
-        std::cout << dumpJson({{"ok", false}, {"error", message}, {"exit", status}}) << "\n";
-    else
-        std::cerr << "camhead-calib: " << message << "\n";
-    return status;
-}
-
-struct UsageError {
-    std::string message;
-};
-
-double number(const std::string& option, const std::string& text)
-{
-    std::size_t used = 0;
-    double v = 0;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used == 0 || used != text.size() || !std::isfinite(v))
-        throw UsageError{option + ": \"" + text + "\" is not a number"};
-    return v;
-}
-
-// A whole decimal number between lo and hi ("1e3", "2.0", "0x10" and "+5" are refused).
-long long wholeNumber(const std::string& option, const std::string& text, long long lo, long long hi)
-{
-    bool digits = !text.empty() && text.size() <= 18;
-    for (std::size_t i = 0; digits && i < text.size(); ++i)
-        digits = std::isdigit(static_cast<unsigned char>(text[i])) || (i == 0 && text[i] == '-' && text.size() > 1);
-    if (!digits)
-        throw UsageError{option + ": \"" + text + "\" is not a whole decimal number"};
-    const long long v = std::stoll(text);
-    if (v < lo || v > hi)
-        throw UsageError{option + ": " + text + " is outside " + std::to_string(lo) + ".." +
-                         std::to_string(hi)};
-    return v;
-}
-
-// The value after option argv[i] (i moves onto it), or a usage error naming the option.
-std::string optionValue(int argc, char** argv, int& i)
-{
-    if (i + 1 >= argc)
-        throw UsageError{std::string(argv[i]) + " needs a value"};
-    return argv[++i];
-}
 
 Result<exposure::BracketImage> readImage(const std::string& file, int bits, double time)
 {
@@ -311,19 +252,6 @@ double falloffChangePercent(const calib::Camera& camera, const std::array<double
 }
 
 // Bit depth and colour type from a PNG's IHDR (the first chunk, by the PNG specification).
-Result<std::pair<int, int>> pngKind(const std::string& path)
-{
-    auto head = readFileLimited(path, std::size_t(256) << 20);
-    if (!head)
-        return fail(head.error());
-    static constexpr std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    const auto& b = *head;
-    if (b.size() < 29 || !std::equal(std::begin(signature), std::end(signature), b.begin()) ||
-        std::string(b.begin() + 12, b.begin() + 16) != "IHDR")
-        return fail(Errc::parse, path + ": not a PNG file");
-    return std::pair{int(b[24]), int(b[25])};
-}
-
 int vignetting(int argc, char** argv)
 {
     std::string rigFile, framesDir, out;
@@ -347,19 +275,6 @@ int vignetting(int argc, char** argv)
     auto rig = calib::loadRig(rigFile, calib::RigFormat::camhead);
     if (!rig)
         return failWith(rig.error().describe(), kExitUsage);
-    const std::string manifest = framesDir + "/frame.json";
-    auto text = readTextFileLimited(manifest);
-    if (!text)
-        return failWith(text.error().describe(), kExitUsage);
-    const auto doc = nlohmann::json::parse(*text, nullptr, false);
-    auto bad = [&](const std::string& why) { return failWith(manifest + ": " + why, kExitUsage); };
-    if (doc.is_discarded() || !doc.is_object() || !doc.contains("format") || !doc["format"].is_string() ||
-        doc["format"].get<std::string>() != "camhead-raw-frames" || !doc.contains("version") ||
-        !doc["version"].is_number_unsigned() || doc["version"].get<std::uint64_t>() != 1 ||
-        !doc.contains("cameras") || !doc["cameras"].is_array())
-        return bad("not a camhead-raw-frames version 1 file of camheadd --output raw");
-    if (doc["cameras"].empty())
-        return bad("lists no camera");
     // --out must not replace what this run reads: the frames or (by another name) nothing else.
     {
         std::error_code ec;
@@ -368,63 +283,23 @@ int vignetting(int argc, char** argv)
         if (!ec && outPath.parent_path() == framesPath)
             throw UsageError{"--out " + out + " is inside --frames " + framesDir + ": it would replace the capture"};
     }
-    auto unsignedField = [&](const nlohmann::json& j, const char* key, unsigned max) -> std::optional<unsigned> {
-        if (!j.contains(key) || !j[key].is_number_unsigned() || j[key].get<std::uint64_t>() > max)
-            return std::nullopt;
-        return unsigned(j[key].get<std::uint64_t>());
-    };
-    const auto bits = unsignedField(doc, "bits", 16), shift = unsignedField(doc, "sample_shift", 15),
-               black = unsignedField(doc, "black", 65535);
-    if (!bits || !shift || !black || *bits < 8 || *bits + *shift > 16 || *black >= (1u << *bits))
-        return bad("\"bits\", \"sample_shift\" or \"black\" is missing or out of range");
+    auto frames = loadRawFrames(framesDir, rig->cameras.size());
+    if (!frames)
+        return failWith(frames.error().describe(), rawFramesExitStatus(frames.error()));
     calib::Rig fitted = *rig;
     nlohmann::json report = nlohmann::json::array();
-    std::vector<bool> seen(fitted.cameras.size(), false);
     if (!jsonOutput)
         std::printf("camhead-calib: vignetting of %zu camera(s) from %s\n"
                     "  camera   pixels  level (codes)  a        b        c        residual (%%)  falloff moved (%%)\n",
-                    doc["cameras"].size(), framesDir.c_str());
-    for (const auto& entry : doc["cameras"]) {
-        const auto slot = entry.is_object() ? unsignedField(entry, "slot", 4095) : std::nullopt;
-        if (!slot || !entry.contains("file") || !entry["file"].is_string())
-            return bad("a camera entry without \"slot\" or \"file\"");
-        if (*slot >= fitted.cameras.size())
-            return bad("camera slot " + std::to_string(*slot) + " is not in rig " + rigFile + " (" +
-                       std::to_string(fitted.cameras.size()) + " cameras)");
-        if (seen[*slot])
-            return bad("camera slot " + std::to_string(*slot) + " is listed twice");
-        seen[*slot] = true;
-        const std::string file = entry["file"].get<std::string>();
-        if (file.empty() || file.find('/') != std::string::npos || file.front() == '.')
-            return bad("camera file \"" + file + "\" is not a plain file name");
-        // Only what raw: writes: 16-bit RGB. libpng would turn an 8-bit sRGB file into linear
-        // 16-bit samples that are no sensor codes, and composite RGBA over its alpha.
-        const std::string path = framesDir + "/" + file;
-        if (auto kind = pngKind(path); !kind)
-            return failWith(kind.error().describe(), kExitFailure);
-        else if (kind->first != 16 || kind->second != 2)
-            return failWith(path + ": bit depth " + std::to_string(kind->first) + ", colour type " +
-                                std::to_string(kind->second) + "; camheadd --output raw writes 16-bit RGB (type 2)",
-                            kExitFailure);
-        auto png = image::readPng16(path);
-        if (!png)
-            return failWith(png.error().describe(), kExitFailure);
-        if (png->channels != 3)
-            return failWith(path + ": not an RGB image", kExitFailure);
-        if (entry.contains("width") && entry.contains("height") &&
-            (entry["width"] != png->width || entry["height"] != png->height))
-            return bad("camera slot " + std::to_string(*slot) + ": frame.json says " + entry["width"].dump() + "x" +
-                       entry["height"].dump() + ", " + file + " is " + std::to_string(png->width) + "x" +
-                       std::to_string(png->height));
-        for (auto& v : png->samples)
-            v = static_cast<std::uint16_t>(v >> *shift);
-        calib::Camera& camera = fitted.cameras[*slot];
-        auto fit = calib::fitVignetting(camera, {png->width, png->height, png->samples, *black, (1u << *bits) - 1});
+                    frames->cameras.size(), framesDir.c_str());
+    for (const auto& frame : frames->cameras) {
+        calib::Camera& camera = fitted.cameras[frame.slot];
+        auto fit = calib::fitVignetting(camera, {frame.width, frame.height, frame.rgb, frames->black, frames->white});
         if (!fit)
             return failWith(fit.error().describe(), kExitFailure);
         const double moved = falloffChangePercent(camera, fit->coefficients);
         camera.vignetting = fit->coefficients;
-        report.push_back({{"slot", *slot}, {"id", camera.id}, {"pixels", fit->samples}, {"level", fit->level},
+        report.push_back({{"slot", frame.slot}, {"id", camera.id}, {"pixels", fit->samples}, {"level", fit->level},
                           {"vignetting", fit->coefficients}, {"residual_percent", fit->rmsPercent},
                           {"falloff_moved_percent", moved}});
         if (!jsonOutput)
