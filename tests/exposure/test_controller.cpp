@@ -254,4 +254,15 @@ TEST_CASE("coverage placement: both ends of a scene wider than one exposure, not
     const auto [lo, hi] = std::minmax_element(narrow.begin(), narrow.end());
     CHECK(inWindow(*lo * tl));
     CHECK(inWindow(*hi * ts));
+    // --ae fixed:US pins the long class; coverage still places the short one under it (a
+    // fixed ratio of 4 would clip the bright quarter: 1024 x median x 750 us is 19).
+    scene.resize(scene.size() - 4);
+    c.ae = AeMode::fixed;
+    c.fixedExposureUs = 3000;
+    std::tie(tl, ts) = settle(scene);
+    INFO("pinned long " << tl << " us, short " << ts << " us");
+    CHECK(tl == Approx(3000).epsilon(0.01));
+    CHECK(inWindow(median * tl));
+    CHECK(tl / ts >= 16);
+    CHECK(inWindow(1024 * median * ts));
 }

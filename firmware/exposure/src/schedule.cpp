@@ -122,7 +122,8 @@ Window window(const FrameStats& st)
 
 CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTaken,
                                   const FrameStats& longStats, double longTaken,
-                                  const ClassCoverage& pixels, const SensorLimits& limits)
+                                  const ClassCoverage& pixels, const SensorLimits& limits,
+                                  std::optional<double> pinnedLong)
 {
     const Window ws = window(shortStats), wl = window(longStats);
     const double minTotal = std::max(limits.minExposureUs, 1e-3);
@@ -218,16 +219,27 @@ CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTake
         double ts, tl, bad, margin;
     };
     std::vector<Candidate> all;
-    for (double s = std::log2(minTotal); s <= std::log2(maxTotal) + 1e-9; s += 0.25)
-        for (double r = 0; r <= 8 + 1e-9 && s + r <= std::log2(maxTotal) + 1e-9; r += 0.25) {
-            const double aS = loLog - s, bS = hiLog - s, aL = aS - r, bL = bS - r;
-            const double clipS = F(aS) + 1 - F(bS), clipL = F(aL) + 1 - F(bL);
-            const double both = F(aL) + 1 - F(bS) + std::max(0.0, F(aS) - F(bL));
-            // The stops of the scene no exposure of the pair captures (the panorama's range).
-            const double range = O(aL) + 1 - O(bS) + std::max(0.0, O(aS) - O(bL));
-            all.push_back({std::exp2(s), std::exp2(s + r), fl * clipL + fs * clipS + fb * both + range,
-                           std::min(xFirst - aL, bS - xLast)});
-        }
+    // Scores the pair (short 2^s us, long 2^(s + r) us).
+    auto consider = [&](double s, double r) {
+        const double aS = loLog - s, bS = hiLog - s, aL = aS - r, bL = bS - r;
+        const double clipS = F(aS) + 1 - F(bS), clipL = F(aL) + 1 - F(bL);
+        const double both = F(aL) + 1 - F(bS) + std::max(0.0, F(aS) - F(bL));
+        // The stops of the scene no exposure of the pair captures (the panorama's range).
+        const double range = O(aL) + 1 - O(bS) + std::max(0.0, O(aS) - O(bL));
+        all.push_back({std::exp2(s), std::exp2(s + r), fl * clipL + fs * clipS + fb * both + range,
+                       std::min(xFirst - aL, bS - xLast)});
+    };
+    const double sMin = std::log2(minTotal), sMax = std::log2(maxTotal);
+    if (pinnedLong) {
+        // The long class stays where it is pinned; the short class takes the quarter stops below it.
+        const double l = std::log2(std::clamp(*pinnedLong, minTotal, maxTotal));
+        for (double r = 0; r <= 8 + 1e-9 && l - r >= sMin - 1e-9; r += 0.25)
+            consider(l - r, r);
+    } else {
+        for (double s = sMin; s <= sMax + 1e-9; s += 0.25)
+            for (double r = 0; r <= 8 + 1e-9 && s + r <= sMax + 1e-9; r += 0.25)
+                consider(s, r);
+    }
     double best = 2;
     for (const auto& c : all)
         best = std::min(best, c.bad);
@@ -364,18 +376,23 @@ std::vector<CameraExposure> ExposureController::plan(std::uint64_t frame,
     for (std::size_t c = 0; c < next.size(); ++c)
         if (classes_[c] == ExposureClass::short_)
             shortTotal = next[c].setting.total();
-    if (config_.coverage && config_.ae != AeMode::fixed) {
+    if (config_.coverage) {
         if (!shortStats || !longStats)
             return next; // a class without statistics: hold
         double longTotal = shortTotal * ratio_;
         for (std::size_t c = 0; c < next.size(); ++c)
             if (classes_[c] == ExposureClass::long_)
                 longTotal = next[c].setting.total();
-        const CoveragePlacement place = placeByCoverage(*shortStats, shortTaken.total(), *longStats,
-                                                        longTaken.total(), config_.classPixels, p.limits);
+        // --ae fixed:US pins the long class there (as with a fixed ratio); only the short one moves.
+        const bool pinned = config_.ae == AeMode::fixed;
+        const CoveragePlacement place =
+            placeByCoverage(*shortStats, shortTaken.total(), *longStats, longTaken.total(), config_.classPixels,
+                            p.limits, pinned ? std::optional<double>(config_.fixedExposureUs) : std::nullopt);
         const bool fast = frames_ < p.fastStartFrames;
         shortTotal = dampedTotal(shortTotal, place.shortTotal, p.damping, p.fastStartStops, fast, p.deadbandStops);
-        longTotal = dampedTotal(longTotal, place.longTotal, p.damping, p.fastStartStops, fast, p.deadbandStops);
+        longTotal = pinned ? config_.fixedExposureUs
+                           : dampedTotal(longTotal, place.longTotal, p.damping, p.fastStartStops, fast,
+                                         p.deadbandStops);
         const ExposureSetting longSetting = splitExposure(std::max(longTotal, shortTotal), p.limits, p.flicker);
         const ExposureSetting shortSetting = splitExposure(shortTotal, p.limits, p.flicker);
         ratio_ = longSetting.total() / shortSetting.total();

@@ -31,7 +31,8 @@ struct ControllerConfig {
     double shortHighlightPercentile = 0.999;
     double shortHighlightMaxStops = 1.5;
     // --hdr-ratio coverage: both classes' exposures (and so the ratio) placed by
-    // placeByCoverage from the two classes' histograms each frame; hdrRatio, the
+    // placeByCoverage from the two classes' histograms each frame (under AeMode::fixed
+    // the long class stays at fixedExposureUs and the short one is placed); hdrRatio, the
     // adaptive shadow fields and the short-class highlight fields are not used.
     bool coverage = false;
     // Output pixels seen by the long class only, the short only and both (from the
@@ -62,9 +63,12 @@ struct CoveragePlacement {
     double shortTotal = 0, longTotal = 0; // us at unit gain
     double predictedBad = 0;              // fraction of output pixels not correctly exposed
 };
+// With `pinnedLong` (us; --ae fixed:US) only pairs whose long exposure is that one are
+// candidates: the short class is placed below the pinned long class.
 CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTaken,
                                   const FrameStats& longStats, double longTaken,
-                                  const ClassCoverage& pixels, const SensorLimits& limits);
+                                  const ClassCoverage& pixels, const SensorLimits& limits,
+                                  std::optional<double> pinnedLong = std::nullopt);
 
 // The longest exposure --ae fixed:US takes (10 s), for every controller that parses it.
 inline constexpr double kMaxFixedExposureUs = 10'000'000;
