@@ -269,18 +269,54 @@ std::uint64_t borderTrafficBytes(const Partition& partition)
     return records * kPartialRecordBytes;
 }
 
-Result<std::vector<std::uint8_t>> stitchPartitioned(const Partition& partition,
-                                                    std::span<const SourceFrame> frames,
-                                                    const StitchParams& params)
+Status checkStitchParams(const StitchParams& params)
 {
     if (params.bits < 1 || params.bits > 16 || std::int64_t(params.black) >= (std::int64_t(1) << params.bits) - 1)
         return fail(Errc::invalid_argument, "stitch: source levels " + std::to_string(params.bits) +
                                                 " bits, black " + std::to_string(params.black) + " are invalid");
+    return ok();
+}
+
+std::uint8_t outputCode(std::uint64_t value, const StitchParams& params)
+{
+    // The stitcher's output code with tone mapping and gamma off (StitcherModel's toCode).
+    value = std::min<std::uint64_t>(value * params.scale >> 16, std::uint64_t(1) << 40);
+    const std::uint64_t t = std::min<std::uint64_t>(value, 65535);
+    return static_cast<std::uint8_t>((t * 255 + 32767) / 65535);
+}
+
+BoardLayout boardLayout(const Lut& boardLut, const BoardRegion& region, int panoramaWidth)
+{
+    BoardLayout layout;
+    const std::size_t k = std::size_t(boardLut.k);
+    for (int v = 0; v < region.height; ++v)
+        for (int u = 0; u < region.width; ++u) {
+            bool any = false, filler = false;
+            for (std::size_t slot = 0; slot < k; ++slot) {
+                const auto c = boardLut.at(u, v, int(slot));
+                any = any || !c.empty();
+                filler = filler || (!c.empty() && isFiller(c));
+            }
+            const auto p = static_cast<std::uint32_t>(std::size_t(v + region.v0) * std::size_t(panoramaWidth) +
+                                                      std::size_t(u + region.u0));
+            if (filler)
+                layout.border.push_back(p);
+            else if (any)
+                layout.owned.push_back(p);
+        }
+    return layout;
+}
+
+Result<BoardTile> stitchBoard(const Lut& boardLut, const BoardRegion& region, int panoramaWidth,
+                              std::span<const SourceFrame> frames, const StitchParams& params)
+{
+    if (auto s = checkStitchParams(params); !s)
+        return fail(s.error());
+    if (boardLut.grid.width != region.width || boardLut.grid.height != region.height)
+        return fail(Errc::invalid_argument, "stitch: the board LUT is " + std::to_string(boardLut.grid.width) + "x" +
+                                                std::to_string(boardLut.grid.height) + ", its region " +
+                                                std::to_string(region.width) + "x" + std::to_string(region.height));
     const int camW = frames.empty() ? 0 : frames[0].width, camH = frames.empty() ? 0 : frames[0].height;
-    for (const auto& board : partition.boards)
-        for (int c : board.cameras)
-            if (std::size_t(c) >= frames.size())
-                return fail(Errc::invalid_argument, "stitch: no source frame for camera " + std::to_string(c));
     for (std::size_t c = 0; c < frames.size(); ++c) {
         const auto& f = frames[c];
         if (f.width != camW || f.height != camH || camW <= 0 || camH <= 0 || f.stride < std::uint32_t(camW) * 6 ||
@@ -291,81 +327,107 @@ Result<std::vector<std::uint8_t>> stitchPartitioned(const Partition& partition,
     }
     const std::int64_t black = params.black;
     const std::int64_t fullScale = (std::int64_t(1) << params.bits) - 1 - black;
-    // The stitcher's output code with tone mapping and gamma off (StitcherModel's toCode).
-    const auto toCode = [&](std::uint64_t r) -> std::uint8_t {
-        r = std::min<std::uint64_t>(r * params.scale >> 16, std::uint64_t(1) << 40);
-        const std::uint64_t t = std::min<std::uint64_t>(r, 65535);
-        return static_cast<std::uint8_t>((t * 255 + 32767) / 65535);
-    };
+    const std::size_t k = std::size_t(boardLut.k);
+    BoardTile tile;
+    for (int v = 0; v < region.height; ++v)
+        for (int u = 0; u < region.width; ++u) {
+            const std::size_t p = std::size_t(v + region.v0) * std::size_t(panoramaWidth) + std::size_t(u + region.u0);
+            std::array<std::uint64_t, 3> acc{};
+            std::uint32_t weightSum = 0;
+            bool any = false, filler = false;
+            for (std::size_t slot = 0; slot < k; ++slot) {
+                const auto c = boardLut.at(u, v, int(slot));
+                if (c.empty())
+                    continue;
+                if (c.camera >= frames.size())
+                    return fail(Errc::invalid_argument, "stitch: " + pixelName(p, panoramaWidth) +
+                                                            " names local camera " + std::to_string(c.camera) +
+                                                            ", the board has " + std::to_string(frames.size()));
+                any = true;
+                if (isFiller(c))
+                    filler = true;
+                else
+                    weightSum += c.weight;
+                const auto& src = frames[c.camera];
+                int x0 = c.x >> 4, y0 = c.y >> 4, fx = c.x & 15, fy = c.y & 15;
+                if (!params.bilinear) {
+                    x0 = (c.x + 8) >> 4;
+                    y0 = (c.y + 8) >> 4;
+                    fx = fy = 0;
+                }
+                const int x1 = std::min(x0 + 1, camW - 1), y1 = std::min(y0 + 1, camH - 1);
+                x0 = std::min(x0, camW - 1);
+                y0 = std::min(y0, camH - 1);
+                const auto texel = [&](int tx, int ty, std::size_t ch) {
+                    const std::size_t at = std::size_t(ty) * src.stride + std::size_t(tx) * 6 + ch * 2;
+                    return std::int64_t(src.bytes[at] | src.bytes[at + 1] << 8);
+                };
+                for (std::size_t ch = 0; ch < 3; ++ch) {
+                    const std::int64_t s = (texel(x0, y0, ch) * (16 - fx) * (16 - fy) +
+                                            texel(x1, y0, ch) * fx * (16 - fy) + texel(x0, y1, ch) * (16 - fx) * fy +
+                                            texel(x1, y1, ch) * fx * fy + 128) >> 8;
+                    std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
+                    r = (r * c.gain) >> 8;
+                    acc[ch] += r * c.weight;
+                }
+            }
+            if (!any)
+                continue;
+            if (filler) { // the border band: a partial record
+                for (auto a : acc)
+                    if (a > kPartialAccMax)
+                        return fail(Errc::refused, "stitch: " + pixelName(p, panoramaWidth) +
+                                                        ": a partial sum exceeds 48 bits");
+                PartialRecord record{static_cast<std::uint32_t>(p), acc, static_cast<std::uint16_t>(weightSum)};
+                tile.partials.resize(tile.partials.size() + kPartialRecordBytes);
+                encodePartial(record, tile.partials.data() + tile.partials.size() - kPartialRecordBytes);
+            } else { // an interior pixel it owns: final
+                for (std::size_t ch = 0; ch < 3; ++ch)
+                    tile.owned.push_back(outputCode(acc[ch] >> 14, params));
+            }
+        }
+    return tile;
+}
+
+Result<std::vector<std::uint8_t>> stitchPartitioned(const Partition& partition,
+                                                    std::span<const SourceFrame> frames,
+                                                    const StitchParams& params)
+{
+    if (auto s = checkStitchParams(params); !s)
+        return fail(s.error());
+    for (const auto& board : partition.boards)
+        for (int c : board.cameras)
+            if (std::size_t(c) >= frames.size())
+                return fail(Errc::invalid_argument, "stitch: no source frame for camera " + std::to_string(c));
+    const int camW = frames.empty() ? 0 : frames[0].width, camH = frames.empty() ? 0 : frames[0].height;
+    for (std::size_t c = 0; c < frames.size(); ++c)
+        if (frames[c].width != camW || frames[c].height != camH)
+            return fail(Errc::invalid_argument, "stitch: source frame " + std::to_string(c) + " is not a " +
+                                                    std::to_string(camW) + "x" + std::to_string(camH) +
+                                                    " RGB48 frame like frame 0");
     const int width = partition.grid.width, height = partition.grid.height;
-    const std::size_t k = std::size_t(partition.k);
     std::vector<std::uint8_t> panorama(std::size_t(width) * std::size_t(height) * 3, 0);
     const auto put = [&](std::size_t p, const std::array<std::uint64_t, 3>& value) {
         for (std::size_t ch = 0; ch < 3; ++ch)
-            panorama[p * 3 + ch] = toCode(value[ch]);
+            panorama[p * 3 + ch] = outputCode(value[ch], params);
     };
     std::vector<std::vector<std::uint8_t>> streams(partition.boards.size()); // partial records per board
     for (std::size_t b = 0; b < partition.boards.size(); ++b) {
         const auto& board = partition.boards[b];
-        const auto& region = board.region;
-        for (int v = 0; v < region.height; ++v)
-            for (int u = 0; u < region.width; ++u) {
-                const std::size_t p = std::size_t(v + region.v0) * std::size_t(width) + std::size_t(u + region.u0);
-                std::array<std::uint64_t, 3> acc{};
-                std::uint32_t weightSum = 0;
-                bool any = false;
-                for (std::size_t slot = 0; slot < k; ++slot) {
-                    const auto c = board.lut.at(u, v, int(slot));
-                    if (c.empty())
-                        continue;
-                    if (c.camera >= board.cameras.size())
-                        return fail(Errc::invalid_argument, "stitch: board " + std::to_string(b) + ": " +
-                                                                pixelName(p, width) + " names local camera " +
-                                                                std::to_string(c.camera));
-                    any = true;
-                    if (!isFiller(c))
-                        weightSum += c.weight;
-                    const auto& src = frames[std::size_t(board.cameras[c.camera])];
-                    int x0 = c.x >> 4, y0 = c.y >> 4, fx = c.x & 15, fy = c.y & 15;
-                    if (!params.bilinear) {
-                        x0 = (c.x + 8) >> 4;
-                        y0 = (c.y + 8) >> 4;
-                        fx = fy = 0;
-                    }
-                    const int x1 = std::min(x0 + 1, camW - 1), y1 = std::min(y0 + 1, camH - 1);
-                    x0 = std::min(x0, camW - 1);
-                    y0 = std::min(y0, camH - 1);
-                    const auto texel = [&](int tx, int ty, std::size_t ch) {
-                        const std::size_t at = std::size_t(ty) * src.stride + std::size_t(tx) * 6 + ch * 2;
-                        return std::int64_t(src.bytes[at] | src.bytes[at + 1] << 8);
-                    };
-                    for (std::size_t ch = 0; ch < 3; ++ch) {
-                        const std::int64_t s = (texel(x0, y0, ch) * (16 - fx) * (16 - fy) +
-                                                texel(x1, y0, ch) * fx * (16 - fy) + texel(x0, y1, ch) * (16 - fx) * fy +
-                                                texel(x1, y1, ch) * fx * fy + 128) >> 8;
-                        std::uint64_t r = std::uint64_t(std::max<std::int64_t>(s - black, 0) * 65536 / fullScale);
-                        r = (r * c.gain) >> 8;
-                        acc[ch] += r * c.weight;
-                    }
-                }
-                if (!any)
-                    continue;
-                if (partition.border(p)) {
-                    PartialRecord record{static_cast<std::uint32_t>(p), acc, static_cast<std::uint16_t>(weightSum)};
-                    for (auto a : acc)
-                        if (a > kPartialAccMax)
-                            return fail(Errc::refused, "stitch: " + pixelName(p, width) +
-                                                            ": a partial sum exceeds 48 bits");
-                    auto& stream = streams[b];
-                    stream.resize(stream.size() + kPartialRecordBytes);
-                    encodePartial(record, stream.data() + stream.size() - kPartialRecordBytes);
-                } else if (partition.owner[p] == int(b)) {
-                    std::array<std::uint64_t, 3> value{};
-                    for (std::size_t ch = 0; ch < 3; ++ch)
-                        value[ch] = acc[ch] >> 14;
-                    put(p, value);
-                }
-            }
+        std::vector<SourceFrame> local;
+        for (int c : board.cameras)
+            local.push_back(frames[std::size_t(c)]);
+        auto tile = stitchBoard(board.lut, board.region, width, local, params);
+        if (!tile)
+            return fail(Error(tile.error()).context("board " + std::to_string(b) + ": "));
+        const auto layout = boardLayout(board.lut, board.region, width);
+        if (layout.owned.size() * 3 != tile->owned.size())
+            return fail(Errc::invalid_argument, "stitch: board " + std::to_string(b) + " computed " +
+                                                    std::to_string(tile->owned.size() / 3) + " owned pixels of " +
+                                                    std::to_string(layout.owned.size()));
+        for (std::size_t i = 0; i < layout.owned.size(); ++i)
+            std::copy_n(tile->owned.data() + 3 * i, 3, panorama.data() + std::size_t(layout.owned[i]) * 3);
+        streams[b] = std::move(tile->partials);
     }
     // The concentrator: sum the partials of each border pixel, then finish them as one board would.
     std::map<std::uint32_t, PartialRecord> sums;

@@ -102,6 +102,26 @@ Result<std::vector<std::uint8_t>> stitchPartitioned(const Partition& partition,
                                                     std::span<const SourceFrame> frames,
                                                     const StitchParams& params);
 
+// --- One board's share of a frame (what a cluster board sends, docs/tile-link.md) ---
+// From the board LUT alone: a pixel with a filler word is in the border band (a partial
+// record), a covered pixel without one is an interior pixel the board owns (final).
+struct BoardLayout {
+    std::vector<std::uint32_t> owned;  // source-panorama pixel index v * W + u, row-major in the region
+    std::vector<std::uint32_t> border; // the same, of the border pixels it sends a partial record for
+};
+BoardLayout boardLayout(const Lut& boardLut, const BoardRegion& region, int panoramaWidth);
+struct BoardTile {
+    std::vector<std::uint8_t> owned;    // RGB888 output codes of BoardLayout::owned, in that order
+    std::vector<std::uint8_t> partials; // encoded partial records of BoardLayout::border, in that order
+};
+// The board's LUT over its region (panorama columns u0.. of a panorama `panoramaWidth` wide) from
+// its own cameras' frames (indexed by local camera), with stitchPartitioned's arithmetic.
+Result<BoardTile> stitchBoard(const Lut& boardLut, const BoardRegion& region, int panoramaWidth,
+                              std::span<const SourceFrame> frames, const StitchParams& params);
+// The stitcher's output code of a finished value (acc >> 14), tone mapping and gamma off.
+std::uint8_t outputCode(std::uint64_t value, const StitchParams& params);
+Status checkStitchParams(const StitchParams& params);
+
 // --- Files: DIR/board<i>.lut (v1) and DIR/partition.json ---
 inline constexpr const char* kManifestName = "partition.json";
 std::string boardLutName(std::size_t board);

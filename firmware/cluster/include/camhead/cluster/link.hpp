@@ -1,0 +1,92 @@
+// The two ends of the tile link: the concentrator's listener (every cluster's connection read
+// without blocking, each message checked, a bad one dropping its connection), and a cluster's
+// sender (hello, the sync that gives its frame numbers, the credit window of acks).
+#pragma once
+
+#include "camhead/cluster/assembly.hpp"
+#include "camhead/cluster/tile_link.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace camhead::cluster {
+
+struct ConcentratorConfig {
+    Endpoint listen;
+    double bandwidthBytesPerS = 0; // each link's modelled bandwidth
+    std::uint64_t lateFrames = 2;  // the credit window is lateFrames + 1
+};
+
+class Concentrator {
+public:
+    static Result<std::unique_ptr<Concentrator>> start(const PartitionInfo& partition, lut::StitchParams params,
+                                                       ConcentratorConfig config);
+    // Waits up to timeoutMs for connections and messages and handles what came in; sends the
+    // acks when frames were assembled (call after taking frames out of assembler()).
+    void poll(int timeoutMs);
+    void sendAcks();
+    Assembler& assembler() { return assembler_; }
+    // Log lines (name, text): refusals, joins, the per-link bandwidth; each once.
+    std::vector<std::pair<std::string, std::string>> takeEvents();
+    std::size_t connections() const;
+    std::uint64_t rejected() const { return rejected_; }
+    // Per board: the bandwidth its link needs at its frame rate (0 before its hello).
+    const std::vector<double>& linkNeed() const { return need_; }
+    std::vector<std::uint64_t> framesReceived() const { return received_; }
+
+private:
+    Concentrator(const PartitionInfo& partition, lut::StitchParams params, ConcentratorConfig config, Socket listener);
+    struct Connection {
+        Socket socket;
+        int board = -1;
+        std::vector<std::uint8_t> buffer;
+        std::uint64_t acked = 0;
+    };
+    void drop(Connection& c, const std::string& why);
+    void readFrom(Connection& c);
+    Status handle(Connection& c, const Header& header, std::span<const std::uint8_t> payload);
+    std::size_t expectedPayload(const Connection& c, const Header& header) const;
+
+    const PartitionInfo& partition_;
+    ConcentratorConfig config_;
+    Socket listener_;
+    Assembler assembler_;
+    std::vector<std::unique_ptr<Connection>> connections_;
+    std::vector<std::pair<std::string, std::string>> events_;
+    std::uint64_t rejected_ = 0;
+    std::vector<double> need_;
+    std::vector<std::uint64_t> received_;
+};
+
+// A cluster's end. connect() says hello and waits for the sync (a few seconds); sendTile
+// numbers the frame from the sync, waits for credit, and sends both messages. Errors mean the
+// link is down: the caller logs it and the next sendTile tries to connect again.
+class ClusterLink {
+public:
+    ClusterLink(Endpoint endpoint, std::uint16_t board, std::uint16_t boards, Hello hello);
+    Status sendTile(std::uint64_t localFrame, std::uint64_t timestampNs, const lut::BoardTile& tile);
+    // Connects now (sendTile connects when it is not): localFrame is the next frame it sends.
+    Status open(std::uint64_t localFrame) { return connect(localFrame); }
+    bool connected() const { return socket_.open(); }
+    std::uint64_t lastFrame() const { return lastFrame_; } // the link's number of the last frame sent
+    std::uint64_t bytesSent() const { return bytesSent_; }
+    int syncTimeoutMs = 5000;
+    int creditTimeoutMs = 10000;
+
+private:
+    Status connect(std::uint64_t localFrame);
+    Status readAcks(int timeoutMs);
+
+    Endpoint endpoint_;
+    std::uint16_t board_, boards_;
+    Hello hello_;
+    Socket socket_;
+    std::uint64_t offset_ = 0; // link frame = local frame + offset
+    std::uint64_t window_ = 3;
+    std::uint64_t acked_ = 0;
+    std::uint64_t lastFrame_ = 0;
+    std::uint64_t bytesSent_ = 0;
+};
+
+} // namespace camhead::cluster

@@ -1,0 +1,114 @@
+// The tile link (issue #22 items 3-5, docs/tile-link.md): the framed protocol cluster boards
+// send their share of each panorama over to the concentrator, standing in for the PL serial
+// link (Aurora-style) on a stream socket (TCP on loopback or a Unix socket), with the link's
+// modelled bandwidth. Every field a peer sends is checked before its payload is read.
+#pragma once
+
+#include "camhead/base/result.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace camhead::cluster {
+
+inline constexpr std::uint32_t kMagic = 0x4C544843; // "CHTL" little-endian
+inline constexpr std::uint16_t kVersion = 1;
+inline constexpr std::size_t kHeaderBytes = 40;
+
+enum class Kind : std::uint16_t {
+    hello = 1,    // cluster -> concentrator, frame 0: who it is and which partition it runs
+    sync = 2,     // concentrator -> cluster, frame = the first frame number the cluster uses
+    owned = 3,    // cluster -> concentrator: RGB888 codes of the interior pixels it owns
+    partials = 4, // cluster -> concentrator: partial records of its border pixels
+    ack = 5,      // concentrator -> cluster: every frame up to `frame` is done (the credit)
+};
+const char* kindName(Kind kind);
+
+struct Header {
+    std::uint16_t version = kVersion;
+    Kind kind = Kind::hello;
+    std::uint16_t board = 0;  // cluster board index in the partition (the concentrator's: 0xffff)
+    std::uint16_t boards = 0; // boards in the partition, as the sender knows it
+    std::uint64_t frame = 0;
+    std::uint64_t timestampNs = 0; // the sender's virtual frame time (PTP later)
+    std::uint32_t payloadBytes = 0;
+    std::uint32_t payloadCrc = 0; // CRC32 of the payload
+};
+
+// What a hello carries (24 bytes): the partition the cluster runs (its calibration hash and its
+// board LUT's entries CRC, as the manifest records them) and its frame period.
+struct Hello {
+    std::uint64_t calibrationHash = 0;
+    std::uint32_t lutEntriesCrc = 0;
+    std::uint32_t reserved = 0;
+    std::uint64_t framePeriodNs = 0;
+};
+inline constexpr std::size_t kHelloBytes = 24;
+// What a sync carries (8 bytes): the credit window (frames a cluster may send ahead of the
+// last ack), then 4 reserved bytes.
+inline constexpr std::size_t kSyncBytes = 8;
+
+// The header (with magic and its own CRC) followed by the payload.
+std::vector<std::uint8_t> encodeMessage(Header header, std::span<const std::uint8_t> payload);
+std::vector<std::uint8_t> encodeHello(const Hello& hello);
+Hello decodeHello(std::span<const std::uint8_t, kHelloBytes> bytes);
+
+// The 40 header bytes, checked: magic, version, header CRC, a known kind. Sizes, boards and
+// frames are the receiver's to judge (it knows what it expects); the payload CRC is checked by
+// checkPayload once the payload is in.
+Result<Header> decodeHeader(std::span<const std::uint8_t, kHeaderBytes> bytes);
+Status checkPayload(const Header& header, std::span<const std::uint8_t> payload);
+
+// --- Endpoints and sockets ---
+// "unix:PATH" or "tcp:HOST:PORT" (HOST a numeric IPv4 address or "localhost").
+struct Endpoint {
+    bool isUnix = true;
+    std::string path; // unix
+    std::string host; // tcp
+    int port = 0;
+    std::string text() const;
+};
+Result<Endpoint> parseEndpoint(const std::string& text);
+
+// A connected stream socket, closed with the object.
+class Socket {
+public:
+    Socket() = default;
+    explicit Socket(int fd) : fd_(fd) {}
+    ~Socket();
+    Socket(Socket&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+    Socket& operator=(Socket&& other) noexcept;
+    Socket(const Socket&) = delete;
+    Socket& operator=(const Socket&) = delete;
+    int fd() const { return fd_; }
+    bool open() const { return fd_ >= 0; }
+    void close();
+    // Every byte, or an error (the peer gone: Errc::io).
+    Status sendAll(std::span<const std::uint8_t> bytes);
+    // Exactly bytes.size() bytes within `timeoutMs` (a whole message), or an error.
+    Status receiveAll(std::span<std::uint8_t> bytes, int timeoutMs);
+    // One message (header checked, payload of at most maxPayload bytes, its CRC checked).
+    Result<std::pair<Header, std::vector<std::uint8_t>>> receiveMessage(int timeoutMs, std::uint32_t maxPayload);
+    // True when a byte can be read now (or the peer closed).
+    bool readable(int timeoutMs) const;
+
+private:
+    int fd_ = -1;
+};
+
+Result<Socket> connectTo(const Endpoint& endpoint);
+// A listening socket (a stale Unix socket file is replaced).
+Result<Socket> listenOn(const Endpoint& endpoint);
+Result<Socket> acceptFrom(const Socket& listener);
+
+// --- Modelled link bandwidth ---
+// Bytes one cluster sends a frame: an owned and a partials message with their headers.
+std::uint64_t tileBytesPerFrame(std::uint64_t ownedPixels, std::uint64_t borderPixels);
+// "1.25e+09 B/s" style, with the link's budget: "need 123.4 MB/s of 125.0 MB/s".
+std::string bandwidthText(double need, double budget);
+
+} // namespace camhead::cluster

@@ -1,0 +1,295 @@
+// The tile link's concentrator and cluster ends (docs/tile-link.md).
+#include "camhead/cluster/link.hpp"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <sys/socket.h>
+
+namespace camhead::cluster {
+
+namespace {
+
+constexpr std::uint16_t kConcentratorId = 0xffff;
+
+std::vector<std::uint8_t> syncPayload(std::uint64_t window)
+{
+    std::vector<std::uint8_t> out(kSyncBytes, 0);
+    for (int i = 0; i < 4; ++i)
+        out[std::size_t(i)] = static_cast<std::uint8_t>(window >> (8 * i));
+    return out;
+}
+
+} // namespace
+
+Result<std::unique_ptr<Concentrator>> Concentrator::start(const PartitionInfo& partition, lut::StitchParams params,
+                                                          ConcentratorConfig config)
+{
+    auto listener = listenOn(config.listen);
+    if (!listener)
+        return fail(Error(listener.error()).context("tile link: "));
+    return std::unique_ptr<Concentrator>(new Concentrator(partition, params, std::move(config), std::move(*listener)));
+}
+
+Concentrator::Concentrator(const PartitionInfo& partition, lut::StitchParams params, ConcentratorConfig config,
+                           Socket listener)
+    : partition_(partition), config_(std::move(config)), listener_(std::move(listener)),
+      assembler_(partition, params, config_.lateFrames), need_(partition.boards.size(), 0.0),
+      received_(partition.boards.size(), 0)
+{
+}
+
+std::size_t Concentrator::connections() const
+{
+    return std::size_t(std::count_if(connections_.begin(), connections_.end(),
+                                     [](const auto& c) { return c->socket.open() && c->board >= 0; }));
+}
+
+std::vector<std::pair<std::string, std::string>> Concentrator::takeEvents()
+{
+    auto out = std::exchange(events_, {});
+    for (auto& e : assembler_.takeEvents())
+        out.push_back(std::move(e));
+    return out;
+}
+
+void Concentrator::drop(Connection& c, const std::string& why)
+{
+    if (!c.socket.open())
+        return;
+    events_.emplace_back("tile_link", (c.board >= 0 ? "cluster " + std::to_string(c.board) : std::string("a peer")) +
+                                          ": " + why + ": connection dropped");
+    c.socket.close();
+    if (c.board >= 0)
+        assembler_.leave(std::size_t(c.board));
+}
+
+std::size_t Concentrator::expectedPayload(const Connection& c, const Header& header) const
+{
+    if (header.kind == Kind::hello)
+        return c.board < 0 ? kHelloBytes : 0;
+    if (c.board < 0)
+        return 0;
+    const auto& layout = partition_.boards[std::size_t(c.board)].layout;
+    if (header.kind == Kind::owned)
+        return layout.owned.size() * 3;
+    if (header.kind == Kind::partials)
+        return layout.border.size() * lut::kPartialRecordBytes;
+    return 0;
+}
+
+Status Concentrator::handle(Connection& c, const Header& header, std::span<const std::uint8_t> payload)
+{
+    if (header.kind == Kind::hello) {
+        const Hello hello = decodeHello(std::span<const std::uint8_t, kHelloBytes>(payload.data(), kHelloBytes));
+        if (auto s = checkHello(partition_, header, hello); !s)
+            return s;
+        for (const auto& other : connections_)
+            if (other.get() != &c && other->socket.open() && other->board == int(header.board))
+                return fail(Errc::invalid_argument, "hello: board " + std::to_string(header.board) +
+                                                        " is already connected");
+        const double need = double(partition_.tileBytes(header.board)) * 1e9 / double(hello.framePeriodNs);
+        if (config_.bandwidthBytesPerS > 0 && need > config_.bandwidthBytesPerS)
+            return fail(Errc::refused, "board " + std::to_string(header.board) + "'s tiles do not fit its link: " +
+                                           bandwidthText(need, config_.bandwidthBytesPerS));
+        c.board = header.board;
+        need_[header.board] = need;
+        const std::uint64_t first = assembler_.join(header.board);
+        c.acked = assembler_.doneThrough();
+        Header sync;
+        sync.kind = Kind::sync;
+        sync.board = kConcentratorId;
+        sync.boards = std::uint16_t(partition_.boards.size());
+        sync.frame = first;
+        if (auto s = c.socket.sendAll(encodeMessage(sync, syncPayload(config_.lateFrames + 1))); !s)
+            return s;
+        events_.emplace_back("tile_link", "cluster " + std::to_string(header.board) + " joined at frame " +
+                                              std::to_string(first) + ", link " +
+                                              bandwidthText(need, config_.bandwidthBytesPerS));
+        return ok();
+    }
+    if (c.board < 0)
+        return fail(Errc::invalid_argument, std::string("a ") + kindName(header.kind) + " before its hello");
+    if (header.board != c.board || header.boards != partition_.boards.size())
+        return fail(Errc::invalid_argument, "a message of board " + std::to_string(header.board) + " of " +
+                                                std::to_string(header.boards) + " on cluster " +
+                                                std::to_string(c.board) + "'s link");
+    if (header.kind == Kind::owned)
+        ++received_[std::size_t(c.board)];
+    return assembler_.accept(std::size_t(c.board), header, payload);
+}
+
+void Concentrator::readFrom(Connection& c)
+{
+    std::uint8_t chunk[65536];
+    for (;;) {
+        const ssize_t n = ::recv(c.socket.fd(), chunk, sizeof chunk, MSG_DONTWAIT);
+        if (n == 0) {
+            drop(c, "link closed");
+            return;
+        }
+        if (n < 0) {
+            if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
+                drop(c, "link error");
+            break;
+        }
+        c.buffer.insert(c.buffer.end(), chunk, chunk + n);
+        if (std::size_t(n) < sizeof chunk)
+            break;
+    }
+    while (c.socket.open() && c.buffer.size() >= kHeaderBytes) {
+        auto header = decodeHeader(std::span<const std::uint8_t, kHeaderBytes>(c.buffer.data(), kHeaderBytes));
+        if (!header) {
+            ++rejected_;
+            drop(c, header.error().message());
+            return;
+        }
+        // The size is judged before the payload is waited for: a peer cannot make us hold more.
+        const std::size_t want = expectedPayload(c, *header);
+        if (header->payloadBytes != want) {
+            ++rejected_;
+            drop(c, std::string(kindName(header->kind)) + " of frame " + std::to_string(header->frame) + ": payload " +
+                        std::to_string(header->payloadBytes) + " bytes, expected " + std::to_string(want));
+            return;
+        }
+        if (c.buffer.size() < kHeaderBytes + want)
+            return;
+        const std::span<const std::uint8_t> payload(c.buffer.data() + kHeaderBytes, want);
+        Status s = checkPayload(*header, payload);
+        if (s)
+            s = handle(c, *header, payload);
+        if (!s) {
+            ++rejected_;
+            drop(c, s.error().message());
+            return;
+        }
+        c.buffer.erase(c.buffer.begin(), c.buffer.begin() + std::ptrdiff_t(kHeaderBytes + want));
+    }
+}
+
+void Concentrator::poll(int timeoutMs)
+{
+    std::vector<pollfd> fds{{listener_.fd(), POLLIN, 0}};
+    for (const auto& c : connections_)
+        fds.push_back({c->socket.fd(), POLLIN, 0});
+    if (::poll(fds.data(), fds.size(), timeoutMs) <= 0)
+        return;
+    for (std::size_t i = 1; i < fds.size(); ++i)
+        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR))
+            readFrom(*connections_[i - 1]);
+    if (fds[0].revents & POLLIN)
+        if (auto s = acceptFrom(listener_)) {
+            auto c = std::make_unique<Connection>();
+            c->socket = std::move(*s);
+            connections_.push_back(std::move(c));
+        }
+    std::erase_if(connections_, [](const auto& c) { return !c->socket.open(); });
+}
+
+void Concentrator::sendAcks()
+{
+    const std::uint64_t done = assembler_.doneThrough();
+    for (auto& c : connections_) {
+        if (!c->socket.open() || c->board < 0 || c->acked >= done)
+            continue;
+        Header ack;
+        ack.kind = Kind::ack;
+        ack.board = kConcentratorId;
+        ack.boards = std::uint16_t(partition_.boards.size());
+        ack.frame = done;
+        if (auto s = c->socket.sendAll(encodeMessage(ack, {})); !s)
+            drop(*c, s.error().message());
+        else
+            c->acked = done;
+    }
+}
+
+ClusterLink::ClusterLink(Endpoint endpoint, std::uint16_t board, std::uint16_t boards, Hello hello)
+    : endpoint_(std::move(endpoint)), board_(board), boards_(boards), hello_(hello)
+{
+}
+
+Status ClusterLink::connect(std::uint64_t localFrame)
+{
+    auto s = connectTo(endpoint_);
+    if (!s)
+        return fail(s.error());
+    socket_ = std::move(*s);
+    Header hello;
+    hello.kind = Kind::hello;
+    hello.board = board_;
+    hello.boards = boards_;
+    if (auto sent = socket_.sendAll(encodeMessage(hello, encodeHello(hello_))); !sent) {
+        socket_.close();
+        return sent;
+    }
+    auto sync = socket_.receiveMessage(syncTimeoutMs, kSyncBytes);
+    if (!sync || sync->first.kind != Kind::sync || sync->second.size() != kSyncBytes || sync->first.frame == 0) {
+        socket_.close();
+        return fail(Errc::io, "no sync from the concentrator: " +
+                                  (sync ? std::string("got a ") + kindName(sync->first.kind) : sync.error().message()));
+    }
+    std::uint64_t window = 0;
+    for (int i = 0; i < 4; ++i)
+        window |= std::uint64_t(sync->second[std::size_t(i)]) << (8 * i);
+    window_ = std::clamp<std::uint64_t>(window, 1, 64);
+    offset_ = sync->first.frame - localFrame;
+    acked_ = sync->first.frame - 1;
+    return ok();
+}
+
+Status ClusterLink::readAcks(int timeoutMs)
+{
+    while (socket_.readable(timeoutMs)) {
+        auto m = socket_.receiveMessage(1000, 0);
+        if (!m)
+            return fail(m.error());
+        if (m->first.kind != Kind::ack)
+            return fail(Errc::invalid_argument, std::string("a ") + kindName(m->first.kind) + " from the concentrator");
+        acked_ = std::max(acked_, m->first.frame);
+        timeoutMs = 0;
+    }
+    return ok();
+}
+
+Status ClusterLink::sendTile(std::uint64_t localFrame, std::uint64_t timestampNs, const lut::BoardTile& tile)
+{
+    if (!socket_.open())
+        if (auto s = connect(localFrame); !s)
+            return s;
+    const std::uint64_t frame = localFrame + offset_;
+    Status s = readAcks(0);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(creditTimeoutMs);
+    while (s && frame > acked_ + window_) {
+        if (std::chrono::steady_clock::now() > deadline) {
+            s = fail(Errc::timeout, "no credit from the concentrator for frame " + std::to_string(frame) + " in " +
+                                        std::to_string(creditTimeoutMs) + " ms");
+            break;
+        }
+        s = readAcks(100);
+    }
+    Header h;
+    h.board = board_;
+    h.boards = boards_;
+    h.frame = frame;
+    h.timestampNs = timestampNs;
+    if (s) {
+        h.kind = Kind::owned;
+        const auto owned = encodeMessage(h, tile.owned);
+        h.kind = Kind::partials;
+        const auto partials = encodeMessage(h, tile.partials);
+        s = socket_.sendAll(owned);
+        if (s)
+            s = socket_.sendAll(partials);
+        if (s) {
+            bytesSent_ += owned.size() + partials.size();
+            lastFrame_ = frame;
+        }
+    }
+    if (!s)
+        socket_.close();
+    return s;
+}
+
+} // namespace camhead::cluster

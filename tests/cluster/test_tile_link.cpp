@@ -1,0 +1,417 @@
+// The tile link (docs/tile-link.md): a hemisphere49 partition over 7 boards at 128x64, the
+// clusters' tiles (lut::stitchBoard) through real sockets and the concentrator's assembly,
+// against lut::stitchPartitioned byte for byte; assembly order, a late and a missing cluster;
+// hostile peers dropped and counted while a good cluster goes on.
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/cluster/assembly.hpp"
+#include "camhead/cluster/link.hpp"
+#include "camhead/cluster/tile_link.hpp"
+#include "camhead/lut/lut_builder.hpp"
+#include "camhead/lut/panorama_grid.hpp"
+#include "camhead/lut/partition.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+using namespace camhead;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kBoards = 7;
+
+struct Fixture {
+    lut::Partition partition;
+    cluster::PartitionInfo info;
+    fs::path dir;
+    int camW = 40, camH = 30;
+
+    Fixture()
+    {
+        auto rig = calib::loadRig(fs::path(CAMHEAD_SOURCE_DIR) / "bsp/rigs/hemisphere49-vga.json",
+                                  calib::RigFormat::camhead);
+        REQUIRE(rig);
+        auto grid = lut::PanoramaGrid::create(lut::PanoramaGrid::defaults(lut::GridType::equirect, 128, 64));
+        REQUIRE(grid);
+        lut::BuildOptions options;
+        options.blend = lut::BlendMode::feather;
+        options.k = 2;
+        options.sigmaR = 0;
+        auto built = lut::buildLut(*rig, *grid, options);
+        REQUIRE(built);
+        auto part = lut::partitionLut(built->lut, lut::contiguousAssignment(49, kBoards));
+        REQUIRE(part);
+        partition = std::move(*part);
+        dir = fs::temp_directory_path() / ("camhead-tile-link-" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        REQUIRE(lut::writePartition(partition, built->lut, {"hemisphere49-vga", "/nonexistent.lut", 0}, dir));
+        auto loaded = cluster::loadPartitionInfo(dir);
+        REQUIRE(loaded);
+        info = std::move(*loaded);
+        // The LUT's source coordinates are for 640x480: frames of that size.
+        camW = 640;
+        camH = 480;
+    }
+    ~Fixture() { fs::remove_all(dir); }
+};
+
+Fixture& fixture()
+{
+    static Fixture f;
+    return f;
+}
+
+// Frames of 12-bit codes for the 49 cameras (4 distinct ones, camera c takes (c + seed) % 4),
+// different for each seed.
+struct Frames {
+    std::vector<std::vector<std::uint8_t>> bytes;
+    std::vector<lut::SourceFrame> frames;
+    Frames(int w, int h, std::uint32_t seed)
+    {
+        std::uint32_t state = seed * 2654435761u + 1;
+        for (int c = 0; c < 4; ++c) {
+            std::vector<std::uint8_t> b(std::size_t(w) * std::size_t(h) * 6);
+            for (std::size_t i = 0; i < b.size(); i += 2) {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                const auto code = static_cast<std::uint16_t>(state % 4096);
+                b[i] = static_cast<std::uint8_t>(code);
+                b[i + 1] = static_cast<std::uint8_t>(code >> 8);
+            }
+            bytes.push_back(std::move(b));
+        }
+        for (std::size_t c = 0; c < 49; ++c)
+            frames.push_back({w, h, std::uint32_t(w) * 6, bytes[(c + seed) % bytes.size()]});
+    }
+    std::vector<lut::SourceFrame> local(const lut::BoardPartition& board) const
+    {
+        std::vector<lut::SourceFrame> out;
+        for (int c : board.cameras)
+            out.push_back(frames[std::size_t(c)]);
+        return out;
+    }
+};
+
+lut::BoardTile tileOf(std::size_t b, const Frames& frames)
+{
+    auto& f = fixture();
+    const auto& board = f.partition.boards[b];
+    auto tile = lut::stitchBoard(board.lut, board.region, f.info.width, frames.local(board), {});
+    REQUIRE(tile);
+    return std::move(*tile);
+}
+
+cluster::Header tileHeader(cluster::Kind kind, std::size_t board, std::uint64_t frame)
+{
+    cluster::Header h;
+    h.kind = kind;
+    h.board = std::uint16_t(board);
+    h.boards = kBoards;
+    h.frame = frame;
+    h.timestampNs = frame * 33'333'333;
+    return h;
+}
+
+void feed(cluster::Assembler& a, std::size_t b, std::uint64_t frame, const lut::BoardTile& tile, bool owned = true,
+          bool partials = true)
+{
+    if (partials)
+        REQUIRE(a.accept(b, tileHeader(cluster::Kind::partials, b, frame), tile.partials));
+    if (owned)
+        REQUIRE(a.accept(b, tileHeader(cluster::Kind::owned, b, frame), tile.owned));
+}
+
+fs::path socketPath(const std::string& tag)
+{
+    return fs::temp_directory_path() / ("camhead-tl-" + tag + "-" + std::to_string(::getpid()) + ".sock");
+}
+
+} // namespace
+
+TEST_CASE("tile-link messages: framing and what a receiver refuses", "[cluster][link]")
+{
+    const std::vector<std::uint8_t> payload{1, 2, 3, 4, 5};
+    auto h = tileHeader(cluster::Kind::owned, 3, 17);
+    auto bytes = cluster::encodeMessage(h, payload);
+    REQUIRE(bytes.size() == cluster::kHeaderBytes + payload.size());
+    auto header = cluster::decodeHeader(std::span<const std::uint8_t, cluster::kHeaderBytes>(bytes.data(), 40));
+    REQUIRE(header);
+    CHECK(header->board == 3);
+    CHECK(header->frame == 17);
+    CHECK(header->timestampNs == 17 * 33'333'333ull);
+    CHECK(header->payloadBytes == 5);
+    CHECK(cluster::checkPayload(*header, std::span(bytes).subspan(40)));
+    auto corrupt = bytes;
+    corrupt[41] ^= 1; // payload
+    CHECK_FALSE(cluster::checkPayload(*header, std::span(corrupt).subspan(40)));
+    corrupt = bytes;
+    corrupt[0] ^= 1; // magic
+    auto bad = cluster::decodeHeader(std::span<const std::uint8_t, 40>(corrupt.data(), 40));
+    REQUIRE_FALSE(bad);
+    CHECK_THAT(bad.error().message(), Catch::Contains("magic"));
+    corrupt = bytes;
+    corrupt[13] ^= 1; // frame number, header CRC no longer matches
+    bad = cluster::decodeHeader(std::span<const std::uint8_t, 40>(corrupt.data(), 40));
+    REQUIRE_FALSE(bad);
+    CHECK_THAT(bad.error().message(), Catch::Contains("header CRC"));
+    CHECK(cluster::parseEndpoint("tcp:127.0.0.1:7600"));
+    CHECK(cluster::parseEndpoint("unix:/tmp/x.sock"));
+    CHECK_FALSE(cluster::parseEndpoint("tcp:127.0.0.1:0"));
+    CHECK_FALSE(cluster::parseEndpoint("tcp:example:80"));
+    CHECK_FALSE(cluster::parseEndpoint("udp:1"));
+}
+
+TEST_CASE("the assembly equals stitchPartitioned; out-of-order tiles; a late and a returning cluster",
+          "[cluster][assembly]")
+{
+    auto& f = fixture();
+    const Frames one(f.camW, f.camH, 1), two(f.camW, f.camH, 2), three(f.camW, f.camH, 3);
+    const auto golden = [&](const Frames& frames) {
+        auto g = lut::stitchPartitioned(f.partition, frames.frames, {});
+        REQUIRE(g);
+        return *g;
+    };
+    cluster::Assembler a(f.info, {});
+    for (std::size_t b = 0; b < kBoards; ++b)
+        CHECK(a.join(b) == 1);
+    REQUIRE(a.everyoneJoined());
+    SECTION("every tile in, frame 2's before frame 1's, partials before owned")
+    {
+        for (std::size_t b = kBoards; b-- > 0;)
+            feed(a, b, 2, tileOf(b, two));
+        CHECK_FALSE(a.next()); // frame 1 not in yet
+        for (std::size_t b = 0; b < kBoards; ++b) {
+            feed(a, b, 1, tileOf(b, one), false, true);
+            if (b + 1 < kBoards)
+                feed(a, b, 1, tileOf(b, one), true, false);
+        }
+        CHECK_FALSE(a.next()); // board 6's owned pixels of frame 1 missing
+        feed(a, 6, 1, tileOf(6, one), true, false);
+        auto first = a.next();
+        REQUIRE(first);
+        CHECK(first->number == 1);
+        CHECK(first->missing.empty());
+        CHECK(first->rgb == golden(one));
+        auto second = a.next();
+        REQUIRE(second);
+        CHECK(second->number == 2);
+        CHECK(second->rgb == golden(two));
+        CHECK_FALSE(a.next());
+        CHECK(a.stats().complete == 2);
+        CHECK(a.stats().maxPendingFrames == 2);
+        // A tile sent twice is refused; one of a frame already out is late.
+        feed(a, 0, 3, tileOf(0, three));
+        CHECK_FALSE(a.accept(0, tileHeader(cluster::Kind::owned, 0, 3), tileOf(0, three).owned));
+        CHECK(a.accept(1, tileHeader(cluster::Kind::owned, 1, 1), tileOf(1, one).owned));
+        CHECK(a.stats().lateTiles == 1);
+    }
+    SECTION("board 3 late by two frames: frame 1 out without it, black where it owns; then it is back")
+    {
+        for (std::size_t b = 0; b < kBoards; ++b)
+            if (b != 3) {
+                feed(a, b, 1, tileOf(b, one));
+                feed(a, b, 2, tileOf(b, two));
+            }
+        CHECK_FALSE(a.next()); // one frame late is waited for
+        feed(a, 0, 3, tileOf(0, three));
+        auto first = a.next();
+        REQUIRE(first);
+        CHECK(first->number == 1);
+        CHECK(first->missing == std::vector<std::size_t>{3});
+        const auto full = golden(one);
+        std::size_t black = 0, same = 0;
+        for (const auto p : f.info.boards[3].layout.owned)
+            black += first->rgb[p * 3] == 0 && first->rgb[p * 3 + 1] == 0 && first->rgb[p * 3 + 2] == 0 ? 1 : 0;
+        CHECK(black == f.info.boards[3].layout.owned.size());
+        for (std::size_t b = 0; b < kBoards; ++b)
+            if (b != 3)
+                for (const auto p : f.info.boards[b].layout.owned)
+                    same += std::equal(full.begin() + std::ptrdiff_t(p * 3), full.begin() + std::ptrdiff_t(p * 3 + 3),
+                                       first->rgb.begin() + std::ptrdiff_t(p * 3))
+                                ? 1
+                                : 0;
+        std::size_t others = 0;
+        for (std::size_t b = 0; b < kBoards; ++b)
+            others += b != 3 ? f.info.boards[b].layout.owned.size() : 0;
+        CHECK(same == others);
+        CHECK(a.stats().losses == 1);
+        CHECK(a.stats().lostFrames[3] == 1);
+        const auto events = a.takeEvents();
+        REQUIRE(events.size() == 1);
+        CHECK_THAT(events[0].second, Catch::Contains("cluster 3 is 2 frames late at frame 1"));
+        // Frame 2 is not waited for (board 3 is lost): out now without it, no second loss.
+        auto second = a.next();
+        REQUIRE(second);
+        CHECK(second->missing == std::vector<std::size_t>{3});
+        CHECK(a.stats().losses == 1);
+        // It sends frame 1 (late, discarded) and frame 3: back, and frame 3 is whole.
+        feed(a, 3, 1, tileOf(3, one));
+        CHECK(a.stats().lateTiles == 2);
+        for (std::size_t b = 1; b < kBoards; ++b)
+            feed(a, b, 3, tileOf(b, three));
+        CHECK(a.stats().returns == 1);
+        auto third = a.next();
+        REQUIRE(third);
+        CHECK(third->missing.empty());
+        CHECK(third->rgb == golden(three));
+    }
+    SECTION("a link down: frames stop waiting for it at once")
+    {
+        a.leave(5);
+        for (std::size_t b = 0; b < kBoards; ++b)
+            if (b != 5)
+                feed(a, b, 1, tileOf(b, one));
+        auto first = a.next();
+        REQUIRE(first);
+        CHECK(first->missing == std::vector<std::size_t>{5});
+        CHECK(a.stats().losses == 1);
+        CHECK(a.join(5) == 2); // it returns with the next frame
+        CHECK(a.stats().returns == 1);
+    }
+    SECTION("a tile of another size, a partial for another pixel, a frame far away")
+    {
+        auto tile = tileOf(2, one);
+        auto shortTile = tile.owned;
+        shortTile.pop_back();
+        CHECK_FALSE(a.accept(2, tileHeader(cluster::Kind::owned, 2, 1), shortTile));
+        auto moved = tile.partials;
+        moved[0] ^= 1; // the first record's pixel index
+        auto refused = a.accept(2, tileHeader(cluster::Kind::partials, 2, 1), moved);
+        REQUIRE_FALSE(refused);
+        CHECK_THAT(refused.error().message(), Catch::Contains("not its border pixel"));
+        refused = a.accept(2, tileHeader(cluster::Kind::owned, 2, 1000), tile.owned);
+        REQUIRE_FALSE(refused);
+        CHECK_THAT(refused.error().message(), Catch::Contains("far in the future"));
+        CHECK(a.pendingFrames() == 0); // nothing refused was kept
+    }
+}
+
+TEST_CASE("seven clusters over a Unix socket: the concentrator's panoramas are stitchPartitioned's",
+          "[cluster][link][socket]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("seven");
+    auto endpoint = cluster::parseEndpoint("unix:" + path.string());
+    REQUIRE(endpoint);
+    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2});
+    REQUIRE(conc);
+    const Frames one(f.camW, f.camH, 11), two(f.camW, f.camH, 12), three(f.camW, f.camH, 13);
+    std::vector<lut::BoardTile> tiles[3];
+    for (std::size_t b = 0; b < kBoards; ++b) {
+        tiles[0].push_back(tileOf(b, one));
+        tiles[1].push_back(tileOf(b, two));
+        tiles[2].push_back(tileOf(b, three));
+    }
+    std::atomic<bool> clustersOk{true};
+    std::thread clusters([&] {
+        std::vector<std::unique_ptr<cluster::ClusterLink>> links;
+        for (std::size_t b = 0; b < kBoards; ++b) {
+            cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333};
+            links.push_back(std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(b), kBoards, hello));
+            if (!links.back()->open(1))
+                clustersOk = false;
+        }
+        for (std::uint64_t frame = 1; frame <= 3 && clustersOk; ++frame)
+            for (std::size_t b = 0; b < kBoards; ++b)
+                if (!links[b]->sendTile(frame, frame * 1000, tiles[frame - 1][b]))
+                    clustersOk = false;
+    });
+    std::vector<cluster::Assembler::Frame> out;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30); // a hang guard only
+    while (out.size() < 3 && std::chrono::steady_clock::now() < deadline) {
+        (*conc)->poll(50);
+        while (auto frame = (*conc)->assembler().next())
+            out.push_back(std::move(*frame));
+        (*conc)->sendAcks();
+    }
+    clusters.join();
+    CHECK(clustersOk);
+    REQUIRE(out.size() == 3);
+    const Frames* sources[3] = {&one, &two, &three};
+    for (std::size_t i = 0; i < 3; ++i) {
+        CHECK(out[i].number == i + 1);
+        CHECK(out[i].missing.empty());
+        auto g = lut::stitchPartitioned(f.partition, sources[i]->frames, {});
+        REQUIRE(g);
+        CHECK(out[i].rgb == *g);
+    }
+    CHECK((*conc)->rejected() == 0);
+    CHECK((*conc)->linkNeed()[0] == Approx(double(f.info.tileBytes(0)) * 30.0).epsilon(1e-6));
+    fs::remove(path);
+}
+
+TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[cluster][link][socket]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("hostile");
+    auto endpoint = cluster::parseEndpoint("unix:" + path.string());
+    REQUIRE(endpoint);
+    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2});
+    REQUIRE(conc);
+    const auto hello = [&](std::size_t board, std::uint64_t hash) {
+        cluster::Header h;
+        h.kind = cluster::Kind::hello;
+        h.board = std::uint16_t(board);
+        h.boards = kBoards;
+        return cluster::encodeMessage(
+            h, cluster::encodeHello({hash, board < kBoards ? f.info.boards[board].lutEntriesCrc : 0, 0, 33'333'333}));
+    };
+    // Each peer: what it sends, and the words the drop's log line holds.
+    const auto valid = hello(0, f.info.calibrationHash);
+    auto badCrc = cluster::encodeMessage(tileHeader(cluster::Kind::owned, 0, 1), tileOf(0, Frames(f.camW, f.camH, 4)).owned);
+    badCrc[cluster::kHeaderBytes + 7] ^= 0x40;
+    std::vector<std::uint8_t> withCrc = valid;
+    withCrc.insert(withCrc.end(), badCrc.begin(), badCrc.end());
+    auto oversize = valid;
+    {
+        auto h = tileHeader(cluster::Kind::partials, 0, 1);
+        auto m = cluster::encodeMessage(h, std::vector<std::uint8_t>(48, 0));
+        oversize.insert(oversize.end(), m.begin(), m.end());
+    }
+    const std::vector<std::pair<std::vector<std::uint8_t>, std::string>> peers{
+        {std::vector<std::uint8_t>(40, 0x55), "bad magic"},
+        {hello(9, f.info.calibrationHash), "board 9 is not in the partition"},
+        {hello(1, f.info.calibrationHash ^ 1), "another calibration"},
+        {cluster::encodeMessage(tileHeader(cluster::Kind::owned, 0, 1), {}), "before its hello"},
+        {withCrc, "payload CRC mismatch"},
+        {oversize, "expected " + std::to_string(f.info.boards[0].layout.border.size() * 24)},
+    };
+    std::uint64_t rejected = 0;
+    for (const auto& [bytes, words] : peers) {
+        auto s = cluster::connectTo(*endpoint);
+        REQUIRE(s);
+        REQUIRE(s->sendAll(bytes));
+        bool closed = false;
+        for (int i = 0; i < 100 && !closed; ++i) {
+            (*conc)->poll(20);
+            std::uint8_t byte = 0;
+            // The peer sees its link closed (a sync may come first after a valid hello).
+            while (s->readable(0)) {
+                const ssize_t n = ::recv(s->fd(), &byte, 1, MSG_DONTWAIT);
+                if (n == 0) {
+                    closed = true;
+                    break;
+                }
+                if (n < 0)
+                    break;
+            }
+        }
+        CHECK(closed);
+        CHECK((*conc)->rejected() == ++rejected);
+        bool said = false;
+        for (const auto& e : (*conc)->takeEvents())
+            said = said || e.second.find(words) != std::string::npos;
+        INFO(words);
+        CHECK(said);
+    }
+    CHECK((*conc)->connections() == 0);
+    fs::remove(path);
+}
