@@ -420,3 +420,50 @@ TEST_CASE("rotation angles beyond 360 degrees are refused in every format that h
     CHECK(Rig::isRotationAngle(-360));
     CHECK_FALSE(Rig::isRotationAngle(std::numeric_limits<double>::quiet_NaN()));
 }
+
+TEST_CASE("a camhead rig's gain and colour: optional, 1 by default, range-checked, written back", "[calib][import]")
+{
+    json doc = ring8();
+    auto plain = parseCamheadRig(doc.dump(), "plain.json");
+    REQUIRE(plain);
+    CHECK(plain->cameras[0].gain == 1);
+    CHECK(plain->cameras[0].colour == std::array<double, 3>{1, 1, 1});
+    // Without the keys the writer writes none of them: today's files mean the same.
+    CHECK(formatCamheadRig(*plain).find("\"gain\"") == std::string::npos);
+    CHECK(formatCamheadRig(*plain).find("\"colour\"") == std::string::npos);
+    doc["cameras"][2]["gain"] = 1.07;
+    doc["cameras"][2]["colour"] = {0.95, 1.0, 1.1};
+    auto rig = parseCamheadRig(doc.dump(), "gains.json");
+    REQUIRE(rig);
+    CHECK(rig->cameras[2].gain == 1.07);
+    CHECK(rig->cameras[2].colour == std::array<double, 3>{0.95, 1.0, 1.1});
+    CHECK(rig->cameras[1].gain == 1);
+    // The gain shapes the LUT (its contribution gains), so it is in the hash; the colour is not.
+    CHECK(rig->calibrationHash() != plain->calibrationHash());
+    auto again = parseCamheadRig(formatCamheadRig(*rig), "again.json");
+    REQUIRE(again);
+    CHECK(again->cameras[2].gain == 1.07);
+    CHECK(again->cameras[2].colour == rig->cameras[2].colour);
+    CHECK(again->calibrationHash() == rig->calibrationHash());
+    json colourOnly = ring8();
+    colourOnly["cameras"][0]["colour"] = {1.2, 1.0, 0.8};
+    auto coloured = parseCamheadRig(colourOnly.dump(), "colour.json");
+    REQUIRE(coloured);
+    CHECK(coloured->calibrationHash() == plain->calibrationHash());
+
+    json bad = ring8();
+    bad["cameras"][1]["gain"] = 0.05;
+    CHECK(camheadError(bad).find("camera \"cam1\" (cameras[1]): gain: 0.05 is outside 0.1 to 10") != std::string::npos);
+    bad = ring8();
+    bad["cameras"][1]["gain"] = -1;
+    CHECK(camheadError(bad).find("gain") != std::string::npos);
+    bad = ring8();
+    bad["cameras"][1]["colour"] = {1.0, 11.0, 1.0};
+    CHECK(camheadError(bad).find("colour[1]: 11 is outside 0.1 to 10") != std::string::npos);
+    bad = ring8();
+    bad["cameras"][1]["colour"] = {1.0, 1.0};
+    CHECK(camheadError(bad).find("$.cameras[1].colour") != std::string::npos);
+    bad = ring8();
+    bad["cameras"][1]["gain"] = "1.0";
+    CHECK(camheadError(bad).find("$.cameras[1].gain") != std::string::npos);
+}

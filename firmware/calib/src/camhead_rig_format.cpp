@@ -72,7 +72,7 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
     r.onlyKeys(item, path,
                {"id", "model", "resolution", "fx", "fy", "cx", "cy", "distortion",
                 "rotation_ypr_deg", "rotation_matrix", "position_m", "fov_deg", "vignetting",
-                "description"});
+                "gain", "colour", "description"});
     camera.id = r.string(item, path, "id", true);
     const auto modelName = r.string(item, path, "model", true);
     if (r.failed())
@@ -109,6 +109,13 @@ Camera readCamera(JsonReader& r, const json& item, const std::string& path)
     const auto vignetting = r.numbers(item, path, "vignetting", false, 0, 3);
     for (std::size_t i = 0; i < vignetting.size(); ++i)
         camera.vignetting[i] = vignetting[i];
+    if (item.contains("gain"))
+        camera.gain = r.number(item, path, "gain", true);
+    if (item.contains("colour")) {
+        const auto colour = r.numbers(item, path, "colour", true, 3, 3);
+        for (std::size_t i = 0; i < colour.size(); ++i)
+            camera.colour[i] = colour[i];
+    }
     if (!r.failed()) {
         camera.fovRadians = item.contains("fov_deg")
                                 ? r.number(item, path, "fov_deg", true) * kDegree
@@ -175,6 +182,11 @@ std::string formatCamheadRig(const Rig& rig)
                            {"position_m", {c.position.x(), c.position.y(), c.position.z()}},
                            {"fov_deg", c.fovRadians / kDegree},
                            {"vignetting", c.vignetting}});
+        // Written only when they say something, so a rig without them writes as before.
+        if (c.gain != 1)
+            cameras.back()["gain"] = c.gain;
+        if (c.colour != std::array<double, 3>{1, 1, 1})
+            cameras.back()["colour"] = c.colour;
     }
     root["cameras"] = cameras;
     return root.dump(2) + "\n";

@@ -71,6 +71,11 @@ Status validateCamera(const Camera& c, const std::string& label)
     for (std::size_t i = 0; i < c.vignetting.size(); ++i)
         if (!finite(c.vignetting[i]))
             return bad("vignetting[" + std::to_string(i) + "]", "not a finite number");
+    if (!finite(c.gain))
+        return bad("gain", "not a finite number");
+    for (std::size_t i = 0; i < c.colour.size(); ++i)
+        if (!finite(c.colour[i]))
+            return bad("colour[" + std::to_string(i) + "]", "not a finite number");
     if (!c.rotation.allFinite())
         return bad("rotation", "not finite");
     if (!c.position.allFinite())
@@ -105,6 +110,14 @@ Status validateCamera(const Camera& c, const std::string& label)
             return bad("vignetting[" + std::to_string(i) + "]",
                        text(c.vignetting[i]) + " is outside -" + text(Rig::kMaxVignetting) +
                            " to " + text(Rig::kMaxVignetting));
+    if (c.gain < Rig::kMinPhotometricGain || c.gain > Rig::kMaxPhotometricGain)
+        return bad("gain", text(c.gain) + " is outside " + text(Rig::kMinPhotometricGain) + " to " +
+                               text(Rig::kMaxPhotometricGain));
+    for (std::size_t i = 0; i < c.colour.size(); ++i)
+        if (c.colour[i] < Rig::kMinPhotometricGain || c.colour[i] > Rig::kMaxPhotometricGain)
+            return bad("colour[" + std::to_string(i) + "]", text(c.colour[i]) + " is outside " +
+                                                                text(Rig::kMinPhotometricGain) + " to " +
+                                                                text(Rig::kMaxPhotometricGain));
     if (c.position.stableNorm() > Rig::kMaxPositionMetres) // stableNorm: 1e300 does not overflow
         return bad("position", text(c.position.stableNorm()) + " m from the rig centre, more than " +
                                    text(Rig::kMaxPositionMetres) + " m");
@@ -163,6 +176,10 @@ std::uint64_t Rig::calibrationHash() const
             hash.number(c.position[i]);
         for (double v : c.vignetting)
             hash.number(v);
+        // The gain shapes the LUT's contribution gains; hashed only when it is not 1, so a rig
+        // without photometric keys keeps the hash its LUTs carry. The colour is in no LUT.
+        if (c.gain != 1)
+            hash.number(c.gain);
     }
     return hash.value();
 }

@@ -38,6 +38,13 @@ public:
     // Relative falloff V(rho) = 1 + v1 rho^2 + v2 rho^4 + v3 rho^6, rho the
     // distance to the principal point over the half diagonal; gain = 1 / V.
     std::array<double, 3> vignetting{};
+    // Photometric: the camera's sensitivity relative to the rig's nominal camera (its signal is
+    // gain times what a gain-1 camera records of the same radiance), and the relative
+    // sensitivities of its red, green and blue channels on top of that (white balance). Both
+    // describe the camera, like the vignetting falloff: the LUT stores the correction
+    // (1 / gain); the datapath has no per-camera colour gain (bsp/rigs/README.md).
+    double gain = 1;
+    std::array<double, 3> colour{1, 1, 1};
 
     Eigen::Vector3d opticalAxis() const { return rotation.col(2); }
 
@@ -62,6 +69,9 @@ public:
 
     // Gain that undoes the vignetting falloff at `pixel` (>= 1 for a falloff).
     double vignettingGain(const Eigen::Vector2d& pixel) const;
+    // What the LUT multiplies a contribution by: the vignetting correction divided by the
+    // camera's gain, so every camera's samples come out at the rig's common level.
+    double correctionGain(const Eigen::Vector2d& pixel) const { return vignettingGain(pixel) / gain; }
 
     // The widest angle from the optical axis that the sensor images (corners
     // and edge midpoints), doubled: the field of view the sensor itself allows.

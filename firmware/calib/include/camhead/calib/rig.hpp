@@ -20,14 +20,16 @@ public:
     // lengths between kMinFocalPerSide and kMaxFocalPerSide times the longer sensor
     // side, a principal point on the sensor, distortion coefficients within
     // +-kMaxDistortion, a position within kMaxPositionMetres of the rig centre,
-    // vignetting coefficients within +-kMaxVignetting, an orthonormal right-handed
+    // vignetting coefficients within +-kMaxVignetting, a gain and colour gains from
+    // kMinPhotometricGain to kMaxPhotometricGain, an orthonormal right-handed
     // rotation (within kRotationTolerance), a field of view its lens model can
     // image, unique ids. The error names the camera and the field.
     Status validate() const;
 
     // FNV-1a 64 over every parameter that shapes a LUT (ids, models, sizes,
-    // intrinsics, distortion, rotation, position, fov, vignetting, bit
-    // patterns of the doubles): LUTs built from the same calibration carry it.
+    // intrinsics, distortion, rotation, position, fov, vignetting, the gain when
+    // it is not 1; bit patterns of the doubles): LUTs built from the same
+    // calibration carry it. The colour gains are not in it (no LUT holds them).
     std::uint64_t calibrationHash() const;
 
     const Camera* find(const std::string& id) const;
@@ -53,6 +55,10 @@ public:
     static constexpr double kMaxPositionMetres = 1e3;
     static constexpr double kMaxVignetting = 1e2;
     static constexpr double kMaxRotationDegrees = 360;
+    // A camera 10 times more or less sensitive than its neighbours (or one colour channel) is
+    // a fault or a different part, not a calibration; the LUT's u2.8 gain reaches 4 at most.
+    static constexpr double kMinPhotometricGain = 0.1;
+    static constexpr double kMaxPhotometricGain = 10;
 };
 
 } // namespace camhead::calib
