@@ -12,7 +12,8 @@ add_library(camhead_calib
     src/yaml_reader.cpp
     src/rig_import.cpp
     src/rig_perturb.cpp
-    src/vignetting_fit.cpp)
+    src/vignetting_fit.cpp
+    src/photometric_fit.cpp)
 target_include_directories(camhead_calib PUBLIC include PRIVATE src)
 target_link_libraries(camhead_calib
     PUBLIC camhead_base Eigen3::Eigen
