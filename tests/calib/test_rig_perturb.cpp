@@ -73,6 +73,44 @@ TEST_CASE("the same seed gives the same truth rig, another seed another", "[cali
     CHECK(same->truth.calibrationHash() == nominal.calibrationHash());
 }
 
+TEST_CASE("a truth rig's gain and colour: seeded draws within the amounts, geometry unchanged", "[calib][perturb]")
+{
+    const Rig nominal = shipped("ring8-imx219");
+    PerturbOptions geometric;
+    geometric.seed = 11;
+    auto plain = perturbRig(nominal, geometric);
+    REQUIRE(plain);
+    for (const auto& camera : plain->truth.cameras) { // off by default
+        CHECK(camera.gain == 1);
+        CHECK(camera.colour == std::array<double, 3>{1, 1, 1});
+    }
+    PerturbOptions options = geometric;
+    options.gainFraction = 0.05;
+    options.colourFraction = 0.03;
+    auto perturbed = perturbRig(nominal, options);
+    REQUIRE(perturbed);
+    auto reread = parseCamheadRig(formatCamheadRig(perturbed->truth), "truth.json");
+    REQUIRE(reread);
+    double spread = 0;
+    for (std::size_t i = 0; i < nominal.cameras.size(); ++i) {
+        const auto& t = reread->cameras[i];
+        const auto& g = plain->truth.cameras[i];
+        const auto& c = perturbed->changes[i];
+        // The photometric draws come after the geometric ones: the same geometry.
+        CHECK(t.rotation == g.rotation);
+        CHECK(t.fx == g.fx);
+        CHECK(t.vignetting == g.vignetting);
+        CHECK(t.gain == Approx(1 + c.gainFraction).epsilon(1e-12));
+        CHECK(std::abs(c.gainFraction) <= 0.05);
+        for (std::size_t k = 0; k < 3; ++k) {
+            CHECK(t.colour[k] == Approx(1 + c.colourFraction[k]).epsilon(1e-12));
+            CHECK(std::abs(c.colourFraction[k]) <= 0.03);
+        }
+        spread = std::max(spread, std::abs(c.gainFraction));
+    }
+    CHECK(spread > 0.01); // the draws are not all zero
+}
+
 TEST_CASE("perturbation amounts that are not build tolerances are refused", "[calib][perturb]")
 {
     const Rig nominal = shipped("ring8-imx219");
@@ -84,5 +122,11 @@ TEST_CASE("perturbation amounts that are not build tolerances are refused", "[ca
     CHECK_FALSE(perturbRig(nominal, options));
     options = {};
     options.positionMm = std::nan("");
+    CHECK_FALSE(perturbRig(nominal, options));
+    options = {};
+    options.gainFraction = 0.5;
+    CHECK_FALSE(perturbRig(nominal, options));
+    options = {};
+    options.colourFraction = -0.01;
     CHECK_FALSE(perturbRig(nominal, options));
 }

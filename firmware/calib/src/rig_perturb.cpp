@@ -75,12 +75,13 @@ Status checkTruthRig(const Rig& nominal, const Rig& truth, const std::string& so
 
 Result<PerturbedRig> perturbRig(const Rig& nominal, const PerturbOptions& o)
 {
-    for (double v : {o.rotationDeg, o.positionMm, o.focalFraction, o.principalPx, o.distortion, o.vignetting})
+    for (double v : {o.rotationDeg, o.positionMm, o.focalFraction, o.principalPx, o.distortion, o.vignetting,
+                     o.gainFraction, o.colourFraction})
         if (!std::isfinite(v) || v < 0)
             return fail(Errc::invalid_argument, "perturb: amounts must be finite and not negative");
-    if (o.rotationDeg > 45 || o.focalFraction >= 0.5)
-        return fail(Errc::invalid_argument, "perturb: rotation above 45 degrees or focal change of 50 % or more "
-                                            "is not a build tolerance");
+    if (o.rotationDeg > 45 || o.focalFraction >= 0.5 || o.gainFraction >= 0.5 || o.colourFraction >= 0.5)
+        return fail(Errc::invalid_argument, "perturb: rotation above 45 degrees or focal, gain or colour change "
+                                            "of 50 % or more is not a build tolerance");
     Random random(o.seed);
     PerturbedRig out;
     out.truth = nominal;
@@ -124,6 +125,20 @@ Result<PerturbedRig> perturbRig(const Rig& nominal, const PerturbOptions& o)
                 v += d;
         }
         out.changes.push_back(change);
+    }
+    // The photometric draws after every geometric one, so adding them left the geometry a seed
+    // gives unchanged.
+    for (std::size_t i = 0; i < out.truth.cameras.size(); ++i) {
+        auto& camera = out.truth.cameras[i];
+        auto& change = out.changes[i];
+        change.gainFraction = o.gainFraction * random.symmetric();
+        if (o.gainFraction > 0)
+            camera.gain *= 1 + change.gainFraction;
+        for (std::size_t c = 0; c < 3; ++c) {
+            change.colourFraction[c] = o.colourFraction * random.symmetric();
+            if (o.colourFraction > 0)
+                camera.colour[c] *= 1 + change.colourFraction[c];
+        }
     }
     if (auto s = out.truth.validate(); !s) {
         Error error = s.error();

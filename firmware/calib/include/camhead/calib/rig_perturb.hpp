@@ -8,6 +8,7 @@
 #include "camhead/calib/rig.hpp"
 #include "camhead/base/result.hpp"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct PerturbOptions {
     double principalPx = 2.0;     // cx, cy each moved by up to this many pixels
     double distortion = 0.002;    // each distortion coefficient the model uses moved by up to this
     double vignetting = 0.05;     // each vignetting coefficient moved by up to this
+    // Photometric (off by default, so a seed names the same truth rig as before they existed):
+    double gainFraction = 0;      // gain scaled by 1 + u, |u| <= this
+    double colourFraction = 0;    // each of the colour gains scaled by 1 + u, |u| <= this
 };
 
 // What was done to one camera, for the report and for tests that check a calibration.
@@ -31,6 +35,8 @@ struct CameraPerturbation {
     double positionMm = 0;
     double focalFraction = 0;
     Eigen::Vector2d principalPx = Eigen::Vector2d::Zero();
+    double gainFraction = 0;
+    std::array<double, 3> colourFraction{};
 };
 
 struct PerturbedRig {
