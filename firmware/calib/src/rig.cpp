@@ -195,6 +195,20 @@ bool Rig::isRotationAngle(double degrees)
     return std::isfinite(degrees) && std::abs(degrees) <= kMaxRotationDegrees;
 }
 
+Rig Rig::downscaled(int divisor) const
+{
+    Rig out = *this;
+    for (auto& c : out.cameras) {
+        c.width /= divisor;
+        c.height /= divisor;
+        c.fx /= divisor;
+        c.fy /= divisor;
+        c.cx = (c.cx + 0.5) / divisor - 0.5;
+        c.cy = (c.cy + 0.5) / divisor - 0.5;
+    }
+    return out;
+}
+
 const Camera* Rig::find(const std::string& id) const
 {
     for (const auto& camera : cameras)

@@ -365,7 +365,7 @@ private:
                 if (p) {
                     s.nodeX[i] = p->x();
                     s.nodeY[i] = p->y();
-                    s.nodeGain[i] = cam.vignettingGain(*p);
+                    s.nodeGain[i] = cam.correctionGain(*p);
                 }
             }
             if (s.nodeState[i] != RowScratch::valid)
@@ -384,7 +384,7 @@ private:
             return RowScratch::exact;
         const double gainError = w[0] * s.nodeGain[base] + w[1] * s.nodeGain[base + 1] +
                                  w[2] * s.nodeGain[base + 2] + w[3] * s.nodeGain[base + 3] -
-                                 cam.vignettingGain(*mid);
+                                 cam.correctionGain(*mid);
         if (!(std::abs(gainError) <= kGainTolerance))
             return RowScratch::exact;
         auto& fit = s.fits[std::size_t(camera) * std::size_t(segments_) + std::size_t(segment)];
@@ -736,7 +736,7 @@ private:
                 out.y = static_cast<std::uint16_t>(roundHalfAway(c.position.y() * 16));
                 out.weight = static_cast<std::uint16_t>(quantized[std::size_t(j)]);
                 out.rangeTerm = rangeTerm;
-                const double gain = c.interpolated ? c.gain : cam.vignettingGain(c.position);
+                const double gain = c.interpolated ? c.gain : cam.correctionGain(c.position);
                 out.gain = static_cast<std::uint16_t>(std::min<long>(
                     roundHalfAway(gain * (1 << Contribution::kGainFracBits)),
                     long(Contribution::kMaxGain)));

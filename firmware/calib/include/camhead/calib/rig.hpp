@@ -34,6 +34,11 @@ public:
 
     const Camera* find(const std::string& id) const;
 
+    // The same rig (geometry, vignetting, photometry) with every sensor `divisor` times smaller:
+    // sides divided (rounded down), focal lengths divided, the principal point moved with the
+    // pixel centres (cx' = (cx + 0.5) / divisor - 0.5). For small emulated rigs in tests.
+    Rig downscaled(int divisor) const;
+
     // Whether a number read from a file is a sensor side (an integer from 1 to
     // kMaxSensorSide): checked before it is converted to int.
     static bool isSensorSide(double value);

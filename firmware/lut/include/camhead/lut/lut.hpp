@@ -71,7 +71,8 @@ std::optional<BlendMode> blendModeFromName(std::string_view name);
 //   bits 32..37 camera  index into the camera table, 63 = empty slot
 //   bit  38     range   adaptive Gaussian: apply the sigma_r range term to this pixel
 //   bits 39..53 weight  u1.14, the weights of a covered pixel sum to exactly 16384
-//   bits 54..63 gain    u2.8 vignetting correction gain
+//   bits 54..63 gain    u2.8 correction gain: vignetting 1/V over the camera's rig gain
+//                       (calib::Camera::correctionGain), clamped at kMaxGain
 struct Contribution {
     static constexpr int kPositionFracBits = 4;
     static constexpr int kWeightFracBits = 14;

@@ -88,8 +88,10 @@ struct BuildResult {
 // nodes do not project, and positions within kBorderMargin of the sensor
 // border (where the in-sensor decision could flip) are projected exactly.
 // Camera selection (omega . t) and the Gaussian and nearest weights stay
-// exact; feather weights use the position. The vignetting gain is
-// interpolated alike (its midpoint check: kGainTolerance, 1/16 of its step).
+// exact; feather weights use the position. The contribution gain
+// (calib::Camera::correctionGain: the vignetting correction over the camera's
+// photometric gain, clamped at the u2.8 maximum 1023/256) is interpolated
+// alike (its midpoint check: kGainTolerance, 1/16 of its step).
 // Deterministic: the bytes do not depend on the thread count. A grid whose entries
 // would exceed kMaxLutEntryBytes is refused (Errc::invalid_argument) up front.
 Result<BuildResult> buildLut(const calib::Rig& rig, const PanoramaGrid& grid,

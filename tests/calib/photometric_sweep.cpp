@@ -1,0 +1,159 @@
+// The photometric fit over many seeded truth rigs (run by hand, not by ctest: CPU budget):
+//   build/tests/calib/photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C]
+// Each seed perturbs the ring8 rig at 1/8 resolution (geometry as PerturbOptions' defaults,
+// gain and colour by the amounts given), renders it in-process (photometric_render.hpp) and
+// fits it twice: with the truth geometry (as after geometric calibration) and with the
+// nominal geometry (0.5 degrees off per camera). Prints, per seed, the worst per-channel
+// sensitivity error over the cameras before (the nominal gains 1) and after each fit, then
+// the distribution (median, 90th percentile, worst) of each.
+//   build/tests/calib/photometric_sweep --capture DIR/frame-NNNNNN --rig RIG --truth TRUTH
+// fits one capture camheadd --emu-truth-rig TRUTH --output raw:DIR wrote (the emulator's own
+// sensors, receivers and demosaic) with RIG, and prints the same error against TRUTH.
+#include "photometric_render.hpp"
+#include "raw_frames.hpp"
+
+#include "camhead/calib/photometric_fit.hpp"
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/calib/rig_perturb.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+using namespace camhead;
+using namespace camhead::calib;
+
+namespace {
+
+std::vector<std::array<double, 3>> sensitivity(const PhotometricFit& fit)
+{
+    std::vector<std::array<double, 3>> out;
+    for (const auto& c : fit.cameras)
+        out.push_back({c.gain * c.colour[0], c.gain * c.colour[1], c.gain * c.colour[2]});
+    return out;
+}
+
+Rig plainPhotometry(Rig rig)
+{
+    for (auto& c : rig.cameras) {
+        c.gain = 1;
+        c.colour = {1, 1, 1};
+    }
+    return rig;
+}
+
+void summary(const char* name, std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    const auto at = [&](double q) { return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))]; };
+    std::printf("%-28s median %6.3f %%  p90 %6.3f %%  worst %6.3f %%\n", name, 100 * at(0.5), 100 * at(0.9),
+                100 * v.back());
+}
+
+// One capture of the emulator against its truth rig.
+int fitCapture(const std::string& dir, const std::string& rigFile, const std::string& truthFile)
+{
+    auto rig = loadRig(rigFile, RigFormat::camhead);
+    auto truth = loadRig(truthFile, RigFormat::camhead);
+    if (!rig || !truth) {
+        std::fprintf(stderr, "%s\n", (!rig ? rig : truth).error().message().c_str());
+        return 1;
+    }
+    auto raw = calibcli::loadRawFrames(dir, rig->cameras.size());
+    if (!raw) {
+        std::fprintf(stderr, "%s\n", raw.error().message().c_str());
+        return 1;
+    }
+    std::vector<PhotometricFrame> frames(rig->cameras.size());
+    for (const auto& f : raw->cameras)
+        frames[f.slot] = {f.width, f.height, f.rgb, raw->black, raw->white, f.exposureUs * f.gain};
+    auto fit = fitPhotometry(*rig, frames);
+    if (!fit) {
+        std::fprintf(stderr, "%s\n", fit.error().message().c_str());
+        return 1;
+    }
+    const auto expected = test::gaugedSensitivity(*truth);
+    std::printf("capture %s: %zu samples, %zu pairs, %zu outliers, mismatch %.2f %% -> %.2f %%\n", dir.c_str(),
+                fit->samples, fit->pairs.size(), fit->outliers, fit->mismatchBeforePercent, fit->mismatchAfterPercent);
+    std::printf("camera  truth r g b (gauged)        fitted r g b                 error %%\n");
+    const auto got = sensitivity(*fit);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+        double worst = 0;
+        for (std::size_t k = 0; k < 3; ++k)
+            worst = std::max(worst, std::abs(got[i][k] / expected[i][k] - 1));
+        std::printf("%-6s  %.4f %.4f %.4f   %.4f %.4f %.4f   %.3f\n", fit->cameras[i].id.c_str(), expected[i][0],
+                    expected[i][1], expected[i][2], got[i][0], got[i][1], got[i][2], 100 * worst);
+    }
+    std::printf("worst per-channel sensitivity error: before (gains 1) %.3f %%, after %.3f %%\n",
+                100 * test::worstSensitivityError(test::gaugedSensitivity(plainPhotometry(*truth)), expected),
+                100 * test::worstSensitivityError(got, expected));
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    if (argc == 7 && std::string(argv[1]) == "--capture" && std::string(argv[3]) == "--rig" &&
+        std::string(argv[5]) == "--truth")
+        return fitCapture(argv[2], argv[4], argv[6]);
+    int seeds = 20;
+    double gainPercent = 6, colourPercent = 4;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string option = argv[i];
+        if (option == "--seeds")
+            seeds = std::atoi(argv[i + 1]);
+        else if (option == "--gain-percent")
+            gainPercent = std::atof(argv[i + 1]);
+        else if (option == "--colour-percent")
+            colourPercent = std::atof(argv[i + 1]);
+        else {
+            std::fprintf(stderr, "usage: photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C]\n");
+            return 2;
+        }
+    }
+    auto ring8 = loadRig(std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/rigs/ring8-imx219.json", RigFormat::camhead);
+    if (!ring8) {
+        std::fprintf(stderr, "%s\n", ring8.error().message().c_str());
+        return 1;
+    }
+    const Rig nominal = ring8->downscaled(8);
+    std::printf("ring8 at 1/8 (205x154), gain +-%g %%, colour +-%g %%, noise sigma 1.5 codes\n", gainPercent,
+                colourPercent);
+    std::printf("seed  before %%  truth-geometry %%  mismatch %% before->after  nominal-geometry %%  mismatch %%\n");
+    std::vector<double> before, afterTruth, afterNominal;
+    for (int seed = 1; seed <= seeds; ++seed) {
+        PerturbOptions options;
+        options.seed = std::uint64_t(seed);
+        options.gainFraction = gainPercent / 100;
+        options.colourFraction = colourPercent / 100;
+        auto truth = perturbRig(nominal, options);
+        if (!truth) {
+            std::fprintf(stderr, "%s\n", truth.error().message().c_str());
+            return 1;
+        }
+        const auto capture = test::renderPhotometric(truth->truth, std::uint64_t(seed));
+        const auto expected = test::gaugedSensitivity(truth->truth);
+        const Rig known = plainPhotometry(truth->truth);
+        auto a = fitPhotometry(known, capture.frames);
+        auto b = fitPhotometry(nominal, capture.frames);
+        if (!a || !b) {
+            std::fprintf(stderr, "seed %d: %s\n", seed, (!a ? a : b).error().message().c_str());
+            return 1;
+        }
+        before.push_back(test::worstSensitivityError(test::gaugedSensitivity(known), expected));
+        afterTruth.push_back(test::worstSensitivityError(sensitivity(*a), expected));
+        afterNominal.push_back(test::worstSensitivityError(sensitivity(*b), expected));
+        std::printf("%4d  %7.3f   %7.3f           %6.2f -> %5.2f        %7.3f             %6.2f -> %5.2f\n", seed,
+                    100 * before.back(), 100 * afterTruth.back(), a->mismatchBeforePercent, a->mismatchAfterPercent,
+                    100 * afterNominal.back(), b->mismatchBeforePercent, b->mismatchAfterPercent);
+    }
+    std::printf("worst per-channel sensitivity error over the 8 cameras, %d seeds:\n", seeds);
+    summary("before (gains 1)", before);
+    summary("after, truth geometry", afterTruth);
+    summary("after, nominal geometry", afterNominal);
+    return 0;
+}

@@ -1,0 +1,172 @@
+// Per-camera gain and colour from overlaps: a seeded truth rig rendered in-process, fitted back;
+// and the gain folded into the LUT's per-contribution gain.
+#include "photometric_render.hpp"
+
+#include "camhead/calib/photometric_fit.hpp"
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/calib/rig_perturb.hpp"
+#include "camhead/lut/lut_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+using namespace camhead;
+using namespace camhead::calib;
+
+namespace {
+
+Rig ring8Eighth()
+{
+    auto rig = loadRig(std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/rigs/ring8-imx219.json", RigFormat::camhead);
+    REQUIRE(rig);
+    return rig->downscaled(8);
+}
+
+// The truth rig with the nominal photometry: what the fit is given when the geometry and the
+// vignetting are known (calibrated before), the gains not.
+Rig withoutPhotometry(Rig rig)
+{
+    for (auto& c : rig.cameras) {
+        c.gain = 1;
+        c.colour = {1, 1, 1};
+    }
+    return rig;
+}
+
+std::vector<std::array<double, 3>> fittedSensitivity(const PhotometricFit& fit)
+{
+    std::vector<std::array<double, 3>> out;
+    for (const auto& c : fit.cameras)
+        out.push_back({c.gain * c.colour[0], c.gain * c.colour[1], c.gain * c.colour[2]});
+    return out;
+}
+
+} // namespace
+
+TEST_CASE("fitPhotometry recovers a seeded truth rig's gains and colours from the overlaps", "[calib][photometric]")
+{
+    PerturbOptions options;
+    options.seed = 5;
+    options.gainFraction = 0.06;
+    options.colourFraction = 0.04;
+    auto truth = perturbRig(ring8Eighth(), options);
+    REQUIRE(truth);
+    const auto capture = test::renderPhotometric(truth->truth, 5);
+    const Rig given = withoutPhotometry(truth->truth);
+    auto fit = fitPhotometry(given, capture.frames);
+    REQUIRE(fit);
+    const auto expected = test::gaugedSensitivity(truth->truth);
+    const auto nominal = test::gaugedSensitivity(given);
+    const double before = test::worstSensitivityError(nominal, expected);
+    const double after = test::worstSensitivityError(fittedSensitivity(*fit), expected);
+    INFO("worst channel sensitivity error: before " << 100 * before << " %, after " << 100 * after << " %; mismatch "
+                                                    << fit->mismatchBeforePercent << " % -> " << fit->mismatchAfterPercent
+                                                    << " %, " << fit->samples << " samples, " << fit->outliers << " outliers");
+    CHECK(before > 0.04); // the truth really is off
+    CHECK(after < 0.005);
+    // The ring's fisheyes (about 190 degrees each) overlap their neighbours up to 135 degrees
+    // away: 3 on each side, 24 pairs.
+    CHECK(fit->pairs.size() == 24);
+    for (const auto& p : fit->pairs)
+        CHECK(p.samples >= 20);
+    for (const auto& c : fit->cameras) {
+        CHECK(c.fitted);
+        CHECK(c.samples > 200);
+        CHECK(c.mismatchAfterPercent < c.mismatchBeforePercent);
+        CHECK(c.colour[0] * c.colour[1] * c.colour[2] == Approx(1).epsilon(1e-9)); // colour carries no level
+    }
+    CHECK(fit->mismatchAfterPercent < 0.5 * fit->mismatchBeforePercent);
+    // The gauge: mean log gain 0 over the cameras.
+    double meanLog = 0;
+    for (const auto& c : fit->cameras)
+        meanLog += std::log(c.gain);
+    CHECK(std::abs(meanLog) < 1e-9);
+    // Written into the rig, as camhead-calib photometric does; the file keeps it.
+    const Rig calibrated = applyPhotometry(given, *fit);
+    auto reread = parseCamheadRig(formatCamheadRig(calibrated), "calibrated.json");
+    REQUIRE(reread);
+    CHECK(reread->cameras[3].gain == fit->cameras[3].gain);
+    CHECK(reread->cameras[3].colour == fit->cameras[3].colour);
+}
+
+TEST_CASE("fitPhotometry: a camera without a frame is not fitted; a frame of the wrong size is refused",
+          "[calib][photometric]")
+{
+    PerturbOptions options;
+    options.seed = 9;
+    options.gainFraction = 0.05;
+    auto truth = perturbRig(ring8Eighth(), options);
+    REQUIRE(truth);
+    auto capture = test::renderPhotometric(truth->truth, 9);
+    const Rig given = withoutPhotometry(truth->truth);
+    auto frames = capture.frames;
+    frames[4] = {}; // camera 4 missing: the ring is still connected through the other side
+    auto fit = fitPhotometry(given, frames);
+    REQUIRE(fit);
+    CHECK_FALSE(fit->cameras[4].fitted);
+    CHECK(fit->cameras[4].gain == 1);
+    CHECK(fit->cameras[3].fitted);
+    CHECK(fit->pairs.size() == 18); // without camera 4's 6
+    // The others relative to each other: the ratio of two fitted cameras is the truth's.
+    const double ratio = fit->cameras[2].gain / fit->cameras[6].gain;
+    CHECK(ratio == Approx(truth->truth.cameras[2].gain / truth->truth.cameras[6].gain).epsilon(0.005));
+
+    frames = capture.frames;
+    frames[1].width = 100;
+    auto bad = fitPhotometry(given, frames);
+    REQUIRE_FALSE(bad);
+    CHECK(bad.error().code() == Errc::invalid_argument);
+    CHECK(bad.error().message().find("cam1") != std::string::npos);
+    auto few = fitPhotometry(given, std::span<const PhotometricFrame>(capture.frames).first(3));
+    REQUIRE_FALSE(few);
+    CHECK(few.error().code() == Errc::invalid_argument);
+    // Only one camera: nothing to compare.
+    std::vector<PhotometricFrame> lonely(8);
+    lonely[0] = capture.frames[0];
+    auto none = fitPhotometry(given, lonely);
+    REQUIRE_FALSE(none);
+    CHECK(none.error().code() == Errc::not_found);
+}
+
+TEST_CASE("the LUT folds each camera's gain into its contributions' u2.8 gain, clamped at its maximum",
+          "[calib][photometric][lut]")
+{
+    Rig rig = ring8Eighth();
+    const lut::GridParams grid = lut::PanoramaGrid::defaults(lut::GridType::equirect, 128, 64);
+    auto panorama = lut::PanoramaGrid::create(grid);
+    REQUIRE(panorama);
+    lut::BuildOptions options;
+    options.threads = 1;
+    auto plain = lut::buildLut(rig, *panorama, options);
+    REQUIRE(plain);
+    rig.cameras[3].gain = 1.25; // brighter than nominal: its samples are scaled down
+    rig.cameras[5].gain = 0.2;  // much darker: 5 x its vignetting correction is past u2.8
+    auto folded = lut::buildLut(rig, *panorama, options);
+    REQUIRE(folded);
+    CHECK(folded->lut.calibrationHash != plain->lut.calibrationHash);
+    int checked3 = 0, clamped5 = 0, others = 0;
+    for (int v = 0; v < grid.height; ++v)
+        for (int u = 0; u < grid.width; ++u)
+            for (int s = 0; s < plain->lut.k; ++s) {
+                const auto a = plain->lut.at(u, v, s);
+                const auto b = folded->lut.at(u, v, s);
+                REQUIRE(a.camera == b.camera); // the geometry and weights are the same
+                REQUIRE(a.weight == b.weight);
+                if (a.camera == lut::Contribution::kEmptyCamera)
+                    continue;
+                if (a.camera == 3) {
+                    CHECK(std::abs(b.gainValue() - a.gainValue() / 1.25) <= 1.5 / 256);
+                    ++checked3;
+                } else if (a.camera == 5) {
+                    CHECK(b.gainValue() == Approx(std::min(a.gainValue() * 5, 1023.0 / 256)).margin(5.0 / 256));
+                    clamped5 += b.gain == lut::Contribution::kMaxGain;
+                } else {
+                    CHECK(b.gain == a.gain);
+                    ++others;
+                }
+            }
+    CHECK(checked3 > 100);
+    CHECK(clamped5 > 0); // 0.2 x 1/V reaches u2.8's 1023/256 where V < 1.25
+    CHECK(others > 100);
+}
