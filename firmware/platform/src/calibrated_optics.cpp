@@ -16,4 +16,9 @@ double CalibratedOptics::vignetting(double px, double py) const
     return gain > 0 ? 1.0 / gain : 1.0;
 }
 
+std::array<double, 3> CalibratedOptics::channelSensitivity() const
+{
+    return {camera_.gain * camera_.colour[0], camera_.gain * camera_.colour[1], camera_.gain * camera_.colour[2]};
+}
+
 } // namespace camhead::platform

@@ -15,10 +15,20 @@ namespace camhead::hal::emu {
 
 namespace {
 
-// What a pixel behind colour filter channel c (-1 mono) sees of a radiance.
-float filtered(const Radiance& r, int c)
+// What a pixel behind colour filter channel c (-1 mono) of a sensor with per-channel
+// sensitivity s sees of a radiance.
+float filtered(const Radiance& r, int c, const std::array<float, 3>& s)
 {
-    return c < 0 ? 0.2126f * r.r + 0.7152f * r.g + 0.0722f * r.b : c == 0 ? r.r : c == 3 ? r.b : r.g;
+    return c < 0    ? 0.2126f * s[0] * r.r + 0.7152f * s[1] * r.g + 0.0722f * s[2] * r.b
+           : c == 0 ? s[0] * r.r
+           : c == 3 ? s[2] * r.b
+                    : s[1] * r.g;
+}
+
+std::array<float, 3> sensitivityOf(const SensorOptics& optics)
+{
+    const auto s = optics.channelSensitivity();
+    return {float(s[0]), float(s[1]), float(s[2])};
 }
 
 // The noise stream's state step (xorshift64, shifts 12, 25, 27).
@@ -100,6 +110,7 @@ void SensorRenderer::buildMapTable(const SensorOptics& optics, const RadianceMap
     mapU_.assign(n, -1.0f);
     mapV_.assign(n, 0.0f);
     vignetting_.assign(n, 0.0f);
+    sensitivity_ = sensitivityOf(optics);
     // Each pixel's ray on its own: rows on every core (pixelRay and vignetting are const).
     parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
         for (int y = begin; y < end; ++y)
@@ -135,7 +146,7 @@ void SensorRenderer::turnTable(const RadianceMap& scene, double yaw)
                 if (mapU_[i] < 0)
                     continue;
                 const Radiance r = scene.sampleMap(mapU_[i] + shift, mapV_[i]);
-                const float value = filtered(r, channel(x, y));
+                const float value = filtered(r, channel(x, y), sensitivity_);
                 irradiance_[i] = value * vignetting_[i];
             }
     });
@@ -147,6 +158,7 @@ void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* s
     width_ = optics.width();
     height_ = optics.height();
     irradiance_.assign(std::size_t(width_) * std::size_t(height_), 0.0f);
+    sensitivity_ = sensitivityOf(optics);
     parallelRows(height_, maxRenderWorkers, [&](int begin, int end, unsigned) {
         for (int y = begin; y < end; ++y)
             for (int x = 0; x < width_; ++x) {
@@ -155,7 +167,7 @@ void SensorRenderer::buildTable(const SensorOptics& optics, const RadianceMap* s
                 if (!scene || !optics.pixelRay(px, py, ray))
                     continue;
                 const Radiance r = scene->sample(ray);
-                const float value = filtered(r, channel(x, y));
+                const float value = filtered(r, channel(x, y), sensitivity_);
                 irradiance_[std::size_t(y) * std::size_t(width_) + std::size_t(x)] =
                     value * static_cast<float>(optics.vignetting(px, py));
             }

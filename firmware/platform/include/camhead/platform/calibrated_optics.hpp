@@ -16,6 +16,8 @@ public:
     int height() const override { return camera_.height; }
     bool pixelRay(double px, double py, hal::emu::Direction& direction) const override;
     double vignetting(double px, double py) const override;
+    // The camera's gain times its colour gains.
+    std::array<double, 3> channelSensitivity() const override;
 
 private:
     calib::Camera camera_;

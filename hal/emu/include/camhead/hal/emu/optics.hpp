@@ -3,6 +3,8 @@
 
 #include "camhead/hal/emu/scene.hpp"
 
+#include <array>
+
 namespace camhead::hal::emu {
 
 // Implemented above the HAL from the rig calibration (the emulated head
@@ -17,6 +19,9 @@ public:
     virtual bool pixelRay(double px, double py, Direction& direction) const = 0;
     // Relative illumination at the pixel, (0, 1].
     virtual double vignetting(double px, double py) const = 0;
+    // The sensor's sensitivity to the scene's red, green and blue, relative to a nominal
+    // sensor (the rig camera's gain times its colour gains): the same over the frame.
+    virtual std::array<double, 3> channelSensitivity() const { return {1, 1, 1}; }
 };
 
 // Sensor physics shared by the sensor models.

@@ -3,6 +3,7 @@
 
 #include "camhead/hal/emu/optics.hpp"
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -67,6 +68,8 @@ private:
     // Turning scenes: per pixel its ray's map coordinates and vignetting
     // (u < 0: no ray), and the yaw the irradiance table was built for.
     std::vector<float> mapU_, mapV_, vignetting_;
+    // The optics' channelSensitivity, applied to the scene before the colour filter.
+    std::array<float, 3> sensitivity_{1, 1, 1};
     double tableYaw_ = 0;
 };
 
