@@ -2,10 +2,11 @@
 //   build/tests/calib/photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C]
 // Each seed perturbs the ring8 rig at 1/8 resolution (geometry as PerturbOptions' defaults,
 // gain and colour by the amounts given), renders it in-process (photometric_render.hpp) and
-// fits it twice: with the truth geometry (as after geometric calibration) and with the
-// nominal geometry (0.5 degrees off per camera). Prints, per seed, the worst per-channel
-// sensitivity error over the cameras before (the nominal gains 1) and after each fit, then
-// the distribution (median, 90th percentile, worst) of each.
+// fits it three times: with the truth geometry and vignetting (as after geometric and
+// vignetting calibration), with the nominal rig (0.5 degrees off per camera, its vignetting
+// off too), and with the truth geometry but the nominal vignetting. Prints, per seed, the
+// worst per-channel sensitivity error over the cameras before (the nominal gains 1) and after
+// the first two fits, then the distribution (median, 90th percentile, worst) of each.
 //   build/tests/calib/photometric_sweep --capture DIR/frame-NNNNNN --rig RIG --truth TRUTH
 // fits one capture camheadd --emu-truth-rig TRUTH --output raw:DIR wrote (the emulator's own
 // sensors, receivers and demosaic) with RIG, and prints the same error against TRUTH.
@@ -124,7 +125,7 @@ int main(int argc, char** argv)
     std::printf("ring8 at 1/8 (205x154), gain +-%g %%, colour +-%g %%, noise sigma 1.5 codes\n", gainPercent,
                 colourPercent);
     std::printf("seed  before %%  truth-geometry %%  mismatch %% before->after  nominal-geometry %%  mismatch %%\n");
-    std::vector<double> before, afterTruth, afterNominal;
+    std::vector<double> before, afterTruth, afterNominal, afterVignetting;
     for (int seed = 1; seed <= seeds; ++seed) {
         PerturbOptions options;
         options.seed = std::uint64_t(seed);
@@ -140,10 +141,15 @@ int main(int argc, char** argv)
         const Rig known = plainPhotometry(truth->truth);
         auto a = fitPhotometry(known, capture.frames);
         auto b = fitPhotometry(nominal, capture.frames);
-        if (!a || !b) {
-            std::fprintf(stderr, "seed %d: %s\n", seed, (!a ? a : b).error().message().c_str());
+        Rig wrongVignetting = known; // the truth geometry with the nominal vignetting
+        for (std::size_t i = 0; i < wrongVignetting.cameras.size(); ++i)
+            wrongVignetting.cameras[i].vignetting = nominal.cameras[i].vignetting;
+        auto v = fitPhotometry(wrongVignetting, capture.frames);
+        if (!a || !b || !v) {
+            std::fprintf(stderr, "seed %d: %s\n", seed, (!a ? a : !b ? b : v).error().message().c_str());
             return 1;
         }
+        afterVignetting.push_back(test::worstSensitivityError(sensitivity(*v), expected));
         before.push_back(test::worstSensitivityError(test::gaugedSensitivity(known), expected));
         afterTruth.push_back(test::worstSensitivityError(sensitivity(*a), expected));
         afterNominal.push_back(test::worstSensitivityError(sensitivity(*b), expected));
@@ -155,5 +161,6 @@ int main(int argc, char** argv)
     summary("before (gains 1)", before);
     summary("after, truth geometry", afterTruth);
     summary("after, nominal geometry", afterNominal);
+    summary("after, nominal vignetting", afterVignetting);
     return 0;
 }
