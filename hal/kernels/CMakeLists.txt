@@ -19,3 +19,11 @@ add_library(camhead_demosaic src/demosaic.cpp)
 target_include_directories(camhead_demosaic PUBLIC include)
 target_link_libraries(camhead_demosaic PRIVATE camhead_warnings)
 target_compile_options(camhead_demosaic PRIVATE -O3)
+
+# camhead_multiband: the stitcher's multi-band blending datapath (Laplacian pyramids in fixed
+# point, fpga-bitstreams/panohead/multiband.md), for the stitcher model (hal/emu) and the seam
+# measurements. A leaf like the others; -O3 for its filter loops.
+add_library(camhead_multiband src/multiband.cpp)
+target_include_directories(camhead_multiband PUBLIC include)
+target_link_libraries(camhead_multiband PRIVATE camhead_warnings)
+target_compile_options(camhead_multiband PRIVATE -O3)

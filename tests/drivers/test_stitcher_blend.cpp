@@ -39,21 +39,33 @@ std::vector<std::uint8_t> ringLut(lut::BlendMode blend)
     return *bytes;
 }
 
-} // namespace
-
-TEST_CASE("the stitcher driver starts every frame in the LUT's blend mode")
-{
+// The driver on the stitcher model: a 64 KiB source frame and two 64x32 framebuffers.
+struct Bench {
     hal::emu::EmuMemory memory{0x1000'0000, 32u << 20};
     hal::emu::EmuDmaAllocator dma{memory, 4096};
     hal::emu::StitcherModel model{"stitcher", *regs::findDesign("panohead")->findIpCore("stitcher"), memory, 4, {}};
     hal::emu::EmuMmioWindow window{"stitcher", 0x10000, 0x43c90000, model};
     drivers::StitcherDriver driver{window, nullptr, dma};
-    auto frame = dma.allocate(64 * 1024, "cam");
-    REQUIRE(frame);
-    auto fb0 = dma.allocate(64 * 32 * 3 + 4096, "fb"), fb1 = dma.allocate(64 * 32 * 3 + 4096, "fb");
-    REQUIRE((fb0 && fb1));
-    drivers::StitcherOutput out;
-    out.framebuffers = {fb0->get(), fb1->get()};
+    Result<std::unique_ptr<hal::DmaBuffer>> frame = dma.allocate(64 * 1024, "cam");
+    Result<std::unique_ptr<hal::DmaBuffer>> fb0 = dma.allocate(64 * 32 * 3 + 4096, "fb");
+    Result<std::unique_ptr<hal::DmaBuffer>> fb1 = dma.allocate(64 * 32 * 3 + 4096, "fb");
+
+    drivers::StitcherOutput output()
+    {
+        REQUIRE((frame && fb0 && fb1));
+        drivers::StitcherOutput out;
+        out.framebuffers = {fb0->get(), fb1->get()};
+        return out;
+    }
+};
+
+} // namespace
+
+TEST_CASE("the stitcher driver starts every frame in the LUT's blend mode")
+{
+    Bench bench;
+    auto& [memory, dma, model, window, driver, frame, fb0, fb1] = bench;
+    drivers::StitcherOutput out = bench.output();
     for (const auto& [blend, field] : {std::pair{lut::BlendMode::nearest, st::CTRL::BLEND::NEAREST},
                                        std::pair{lut::BlendMode::feather, st::CTRL::BLEND::FEATHER},
                                        std::pair{lut::BlendMode::gaussian, st::CTRL::BLEND::GAUSSIAN}}) {
@@ -73,4 +85,33 @@ TEST_CASE("the stitcher driver starts every frame in the LUT's blend mode")
     auto refused = driver.loadLut(bad, 4);
     REQUIRE_FALSE(refused);
     CHECK_THAT(refused.error().message(), Catch::Contains("blend mode 3"));
+}
+
+TEST_CASE("the stitcher driver writes MB_CTRL from StitcherOutput and refuses it with the HDR merge")
+{
+    Bench bench;
+    auto& [memory, dma, model, window, driver, frame, fb0, fb1] = bench;
+    drivers::StitcherOutput out = bench.output();
+    out.multibandLevels = 3;
+    REQUIRE(driver.loadLut(ringLut(lut::BlendMode::gaussian), 4));
+    REQUIRE(driver.configureSources({32, 32, 256, 64, 10}));
+    REQUIRE(driver.configureOutput(out));
+    auto mb = window.read32(st::MB_CTRL::offset);
+    REQUIRE(mb);
+    CHECK(st::MB_CTRL::ENABLE::get(*mb) == 1);
+    CHECK(st::MB_CTRL::LEVELS::get(*mb) == 3);
+    const std::vector<std::uint64_t> sources(8, (*frame)->busAddress());
+    REQUIRE(driver.stitch(sources, hal::Nanos(1'000'000'000)));
+    drivers::StitcherHdr hdr;
+    hdr.enable = true;
+    auto refused = driver.configureHdr(hdr);
+    REQUIRE_FALSE(refused);
+    CHECK_THAT(refused.error().message(), Catch::Contains("multi-band"));
+    out.multibandLevels = 7;
+    CHECK_FALSE(driver.configureOutput(out));
+    out.multibandLevels = 0;
+    REQUIRE(driver.configureOutput(out));
+    mb = window.read32(st::MB_CTRL::offset);
+    REQUIRE(mb);
+    CHECK(st::MB_CTRL::ENABLE::get(*mb) == 0);
 }

@@ -2,8 +2,8 @@ camhead_add_test(test_hal_emu
     SOURCES test_virtual_clock.cpp test_mmio.cpp test_i2c.cpp test_spi.cpp test_gpio.cpp
             test_memory.cpp test_event.cpp test_sensor_render.cpp test_cmv12000_model.cpp
             test_output_models.cpp test_sysmon_model.cpp test_stitcher_model.cpp
-            test_stitcher_adaptive.cpp
-    LIBS camhead_hal_emu camhead_lut camhead_calib)
+            test_stitcher_adaptive.cpp test_multiband_kernel.cpp
+    LIBS camhead_hal_emu camhead_lut camhead_calib camhead_multiband)
 # The chip register maps against the emulated chips, and the generator on broken maps.
 camhead_add_test(test_chip_regs SOURCES test_chip_regs.cpp
     LIBS camhead_hal_emu camhead_chip_regs nlohmann_json::nlohmann_json)

@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <optional>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -85,7 +87,7 @@ struct Sources {
 // Runs one frame of `lut` (RGB888, 12-bit sources, black 0, no tone mapping) and returns
 // the framebuffer's pixels, rows packed.
 std::vector<std::uint8_t> runModel(const std::vector<std::uint8_t>& lut, const Sources& sources, std::uint32_t blend,
-                                   bool bilinear, std::uint32_t extraCtrl = 0)
+                                   bool bilinear, std::uint32_t extraCtrl = 0, std::uint32_t mbCtrl = 0)
 {
     auto get = [&](std::size_t at, int size) {
         std::uint64_t v = 0;
@@ -131,6 +133,7 @@ std::vector<std::uint8_t> runModel(const std::vector<std::uint8_t>& lut, const S
     REQUIRE(model.mmioWrite(st::OUT_FORMAT::offset, st::OUT_FORMAT::PIXEL::make(st::OUT_FORMAT::PIXEL::RGB888)));
     REQUIRE(model.mmioWrite(st::OUT_ADDR::offset(0), std::uint32_t(outBase)));
     REQUIRE(model.mmioWrite(st::OUT_STRIDE::offset, outStride));
+    REQUIRE(model.mmioWrite(st::MB_CTRL::offset, mbCtrl));
     REQUIRE(model.mmioWrite(st::CTRL::offset, st::CTRL::START::make(1) | st::CTRL::BLEND::make(blend) |
                                                   st::CTRL::BILINEAR::make(bilinear ? 1 : 0) | extraCtrl));
     INFO(model.lastError());
@@ -420,6 +423,19 @@ Sources nearObject(const calib::Rig& rig)
     return sources;
 }
 
+// The region around the ball: 0..45 degrees of longitude, 5..45 of latitude, 160x144.
+std::optional<lut::PanoramaGrid> ballRegion()
+{
+    auto params = lut::PanoramaGrid::defaults(lut::GridType::equirect, 160, 144);
+    params.lonMin = 0;
+    params.lonMax = 45 * kDegree;
+    params.latMin = 5 * kDegree;
+    params.latMax = 45 * kDegree;
+    auto grid = lut::PanoramaGrid::create(params);
+    REQUIRE(grid);
+    return std::move(*grid);
+}
+
 struct Ghosting {
     int semiTransparent = 0; // pixels between the sky and the ball, away from both
     double deviation = 0;    // mean |out - strongest camera alone| over the range-term pixels, codes
@@ -455,14 +471,7 @@ TEST_CASE("adaptive Gaussian blending shows less of a near object's ghost than p
 {
     const auto rig = smallRing();
     const auto sources = nearObject(rig);
-    // The region around the ball: 0..45 degrees of longitude, 5..45 of latitude.
-    auto params = lut::PanoramaGrid::defaults(lut::GridType::equirect, 160, 144);
-    params.lonMin = 0;
-    params.lonMax = 45 * kDegree;
-    params.latMin = 5 * kDegree;
-    params.latMax = 45 * kDegree;
-    const auto grid = lut::PanoramaGrid::create(params);
-    REQUIRE(grid);
+    const auto grid = ballRegion();
     auto build = [&](lut::BlendMode blend, double sigmaR) {
         lut::BuildOptions options;
         options.blend = blend;
@@ -494,4 +503,47 @@ TEST_CASE("adaptive Gaussian blending shows less of a near object's ghost than p
     WARN("ghosting: see-through pixels plain " << p.semiTransparent << ", adaptive " << a.semiTransparent
                                                << "; mean |out - strongest| plain " << p.deviation << ", adaptive "
                                                << a.deviation << " codes over " << a.rangePixels << " pixels");
+}
+
+TEST_CASE("multi-band blending in the model: a uniform scene stays uniform, a near object ghosts less", "[emu][stitcher]")
+{
+    const auto rig = smallRing();
+    const auto grid = ballRegion();
+    lut::BuildOptions options;
+    options.sigmaD = 25;
+    options.sigmaR = 0; // plain Gaussian weights (the range bits are set all the same)
+    options.threads = 2;
+    auto built = lut::buildLut(rig, *grid, options);
+    REQUIRE(built);
+    auto bytes = lut::serializeLut(built->lut);
+    REQUIRE(bytes);
+    const std::uint32_t mb4 = st::MB_CTRL::ENABLE::make(1) | st::MB_CTRL::LEVELS::make(4);
+    // Every camera sees the same grey: the blend is that grey wherever a camera contributes.
+    Sources grey{rig.cameras[0].width, rig.cameras[0].height, {}};
+    for (std::size_t c = 0; c < rig.cameras.size(); ++c)
+        grey.cameras.emplace_back(std::size_t(grey.width) * std::size_t(grey.height) * 3, std::uint16_t(1500));
+    const auto plainGrey = runModel(*bytes, grey, st::CTRL::BLEND::GAUSSIAN, true);
+    const auto mbGrey = runModel(*bytes, grey, st::CTRL::BLEND::GAUSSIAN, true, 0, mb4);
+    int worst = 0;
+    for (std::size_t i = 0; i < plainGrey.size(); ++i)
+        worst = std::max(worst, std::abs(int(mbGrey[i]) - int(plainGrey[i])));
+    INFO("largest difference on the uniform scene: " << worst << " codes");
+    CHECK(worst <= 1);
+    // The near ball: the strongest camera's detail, not a see-through mix of both.
+    const auto sources = nearObject(rig);
+    lut::BuildOptions nearestOptions = options;
+    nearestOptions.blend = lut::BlendMode::nearest;
+    auto nearestBuilt = lut::buildLut(rig, *grid, nearestOptions);
+    REQUIRE(nearestBuilt);
+    const auto nearestBytes = lut::serializeLut(nearestBuilt->lut);
+    REQUIRE(nearestBytes);
+    const auto nearest = runModel(*nearestBytes, sources, st::CTRL::BLEND::NEAREST, true);
+    const auto plain = runModel(*bytes, sources, st::CTRL::BLEND::GAUSSIAN, true);
+    const auto multiband = runModel(*bytes, sources, st::CTRL::BLEND::GAUSSIAN, true, 0, mb4);
+    const auto p = measure(built->lut, plain, nearest, *grid);
+    const auto m = measure(built->lut, multiband, nearest, *grid);
+    WARN("near ball: see-through pixels Gaussian " << p.semiTransparent << ", multi-band (4 levels) "
+                                                    << m.semiTransparent << "; mean |out - strongest| Gaussian "
+                                                    << p.deviation << ", multi-band " << m.deviation << " codes");
+    CHECK(m.semiTransparent < p.semiTransparent);
 }

@@ -227,3 +227,20 @@ TEST_CASE("the stitcher resets LUT_K to the design's maximum contributions", "[e
     CHECK(*rig.model.mmioRead(st::TONEMAP_SCALE::offset) == 0x00010000);
     CHECK(st::SOURCE_LEVELS::BLACK::get(*rig.model.mmioRead(st::SOURCE_LEVELS::offset)) == 64);
 }
+
+TEST_CASE("multi-band blending: LEVELS 1..6 only, and not with the HDR merge", "[emu][stitcher]")
+{
+    Rig rig;
+    const auto lut = tinyLut(0);
+    rig.program(lut, lutCrc(lut));
+    CHECK(st::MB_CTRL::LEVELS::get(*rig.model.peek("MB_CTRL")) == 4); // the reset value
+    for (std::uint32_t levels : {0u, 7u}) {
+        REQUIRE(rig.model.mmioWrite(st::MB_CTRL::offset, st::MB_CTRL::ENABLE::make(1) | st::MB_CTRL::LEVELS::make(levels)));
+        CHECK(rig.start() == st::ERR_CODE::CODE::BAD_GEOMETRY);
+        CHECK(rig.model.lastError() == "stitcher: MB_CTRL.LEVELS " + std::to_string(levels) + " is not 1..6");
+    }
+    REQUIRE(rig.model.mmioWrite(st::MB_CTRL::offset, st::MB_CTRL::ENABLE::make(1) | st::MB_CTRL::LEVELS::make(2)));
+    CHECK(rig.start(st::CTRL::HDR_ENABLE::make(1)) == st::ERR_CODE::CODE::BAD_GEOMETRY);
+    CHECK(rig.model.lastError() == "stitcher: multi-band blending with the HDR merge is not modelled");
+    CHECK(rig.start() == st::ERR_CODE::CODE::NONE);
+}

@@ -95,6 +95,11 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
 {
     if (width_ == 0)
         return fail(Errc::invalid_argument, "stitcher: load a LUT before configuring the output");
+    if (output.multibandLevels > 6)
+        return fail(Errc::invalid_argument, "stitcher: " + std::to_string(output.multibandLevels) +
+                                                " multi-band levels, MB_CTRL.LEVELS takes 1..6 (0: off)");
+    if (output.multibandLevels > 0 && hdr_)
+        return fail(Errc::invalid_argument, "stitcher: multi-band blending does not combine with the HDR merge");
     const std::uint32_t stride = output.stride ? output.stride : framebufferStride(width_);
     const std::size_t bytes = std::size_t(stride) * std::size_t(height_);
     for (std::size_t i = 0; i < 2; ++i) {
@@ -114,12 +119,15 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
                                        st::TONEMAP_CTRL::GAMMA_ENABLE::make(output.gamma ? 1 : 0)},
         {st::TONEMAP_SCALE::offset, fixed16(output.tonemapScale)},
         {st::TONEMAP_WHITE::offset, fixed16(output.tonemapWhite)},
+        {st::MB_CTRL::offset, st::MB_CTRL::ENABLE::make(output.multibandLevels > 0 ? 1 : 0) |
+                                  st::MB_CTRL::LEVELS::make(output.multibandLevels > 0 ? output.multibandLevels : 4)},
         {st::IRQ_ENABLE::offset, st::IRQ_ENABLE::DONE::make(1) | st::IRQ_ENABLE::ERROR::make(1)},
     };
     for (const auto& [offset, value] : writes)
         if (auto s = window_.write32(offset, value); !s)
             return s;
     outStride_ = stride;
+    multibandLevels_ = output.multibandLevels;
     return ok();
 }
 
@@ -134,6 +142,8 @@ Status StitcherDriver::configureHdr(const StitcherHdr& hdr)
         return fail(Errc::invalid_argument, "stitcher: inverse response table has " +
                                                 std::to_string(hdr.inverseResponse.size()) +
                                                 " entries, RESPONSE_DATA takes 4096");
+    if (hdr.enable && multibandLevels_ > 0)
+        return fail(Errc::invalid_argument, "stitcher: the HDR merge does not combine with multi-band blending");
     if (hdr.clipLow >= hdr.clipHigh || hdr.clipHigh > 4095)
         return fail(Errc::invalid_argument, "stitcher: HDR_CLIP LOW " + std::to_string(hdr.clipLow) +
                                                 " must be below HIGH " + std::to_string(hdr.clipHigh) +

@@ -194,6 +194,7 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     output.framebuffers = framebuffers_;
     output.stride = stride;
     output.tonemap = config.tonemap;
+    output.multibandLevels = config.multibandLevels;
     if (auto s = stitcher_->configureOutput(output); !s)
         return s;
     if (!config.hdr)

@@ -25,7 +25,8 @@
 //     tone-map operator > LOG LUT_FORMAT; source geometry/levels BAD_GEOMETRY; HDR weight
 //     mode > FLAT LUT_FORMAT. Then what this core does not implement stops the frame with
 //     BAD_GEOMETRY (the model's code for configurations it does not model) instead of
-//     writing wrong pixels: OUT_WIDTH above MAX_OUT_WIDTH (the line buffer).
+//     writing wrong pixels: OUT_WIDTH above MAX_OUT_WIDTH (the line buffer), MB_CTRL.ENABLE
+//     (multi-band blending, model only so far).
 //  4. Per output pixel and slot: camera 63 is empty; a camera >= min(camera_count, 8) is
 //     skipped and the frame ends with CAM_INDEX after every pixel is written (as the model).
 //     Texels: nearest ((x + 8) >> 4) or the four bilinear taps with 4-bit weights (taps of
@@ -141,9 +142,9 @@ module stitcher #(
     logic [31:0] ctrl_q, irq_status_q, irq_enable_q, lut_lo_q, lut_hi_q, lut_size_q, lut_crc_q;
     logic [31:0] lut_k_q, cam_base_q [8], cam_stride_q, cam_size_q, levels_q, out_w_q, out_h_q;
     logic [31:0] out_addr_q [2], out_stride_q, out_index_q, out_format_q, hdr_ctrl_q, hdr_clip_q;
-    logic [31:0] inv_exp_q [8], resp_index_q, resp_data_q, tm_ctrl_q, tm_scale_q, tm_white_q;
+    logic [31:0] inv_exp_q [8], resp_index_q, resp_data_q, tm_ctrl_q, tm_scale_q, tm_white_q, mb_ctrl_q;
     logic        ctrl_wr, out_index_wr, resp_index_wr, resp_data_wr;
-    logic [36:0] wr_unused;
+    logic [37:0] wr_unused;
     logic [31:0] status_r, err_code_r, irq_set, crc_computed_r;
     logic [31:0] perf_cycles_r, perf_rd_r, perf_wr_r, perf_frames_r;
     logic [31:0] stat_covered_r, stat_high_r, stat_low_r, stat_rmin_r, stat_rmax_r;
@@ -181,6 +182,7 @@ module stitcher #(
         .OUT_FORMAT_q(out_format_q), .OUT_FORMAT_wr(wr_unused[23]),
         .HDR_CTRL_q(hdr_ctrl_q), .HDR_CTRL_wr(wr_unused[24]),
         .HDR_CLIP_q(hdr_clip_q), .HDR_CLIP_wr(wr_unused[25]),
+        .MB_CTRL_q(mb_ctrl_q), .MB_CTRL_wr(wr_unused[37]),
         .HDR_INV_EXPOSURE0_q(inv_exp_q[0]), .HDR_INV_EXPOSURE0_wr(wr_unused[26]),
         .HDR_INV_EXPOSURE1_q(inv_exp_q[1]), .HDR_INV_EXPOSURE1_wr(wr_unused[27]),
         .HDR_INV_EXPOSURE2_q(inv_exp_q[2]), .HDR_INV_EXPOSURE2_wr(wr_unused[28]),
@@ -826,7 +828,8 @@ module stitcher #(
                     else if (ctrl_q[CTRL_HDR_ENABLE_LSB] && hdr_ctrl_q[2:1] > 2'd2)
                         `STITCHER_FAIL(ERR_CODE_CODE_LUT_FORMAT)
                     // not implemented in this core: stop instead of writing wrong pixels
-                    else if (lut_w > 32'(MAX_OUT_WIDTH))
+                    // (multi-band blending exists in the model only: multiband.md)
+                    else if (lut_w > 32'(MAX_OUT_WIDTH) || mb_ctrl_q[MB_CTRL_ENABLE_LSB])
                         `STITCHER_FAIL(ERR_CODE_CODE_BAD_GEOMETRY)
                     else begin
                         div_rem <= 50'd0;

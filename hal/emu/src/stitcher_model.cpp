@@ -2,6 +2,7 @@
 #include "camhead/hal/emu/stitcher_model.hpp"
 
 #include "camhead/base/crc32.hpp"
+#include "camhead/kernels/multiband.hpp"
 #include "camhead/regs/lut_format.hpp"
 #include "camhead/regs/panohead/stitcher.hpp"
 
@@ -234,6 +235,15 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     const auto weightMode = st::HDR_CTRL::WEIGHT::get(hdrCtrl);
     if (hdr && weightMode > st::HDR_CTRL::WEIGHT::FLAT)
         return stop(st::ERR_CODE::CODE::LUT_FORMAT, "HDR weight mode " + std::to_string(weightMode) + " does not exist");
+    // Multi-band blending (multiband.md): levels 1..6, not with the HDR merge (its per-code
+    // weights have no place in the pyramids yet).
+    const std::uint32_t mbCtrl = *peek<st::MB_CTRL>();
+    const bool multiband = st::MB_CTRL::ENABLE::get(mbCtrl);
+    const int mbLevels = int(st::MB_CTRL::LEVELS::get(mbCtrl));
+    if (multiband && (hdr || mbLevels < kernels::multiband::kMinLevels || mbLevels > kernels::multiband::kMaxLevels))
+        return stop(st::ERR_CODE::CODE::BAD_GEOMETRY,
+                    hdr ? "multi-band blending with the HDR merge is not modelled"
+                        : "MB_CTRL.LEVELS " + std::to_string(mbLevels) + " is not 1..6");
     const std::uint32_t clip = *peek<st::HDR_CLIP>();
     const std::int64_t clipLow = st::HDR_CLIP::LOW::get(clip), clipHigh = st::HDR_CLIP::HIGH::get(clip);
     const std::int64_t whiteCode = (std::int64_t(1) << st::SOURCE_LEVELS::BITS::get(levels)) - 1;
@@ -272,6 +282,43 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
             sources[c] = *frame;
     }
     const std::uint32_t width = *peek<st::OUT_WIDTH>(), height = *peek<st::OUT_HEIGHT>();
+    // A contribution's source taps: the texel at or left-above its subpixel position, the
+    // next one right and down (clamped to the source), 4-bit weights; nearest: one texel.
+    struct Taps {
+        int x0, y0, x1, y1, fx, fy;
+    };
+    const auto tapsOf = [&](std::uint64_t word) {
+        const auto x = std::uint32_t(ent::X::get(word)), y = std::uint32_t(ent::Y::get(word));
+        int x0 = int(x >> 4), y0 = int(y >> 4);
+        int fx = int(x & 15), fy = int(y & 15);
+        if (!bilinear) {
+            x0 = int((x + 8) >> 4);
+            y0 = int((y + 8) >> 4);
+            fx = fy = 0;
+        }
+        const int x1 = std::min(x0 + 1, camW - 1), y1 = std::min(y0 + 1, camH - 1);
+        return Taps{std::min(x0, camW - 1), std::min(y0, camH - 1), x1, y1, fx, fy};
+    };
+    // The interpolated code of channel ch: (sum of taps x weights + 128) >> 8.
+    const auto sampleCode = [&](std::span<const std::uint8_t> src, const Taps& t, int ch) {
+        auto texel = [&](int tx, int ty) {
+            const std::size_t at = std::size_t(ty) * camStride + std::size_t(tx) * 6 + std::size_t(ch) * 2;
+            return std::int64_t(le16(src.data() + at));
+        };
+        return (texel(t.x0, t.y0) * (16 - t.fx) * (16 - t.fy) + texel(t.x1, t.y0) * t.fx * (16 - t.fy) +
+                texel(t.x0, t.y1) * (16 - t.fx) * t.fy + texel(t.x1, t.y1) * t.fx * t.fy + 128) >> 8;
+    };
+    // The weighted-sum path's linear value of one contribution (u16.16 times its gain).
+    const auto linearRgb = [&](std::uint64_t word, std::span<const std::uint8_t> src) {
+        const Taps taps = tapsOf(word);
+        const std::uint64_t gain = ent::GAIN::get(word);
+        std::array<std::uint64_t, 3> r{};
+        for (int ch = 0; ch < 3; ++ch) {
+            const std::int64_t s = sampleCode(src, taps, ch);
+            r[std::size_t(ch)] = ((s < 4096 ? linear[std::size_t(s)] : linearOf(s)) * gain) >> 8;
+        }
+        return r;
+    };
     // Adaptive Gaussian: in GAUSSIAN blend mode without the HDR merge, with a sigma_r in
     // the header, the pixels whose slot 0 has the range bit weigh each contribution by
     // its intensity's distance to the strongest one's. 1 / sigma_r once per frame.
@@ -314,6 +361,43 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
         return static_cast<std::uint8_t>((t * 255 + 32767) / 65535);
     };
 
+    // Multi-band: each camera's linear values and slot-0 mask, through the pyramids; the
+    // pixel loop below then writes the blend instead of the weighted sum (and keeps the
+    // statistics). A camera index past the sources is the pixel loop's error to report.
+    kernels::multiband::Plane blendedMb;
+    if (multiband) {
+        kernels::multiband::Blender blender(int(width), int(height), mbLevels);
+        const std::size_t pixels = std::size_t(width) * height;
+        for (unsigned c = 0; c < cameras && c < sources.size(); ++c) {
+            if (sources[c].empty())
+                continue;
+            kernels::multiband::Plane rgb(int(width), int(height), 3), mask(int(width), int(height), 1);
+            bool contributes = false;
+            for (std::size_t p = 0; p < pixels; ++p) {
+                const std::uint8_t* e = entries.data() + p * k * lutfmt::ENTRY_BYTES;
+                bool first = true;
+                for (unsigned slot = 0; slot < k; ++slot, e += lutfmt::ENTRY_BYTES) {
+                    const std::uint64_t word = lutfmt::loadLe<std::uint64_t>(e);
+                    const auto cam = unsigned(ent::CAMERA::get(word));
+                    if (cam == ent::CAMERA::empty)
+                        continue;
+                    if (cam == c) {
+                        const auto r = linearRgb(word, sources[c]);
+                        for (std::size_t ch = 0; ch < 3; ++ch)
+                            rgb.samples[3 * p + ch] = std::int32_t(r[ch]);
+                        if (first)
+                            mask.samples[p] = kernels::multiband::kMaskOne;
+                        contributes = true;
+                    }
+                    first = false;
+                }
+            }
+            if (contributes)
+                blender.add(rgb, mask);
+        }
+        blendedMb = blender.result();
+    }
+
     std::atomic<bool> badIndex{false};
     std::atomic<std::uint64_t> fetched{0};
     std::vector<FrameStats> partial(std::max(1u, std::min(std::thread::hardware_concurrency(), 8u)));
@@ -339,32 +423,16 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                         badIndex = true;
                         continue;
                     }
-                    const auto x = std::uint32_t(ent::X::get(word)), y = std::uint32_t(ent::Y::get(word));
                     const std::uint64_t weight = ent::WEIGHT::get(word);
                     const std::uint64_t gain = ent::GAIN::get(word);
-                    int x0 = int(x >> 4), y0 = int(y >> 4);
-                    int fx = int(x & 15), fy = int(y & 15);
-                    if (!bilinear) {
-                        x0 = int((x + 8) >> 4);
-                        y0 = int((y + 8) >> 4);
-                        fx = fy = 0;
-                    }
-                    const int x1 = std::min(x0 + 1, camW - 1), y1 = std::min(y0 + 1, camH - 1);
-                    x0 = std::min(x0, camW - 1);
-                    y0 = std::min(y0, camH - 1);
+                    const Taps taps = tapsOf(word);
                     const auto& src = sources[cam];
-                    auto texel = [&](int tx, int ty, int ch) {
-                        const std::size_t at = std::size_t(ty) * camStride + std::size_t(tx) * 6 + std::size_t(ch) * 2;
-                        return std::int64_t(le16(src.data() + at));
-                    };
                     localFetched += bilinear ? 24 : 6;
                     any = true;
                     bool sat = false, low = true;
                     std::array<std::int64_t, 3> code{};
                     for (int ch = 0; ch < 3; ++ch) {
-                        const std::int64_t s =
-                            (texel(x0, y0, ch) * (16 - fx) * (16 - fy) + texel(x1, y0, ch) * fx * (16 - fy) +
-                             texel(x0, y1, ch) * (16 - fx) * fy + texel(x1, y1, ch) * fx * fy + 128) >> 8;
+                        const std::int64_t s = sampleCode(src, taps, ch);
                         code[std::size_t(ch)] = std::min<std::int64_t>(s, 4095);
                         sat = sat || s >= clipHigh;
                         low = low && s <= clipLow;
@@ -439,6 +507,9 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                 std::array<std::uint64_t, 3> value{};
                 for (std::size_t ch = 0; ch < 3; ++ch)
                     value[ch] = !hdr ? acc[ch] >> 14 : den[ch] ? acc[ch] / den[ch] : accLut[ch] >> 14;
+                if (multiband && any)
+                    for (std::size_t ch = 0; ch < 3; ++ch)
+                        value[ch] = std::uint64_t(blendedMb.at(int(u), int(v), int(ch)));
                 std::uint8_t* px = line + std::size_t(u) * outBpp;
                 const std::uint8_t rgb[3] = {toCode(value[0]), toCode(value[1]), toCode(value[2])};
                 if (outBpp == 1) {

@@ -25,6 +25,9 @@ struct StitcherOutput {
     double tonemapScale = 1.0;
     double tonemapWhite = 1.0;
     bool gamma = true;
+    // MB_CTRL: 0 blends with the LUT's weights; 1..6 multi-band blending with that many
+    // pyramid levels (multiband.md), not together with the HDR merge.
+    unsigned multibandLevels = 0;
 };
 
 enum class HdrWeight : std::uint8_t { hat = 0, sat = 1, flat = 2 };
@@ -108,6 +111,7 @@ private:
     std::uint32_t outStride_ = 0;
     unsigned lastFramebuffer_ = 0;
     bool hdr_ = false;
+    unsigned multibandLevels_ = 0;
 };
 
 } // namespace camhead::drivers

@@ -36,6 +36,9 @@ struct StreamConfig {
     int width = 2048;
     int height = 1024;
     lut::BlendMode blend = lut::BlendMode::feather;
+    // --blend multiband[:LEVELS]: the stitcher blends the LUT's contributions through
+    // pyramids of this many levels (1..6; multiband.md); 0: the LUT's weighted sum.
+    unsigned multibandLevels = 0;
     int k = 2;
     // --lat-range: the latitudes (radians) the equirect, cpd or cylinder grid spans;
     // unset: the projection's default (the full sphere, the cylinder's square pixels).
