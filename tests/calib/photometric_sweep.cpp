@@ -10,8 +10,14 @@
 //   build/tests/calib/photometric_sweep --capture DIR/frame-NNNNNN --rig RIG --truth TRUTH
 // fits one capture camheadd --emu-truth-rig TRUTH --output raw:DIR wrote (the emulator's own
 // sensors, receivers and demosaic) with RIG, and prints the same error against TRUTH.
+//   build/tests/calib/photometric_sweep --compare REFERENCE.png A.png [B.png ...]
+// PSNR (linear light, over the reference's non-black pixels) and the RMS of the luminance
+// ratio's log of panoramas against a reference (the panorama of the LUT built from the truth
+// rig): how much closer the calibrated rig's panorama is than the nominal rig's.
 #include "photometric_render.hpp"
 #include "raw_frames.hpp"
+
+#include "camhead/image/image.hpp"
 
 #include "camhead/calib/photometric_fit.hpp"
 #include "camhead/calib/rig_import.hpp"
@@ -94,10 +100,59 @@ int fitCapture(const std::string& dir, const std::string& rigFile, const std::st
     return 0;
 }
 
+int compare(int argc, char** argv)
+{
+    auto reference = image::readLinear(argv[2]);
+    if (!reference || reference->channels != 3) {
+        std::fprintf(stderr, "%s: not an RGB image\n", argv[2]);
+        return 1;
+    }
+    for (int f = 3; f < argc; ++f) {
+        auto other = image::readLinear(argv[f]);
+        if (!other || other->width != reference->width || other->height != reference->height ||
+            other->channels != 3) {
+            std::fprintf(stderr, "%s: not an RGB image the reference's size\n", argv[f]);
+            return 1;
+        }
+        double squares = 0, logSquares = 0, logSum = 0;
+        std::size_t pixels = 0, ratios = 0;
+        for (int y = 0; y < reference->height; ++y)
+            for (int x = 0; x < reference->width; ++x) {
+                double lr = 0, lo = 0, se = 0;
+                for (int c = 0; c < 3; ++c) {
+                    const double r = reference->at(x, y, c), o = other->at(x, y, c);
+                    se += (r - o) * (r - o);
+                    lr += r;
+                    lo += o;
+                }
+                if (lr <= 0)
+                    continue; // not covered
+                squares += se / 3;
+                ++pixels;
+                if (lr > 0.03 && lo > 0.03) { // clear of the 8-bit quantisation near black
+                    logSquares += std::log(lo / lr) * std::log(lo / lr);
+                    logSum += std::log(lo / lr);
+                    ++ratios;
+                }
+            }
+        const double mse = squares / double(std::max<std::size_t>(pixels, 1));
+        const double n = double(std::max<std::size_t>(ratios, 1));
+        const double meanLog = logSum / n;
+        // Without the mean (a level the overlaps cannot see: the fit's gauge against the truth's).
+        std::printf("%s: PSNR %.2f dB over %zu covered pixels, luminance ratio RMS %.3f %% (level %+.3f %%, "
+                    "RMS %.3f %% without it)\n",
+                    argv[f], 10 * std::log10(1 / std::max(mse, 1e-20)), pixels, 100 * std::sqrt(logSquares / n),
+                    100 * std::expm1(meanLog), 100 * std::sqrt(std::max(0.0, logSquares / n - meanLog * meanLog)));
+    }
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
+    if (argc >= 4 && std::string(argv[1]) == "--compare")
+        return compare(argc, argv);
     if (argc == 7 && std::string(argv[1]) == "--capture" && std::string(argv[3]) == "--rig" &&
         std::string(argv[5]) == "--truth")
         return fitCapture(argv[2], argv[4], argv[6]);
