@@ -1,7 +1,7 @@
 camhead_add_test(test_calib
     SOURCES test_camera_models.cpp test_rig_validation.cpp test_importers.cpp test_rig_perturb.cpp
             test_photometric_fit.cpp
-    LIBS camhead_calib camhead_lut nlohmann_json::nlohmann_json)
+    LIBS camhead_calib camhead_lut camhead_hal_emu nlohmann_json::nlohmann_json)
 
 # The photometric fit over many seeded truth rigs: run by hand, not by ctest (CPU budget).
 # --capture reads camheadd's raw frames with camhead-calib's reader.

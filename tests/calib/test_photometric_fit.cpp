@@ -5,6 +5,7 @@
 #include "camhead/calib/photometric_fit.hpp"
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/calib/rig_perturb.hpp"
+#include "camhead/hal/emu/sensor_renderer.hpp"
 #include "camhead/lut/lut_builder.hpp"
 
 #include <catch2/catch.hpp>
@@ -169,4 +170,61 @@ TEST_CASE("the LUT folds each camera's gain into its contributions' u2.8 gain, c
     CHECK(checked3 > 100);
     CHECK(clamped5 > 0); // 0.2 x 1/V reaches u2.8's 1023/256 where V < 1.25
     CHECK(others > 100);
+}
+
+namespace {
+
+// A lens that sees one direction from every pixel, with the given channel sensitivity.
+class UniformOptics final : public hal::emu::SensorOptics {
+public:
+    explicit UniformOptics(std::array<double, 3> sensitivity) : sensitivity_(sensitivity) {}
+    int width() const override { return 8; }
+    int height() const override { return 8; }
+    bool pixelRay(double, double, hal::emu::Direction& d) const override
+    {
+        d = {1, 0, 0};
+        return true;
+    }
+    double vignetting(double, double) const override { return 1.0; }
+    std::array<double, 3> channelSensitivity() const override { return sensitivity_; }
+
+private:
+    std::array<double, 3> sensitivity_;
+};
+
+std::vector<std::uint16_t> renderUniform(const std::array<double, 3>& sensitivity, bool bayer)
+{
+    std::vector<float> rgb;
+    for (int i = 0; i < 8 * 4; ++i)
+        rgb.insert(rgb.end(), {0.2f, 0.3f, 0.4f});
+    const hal::emu::RadianceMap scene(8, 4, rgb);
+    const UniformOptics optics(sensitivity);
+    hal::emu::SensorRenderer renderer;
+    renderer.prepare(optics, &scene, bayer);
+    hal::emu::SensorPhysics physics;
+    physics.noise = false;
+    std::vector<std::uint16_t> codes(64);
+    renderer.render(physics, 1, [](int) { return 1.0; }, 1.0, nullptr, codes);
+    return codes;
+}
+
+} // namespace
+
+TEST_CASE("emulated sensors scale the scene's R, G, B by the optics' channel sensitivity", "[calib][photometric]")
+{
+    // What CalibratedOptics hands the renderer for a rig camera: its gain times its colour.
+    const std::array<double, 3> s{1.1 * 1.2, 1.1 * 1.0, 1.1 * 0.8};
+    const auto plain = renderUniform({1, 1, 1}, true);
+    const auto scaled = renderUniform(s, true);
+    const double black = 64;
+    CHECK(plain[0] == std::uint16_t(64 + 0.2 * 959 + 0.5)); // the nominal sensor as before
+    // RGGB: (0, 0) red, (1, 0) and (0, 1) green, (1, 1) blue.
+    CHECK((scaled[0] - black) / (plain[0] - black) == Approx(s[0]).epsilon(0.01));
+    CHECK((scaled[1] - black) / (plain[1] - black) == Approx(s[1]).epsilon(0.01));
+    CHECK((scaled[8] - black) / (plain[8] - black) == Approx(s[1]).epsilon(0.01));
+    CHECK((scaled[9] - black) / (plain[9] - black) == Approx(s[2]).epsilon(0.01));
+    // A mono sensor: the luminance of the scaled channels.
+    const auto mono = renderUniform(s, false);
+    const double luminance = 0.2126 * 0.2 * s[0] + 0.7152 * 0.3 * s[1] + 0.0722 * 0.4 * s[2];
+    CHECK(mono[0] - black == Approx(luminance * 959).margin(0.5));
 }
