@@ -26,4 +26,4 @@ target_link_libraries(camhead_hal_emu PUBLIC camhead_hal camhead_regs camhead_ch
 # The flow IP model runs the fixed-point datapath of the golden model, the leaf
 # camhead_flow_kernel (hal/kernels), not firmware/flow; camrx demosaics with camhead_demosaic;
 # the stitcher blends multi-band with camhead_multiband.
-target_link_libraries(camhead_hal_emu PUBLIC camhead_flow_kernel PRIVATE camhead_demosaic camhead_multiband)
+target_link_libraries(camhead_hal_emu PUBLIC camhead_flow_kernel camhead_multiband PRIVATE camhead_demosaic)

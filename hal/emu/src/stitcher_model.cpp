@@ -364,14 +364,26 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
     // Multi-band: each camera's linear values and slot-0 mask, through the pyramids; the
     // pixel loop below then writes the blend instead of the weighted sum (and keeps the
     // statistics). A camera index past the sources is the pixel loop's error to report.
-    kernels::multiband::Plane blendedMb;
+    const kernels::multiband::Plane* blendedMb = nullptr;
     if (multiband) {
-        kernels::multiband::Blender blender(int(width), int(height), mbLevels);
+        // The blender and the camera planes are kept from frame to frame (no page faults
+        // on 100 MB of fresh memory every frame).
+        if (!mb_ || mb_->width() != int(width) || mb_->height() != int(height) || mb_->levels() != mbLevels)
+            mb_ = std::make_unique<kernels::multiband::Blender>(int(width), int(height), mbLevels);
+        mb_->reset();
+        kernels::multiband::Plane& rgb = mbRgb_;
+        kernels::multiband::Plane& mask = mbMask_;
         const std::size_t pixels = std::size_t(width) * height;
         for (unsigned c = 0; c < cameras && c < sources.size(); ++c) {
             if (sources[c].empty())
                 continue;
-            kernels::multiband::Plane rgb(int(width), int(height), 3), mask(int(width), int(height), 1);
+            if (rgb.width != int(width) || rgb.height != int(height)) {
+                rgb = kernels::multiband::Plane(int(width), int(height), 3);
+                mask = kernels::multiband::Plane(int(width), int(height), 1);
+            } else {
+                std::fill(rgb.samples.begin(), rgb.samples.end(), 0);
+                std::fill(mask.samples.begin(), mask.samples.end(), 0);
+            }
             bool contributes = false;
             for (std::size_t p = 0; p < pixels; ++p) {
                 const std::uint8_t* e = entries.data() + p * k * lutfmt::ENTRY_BYTES;
@@ -393,9 +405,9 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                 }
             }
             if (contributes)
-                blender.add(rgb, mask);
+                mb_->add(rgb, mask);
         }
-        blendedMb = blender.result();
+        blendedMb = &mb_->result();
     }
 
     std::atomic<bool> badIndex{false};
@@ -509,7 +521,7 @@ bool StitcherModel::runPixels(std::span<const std::uint8_t> entries, unsigned k,
                     value[ch] = !hdr ? acc[ch] >> 14 : den[ch] ? acc[ch] / den[ch] : accLut[ch] >> 14;
                 if (multiband && any)
                     for (std::size_t ch = 0; ch < 3; ++ch)
-                        value[ch] = std::uint64_t(blendedMb.at(int(u), int(v), int(ch)));
+                        value[ch] = std::uint64_t(blendedMb->at(int(u), int(v), int(ch)));
                 std::uint8_t* px = line + std::size_t(u) * outBpp;
                 const std::uint8_t rgb[3] = {toCode(value[0]), toCode(value[1]), toCode(value[2])};
                 if (outBpp == 1) {

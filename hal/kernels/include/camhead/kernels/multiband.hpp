@@ -49,16 +49,28 @@ public:
     // and `mask` its level-0 weight (kMaskOne where it holds the pixel's slot 0, else 0).
     void add(const Plane& rgb, const Plane& mask);
 
-    // The blended values, width x height x 3, negative results clamped to 0.
-    Plane result() const;
+    // The blended values, width x height x 3, negative results clamped to 0 (valid until
+    // the next add or reset).
+    const Plane& result();
+
+    // Forgets every camera added: the next frame, without reallocating.
+    void reset();
 
     int levels() const { return levels_; }
+    int width() const { return width_; }
+    int height() const { return height_; }
 
 private:
     int width_, height_, levels_;
     std::vector<std::vector<std::int64_t>> num_; // per level: sum of mask x Laplacian, 3 channels
     std::vector<std::vector<std::int64_t>> den_; // per level: sum of masks
     std::vector<std::pair<int, int>> sizes_;
+    // Scratch kept between cameras and frames (no allocation per camera): levels 1..L of the
+    // current camera's Gaussian and mask pyramids (and the collapse in 0..L), an expanded
+    // level, the filters' row buffer.
+    std::vector<Plane> gauss_, masks_;
+    Plane up_;
+    std::vector<std::int64_t> rows_;
 };
 
 } // namespace camhead::kernels::multiband

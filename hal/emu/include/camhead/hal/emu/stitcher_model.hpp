@@ -3,8 +3,10 @@
 
 #include "camhead/hal/emu/memory.hpp"
 #include "camhead/hal/emu/register_file.hpp"
+#include "camhead/kernels/multiband.hpp"
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace camhead::hal::emu {
@@ -76,6 +78,9 @@ private:
     // bytes (compared in full, so any write to the LUT is seen) reuses it. Costs one copy
     // of the entries (33.5 MB at 2048x1024, K = 2).
     std::vector<std::uint8_t> checkedEntries_;
+    // MB_CTRL: the multi-band blender and one camera's image and mask, kept between frames.
+    std::unique_ptr<kernels::multiband::Blender> mb_;
+    kernels::multiband::Plane mbRgb_, mbMask_;
     std::uint32_t checkedCrc_ = 0;
 };
 
