@@ -1,6 +1,7 @@
 // The photometric fit over many seeded truth rigs (run by hand, not by ctest: CPU budget):
 //   build/tests/calib/photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C]
-// Each seed perturbs the ring8 rig at 1/8 resolution (geometry as PerturbOptions' defaults,
+//                                       [--rig bsp/rigs/NAME.json] [--divisor D]
+// Each seed perturbs the rig (default ring8-imx219) at 1/D resolution (default 8) (geometry as PerturbOptions' defaults,
 // gain and colour by the amounts given), renders it in-process (photometric_render.hpp) and
 // fits it three times: with the truth geometry and vignetting (as after geometric and
 // vignetting calibration), with the nominal rig (0.5 degrees off per camera, its vignetting
@@ -158,6 +159,8 @@ int main(int argc, char** argv)
         return fitCapture(argv[2], argv[4], argv[6]);
     int seeds = 20;
     double gainPercent = 6, colourPercent = 4;
+    std::string rigName = "bsp/rigs/ring8-imx219.json";
+    int divisor = 8;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string option = argv[i];
         if (option == "--seeds")
@@ -166,19 +169,24 @@ int main(int argc, char** argv)
             gainPercent = std::atof(argv[i + 1]);
         else if (option == "--colour-percent")
             colourPercent = std::atof(argv[i + 1]);
+        else if (option == "--rig")
+            rigName = argv[i + 1];
+        else if (option == "--divisor")
+            divisor = std::max(1, std::atoi(argv[i + 1]));
         else {
-            std::fprintf(stderr, "usage: photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C]\n");
+            std::fprintf(stderr, "usage: photometric_sweep [--seeds N] [--gain-percent G] [--colour-percent C] "
+                                 "[--rig RIG] [--divisor D]\n");
             return 2;
         }
     }
-    auto ring8 = loadRig(std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp/rigs/ring8-imx219.json", RigFormat::camhead);
-    if (!ring8) {
-        std::fprintf(stderr, "%s\n", ring8.error().message().c_str());
+    auto shipped = loadRig(std::filesystem::path(CAMHEAD_SOURCE_DIR) / rigName, RigFormat::camhead);
+    if (!shipped) {
+        std::fprintf(stderr, "%s\n", shipped.error().message().c_str());
         return 1;
     }
-    const Rig nominal = ring8->downscaled(8);
-    std::printf("ring8 at 1/8 (205x154), gain +-%g %%, colour +-%g %%, noise sigma 1.5 codes\n", gainPercent,
-                colourPercent);
+    const Rig nominal = shipped->downscaled(divisor);
+    std::printf("%s at 1/%d (%dx%d), gain +-%g %%, colour +-%g %%, noise sigma 1.5 codes\n", shipped->name.c_str(),
+                divisor, nominal.cameras[0].width, nominal.cameras[0].height, gainPercent, colourPercent);
     std::printf("seed  before %%  truth-geometry %%  mismatch %% before->after  nominal-geometry %%  mismatch %%\n");
     std::vector<double> before, afterTruth, afterNominal, afterVignetting;
     for (int seed = 1; seed <= seeds; ++seed) {
@@ -212,7 +220,7 @@ int main(int argc, char** argv)
                     100 * before.back(), 100 * afterTruth.back(), a->mismatchBeforePercent, a->mismatchAfterPercent,
                     100 * afterNominal.back(), b->mismatchBeforePercent, b->mismatchAfterPercent);
     }
-    std::printf("worst per-channel sensitivity error over the 8 cameras, %d seeds:\n", seeds);
+    std::printf("worst per-channel sensitivity error over the %zu cameras, %d seeds:\n", nominal.cameras.size(), seeds);
     summary("before (gains 1)", before);
     summary("after, truth geometry", afterTruth);
     summary("after, nominal geometry", afterNominal);
