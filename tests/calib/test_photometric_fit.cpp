@@ -168,7 +168,9 @@ TEST_CASE("the LUT folds each camera's gain into its contributions' u2.8 gain, c
                 }
             }
     CHECK(checked3 > 100);
-    CHECK(clamped5 > 0); // 0.2 x 1/V reaches u2.8's 1023/256 where V < 1.25
+    CHECK(clamped5 > 0); // 5 x 1/V is past u2.8's 1023/256 everywhere
+    CHECK(plain->stats.clampedGains == 0);
+    CHECK(folded->stats.clampedGains == std::uint64_t(clamped5));
     CHECK(others > 100);
 }
 

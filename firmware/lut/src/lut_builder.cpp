@@ -235,6 +235,7 @@ struct RowStats {
     std::uint32_t uncovered = 0;
     std::uint32_t contributions = 0;
     std::uint32_t interpolated = 0;
+    std::uint32_t clampedGains = 0;
     double errorMax = 0;
     double errorSum = 0;
 };
@@ -737,9 +738,9 @@ private:
                 out.weight = static_cast<std::uint16_t>(quantized[std::size_t(j)]);
                 out.rangeTerm = rangeTerm;
                 const double gain = c.interpolated ? c.gain : cam.correctionGain(c.position);
-                out.gain = static_cast<std::uint16_t>(std::min<long>(
-                    roundHalfAway(gain * (1 << Contribution::kGainFracBits)),
-                    long(Contribution::kMaxGain)));
+                const long fixedGain = roundHalfAway(gain * (1 << Contribution::kGainFracBits));
+                row.clampedGains += fixedGain > long(Contribution::kMaxGain);
+                out.gain = static_cast<std::uint16_t>(std::min<long>(fixedGain, long(Contribution::kMaxGain)));
                 slots[slot++] = out.pack();
                 const double dx = out.sourceX() - c.position.x();
                 const double dy = out.sourceY() - c.position.y();
@@ -765,6 +766,7 @@ private:
             stats.uncoveredPixels += row.uncovered;
             stats.contributions += row.contributions;
             stats.interpolatedContributions += row.interpolated;
+            stats.clampedGains += row.clampedGains;
             stats.positionErrorMax = std::max(stats.positionErrorMax, row.errorMax);
             errorSum += row.errorSum;
         }

@@ -42,6 +42,9 @@ struct BuildStats {
     double positionErrorMax = 0;
     double positionErrorMean = 0;
     std::uint64_t interpolatedContributions = 0; // of contributions, positions interpolated
+    // Of contributions, those whose correction gain (vignetting over the camera's rig gain)
+    // exceeded u2.8's 1023/256 and were stored at it: under-corrected, darker than the rest.
+    std::uint64_t clampedGains = 0;
     std::vector<std::uint8_t> overlap; // W x H, cameras seeing each pixel (recordOverlap)
 };
 
