@@ -7,7 +7,8 @@
 // camhead-calib perturb's defaults (0.5 degree per camera, +-1 % focal, +-2 / D px principal point,
 // distortion, vignetting), every camera rendered through the truth rig by the emulator's sensor
 // renderer (tests/calib/rig_frames.hpp, no noise) from the shared 360-degree photo, calibrated from
-// the nominal rig, and compared with the truth. Prints one line per seed, then over every camera
+// the nominal rig (cameras without a matched overlap kept nominal), and compared with the truth.
+// Prints one line per seed (maxima over the calibrated cameras), then over every calibrated camera
 // of every seed the median / 90th percentile / max of the rotation error (degrees; as it is and
 // after removing the best common rotation, which the overlaps cannot see), the focal error (%) and
 // the principal point error (px), for the nominal rig and the calibrated one; the seam error; and
@@ -151,6 +152,7 @@ int main(int argc, char** argv)
     Distribution rotBefore, rotAfter, rotAlignedBefore, rotAlignedAfter, focalBefore, focalAfter, ppBefore, ppAfter,
         seamBefore, seamAfter, psnrBefore, psnrAfter;
     int failures = 0;
+    std::size_t unmatchedTotal = 0;
     for (int seed = first; seed < first + seeds; ++seed) {
         const auto t0 = std::chrono::steady_clock::now();
         calib::PerturbOptions po;
@@ -178,8 +180,21 @@ int main(int argc, char** argv)
             ++failures;
             continue;
         }
-        const auto before = calib::compareToTruth(nominal, truth->truth);
-        const auto after = calib::compareToTruth(result->rig, truth->truth);
+        auto before = calib::compareToTruth(nominal, truth->truth);
+        auto after = calib::compareToTruth(result->rig, truth->truth);
+        // The distributions are over the cameras that were calibrated: a camera with no matched
+        // overlap (it sees only sky) keeps the nominal and is counted apart.
+        auto matchedOnly = [&](calib::TruthError& e) {
+            for (auto* v : {&e.rotationDeg, &e.rotationAlignedDeg, &e.focalPercent, &e.principalPx}) {
+                std::vector<double> kept;
+                for (std::size_t c = 0; c < v->size(); ++c)
+                    if (!result->cameras[c].unmatched)
+                        kept.push_back((*v)[c]);
+                *v = kept;
+            }
+        };
+        matchedOnly(before);
+        matchedOnly(after);
         rotBefore.add(before.rotationDeg);
         rotAfter.add(after.rotationDeg);
         rotAlignedBefore.add(before.rotationAlignedDeg);
@@ -195,6 +210,7 @@ int main(int argc, char** argv)
             held += c.principalHeld;
             unmatched += c.unmatched;
         }
+        unmatchedTotal += unmatched;
         auto mx = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
         std::printf("seed %3d: %5zu matches, %2d it, rot max %.3f -> %.3f deg (aligned %.3f, common %.3f), focal max "
                     "%.3f -> %.3f %%, pp max %.2f -> %.2f px (%zu held), %zu unmatched, seam %.3f -> %.3f px, %.1f s",
@@ -216,7 +232,8 @@ int main(int argc, char** argv)
         std::printf("\n");
         std::fflush(stdout);
     }
-    std::printf("over every camera of %d seed(s) (%d failed):\n", seeds, failures);
+    std::printf("over every calibrated camera of %d seed(s) (%d failed; %zu camera(s) without matches left out):\n",
+                seeds, failures, unmatchedTotal);
     rotBefore.print("rotation nominal (deg)");
     rotAfter.print("rotation calibrated (deg)");
     rotAlignedBefore.print("rotation nominal, aligned (deg)");

@@ -11,6 +11,8 @@
 
 #include "cli.hpp"
 #include "raw_frames.hpp"
+#include "photometric_command.hpp"
+#include "rig_command.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -31,7 +33,7 @@ namespace {
 using namespace camhead;
 using namespace camhead::calibcli;
 
-const char* const kUsage = R"(usage:
+const char* const kUsageHead = R"(usage:
   camhead-calib response --images A.png B.png ... --times T1 T2 ... --out response.json
                          [--lambda L] [--samples 2..100000] [--bits 8..12]
                          [--plot FILE.png]
@@ -53,11 +55,14 @@ const char* const kUsage = R"(usage:
     uniformly lit scene (an evenly lit white dome, or on an emulated board --scene of a flat
     grey map). Writes RIG with the fitted coefficients (everything else kept) and prints, per
     camera, the pixels used, the residual and how far the falloff moved from RIG's.
-  camhead-calib --version [--json]
+)";
+const char* const kUsageTail = R"(  camhead-calib --version [--json]
   --json (anywhere)  the result is one JSON object on stdout ({"ok":true,...}); a failure
                      is {"ok":false,"error":"..."} on stdout with the same exit status
 exit status: 0 ok, 1 failure, 2 usage
 )";
+
+std::string usage() { return std::string(kUsageHead) + kPhotometricUsage + kRigUsage + kUsageTail; }
 
 Result<exposure::BracketImage> readImage(const std::string& file, int bits, double time)
 {
@@ -179,7 +184,7 @@ int perturb(int argc, char** argv)
             return v;
         };
         if (arg == "--help" || arg == "-h") {
-            std::cout << kUsage;
+            std::cout << usage();
             return kExitOk;
         }
         if (arg == "--nominal")
@@ -258,7 +263,7 @@ int vignetting(int argc, char** argv)
     for (int i = 2; i < argc; ++i) {
         const std::string arg = argv[i];
         if (arg == "--help" || arg == "-h") {
-            std::cout << kUsage;
+            std::cout << usage();
             return kExitOk;
         }
         if (arg == "--rig")
@@ -276,13 +281,7 @@ int vignetting(int argc, char** argv)
     if (!rig)
         return failWith(rig.error().describe(), kExitUsage);
     // --out must not replace what this run reads: the frames or (by another name) nothing else.
-    {
-        std::error_code ec;
-        const auto outPath = std::filesystem::weakly_canonical(out, ec);
-        const auto framesPath = std::filesystem::weakly_canonical(framesDir, ec);
-        if (!ec && outPath.parent_path() == framesPath)
-            throw UsageError{"--out " + out + " is inside --frames " + framesDir + ": it would replace the capture"};
-    }
+    refuseOutInside(out, framesDir, "--frames");
     auto frames = loadRawFrames(framesDir, rig->cameras.size());
     if (!frames)
         return failWith(frames.error().describe(), rawFramesExitStatus(frames.error()));
@@ -337,6 +336,10 @@ int main(int argc, char** argv)
             return perturb(count, args.data());
         if (command == "vignetting")
             return vignetting(count, args.data());
+        if (command == "photometric")
+            return photometricCommand(count, args.data());
+        if (command == "rig")
+            return rigCommand(count, args.data());
         if (command == "--version") {
             if (count > 2)
                 throw UsageError{"--version takes no arguments"};
@@ -347,14 +350,14 @@ int main(int argc, char** argv)
             return kExitOk;
         }
         if (command == "--help" || command == "-h") {
-            std::cout << kUsage;
+            std::cout << usage();
             return kExitOk;
         }
         throw UsageError{command.empty() ? "no command" : "unknown command " + command};
     } catch (const UsageError& e) {
         if (jsonOutput)
             return failWith(e.message, kExitUsage);
-        std::cerr << "camhead-calib: " << e.message << "\n" << kUsage;
+        std::cerr << "camhead-calib: " << e.message << "\n" << usage();
         return kExitUsage;
     }
 }

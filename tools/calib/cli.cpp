@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 
 namespace camhead::calibcli {
@@ -56,6 +57,15 @@ std::string optionValue(int argc, char** argv, int& i)
     if (i + 1 >= argc)
         throw UsageError{std::string(argv[i]) + " needs a value"};
     return argv[++i];
+}
+
+void refuseOutInside(const std::string& out, const std::string& dir, const std::string& option)
+{
+    std::error_code ec;
+    const auto outPath = std::filesystem::weakly_canonical(out, ec);
+    const auto dirPath = std::filesystem::weakly_canonical(dir, ec);
+    if (!ec && outPath.parent_path() == dirPath)
+        throw UsageError{"--out " + out + " is inside " + option + " " + dir + ": it would replace the capture"};
 }
 
 } // namespace camhead::calibcli

@@ -35,4 +35,8 @@ long long wholeNumber(const std::string& option, const std::string& text, long l
 // The value after option argv[i] (i moves onto it), or a usage error naming the option.
 std::string optionValue(int argc, char** argv, int& i);
 
+// A usage error when `out` would land inside the capture directory `dir` (named by `option`):
+// writing there would replace or mix with the capture.
+void refuseOutInside(const std::string& out, const std::string& dir, const std::string& option);
+
 } // namespace camhead::calibcli
