@@ -230,3 +230,18 @@ TEST_CASE("emulated sensors scale the scene's R, G, B by the optics' channel sen
     const double luminance = 0.2126 * 0.2 * s[0] + 0.7152 * 0.3 * s[1] + 0.0722 * 0.4 * s[2];
     CHECK(mono[0] - black == Approx(luminance * 959).margin(0.5));
 }
+
+TEST_CASE("fitPhotometry on noise-free frames keeps its samples and recovers the gains", "[calib][photometric]")
+{
+    PerturbOptions options;
+    options.seed = 2;
+    options.gainFraction = 0.05;
+    options.colourFraction = 0.03;
+    auto truth = perturbRig(ring8Eighth(), options);
+    REQUIRE(truth);
+    const auto capture = test::renderPhotometric(truth->truth, 2, 0.0); // only the rounding to codes
+    auto fit = fitPhotometry(withoutPhotometry(truth->truth), capture.frames);
+    REQUIRE(fit);
+    CHECK(fit->outliers < fit->samples / 10);
+    CHECK(test::worstSensitivityError(fittedSensitivity(*fit), test::gaugedSensitivity(truth->truth)) < 0.005);
+}

@@ -13,6 +13,9 @@ namespace camhead::calib {
 
 namespace {
 
+// The overlap statistics are per pair (cameras^2 counters): far more than any LUT's 63.
+constexpr std::size_t kMaxCameras = 1024;
+
 // One direction seen by two cameras: the log ratio of what they recorded, per channel.
 struct Sample {
     std::uint16_t a = 0, b = 0;
@@ -124,8 +127,8 @@ Result<PhotometricFit> fitPhotometry(const Rig& rig, std::span<const Photometric
     if (frames.size() != n)
         return fail(Errc::invalid_argument, "photometric fit: " + std::to_string(frames.size()) +
                                                 " frames for a rig of " + std::to_string(n) + " cameras");
-    if (n > 65535)
-        return fail(Errc::invalid_argument, "photometric fit: more than 65535 cameras");
+    if (n > kMaxCameras)
+        return fail(Errc::invalid_argument, "photometric fit: more than " + std::to_string(kMaxCameras) + " cameras");
     for (std::size_t i = 0; i < n; ++i) {
         const auto& f = frames[i];
         const auto& c = rig.cameras[i];
@@ -205,15 +208,36 @@ Result<PhotometricFit> fitPhotometry(const Rig& rig, std::span<const Photometric
             sum += residual(solution, samples[k], c) * residual(solution, samples[k], c);
             ++count;
         }
-    const double bound = o.outlierSigmas * std::sqrt(sum / double(std::max<std::size_t>(count, 1)));
+    // At least 1e-6 (log units): noise-free synthetic data would otherwise lose every sample.
+    const double bound =
+        std::max(1e-6, o.outlierSigmas * std::sqrt(sum / double(std::max<std::size_t>(count, 1))));
     PhotometricFit fit;
+    std::vector<char> inliers = keep;
+    std::size_t outliers = 0;
     for (std::size_t k = 0; k < samples.size(); ++k)
-        for (std::size_t c = 0; keep[k] && c < 3; ++c)
+        for (std::size_t c = 0; inliers[k] && c < 3; ++c)
             if (std::abs(residual(solution, samples[k], c)) > bound) {
-                keep[k] = 0;
-                ++fit.outliers;
+                inliers[k] = 0;
+                ++outliers;
             }
-    solution = solve(samples, keep, index, unknowns);
+    // Dropping them must leave every fitted camera connected (the system stays regular).
+    std::vector<std::size_t> left(n * n, 0);
+    for (std::size_t k = 0; k < samples.size(); ++k)
+        left[std::size_t(samples[k].a) * n + samples[k].b] += std::size_t(inliers[k]);
+    std::iota(parent.begin(), parent.end(), std::size_t(0));
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = i + 1; j < n; ++j)
+            if (left[i * n + j] > 0 && index[i] >= 0 && index[j] >= 0)
+                parent[findRoot(parent, i)] = findRoot(parent, j);
+    const std::size_t first = std::size_t(std::find_if(index.begin(), index.end(), [](int v) { return v >= 0; }) - index.begin());
+    std::size_t connected = 0;
+    for (std::size_t i = 0; i < n; ++i)
+        connected += index[i] >= 0 && findRoot(parent, i) == findRoot(parent, first);
+    if (connected == std::size_t(unknowns)) {
+        keep = std::move(inliers);
+        fit.outliers = outliers;
+        solution = solve(samples, keep, index, unknowns);
+    }
 
     fit.cameras.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
