@@ -47,7 +47,7 @@ int emulatorOptions(const app::Options& options, const board::Board& desc, app::
         }
         emu.scene = std::make_shared<hal::emu::RadianceMap>(scene->width, scene->height, std::move(scene->samples));
     }
-    if (options.scene.empty() && desc.emulated && options.frames != 0)
+    if (options.scene.empty() && desc.emulated && options.frames != 0 && desc.role != board::Role::concentrator)
         log.warn("scene", "no --scene: the emulated sensors of " + desc.name +
                               " view a black scene (give --scene FILE; tools/camhead run uses the shared photo)");
     emu.physics.noise = options.noise;
@@ -152,7 +152,8 @@ int run(const app::Options& options, FILE* out, app::Log& log)
         return code;
     // The rig calibration the emulated head renders through and the streamer stitches with:
     // values it refuses are a configuration error, reported before bring-up.
-    if (!desc.rig.empty() && (desc.emulated || options.frames != 0)) {
+    // A concentrator has no cameras: its rig is the partition's, stitched by the clusters.
+    if (!desc.rig.empty() && (desc.emulated || options.frames != 0) && desc.role != board::Role::concentrator) {
         auto rig = calib::loadRig(desc.rig, calib::RigFormat::camhead);
         if (!rig) {
             log.error("rig", "rig: " + rig.error().describe());

@@ -70,6 +70,8 @@ double Daemon::virtualFps() const
 
 int Daemon::stream(FILE* out)
 {
+    if (platform_.board().role == board::Role::concentrator)
+        return runConcentrator(out);
     auto rig = calib::loadRig(platform_.board().rig, calib::RigFormat::camhead);
     if (!rig) {
         log_.error("rig", "rig: " + rig.error().describe());
@@ -101,9 +103,12 @@ int Daemon::stream(FILE* out)
         }
     if (const int code = startFlow(); code != exitOk)
         return code;
+    if (const int code = startCluster(); code != exitOk)
+        return code;
     Sinks sinks;
     if (const int code = openSinks(sinks); code != exitOk)
         return code;
+    addTileSink(sinks);
     int code = finish(sinks, frameLoop(sinks));
     printSummary(out);
     if (code == exitOk)
@@ -253,7 +258,9 @@ int Daemon::openSinks(Sinks& sinks)
     pipeline::SinkOptions sinkOptions;
     sinkOptions.snapshotEvery = options_.snapshotEvery;
     sinkOptions.note = [this](const std::string& text) { log_.info("output", text); };
-    const double fps = streamer_->framePeriod().count() > 0 ? 1e9 / double(streamer_->framePeriod().count()) : 30.0;
+    const double fps = streamer_ && streamer_->framePeriod().count() > 0
+                           ? 1e9 / double(streamer_->framePeriod().count())
+                           : 30.0;
     for (const auto& spec : options_.outputs) {
         auto sink = pipeline::makeSink(spec, sinkOptions);
         if (!sink) {
@@ -497,6 +504,8 @@ Status Daemon::startHdrPairs(exposure::ControllerConfig config)
 
 void Daemon::recordSeries()
 {
+    if (!streamer_) // a concentrator: no cameras of its own
+        return;
     const auto cams = streamer_->cameraStatus();
     series_.resize(cams.size());
     seriesFrames_.push_back(frame_);

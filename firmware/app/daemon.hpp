@@ -2,6 +2,7 @@
 // answered between frames, and the stats --stats-json writes.
 #pragma once
 
+#include "daemon_cluster.hpp"
 #include "log.hpp"
 #include "options.hpp"
 
@@ -91,6 +92,13 @@ private:
     Status writeFlowPictures();
     Status writeExposureChart(const std::filesystem::path& path) const;
 
+    // A cluster or a concentrator board (daemon_cluster.cpp, docs/tile-link.md).
+    std::optional<cluster::Endpoint> openLink(ClusterRun& run, const std::string& endpointKey);
+    int startCluster();
+    pipeline::FrameSink* addTileSink(Sinks& sinks);
+    int runConcentrator(FILE* out);
+    Json tileLinkStats() const;
+
     // --http (daemon_web.cpp).
     Status startWeb();
     void publishStatic(const calib::Rig& rig);
@@ -136,6 +144,7 @@ private:
     // about once a second, STOPPING on SIGTERM/SIGINT; no-ops outside systemd.
     service::Notifier notifier_ = service::Notifier::fromEnvironment();
     std::chrono::steady_clock::time_point lastStatus_{};
+    std::unique_ptr<ClusterRun> cluster_; // a cluster or a concentrator board
 };
 
 } // namespace camhead::app

@@ -203,6 +203,8 @@ Status Daemon::writeStats(int exitCode)
     stats["exit_code"] = exitCode;
     stats["error"] = log_.firstError().empty() ? Json() : Json(log_.firstError());
     addHdrAndFlow(stats);
+    if (cluster_)
+        stats["tile_link"] = tileLinkStats();
     if (!seriesFrames_.empty())
         stats["series"] = seriesJson();
     // The document first: a chart that cannot be written (its derived name too long, say)

@@ -55,7 +55,7 @@ const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", 
                                          "blend", "projection", "size", "lat-range", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "response", "tonemap", "flow",
                                          "scene-yaw-rate", "emu-truth-rig", "control-group", "control-idle-timeout",
-                                         "snapshot-dir", "http", "http-token-file", "http-fps"};
+                                         "snapshot-dir", "http", "http-token-file", "http-fps", "tile-link"};
 
 void clearList(Options& o, const std::string& key)
 {
@@ -89,6 +89,11 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("degrees per second within -3600..3600");
     } else if (key == "stats-json")
         o.statsJson = value;
+    else if (key == "tile-link") {
+        if (value.rfind("unix:", 0) != 0 && value.rfind("tcp:", 0) != 0)
+            return bad("unix:PATH or tcp:HOST:PORT");
+        o.tileLink = value;
+    }
     else if (key == "control")
         o.control = value;
     else if (key == "control-group") {
@@ -304,6 +309,9 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  --stats-json F   write frames, fps, bring-up steps, cameras, health at the end,\n"
                  "                   with \"series\" (each camera's exposure and gain per frame, the\n"
                  "                   last 10000 frames) and their chart in F's stem + -exposure.png\n"
+                 "  --tile-link EP   a cluster or concentrator board (\"role\" in its board file,\n"
+                 "                   docs/tile-link.md): the tile link's endpoint (unix:PATH or\n"
+                 "                   tcp:HOST:PORT) instead of the board file's link section's\n"
                  "  --log-json       log events as JSON lines on stderr\n"
                  "  --version        the version, git describe and the PL designs this build expects\n"
                  "  --control PATH   serve the JSON-lines control socket at PATH while streaming\n"

@@ -26,6 +26,7 @@ struct Options {
     pipeline::StreamConfig stream;
     bool noise = true;
     std::string statsJson;
+    std::string tileLink; // --tile-link: the board file's link endpoint overridden
     bool logJson = false;
     std::string control;
     std::string controlGroup;              // --control-group: the socket's group (name or number)

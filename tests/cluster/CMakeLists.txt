@@ -4,3 +4,18 @@
 camhead_add_test(test_tile_link
     SOURCES test_tile_link.cpp
     LIBS camhead_cluster camhead_lut camhead_calib)
+
+# The unchanged camheadd as two clusters and a concentrator (several small processes), one
+# ctest entry per case (each about 1.2-1.7 s natively).
+add_executable(test_cluster_daemon test_cluster_daemon.cpp)
+target_link_libraries(test_cluster_daemon PRIVATE camhead_catch_main camhead_warnings camhead_lut camhead_calib
+    camhead_image nlohmann_json::nlohmann_json)
+add_dependencies(test_cluster_daemon camheadd)
+foreach(tag run fault refuse)
+    add_test(NAME test_cluster_daemon_${tag} COMMAND test_cluster_daemon "[${tag}]")
+    set_tests_properties(test_cluster_daemon_${tag} PROPERTIES TIMEOUT 300)
+endforeach()
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " cluster_run_prefix)
+    target_compile_definitions(test_cluster_daemon PRIVATE CAMHEAD_RUN_PREFIX="${cluster_run_prefix} ")
+endif()

@@ -301,7 +301,7 @@ TEST_CASE("seven clusters over a Unix socket: the concentrator's panoramas are s
     const auto path = socketPath("seven");
     auto endpoint = cluster::parseEndpoint("unix:" + path.string());
     REQUIRE(endpoint);
-    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2});
+    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2, 0.5});
     REQUIRE(conc);
     const Frames one(f.camW, f.camH, 11), two(f.camW, f.camH, 12), three(f.camW, f.camH, 13);
     std::vector<lut::BoardTile> tiles[3];
@@ -313,12 +313,17 @@ TEST_CASE("seven clusters over a Unix socket: the concentrator's panoramas are s
     std::atomic<bool> clustersOk{true};
     std::thread clusters([&] {
         std::vector<std::unique_ptr<cluster::ClusterLink>> links;
+        std::vector<std::thread> opening; // each waits for its sync, sent when all seven said hello
         for (std::size_t b = 0; b < kBoards; ++b) {
             cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333};
             links.push_back(std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(b), kBoards, hello));
-            if (!links.back()->open(1))
-                clustersOk = false;
+            opening.emplace_back([&, b] {
+                if (!links[b]->open(1))
+                    clustersOk = false;
+            });
         }
+        for (auto& t : opening)
+            t.join();
         for (std::uint64_t frame = 1; frame <= 3 && clustersOk; ++frame)
             for (std::size_t b = 0; b < kBoards; ++b)
                 if (!links[b]->sendTile(frame, frame * 1000, tiles[frame - 1][b]))
@@ -354,7 +359,7 @@ TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[c
     const auto path = socketPath("hostile");
     auto endpoint = cluster::parseEndpoint("unix:" + path.string());
     REQUIRE(endpoint);
-    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2});
+    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2, 0.5});
     REQUIRE(conc);
     const auto hello = [&](std::size_t board, std::uint64_t hash) {
         cluster::Header h;

@@ -401,6 +401,88 @@ bool isCosimulated(const Board& board, std::string_view ipType)
     return std::find(types.begin(), types.end(), ipType) != types.end();
 }
 
+namespace {
+
+// "role", "link" and "frame_sync" (docs/tile-link.md).
+void readRole(Reader& r, const json& root, Board& board)
+{
+    const std::string role = r.string(root, "$", "role", false, "single");
+    if (role == "cluster")
+        board.role = Role::cluster;
+    else if (role == "concentrator")
+        board.role = Role::concentrator;
+    else if (role != "single")
+        r.problem("$.role", "\"" + role + "\" is not a role (known: single, cluster, concentrator)");
+    const std::string sync = r.string(root, "$", "frame_sync", false, board.role == Role::cluster ? "link" : "local");
+    if (sync == "link")
+        board.frameSync = FrameSync::link;
+    else if (sync == "ptp")
+        r.problem("$.frame_sync", "\"ptp\" is not supported yet (known: local, link)");
+    else if (sync != "local")
+        r.problem("$.frame_sync", "\"" + sync + "\" is not a frame-sync source (known: local, link)");
+    if (!r.failed() && board.role == Role::cluster && board.frameSync != FrameSync::link)
+        r.problem("$.frame_sync", "a cluster takes its frame numbers from its concentrator: \"link\"");
+    if (!r.failed() && board.role != Role::cluster && board.frameSync == FrameSync::link)
+        r.problem("$.frame_sync", "\"link\" is for a cluster; a " + std::string(roleName(board.role)) +
+                                      " board keeps its own frame sync: \"local\"");
+    const json* link = r.member(root, "$", "link", board.role != Role::single);
+    if (r.failed() || !link)
+        return;
+    if (board.role == Role::single) {
+        r.problem("$.link", "a single board has no links (\"role\": \"cluster\" or \"concentrator\")");
+        return;
+    }
+    const bool cluster = board.role == Role::cluster;
+    if (link->is_object()) {
+        if (cluster)
+            r.onlyKeys(*link, "$.link", {"concentrator", "board", "partition", "bandwidth_bytes_per_s"});
+        else
+            r.onlyKeys(*link, "$.link",
+                       {"listen", "clusters", "partition", "bandwidth_bytes_per_s", "late_frames", "late_min_s",
+                        "join_timeout_s"});
+    }
+    LinkDesc desc;
+    const char* endpointKey = cluster ? "concentrator" : "listen";
+    desc.endpoint = r.string(*link, "$.link", endpointKey, true);
+    if (!r.failed() && desc.endpoint.rfind("unix:", 0) != 0 && desc.endpoint.rfind("tcp:", 0) != 0)
+        r.problem(std::string("$.link.") + endpointKey,
+                  "\"" + desc.endpoint + "\" is not an endpoint (unix:PATH or tcp:HOST:PORT)");
+    const std::string partition = r.string(*link, "$.link", "partition", true);
+    if (cluster)
+        desc.board = static_cast<int>(r.integer(*link, "$.link", "board", true, 0, 62));
+    else {
+        desc.clusters = static_cast<int>(r.integer(*link, "$.link", "clusters", true, 0, 63));
+        desc.lateFrames = static_cast<int>(r.integer(*link, "$.link", "late_frames", false, 2, 60));
+        desc.joinTimeoutS = r.number(*link, "$.link", "join_timeout_s", false, 60);
+        desc.lateMinS = r.number(*link, "$.link", "late_min_s", false, 0.5);
+        if (!r.failed() && !(desc.lateMinS >= 0 && desc.lateMinS <= 600))
+            r.problem("$.link.late_min_s", "0 <= seconds <= 600");
+        if (!r.failed() && desc.clusters < 1)
+            r.problem("$.link.clusters", "a concentrator needs at least one cluster");
+        if (!r.failed() && desc.lateFrames < 1)
+            r.problem("$.link.late_frames", "at least 1 frame");
+        if (!r.failed() && !(desc.joinTimeoutS > 0 && desc.joinTimeoutS <= 3600))
+            r.problem("$.link.join_timeout_s", "0 < seconds <= 3600");
+    }
+    desc.bandwidthBytesPerS = r.number(*link, "$.link", "bandwidth_bytes_per_s", true);
+    if (!r.failed() && !(desc.bandwidthBytesPerS > 0 && desc.bandwidthBytesPerS <= 1e12))
+        r.problem("$.link.bandwidth_bytes_per_s", "a link's bandwidth must be > 0 and at most 1e12 bytes/s");
+    if (r.failed())
+        return;
+    desc.partition = board.file.parent_path() / partition;
+    if (!fs::is_regular_file(desc.partition / "partition.json"))
+        r.problem("$.link.partition", "no partition.json in " + desc.partition.string() +
+                                          " (camhead-lut partition writes one)");
+    board.link = desc;
+}
+
+} // namespace
+
+const char* roleName(Role role)
+{
+    return role == Role::cluster ? "cluster" : role == Role::concentrator ? "concentrator" : "single";
+}
+
 Result<Board> parseBoard(const std::string& text, const fs::path& file)
 {
     auto parsed = parseJsonDocument(text, file.string());
@@ -415,7 +497,8 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
         r.problem("$.schema", "\"" + schema + "\" is not camhead-board/1");
     if (root.is_object()) // a misspelt section ("sensor") must not read as an absent one
         r.onlyKeys(root, "$", {"schema", "name", "description", "emulated", "design", "rig", "bitstream", "i2c",
-                               "i2c_muxes", "spi", "gpio", "sensors", "ip", "memory", "hdmi", "cosim"});
+                               "i2c_muxes", "spi", "gpio", "sensors", "ip", "memory", "hdmi", "cosim", "role",
+                               "link", "frame_sync"});
     board.name = r.string(root, "$", "name", true);
     board.description = r.string(root, "$", "description", false);
     board.emulated = r.boolean(root, "$", "emulated", false);
@@ -463,6 +546,7 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
     readIpWindows(r, root, board, *design);
     readMemory(r, root, board);
     readHdmi(r, root, board);
+    readRole(r, root, board);
     if (r.failed())
         return fail(r.error());
     return board;

@@ -153,6 +153,15 @@ void Assembler::leave(std::size_t board)
     }
 }
 
+void Assembler::end(std::size_t board)
+{
+    auto& b = boards_[board];
+    b.up = false;
+    if (!allJoined_)
+        b.joined = false;
+    ++stats_.ended;
+}
+
 Assembler::Pending& Assembler::pendingFor(std::uint64_t frame)
 {
     auto it = pending_.find(frame);
@@ -259,6 +268,9 @@ Assembler::Frame Assembler::finish(std::uint64_t frame, Pending& p)
     ++(out.missing.empty() ? stats_.complete : stats_.degraded);
     if (p.maxTs >= p.minTs)
         stats_.maxTimestampSpreadNs = std::max(stats_.maxTimestampSpreadNs, p.maxTs - p.minTs);
+    const std::uint64_t latency = newestAny_ > frame ? newestAny_ - frame : 0;
+    stats_.latencyFramesMax = std::max(stats_.latencyFramesMax, latency);
+    stats_.latencyFramesSum += latency;
     done_ = frame;
     return out;
 }
@@ -278,13 +290,7 @@ std::optional<Assembler::Frame> Assembler::next()
     if (!waiting.empty()) {
         if (newestAny_ < f + lateFrames_)
             return std::nullopt;
-        for (const auto b : waiting) { // late by lateFrames frame periods: lost
-            boards_[b].lost = true;
-            ++stats_.losses;
-            events_.emplace_back("cluster_lost", "cluster " + std::to_string(b) + " is " +
-                                                     std::to_string(lateFrames_) + " frames late at frame " +
-                                                     std::to_string(f) + ": its region is black until it returns");
-        }
+        markLost(waiting, f, std::to_string(lateFrames_) + " frames late");
     }
     Pending p = it == pending_.end() ? Pending{} : std::move(it->second);
     if (it != pending_.end())
@@ -295,6 +301,34 @@ std::optional<Assembler::Frame> Assembler::next()
         p.weight.assign(borderSlots_, 0);
         p.got.assign(boards_.size(), 0);
     }
+    return finish(f, p);
+}
+
+void Assembler::markLost(const std::vector<std::size_t>& boards, std::uint64_t frame, const std::string& why)
+{
+    for (const auto b : boards) {
+        boards_[b].lost = true;
+        ++stats_.losses;
+        events_.emplace_back("cluster_lost", "cluster " + std::to_string(b) + " is " + why + " at frame " +
+                                                 std::to_string(frame) + ": its region is black until it returns");
+    }
+}
+
+std::optional<Assembler::Frame> Assembler::expire()
+{
+    if (auto f = next())
+        return f;
+    const std::uint64_t f = done_ + 1;
+    auto it = pending_.find(f);
+    if (!allJoined_ || it == pending_.end())
+        return std::nullopt;
+    std::vector<std::size_t> waiting;
+    for (std::size_t b = 0; b < boards_.size(); ++b)
+        if (boards_[b].up && !boards_[b].lost && it->second.got[b] != 3)
+            waiting.push_back(b);
+    markLost(waiting, f, "late");
+    Pending p = std::move(it->second);
+    pending_.erase(it);
     return finish(f, p);
 }
 

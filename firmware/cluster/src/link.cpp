@@ -95,22 +95,35 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
                                            bandwidthText(need, config_.bandwidthBytesPerS));
         c.board = header.board;
         need_[header.board] = need;
-        const std::uint64_t first = assembler_.join(header.board);
+        const bool starting = !assembler_.everyoneJoined();
+        c.syncFrame = assembler_.join(header.board);
         c.acked = assembler_.doneThrough();
-        Header sync;
-        sync.kind = Kind::sync;
-        sync.board = kConcentratorId;
-        sync.boards = std::uint16_t(partition_.boards.size());
-        sync.frame = first;
-        if (auto s = c.socket.sendAll(encodeMessage(sync, syncPayload(config_.lateFrames + 1))); !s)
-            return s;
-        events_.emplace_back("tile_link", "cluster " + std::to_string(header.board) + " joined at frame " +
-                                              std::to_string(first) + ", link " +
+        events_.emplace_back("tile_link", "cluster " + std::to_string(header.board) + " said hello, frame " +
+                                              std::to_string(c.syncFrame) + ", link " +
                                               bandwidthText(need, config_.bandwidthBytesPerS));
+        if (!starting)
+            return sendSync(c); // a cluster coming back: at once
+        if (!assembler_.everyoneJoined())
+            return ok();
+        for (auto& other : connections_) { // the last hello of the start: every cluster goes
+            if (other.get() == &c || !other->socket.open() || other->board < 0 || other->syncFrame == 0)
+                continue;
+            if (auto s = sendSync(*other); !s)
+                drop(*other, s.error().message());
+        }
+        return sendSync(c);
         return ok();
     }
     if (c.board < 0)
         return fail(Errc::invalid_argument, std::string("a ") + kindName(header.kind) + " before its hello");
+    if (header.kind == Kind::bye && header.board == c.board) {
+        events_.emplace_back("tile_link", "cluster " + std::to_string(c.board) + " ended its stream after frame " +
+                                              std::to_string(header.frame));
+        assembler_.end(std::size_t(c.board));
+        c.board = -1; // closed below without a loss
+        c.socket.close();
+        return ok();
+    }
     if (header.board != c.board || header.boards != partition_.boards.size())
         return fail(Errc::invalid_argument, "a message of board " + std::to_string(header.board) + " of " +
                                                 std::to_string(header.boards) + " on cluster " +
@@ -120,10 +133,25 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
     return assembler_.accept(std::size_t(c.board), header, payload);
 }
 
+Status Concentrator::sendSync(Connection& c)
+{
+    Header sync;
+    sync.kind = Kind::sync;
+    sync.board = kConcentratorId;
+    sync.boards = std::uint16_t(partition_.boards.size());
+    sync.frame = c.syncFrame;
+    c.syncFrame = 0;
+    // The credit: lateFrames frames ahead of the last ack, so a cluster that is slow but alive
+    // is never lateFrames behind the others (lockstep); a hung one is judged in wall time.
+    return c.socket.sendAll(encodeMessage(sync, syncPayload(config_.lateFrames)));
+}
+
 void Concentrator::readFrom(Connection& c)
 {
     std::uint8_t chunk[65536];
     for (;;) {
+        if (!c.socket.open())
+            return;
         const ssize_t n = ::recv(c.socket.fd(), chunk, sizeof chunk, MSG_DONTWAIT);
         if (n == 0) {
             drop(c, "link closed");
@@ -187,6 +215,25 @@ void Concentrator::poll(int timeoutMs)
     std::erase_if(connections_, [](const auto& c) { return !c->socket.open(); });
 }
 
+std::optional<Assembler::Frame> Concentrator::nextFrame()
+{
+    const auto now = std::chrono::steady_clock::now();
+    auto frame = assembler_.next();
+    if (!frame && out_ >= 2 &&
+        std::chrono::duration<double>(now - lastOut_).count() >
+            std::max(double(config_.lateFrames) * frameWallS_, config_.lateMinS))
+        frame = assembler_.expire();
+    if (frame) {
+        if (out_ >= 1) {
+            const double dt = std::chrono::duration<double>(now - lastOut_).count();
+            frameWallS_ = out_ == 1 ? dt : 0.8 * frameWallS_ + 0.2 * dt;
+        }
+        lastOut_ = now;
+        ++out_;
+    }
+    return frame;
+}
+
 void Concentrator::sendAcks()
 {
     const std::uint64_t done = assembler_.doneThrough();
@@ -198,8 +245,10 @@ void Concentrator::sendAcks()
         ack.board = kConcentratorId;
         ack.boards = std::uint16_t(partition_.boards.size());
         ack.frame = done;
+        // A cluster that closed its end may have tiles and its bye still unread: a failed ack
+        // stops the acks, the reads go on to the end of its stream.
         if (auto s = c->socket.sendAll(encodeMessage(ack, {})); !s)
-            drop(*c, s.error().message());
+            c->acked = ~std::uint64_t(0);
         else
             c->acked = done;
     }
@@ -237,6 +286,19 @@ Status ClusterLink::connect(std::uint64_t localFrame)
     offset_ = sync->first.frame - localFrame;
     acked_ = sync->first.frame - 1;
     return ok();
+}
+
+void ClusterLink::close()
+{
+    if (!socket_.open())
+        return;
+    Header bye;
+    bye.kind = Kind::bye;
+    bye.board = board_;
+    bye.boards = boards_;
+    bye.frame = lastFrame_;
+    (void)socket_.sendAll(encodeMessage(bye, {}));
+    socket_.close();
 }
 
 Status ClusterLink::readAcks(int timeoutMs)

@@ -48,6 +48,7 @@ const char* kindName(Kind kind)
     case Kind::owned: return "owned";
     case Kind::partials: return "partials";
     case Kind::ack: return "ack";
+    case Kind::bye: return "bye";
     }
     return "unknown";
 }
@@ -108,7 +109,7 @@ Result<Header> decodeHeader(std::span<const std::uint8_t, kHeaderBytes> bytes)
         return fail(Errc::invalid_argument, "protocol version " + std::to_string(header.version) + ", this end speaks " +
                                                 std::to_string(kVersion));
     const auto kind = get<std::uint16_t>(in + 6);
-    if (kind < std::uint16_t(Kind::hello) || kind > std::uint16_t(Kind::ack))
+    if (kind < std::uint16_t(Kind::hello) || kind > std::uint16_t(Kind::bye))
         return fail(Errc::invalid_argument, "unknown message kind " + std::to_string(kind));
     header.kind = Kind(kind);
     header.board = get<std::uint16_t>(in + 8);

@@ -96,6 +96,28 @@ struct HdmiDesc {
     std::filesystem::path emuMonitorEdid; // emulated boards: the virtual monitor's EDID
 };
 
+// A head of several boards (issue #22, docs/tile-link.md): what this board is in it.
+// single: today's one board (cameras, stitcher and outputs); cluster: stitches its share of a
+// partition and sends its tiles to a concentrator; concentrator: assembles the clusters' tiles
+// into the panorama and feeds the outputs.
+enum class Role : std::uint8_t { single, cluster, concentrator };
+const char* roleName(Role role);
+// Where frame numbers and timing come from: this board's frame-sync generator, or (a cluster)
+// the concentrator's sync and credit over the tile link. ("ptp" is refused: not yet.)
+enum class FrameSync : std::uint8_t { local, link };
+
+// The "link" section of a cluster or a concentrator.
+struct LinkDesc {
+    std::string endpoint;            // cluster: "concentrator", where it listens; concentrator: "listen"
+    std::filesystem::path partition; // the camhead-lut partition folder, resolved against the board folder
+    int board = -1;                  // cluster: its board index in the partition
+    int clusters = 0;                // concentrator: how many clusters the partition has
+    double bandwidthBytesPerS = 0;   // each link's modelled bandwidth (bytes per second)
+    int lateFrames = 2;              // concentrator: frames a cluster may be late before it is lost
+    double lateMinS = 0.5;           // concentrator: ... and never less than this wall time
+    double joinTimeoutS = 60;        // concentrator: how long the start waits for every cluster
+};
+
 struct Board {
     std::filesystem::path file; // where it was loaded from
     std::string name;
@@ -114,6 +136,9 @@ struct Board {
     std::vector<IpWindowDesc> ipWindows; // empty on emulated boards: every instance is modelled
     MemoryDesc memory;
     std::optional<HdmiDesc> hdmi;
+    Role role = Role::single;
+    std::optional<LinkDesc> link; // cluster and concentrator
+    FrameSync frameSync = FrameSync::local;
 
     const I2cBusDesc* findI2cBus(const std::string& name) const;
     const MuxDesc* findMux(const std::string& name) const;

@@ -52,7 +52,11 @@ struct AssemblyStats {
     std::uint64_t rejected = 0;       // messages refused (the connection dropped)
     std::uint64_t losses = 0;         // times a cluster was declared lost
     std::uint64_t returns = 0;        // times a lost cluster came back
-    std::uint64_t maxPendingFrames = 0; // assembly latency: frames held at once, at most
+    std::uint64_t ended = 0;          // clusters that ended their stream (bye)
+    std::uint64_t maxPendingFrames = 0; // frames held at once, at most
+    // Assembly latency in frames: how many newer frames some cluster had sent when a frame
+    // came out (0: out as soon as its last tile was in), at most and summed.
+    std::uint64_t latencyFramesMax = 0, latencyFramesSum = 0;
     std::uint64_t maxTimestampSpreadNs = 0; // of the tiles of one assembled frame
     std::vector<std::uint64_t> lostFrames;  // per board: frames assembled without it
 };
@@ -69,6 +73,8 @@ public:
     std::uint64_t join(std::size_t board);
     // A board's link is down (closed, refused): frames stop waiting for it.
     void leave(std::size_t board);
+    // A board ended its stream (its bye): frames stop waiting for it; not a loss.
+    void end(std::size_t board);
     // A checked owned or partials message of a joined board; errors are a hostile or broken
     // peer (wrong size, a pixel not its own, a frame far away): the caller drops it.
     Status accept(std::size_t board, const Header& header, std::span<const std::uint8_t> payload);
@@ -80,6 +86,9 @@ public:
         std::vector<std::size_t> missing; // boards whose region is black in it
     };
     std::optional<Frame> next();
+    // The next frame now, the clusters it still waits for lost (late in wall time: the
+    // concentrator judges it against its frame rate); nothing when nothing of it is in.
+    std::optional<Frame> expire();
     // Every frame held, assembled as it is (the end of the run).
     std::optional<Frame> flush();
 
@@ -105,7 +114,7 @@ private:
     };
     Pending& pendingFor(std::uint64_t frame);
     Frame finish(std::uint64_t frame, Pending& p);
-    bool ready(std::uint64_t frame, const Pending& p) const;
+    void markLost(const std::vector<std::size_t>& boards, std::uint64_t frame, const std::string& why);
 
     const PartitionInfo& partition_;
     lut::StitchParams params_;

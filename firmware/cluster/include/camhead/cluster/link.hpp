@@ -6,7 +6,9 @@
 #include "camhead/cluster/assembly.hpp"
 #include "camhead/cluster/tile_link.hpp"
 
+#include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,7 +17,8 @@ namespace camhead::cluster {
 struct ConcentratorConfig {
     Endpoint listen;
     double bandwidthBytesPerS = 0; // each link's modelled bandwidth
-    std::uint64_t lateFrames = 2;  // the credit window is lateFrames + 1
+    std::uint64_t lateFrames = 2;  // the credit window; frames a cluster may be late
+    double lateMinS = 0.5;         // the wall-time lateness is never judged shorter than this
 };
 
 class Concentrator {
@@ -26,7 +29,12 @@ public:
     // acks when frames were assembled (call after taking frames out of assembler()).
     void poll(int timeoutMs);
     void sendAcks();
+    // The next assembled frame: the assembler's, or, when the next frame has waited more than
+    // lateFrames times the wall time a frame has taken so far (two frame periods of the rate
+    // the head actually runs at; at least lateMinS), that frame without the clusters it waits for.
+    std::optional<Assembler::Frame> nextFrame();
     Assembler& assembler() { return assembler_; }
+    const Assembler& assembler() const { return assembler_; }
     // Log lines (name, text): refusals, joins, the per-link bandwidth; each once.
     std::vector<std::pair<std::string, std::string>> takeEvents();
     std::size_t connections() const;
@@ -42,7 +50,9 @@ private:
         int board = -1;
         std::vector<std::uint8_t> buffer;
         std::uint64_t acked = 0;
+        std::uint64_t syncFrame = 0; // its sync, held until every cluster has said hello
     };
+    Status sendSync(Connection& c);
     void drop(Connection& c, const std::string& why);
     void readFrom(Connection& c);
     Status handle(Connection& c, const Header& header, std::span<const std::uint8_t> payload);
@@ -57,9 +67,13 @@ private:
     std::uint64_t rejected_ = 0;
     std::vector<double> need_;
     std::vector<std::uint64_t> received_;
+    std::chrono::steady_clock::time_point lastOut_{};
+    double frameWallS_ = 0; // mean wall time between frames out (after the first)
+    std::uint64_t out_ = 0;
 };
 
-// A cluster's end. connect() says hello and waits for the sync (a few seconds); sendTile
+// A cluster's end. connect() says hello and waits for the sync (at the start, the concentrator
+// answers when every cluster has said hello: all start at frame 1 together); sendTile
 // numbers the frame from the sync, waits for credit, and sends both messages. Errors mean the
 // link is down: the caller logs it and the next sendTile tries to connect again.
 class ClusterLink {
@@ -69,9 +83,11 @@ public:
     // Connects now (sendTile connects when it is not): localFrame is the next frame it sends.
     Status open(std::uint64_t localFrame) { return connect(localFrame); }
     bool connected() const { return socket_.open(); }
+    // The end of the stream: a bye after the last frame sent, then the link closed.
+    void close();
     std::uint64_t lastFrame() const { return lastFrame_; } // the link's number of the last frame sent
     std::uint64_t bytesSent() const { return bytesSent_; }
-    int syncTimeoutMs = 5000;
+    int syncTimeoutMs = 60000; // the start waits for every cluster's hello
     int creditTimeoutMs = 10000;
 
 private:

@@ -25,6 +25,7 @@ enum class Kind : std::uint16_t {
     owned = 3,    // cluster -> concentrator: RGB888 codes of the interior pixels it owns
     partials = 4, // cluster -> concentrator: partial records of its border pixels
     ack = 5,      // concentrator -> cluster: every frame up to `frame` is done (the credit)
+    bye = 6,      // cluster -> concentrator: its stream ends after `frame` (not a loss)
 };
 const char* kindName(Kind kind);
 

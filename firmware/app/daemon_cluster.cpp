@@ -1,0 +1,358 @@
+// camheadd as a cluster or a concentrator of a multi-board head (issue #22, docs/tile-link.md).
+//
+// A cluster streams as a single board does (its cameras, its stitcher, its own outputs if any)
+// and, after each frame, computes its share of the partition's panorama from the frames its
+// cameras delivered (lut::stitchBoard over its board LUT: the interior pixels it owns, final,
+// and partial sums for the border band) and sends it over the tile link. A concentrator has
+// no cameras: it listens, assembles the clusters' tiles per frame number and feeds the
+// assembled panorama to the usual outputs.
+#include "daemon.hpp"
+
+#include "camhead/cluster/tile_link.hpp"
+#include "camhead/lut/partition.hpp"
+#include "stop_signal.hpp"
+
+#include <chrono>
+#include <csignal>
+
+namespace camhead::app {
+
+namespace {
+
+// The cluster's share of every frame, to the concentrator. A link that is down is said once
+// (and counted); the cluster streams on and connects again at the next frame.
+class TileSink final : public pipeline::FrameSink {
+public:
+    TileSink(ClusterRun& run, Log& log, platform::Platform& platform) : run_(run), log_(log), platform_(platform) {}
+    Status open(int, int, double) override { return ok(); }
+    Status write(const image::Image8&, std::uint64_t) override { return ok(); }
+    Status close() override
+    {
+        run_.link->close(); // a bye: the concentrator does not count the end as a loss
+        return ok();
+    }
+    const std::string& spec() const override { return spec_; }
+    bool wantsSources(std::uint64_t) const override { return true; }
+
+    Status writeSources(const pipeline::SourceFrames& sources) override
+    {
+        const auto& board = run_.partition.boards[std::size_t(run_.board)];
+        if (sources.cameras.size() != board.cameras) {
+            ++run_.tilesUnsent;
+            if (!camerasWarned_)
+                log_.warn("tile_link", "frame " + std::to_string(sources.index) + ": " +
+                                           std::to_string(sources.cameras.size()) + " of the board's " +
+                                           std::to_string(board.cameras) +
+                                           " cameras stitched: no tile sent (the concentrator counts it late)");
+            camerasWarned_ = true;
+            return ok();
+        }
+        std::vector<lut::SourceFrame> frames;
+        for (const auto& c : sources.cameras)
+            frames.push_back({c.width, c.height, std::uint32_t(c.stride), c.rgb48});
+        lut::StitchParams params;
+        params.black = sources.black;
+        params.bits = int(sources.bits);
+        auto tile = lut::stitchBoard(*board.lut, board.region, run_.partition.width, frames, params);
+        if (!tile)
+            return fail(Error(tile.error()).context(spec_ + ": "));
+        const auto now = std::uint64_t(platform_.clock().now().count());
+        if (auto s = run_.link->sendTile(sources.index, now, *tile); !s) {
+            ++run_.tilesUnsent;
+            if (run_.linkWasUp || !downWarned_) {
+                ++run_.linkDowns;
+                log_.warn("tile_link", "frame " + std::to_string(sources.index) + ": link to " + run_.endpoint +
+                                           " down: " + s.error().message() +
+                                           " (streaming on, connecting again each frame)");
+            }
+            run_.linkWasUp = false;
+            downWarned_ = true;
+            return ok();
+        }
+        if (!run_.linkWasUp)
+            log_.info("tile_link", "link to " + run_.endpoint + " up: frame " + std::to_string(sources.index) +
+                                       " is the concentrator's frame " + std::to_string(run_.link->lastFrame()));
+        run_.linkWasUp = true;
+        ++run_.tilesSent;
+        return ok();
+    }
+
+private:
+    ClusterRun& run_;
+    Log& log_;
+    platform::Platform& platform_;
+    std::string spec_ = "tile-link";
+    bool camerasWarned_ = false, downWarned_ = false;
+};
+
+std::string mbps(double bytesPerS)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3f MB/s", bytesPerS / 1e6);
+    return text;
+}
+
+} // namespace
+
+// The link's endpoint (--tile-link or the board file's) and the partition (a cluster keeps its
+// board LUT); nothing when either is refused (logged: a usage error).
+std::optional<cluster::Endpoint> Daemon::openLink(ClusterRun& run, const std::string& endpointKey)
+{
+    const auto& desc = platform_.board();
+    run.bandwidth = desc.link->bandwidthBytesPerS;
+    run.endpoint = options_.tileLink.empty() ? desc.link->endpoint : options_.tileLink;
+    auto endpoint = cluster::parseEndpoint(run.endpoint);
+    if (!endpoint) {
+        log_.error("tile_link", endpointKey + endpoint.error().message());
+        return std::nullopt;
+    }
+    auto partition = cluster::loadPartitionInfo(desc.link->partition, run.board);
+    if (!partition) {
+        log_.error("tile_link", "link.partition: " + partition.error().describe());
+        return std::nullopt;
+    }
+    run.partition = std::move(*partition);
+    return *endpoint;
+}
+
+// A cluster board: its partition and board LUT checked against its rig, its link's need
+// against the modelled bandwidth (a mode that does not fit is refused: exit 2), and the link.
+int Daemon::startCluster()
+{
+    const auto& desc = platform_.board();
+    if (desc.role != board::Role::cluster)
+        return exitOk;
+    auto run = std::make_unique<ClusterRun>();
+    run->board = desc.link->board;
+    auto endpoint = openLink(*run, "link.concentrator: ");
+    if (!endpoint)
+        return exitUsage;
+    if (std::size_t(run->board) >= run->partition.boards.size()) {
+        log_.error("tile_link", "link.board " + std::to_string(run->board) + ": the partition has " +
+                                    std::to_string(run->partition.boards.size()) + " boards");
+        return exitUsage;
+    }
+    const auto& mine = run->partition.boards[std::size_t(run->board)];
+    const auto rig = streamer_->lut(); // the cameras the streamer stitches, in slot order
+    if (!rig) {
+        log_.error("tile_link", rig.error().describe());
+        return exitFailed;
+    }
+    bool same = rig->cameras.size() == mine.lut->cameras.size();
+    for (std::size_t c = 0; same && c < rig->cameras.size(); ++c)
+        same = rig->cameras[c].id == mine.lut->cameras[c].id && rig->cameras[c].width == mine.lut->cameras[c].width &&
+               rig->cameras[c].height == mine.lut->cameras[c].height;
+    if (!same) {
+        std::string ids;
+        for (const auto& c : mine.lut->cameras)
+            ids += (ids.empty() ? "" : ", ") + c.id;
+        log_.error("tile_link", "board " + std::to_string(run->board) + " of partition " +
+                                    desc.link->partition.string() + " has cameras " + ids +
+                                    "; the board's rig streams others (or not all of them)");
+        return exitUsage;
+    }
+    const double period = double(streamer_->framePeriod().count());
+    const double fps = period > 0 ? 1e9 / period : 30.0;
+    run->need = double(run->partition.tileBytes(std::size_t(run->board))) * fps;
+    const std::string needText = "tiles of " + std::to_string(run->partition.tileBytes(std::size_t(run->board))) +
+                                 " bytes a frame at " + std::to_string(fps).substr(0, 6) + " fps: " +
+                                 cluster::bandwidthText(run->need, run->bandwidth);
+    if (run->need > run->bandwidth) {
+        log_.error("tile_link", "this mode does not fit the link: " + needText +
+                                    " (a smaller panorama, fewer border pixels or a faster link)");
+        return exitUsage;
+    }
+    log_.info("tile_link", "cluster board " + std::to_string(run->board) + " of " +
+                               std::to_string(run->partition.boards.size()) + ", " + needText);
+    cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc, 0,
+                         std::uint64_t(period > 0 ? period : 1e9 / 30)};
+    run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
+                                                       std::uint16_t(run->partition.boards.size()), hello);
+    cluster_ = std::move(run);
+    return exitOk;
+}
+
+pipeline::FrameSink* Daemon::addTileSink(Sinks& sinks)
+{
+    if (!cluster_ || !cluster_->link)
+        return nullptr;
+    sinks.push_back(std::make_unique<TileSink>(*cluster_, log_, platform_));
+    return sinks.back().get();
+}
+
+// A concentrator board: the whole run. Assembles until --frames panoramas, a stop signal, or
+// every cluster gone (after all had joined); the exit code says whether some region was black.
+int Daemon::runConcentrator(FILE* out)
+{
+    const auto& desc = platform_.board();
+    auto run = std::make_unique<ClusterRun>();
+    auto endpoint = openLink(*run, "link.listen: ");
+    if (!endpoint)
+        return exitUsage;
+    if (std::size_t(desc.link->clusters) != run->partition.boards.size()) {
+        log_.error("tile_link", "link.clusters is " + std::to_string(desc.link->clusters) + ", the partition in " +
+                                    desc.link->partition.string() + " has " +
+                                    std::to_string(run->partition.boards.size()) + " boards");
+        return exitUsage;
+    }
+    options_.stream.width = run->partition.width;
+    options_.stream.height = run->partition.height;
+    auto conc = cluster::Concentrator::start(run->partition, {},
+                                             {*endpoint, run->bandwidth, std::uint64_t(desc.link->lateFrames), desc.link->lateMinS});
+    if (!conc) {
+        log_.error("tile_link", conc.error().describe());
+        return exitFailed;
+    }
+    run->concentrator = std::move(*conc);
+    cluster_ = std::move(run);
+    auto& concentrator = *cluster_->concentrator;
+    std::fprintf(out, "\nConcentrator: %zu clusters, %dx%d panoramas, listening on %s, links of %s\n",
+                 cluster_->partition.boards.size(), options_.stream.width, options_.stream.height,
+                 cluster_->endpoint.c_str(), mbps(cluster_->bandwidth).c_str());
+    for (std::size_t b = 0; b < cluster_->partition.boards.size(); ++b)
+        std::fprintf(out, "  cluster %zu: %zu owned pixels, %zu border partials, %llu bytes a frame\n", b,
+                     cluster_->partition.boards[b].layout.owned.size(),
+                     cluster_->partition.boards[b].layout.border.size(),
+                     static_cast<unsigned long long>(cluster_->partition.tileBytes(b)));
+    Sinks sinks;
+    if (const int code = openSinks(sinks); code != exitOk)
+        return code;
+    state_ = "streaming";
+    wallStart_ = std::chrono::steady_clock::now();
+    virtualStart_ = platform_.clock().now();
+    int code = exitOk;
+    const auto joinDeadline = wallStart_ + std::chrono::milliseconds(std::int64_t(desc.link->joinTimeoutS * 1000));
+    const auto emit = [&](cluster::Assembler::Frame frame) {
+        panorama_.width = options_.stream.width;
+        panorama_.height = options_.stream.height;
+        panorama_.channels = 3;
+        panorama_.samples = std::move(frame.rgb);
+        noteFrame();
+        for (auto& sink : sinks)
+            if (auto s = sink->write(panorama_, frame_); !s) {
+                log_.error("output", s.error().message());
+                code = exitFailed;
+            }
+    };
+    bool joined = false;
+    while ((options_.frames < 0 || frame_ < std::uint64_t(options_.frames)) && !stopSignal() && code == exitOk) {
+        concentrator.poll(100);
+        for (auto& [name, text] : concentrator.takeEvents())
+            log_.info(name, text);
+        while ((options_.frames < 0 || frame_ < std::uint64_t(options_.frames)) && code == exitOk)
+            if (auto frame = concentrator.nextFrame())
+                emit(std::move(*frame));
+            else
+                break;
+        concentrator.sendAcks();
+        for (auto& [name, text] : concentrator.takeEvents())
+            log_.warn(name, text);
+        if (!joined && concentrator.assembler().everyoneJoined()) {
+            joined = true;
+            cluster_->joinWaitMs = std::uint64_t(
+                std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - wallStart_)
+                    .count());
+        }
+        if (!joined && std::chrono::steady_clock::now() > joinDeadline) {
+            std::string missing;
+            for (std::size_t b = 0; b < cluster_->partition.boards.size(); ++b)
+                if (!concentrator.assembler().up(b))
+                    missing += (missing.empty() ? "" : ", ") + std::to_string(b);
+            log_.error("tile_link", "clusters " + missing + " did not join within " +
+                                        std::to_string(desc.link->joinTimeoutS) + " s");
+            code = exitFailed;
+        }
+        if (joined && concentrator.connections() == 0) {
+            // Every cluster has left: what is held goes out as it is, then the run ends.
+            while ((options_.frames < 0 || frame_ < std::uint64_t(options_.frames)) && code == exitOk)
+                if (auto frame = concentrator.assembler().flush())
+                    emit(std::move(*frame));
+                else
+                    break;
+            log_.info("tile_link", "every cluster has left after frame " + std::to_string(frame_));
+            break;
+        }
+    }
+    state_ = "stopping";
+    if (const int signo = stopSignal()) {
+        log_.info("signal", std::string("stopping on ") + (signo == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " +
+                                std::to_string(frame_));
+        code = exitStopped;
+    }
+    for (auto& sink : sinks)
+        if (auto s = sink->close(); !s) {
+            log_.error("output", s.error().message());
+            code = exitFailed;
+        }
+    const auto& st = concentrator.assembler().stats();
+    std::fprintf(out,
+                 "\nAssembled %llu panoramas (%llu complete, %llu with a cluster's region black), %llu frames "
+                 "skipped while clusters joined, %llu late tiles, %llu messages refused, %llu losses, %llu returns; "
+                 "assembly latency at most %llu frames (mean %.2f), %.2f s wall\n",
+                 static_cast<unsigned long long>(st.assembled), static_cast<unsigned long long>(st.complete),
+                 static_cast<unsigned long long>(st.degraded), static_cast<unsigned long long>(st.skipped),
+                 static_cast<unsigned long long>(st.lateTiles), static_cast<unsigned long long>(concentrator.rejected()),
+                 static_cast<unsigned long long>(st.losses), static_cast<unsigned long long>(st.returns),
+                 static_cast<unsigned long long>(st.latencyFramesMax),
+                 st.assembled ? double(st.latencyFramesSum) / double(st.assembled) : 0.0, wallSeconds());
+    for (std::size_t b = 0; b < cluster_->partition.boards.size(); ++b)
+        std::fprintf(out, "  cluster %zu: link needs %s, %llu frames without it\n", b,
+                     mbps(concentrator.linkNeed()[b]).c_str(), static_cast<unsigned long long>(st.lostFrames[b]));
+    if (code == exitOk && (st.degraded > 0 || st.losses > 0))
+        code = exitDegraded;
+    return code;
+}
+
+// "tile_link" in the stats: a cluster's link, or the concentrator's assembly.
+nlohmann::json Daemon::tileLinkStats() const
+{
+    if (!cluster_)
+        return nullptr;
+    Json out = {{"role", board::roleName(platform_.board().role)},
+                {"endpoint", cluster_->endpoint},
+                {"bandwidth_bytes_per_s", cluster_->bandwidth},
+                {"boards", cluster_->partition.boards.size()},
+                {"width", cluster_->partition.width},
+                {"height", cluster_->partition.height}};
+    if (cluster_->link) {
+        out["board"] = cluster_->board;
+        out["tile_bytes_per_frame"] = cluster_->partition.tileBytes(std::size_t(cluster_->board));
+        out["need_bytes_per_s"] = cluster_->need;
+        out["tiles_sent"] = cluster_->tilesSent;
+        out["tiles_unsent"] = cluster_->tilesUnsent;
+        out["link_downs"] = cluster_->linkDowns;
+        out["bytes_sent"] = cluster_->link->bytesSent();
+        out["last_link_frame"] = cluster_->link->lastFrame();
+    }
+    if (cluster_->concentrator) {
+        const auto& c = *cluster_->concentrator;
+        const auto& st = c.assembler().stats();
+        Json links = Json::array();
+        const auto received = c.framesReceived();
+        for (std::size_t b = 0; b < cluster_->partition.boards.size(); ++b)
+            links.push_back({{"board", b},
+                             {"tile_bytes_per_frame", cluster_->partition.tileBytes(b)},
+                             {"need_bytes_per_s", c.linkNeed()[b]},
+                             {"frames_received", received[b]},
+                             {"frames_without_it", st.lostFrames[b]}});
+        out["assembled"] = st.assembled;
+        out["complete"] = st.complete;
+        out["degraded"] = st.degraded;
+        out["skipped_while_joining"] = st.skipped;
+        out["late_tiles"] = st.lateTiles;
+        out["rejected_messages"] = c.rejected();
+        out["losses"] = st.losses;
+        out["returns"] = st.returns;
+        out["ended"] = st.ended;
+        out["latency_frames_max"] = st.latencyFramesMax;
+        out["latency_frames_mean"] = st.assembled ? double(st.latencyFramesSum) / double(st.assembled) : 0.0;
+        out["max_pending_frames"] = st.maxPendingFrames;
+        out["max_timestamp_spread_ns"] = st.maxTimestampSpreadNs;
+        out["join_wait_ms"] = cluster_->joinWaitMs;
+        out["output_bytes_per_frame"] = std::uint64_t(cluster_->partition.width) * std::uint64_t(cluster_->partition.height) * 3;
+        out["links"] = links;
+    }
+    return out;
+}
+
+} // namespace camhead::app

@@ -1,0 +1,30 @@
+// camheadd on a board of a multi-board head (issue #22, docs/tile-link.md): a cluster's tile
+// sink (its share of every frame, from its cameras' frames and its board LUT, over the tile
+// link) and the concentrator's state. The Daemon runs them (daemon_cluster.cpp).
+#pragma once
+
+#include "camhead/cluster/assembly.hpp"
+#include "camhead/cluster/link.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace camhead::app {
+
+struct ClusterRun {
+    cluster::PartitionInfo partition;
+    int board = -1; // a cluster's board index
+    double bandwidth = 0;
+    double need = 0; // bytes/s this cluster's link needs at its frame rate
+    std::string endpoint;
+    // A cluster:
+    std::unique_ptr<cluster::ClusterLink> link;
+    std::uint64_t tilesSent = 0, tilesUnsent = 0, linkDowns = 0;
+    bool linkWasUp = false;
+    // A concentrator:
+    std::unique_ptr<cluster::Concentrator> concentrator;
+    std::uint64_t joinWaitMs = 0;
+};
+
+} // namespace camhead::app

@@ -1,0 +1,215 @@
+// camheadd as a head of several boards (docs/tile-link.md): ring8-imx219-320 at 64x32 over two
+// emulated cluster boards of four cameras (emu-ring8-small's sensors) and a concentrator, each
+// the unchanged camheadd on a Unix socket. A whole run; a cluster killed mid-stream and started
+// again; board files and modes refused before streaming.
+#include "../daemon/camheadd_run.hpp"
+
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/image/image.hpp"
+#include "camhead/lut/lut_builder.hpp"
+#include "camhead/lut/panorama_grid.hpp"
+#include "camhead/lut/partition.hpp"
+
+#include <fstream>
+
+using namespace camhead;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const fs::path source = CAMHEAD_SOURCE_DIR;
+const std::string scene = std::string(CAMHEAD_DATA_DIR) + "/scenes/pannellum_examplepano.jpg";
+
+void writeJson(const fs::path& file, const json& doc) { std::ofstream(file) << doc.dump(2) << "\n"; }
+
+// DIR/partition (2 boards), DIR/cluster{0,1}/ (rig and board), DIR/concentrator/board.json.
+struct Head {
+    fs::path dir;
+    std::string link;
+    explicit Head(const std::string& name, double bandwidth = 125e6) : dir(test::scratch(name))
+    {
+        link = "unix:" + (dir / "link.sock").string();
+        const auto rigFile = source / "bsp/emu-ring8-small/ring8-imx219-320.json";
+        auto rig = calib::loadRig(rigFile, calib::RigFormat::camhead);
+        REQUIRE(rig);
+        auto grid = lut::PanoramaGrid::create(lut::PanoramaGrid::defaults(lut::GridType::equirect, 64, 32));
+        REQUIRE(grid);
+        lut::BuildOptions options;
+        options.k = 2;
+        options.sigmaR = 0;
+        auto built = lut::buildLut(*rig, *grid, options);
+        REQUIRE(built);
+        auto part = lut::partitionLut(built->lut, lut::contiguousAssignment(8, 2));
+        REQUIRE(part);
+        REQUIRE(lut::writePartition(*part, built->lut, {rig->name, "/nonexistent.lut", 0}, dir / "partition"));
+        const json rigDoc = test::readJson(rigFile);
+        const json small = test::readJson(source / "bsp/emu-ring8-small/board.json");
+        for (int c = 0; c < 2; ++c) {
+            const auto folder = dir / ("cluster" + std::to_string(c));
+            fs::create_directories(folder);
+            json sub = rigDoc;
+            sub["cameras"] = json::array();
+            for (int i = 0; i < 4; ++i)
+                sub["cameras"].push_back(rigDoc["cameras"][std::size_t(4 * c + i)]);
+            writeJson(folder / "rig.json", sub);
+            json board = small;
+            board.erase("hdmi");
+            board["name"] = "cluster" + std::to_string(c);
+            board["rig"] = "rig.json";
+            board["sensors"] = json::array();
+            for (int i = 0; i < 4; ++i)
+                board["sensors"].push_back(small["sensors"][std::size_t(i)]);
+            board["role"] = "cluster";
+            board["link"] = {{"concentrator", link}, {"board", c}, {"partition", "../partition"},
+                             {"bandwidth_bytes_per_s", bandwidth}};
+            writeJson(folder / "board.json", board);
+        }
+        fs::create_directories(dir / "concentrator");
+        writeJson(dir / "concentrator/board.json",
+                  {{"schema", "camhead-board/1"}, {"name", "concentrator"}, {"emulated", true},
+                   {"design", "panohead"}, {"rig", rigFile.string()}, {"role", "concentrator"},
+                   {"link", {{"listen", link}, {"clusters", 2}, {"partition", "../partition"},
+                             {"bandwidth_bytes_per_s", bandwidth}, {"join_timeout_s", 30}}},
+                   {"memory", {{"emu_base", "0x10000000"}, {"emu_size", "0x1000000"}}}});
+    }
+    std::string concentrator(const std::string& frames) const
+    {
+        return test::camheadd + " --board " + (dir / "concentrator").string() + " --frames " + frames +
+               " --output png:" + (dir / "pano").string() + " --snapshot-every 1 --stats-json " +
+               (dir / "concentrator.json").string() + " > " + (dir / "concentrator.log").string() + " 2>&1";
+    }
+    std::string cluster(int c, const std::string& frames, const std::string& log) const
+    {
+        return test::camheadd + " --board " + (dir / ("cluster" + std::to_string(c))).string() + " --scene " + scene +
+               " --frames " + frames + " --size 32x16 --no-lut-cache > " + (dir / log).string() + " 2>&1";
+    }
+    std::string png(int frame) const
+    {
+        char name[32];
+        std::snprintf(name, sizeof name, "panorama-%04d.png", frame);
+        return (dir / "pano" / name).string();
+    }
+};
+
+std::size_t blackPixels(const std::string& png)
+{
+    auto image = image::readPng8(png);
+    REQUIRE(image);
+    std::size_t black = 0;
+    for (std::size_t i = 0; i + 2 < image->samples.size(); i += 3)
+        black += image->samples[i] == 0 && image->samples[i + 1] == 0 && image->samples[i + 2] == 0 ? 1 : 0;
+    return black;
+}
+
+std::string text(const fs::path& file)
+{
+    std::ifstream in(file);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+} // namespace
+
+TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][daemon][run]")
+{
+    const Head head("cluster-head");
+    fs::create_directories(head.dir / "pano");
+    const auto r = test::runCommand("(" + head.concentrator("3") + "; echo concentrator=$? > " +
+                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log") + " & " +
+                                    head.cluster(1, "3", "c1.log") + " & wait");
+    INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log"));
+    CHECK(text(head.dir / "code") == "concentrator=0\n");
+    const auto stats = test::readJson(head.dir / "concentrator.json");
+    const auto& link = stats["tile_link"];
+    CHECK(link["assembled"] == 3);
+    CHECK(link["complete"] == 3);
+    CHECK(link["losses"] == 0);
+    CHECK(link["rejected_messages"] == 0);
+    CHECK(link["output_bytes_per_frame"] == 64 * 32 * 3);
+    CHECK(link["links"][0]["need_bytes_per_s"].get<double>() > 0);
+    CHECK(fs::exists(head.png(3)));
+    CHECK_THAT(text(head.dir / "c0.log"), Catch::Contains("cluster board 0 of 2"));
+}
+
+TEST_CASE("a cluster killed mid-stream: the concentrator streams on with its region black", "[cluster][daemon][fault]")
+{
+    const Head head("cluster-kill");
+    fs::create_directories(head.dir / "pano");
+    // Cluster 1 is killed (SIGKILL) once panorama 2 is out; the concentrator is stopped
+    // (SIGTERM) once the third panorama after the loss is out (its credit of 2 frames: at
+    // least two without it). (A cluster coming back is
+    // test_tile_link's: a restart costs a bring-up.)
+    const auto until = [](const std::string& condition) { // 20 s at most: a failure ends, not hangs
+        return "i=0; until " + condition + " || [ $i -ge 1000 ]; do sleep 0.02; i=$((i + 1)); done; ";
+    };
+    const std::string log = (head.dir / "concentrator.log").string();
+    const auto r = test::runCommand(
+        "(" + head.concentrator("inf") + ") & CONC=$!; " + head.cluster(0, "inf", "c0.log") + " & C0=$!; " +
+        head.cluster(1, "inf", "c1.log") + " & C1=$!; " + until("[ -e " + head.png(2) + " ]") + "kill -9 $C1; " +
+        until("grep -q 'cluster 1 link down before frame' " + log) +
+        "N=$(grep -o 'link down before frame [0-9]*' " + log + " | grep -o '[0-9]*$'); " +
+        until("[ -e " + (head.dir / "pano").string() + "/panorama-$(printf %04d $((N + 3))).png ]") +
+        "kill -TERM $CONC; wait $CONC; echo concentrator=$?; kill $C0; wait");
+    const auto logText = text(log);
+    INFO(logText);
+    CHECK_THAT(r.out, Catch::Contains("concentrator=4")); // stopped by SIGTERM
+    const auto stats = test::readJson(head.dir / "concentrator.json");
+    const auto& link = stats["tile_link"];
+    CHECK(link["losses"] == 1);
+    CHECK(link["returns"] == 0);
+    CHECK(link["links"][1]["frames_without_it"].get<int>() >= 2);
+    CHECK(link["links"][0]["frames_without_it"] == 0);
+    CHECK(link["complete"].get<int>() >= 2); // before the kill
+    CHECK(link["degraded"].get<int>() >= 2);
+    // Logged once.
+    std::size_t downs = 0, pos = 0;
+    while ((pos = logText.find("cluster 1 link down", pos)) != std::string::npos) {
+        ++downs;
+        ++pos;
+    }
+    CHECK(downs == 1);
+    // Frame 1 is whole; the last frames (those without cluster 1: it may have sent a frame or
+    // two past the one its loss was logged before) black where cluster 1 owns pixels.
+    const int last = link["assembled"].get<int>();
+    REQUIRE(last >= 4);
+    CHECK(blackPixels(head.png(last)) > blackPixels(head.png(1)));
+    CHECK(blackPixels(head.png(last - 1)) == blackPixels(head.png(last)));
+}
+
+TEST_CASE("board files and modes a head refuses before streaming", "[cluster][daemon][refuse]")
+{
+    SECTION("a mode whose tiles do not fit the link: exit 2 with the need")
+    {
+        const Head head("cluster-slow", 1000.0); // 1 kB/s
+        const auto r = test::runCommand(head.cluster(0, "2", "c0.log") + "; echo code=$?");
+        const auto log = text(head.dir / "c0.log");
+        INFO(log);
+        CHECK_THAT(r.out, Catch::Contains("code=2"));
+        CHECK_THAT(log, Catch::Contains("does not fit the link"));
+        CHECK_THAT(log, Catch::Contains("MB/s of 0.001 MB/s"));
+    }
+    SECTION("bad role keys, each named by its JSON path")
+    {
+        const Head head("cluster-keys");
+        const auto boardFile = head.dir / "cluster0/board.json";
+        const json good = test::readJson(boardFile);
+        const std::vector<std::pair<std::function<void(json&)>, std::string>> edits{
+            {[](json& b) { b["role"] = "clustr"; }, "$.role: \"clustr\" is not a role"},
+            {[](json& b) { b.erase("link"); }, "$.link"},
+            {[](json& b) { b["link"]["concentrator"] = "udp:1"; }, "$.link.concentrator"},
+            {[](json& b) { b["link"]["bandwidth_bytes_per_s"] = 0; }, "$.link.bandwidth_bytes_per_s"},
+            {[](json& b) { b["link"]["partition"] = "nowhere"; }, "$.link.partition: no partition.json"},
+            {[](json& b) { b["frame_sync"] = "ptp"; }, "$.frame_sync: \"ptp\" is not supported yet"},
+            {[](json& b) { b["link"]["clusters"] = 2; }, "$.link"},
+        };
+        for (const auto& [edit, words] : edits) {
+            json board = good;
+            edit(board);
+            writeJson(boardFile, board);
+            const auto r = test::run("--board " + (head.dir / "cluster0").string() + " --frames 1");
+            INFO(words << "\n" << r.out);
+            CHECK(r.code == 2);
+            CHECK_THAT(r.out, Catch::Contains(words));
+        }
+    }
+}
