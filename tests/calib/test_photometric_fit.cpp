@@ -35,6 +35,18 @@ Rig withoutPhotometry(Rig rig)
     return rig;
 }
 
+// The ring8 rig at 1/8 perturbed with `seed` (default geometry, the gain and colour amounts given).
+Rig seededTruth(std::uint64_t seed, double gainFraction, double colourFraction)
+{
+    PerturbOptions options;
+    options.seed = seed;
+    options.gainFraction = gainFraction;
+    options.colourFraction = colourFraction;
+    auto truth = perturbRig(ring8Eighth(), options);
+    REQUIRE(truth);
+    return truth->truth;
+}
+
 std::vector<std::array<double, 3>> fittedSensitivity(const PhotometricFit& fit)
 {
     std::vector<std::array<double, 3>> out;
@@ -47,17 +59,12 @@ std::vector<std::array<double, 3>> fittedSensitivity(const PhotometricFit& fit)
 
 TEST_CASE("fitPhotometry recovers a seeded truth rig's gains and colours from the overlaps", "[calib][photometric]")
 {
-    PerturbOptions options;
-    options.seed = 5;
-    options.gainFraction = 0.06;
-    options.colourFraction = 0.04;
-    auto truth = perturbRig(ring8Eighth(), options);
-    REQUIRE(truth);
-    const auto capture = test::renderPhotometric(truth->truth, 5);
-    const Rig given = withoutPhotometry(truth->truth);
+    const Rig truth = seededTruth(5, 0.06, 0.04);
+    const auto capture = test::renderPhotometric(truth, 5);
+    const Rig given = withoutPhotometry(truth);
     auto fit = fitPhotometry(given, capture.frames);
     REQUIRE(fit);
-    const auto expected = test::gaugedSensitivity(truth->truth);
+    const auto expected = test::gaugedSensitivity(truth);
     const auto nominal = test::gaugedSensitivity(given);
     const double before = test::worstSensitivityError(nominal, expected);
     const double after = test::worstSensitivityError(fittedSensitivity(*fit), expected);
@@ -94,13 +101,9 @@ TEST_CASE("fitPhotometry recovers a seeded truth rig's gains and colours from th
 TEST_CASE("fitPhotometry: a camera without a frame is not fitted; a frame of the wrong size is refused",
           "[calib][photometric]")
 {
-    PerturbOptions options;
-    options.seed = 9;
-    options.gainFraction = 0.05;
-    auto truth = perturbRig(ring8Eighth(), options);
-    REQUIRE(truth);
-    auto capture = test::renderPhotometric(truth->truth, 9);
-    const Rig given = withoutPhotometry(truth->truth);
+    const Rig truth = seededTruth(9, 0.05, 0);
+    auto capture = test::renderPhotometric(truth, 9);
+    const Rig given = withoutPhotometry(truth);
     auto frames = capture.frames;
     frames[4] = {}; // camera 4 missing: the ring is still connected through the other side
     auto fit = fitPhotometry(given, frames);
@@ -111,7 +114,7 @@ TEST_CASE("fitPhotometry: a camera without a frame is not fitted; a frame of the
     CHECK(fit->pairs.size() == 18); // without camera 4's 6
     // The others relative to each other: the ratio of two fitted cameras is the truth's.
     const double ratio = fit->cameras[2].gain / fit->cameras[6].gain;
-    CHECK(ratio == Approx(truth->truth.cameras[2].gain / truth->truth.cameras[6].gain).epsilon(0.005));
+    CHECK(ratio == Approx(truth.cameras[2].gain / truth.cameras[6].gain).epsilon(0.005));
 
     frames = capture.frames;
     frames[1].width = 100;
@@ -233,15 +236,10 @@ TEST_CASE("emulated sensors scale the scene's R, G, B by the optics' channel sen
 
 TEST_CASE("fitPhotometry on noise-free frames keeps its samples and recovers the gains", "[calib][photometric]")
 {
-    PerturbOptions options;
-    options.seed = 2;
-    options.gainFraction = 0.05;
-    options.colourFraction = 0.03;
-    auto truth = perturbRig(ring8Eighth(), options);
-    REQUIRE(truth);
-    const auto capture = test::renderPhotometric(truth->truth, 2, 0.0); // only the rounding to codes
-    auto fit = fitPhotometry(withoutPhotometry(truth->truth), capture.frames);
+    const Rig truth = seededTruth(2, 0.05, 0.03);
+    const auto capture = test::renderPhotometric(truth, 2, 0.0); // only the rounding to codes
+    auto fit = fitPhotometry(withoutPhotometry(truth), capture.frames);
     REQUIRE(fit);
     CHECK(fit->outliers < fit->samples / 10);
-    CHECK(test::worstSensitivityError(fittedSensitivity(*fit), test::gaugedSensitivity(truth->truth)) < 0.005);
+    CHECK(test::worstSensitivityError(fittedSensitivity(*fit), test::gaugedSensitivity(truth)) < 0.005);
 }
