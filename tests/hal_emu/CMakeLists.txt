@@ -11,3 +11,10 @@ target_compile_definitions(test_chip_regs PRIVATE
     CAMHEAD_PYTHON3="${Python3_EXECUTABLE}"
     CAMHEAD_CHIPMAP_GEN="${CAMHEAD_CHIPMAP_GEN}"
     CAMHEAD_CHIPMAP_DIR="${CAMHEAD_CHIPMAP_DIR}")
+
+# Seam visibility of feather, Gaussian and multi-band blending on the shared photo (issue 21):
+# run by hand, not by ctest (CPU budget).
+add_executable(blend_seams blend_seams.cpp)
+target_link_libraries(blend_seams PRIVATE camhead_warnings camhead_hal_emu camhead_lut camhead_calib camhead_image)
+target_compile_definitions(blend_seams PRIVATE
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
