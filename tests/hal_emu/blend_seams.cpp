@@ -100,15 +100,9 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "blend_seams: %s\n", (!photo ? photo.error() : rig.error()).describe().c_str());
         return 1;
     }
-    for (auto& camera : rig->cameras) { // 1/divisor size, no vignetting: only the gains differ
-        camera.width /= divisor;
-        camera.height /= divisor;
-        camera.fx /= divisor;
-        camera.fy /= divisor;
-        camera.cx = (camera.cx + 0.5) / divisor - 0.5;
-        camera.cy = (camera.cy + 0.5) / divisor - 0.5;
+    *rig = rig->downscaled(divisor);
+    for (auto& camera : rig->cameras) // no vignetting: only the gains differ
         camera.vignetting = {0, 0, 0};
-    }
     const auto grid = lut::PanoramaGrid::create(lut::PanoramaGrid::defaults(lut::GridType::equirect, width, width / 2));
     if (!grid) {
         std::fprintf(stderr, "blend_seams: %s\n", grid.error().describe().c_str());
