@@ -5,6 +5,7 @@
 # concentrator and the clusters, and writes the assembled panoramas to OUT/pano.
 #
 #   bsp/emu-gigaeye/run.sh [WIDTHxHEIGHT [FRAMES]]      (default 256x128, 10 frames)
+#   SNAPSHOT=N: a PNG every N panoramas (and the last) instead of every one
 #
 # Needs build/firmware/app/camheadd and build/tools/lut/camhead-lut. OUT is
 # out/emu-gigaeye (the boards' link.partition points there); each board's log is OUT/<board>.log,
@@ -27,7 +28,7 @@ rm -rf "$OUT/pano" && mkdir -p "$OUT/pano"
 "$BUILD/tools/lut/camhead-lut" partition --rig "$ROOT/bsp/rigs/hemisphere49-vga.json" --lut "$OUT/hemi.lut" \
     --boards 7 --out "$OUT/partition" > "$OUT/partition.log"
 "$BUILD/firmware/app/camheadd" --board "$ROOT/bsp/emu-gigaeye/concentrator" --tile-link "$LINK" \
-    --frames "$FRAMES" --output "png:$OUT/pano" --snapshot-every 1 --stats-json "$OUT/concentrator.json" \
+    --frames "$FRAMES" --output "png:$OUT/pano" --snapshot-every "${SNAPSHOT:-1}" --stats-json "$OUT/concentrator.json" \
     > "$OUT/concentrator.log" 2>&1 &
 CONC=$!
 PIDS=()

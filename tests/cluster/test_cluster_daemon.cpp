@@ -27,6 +27,7 @@ void writeJson(const fs::path& file, const json& doc) { std::ofstream(file) << d
 struct Head {
     fs::path dir;
     std::string link;
+    lut::Partition partition;
     explicit Head(const std::string& name, double bandwidth = 125e6) : dir(test::scratch(name))
     {
         link = "unix:" + (dir / "link.sock").string();
@@ -43,6 +44,7 @@ struct Head {
         auto part = lut::partitionLut(built->lut, lut::contiguousAssignment(8, 2));
         REQUIRE(part);
         REQUIRE(lut::writePartition(*part, built->lut, {rig->name, "/nonexistent.lut", 0}, dir / "partition"));
+        partition = *part;
         const json rigDoc = test::readJson(rigFile);
         const json small = test::readJson(source / "bsp/emu-ring8-small/board.json");
         for (int c = 0; c < 2; ++c) {
@@ -79,10 +81,11 @@ struct Head {
                " --output png:" + (dir / "pano").string() + " --snapshot-every 1 --stats-json " +
                (dir / "concentrator.json").string() + " > " + (dir / "concentrator.log").string() + " 2>&1";
     }
-    std::string cluster(int c, const std::string& frames, const std::string& log) const
+    std::string cluster(int c, const std::string& frames, const std::string& log, const std::string& more = "") const
     {
         return test::camheadd + " --board " + (dir / ("cluster" + std::to_string(c))).string() + " --scene " + scene +
-               " --frames " + frames + " --size 32x16 --no-lut-cache > " + (dir / log).string() + " 2>&1";
+               " --frames " + frames + " --size 32x16 --no-lut-cache " + more + " > " + (dir / log).string() +
+               " 2>&1";
     }
     std::string png(int frame) const
     {
@@ -114,9 +117,11 @@ TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][
 {
     const Head head("cluster-head");
     fs::create_directories(head.dir / "pano");
+    // The clusters also write the camera frames they stitched (raw:DIR): the golden stitch's input.
+    const auto raw = [&](int c) { return "--output raw:" + (head.dir / ("raw" + std::to_string(c))).string(); };
     const auto r = test::runCommand("(" + head.concentrator("3") + "; echo concentrator=$? > " +
-                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log") + " & " +
-                                    head.cluster(1, "3", "c1.log") + " & wait");
+                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", raw(0)) +
+                                    " & " + head.cluster(1, "3", "c1.log", raw(1)) + " & wait");
     INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log"));
     CHECK(text(head.dir / "code") == "concentrator=0\n");
     const auto stats = test::readJson(head.dir / "concentrator.json");
@@ -129,6 +134,44 @@ TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][
     CHECK(link["links"][0]["need_bytes_per_s"].get<double>() > 0);
     CHECK(fs::exists(head.png(3)));
     CHECK_THAT(text(head.dir / "c0.log"), Catch::Contains("cluster board 0 of 2"));
+    // Panorama 2 is lut::stitchPartitioned of the frames the two clusters stitched for it
+    // (their frame 2: both started at link frame 1), byte for byte.
+    std::vector<std::vector<std::uint8_t>> bytes;
+    std::vector<lut::SourceFrame> frames;
+    unsigned bits = 0, black = 0;
+    for (int c = 0; c < 2; ++c) {
+        const auto dir = head.dir / ("raw" + std::to_string(c)) / "frame-000002";
+        const auto doc = test::readJson(dir / "frame.json");
+        bits = doc["bits"].get<unsigned>();
+        black = doc["black"].get<unsigned>();
+        const unsigned shift = doc["sample_shift"].get<unsigned>();
+        for (const auto& cam : doc["cameras"]) {
+            auto image = image::readPng16(dir / cam["file"].get<std::string>());
+            REQUIRE(image);
+            std::vector<std::uint8_t> rgb48(image->samples.size() * 2);
+            for (std::size_t i = 0; i < image->samples.size(); ++i) {
+                const auto code = static_cast<std::uint16_t>(image->samples[i] >> shift);
+                rgb48[2 * i] = static_cast<std::uint8_t>(code);
+                rgb48[2 * i + 1] = static_cast<std::uint8_t>(code >> 8);
+            }
+            bytes.push_back(std::move(rgb48));
+        }
+    }
+    REQUIRE(bytes.size() == 8);
+    for (const auto& b : bytes)
+        frames.push_back({320, 240, 320 * 6, b});
+    lut::StitchParams params;
+    params.black = black;
+    params.bits = int(bits);
+    auto golden = lut::stitchPartitioned(head.partition, frames, params);
+    REQUIRE(golden);
+    auto assembled = image::readPng8(head.png(2));
+    REQUIRE(assembled);
+    CHECK(assembled->samples == *golden);
+    std::size_t lit = 0;
+    for (const auto v : *golden)
+        lit += v > 0 ? 1 : 0;
+    CHECK(lit > golden->size() / 4); // the scene, not a black frame
 }
 
 TEST_CASE("a cluster killed mid-stream: the concentrator streams on with its region black", "[cluster][daemon][fault]")
