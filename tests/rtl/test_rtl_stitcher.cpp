@@ -381,6 +381,7 @@ void programScene(Rig& rig, Golden& golden, const Scene& s)
         {st::TONEMAP_CTRL::offset, s.tonemapCtrl},
         {st::TONEMAP_SCALE::offset, s.scale},
         {st::TONEMAP_WHITE::offset, s.white},
+        {st::MB_CTRL::offset, st::MB_CTRL::LEVELS::make(4)}, // off (the RTL core has no multi-band path)
         {st::HDR_CLIP::offset, s.clip},
         {st::HDR_CTRL::offset, s.hdrCtrl},
         {st::IRQ_ENABLE::offset, st::IRQ_ENABLE::DONE::mask | st::IRQ_ENABLE::ERROR::mask},
@@ -831,6 +832,8 @@ TEST_CASE("RTL stitcher: every error the model reports, with its code, status an
         {"source width 0", {}, {{st::CAM_SIZE::offset, st::CAM_SIZE::HEIGHT::make(base.camH)}}, 0, E::BAD_GEOMETRY},
         {"source stride shorter than a line", {}, {{st::CAM_STRIDE::offset, base.camW * 6 - 2}}, 0, E::BAD_GEOMETRY},
         {"HDR weight mode 3", {}, {{st::HDR_CTRL::offset, st::HDR_CTRL::WEIGHT::make(3)}}, st::CTRL::HDR_ENABLE::mask, E::LUT_FORMAT},
+        {"multi-band with 0 levels (the core has no multi-band path at all)", {},
+         {{st::MB_CTRL::offset, st::MB_CTRL::ENABLE::mask}}, 0, E::BAD_GEOMETRY},
         {"a camera beyond the LUT's camera count (pixels still written)",
          [](Scene& s) {
              const std::size_t header = hdr::HEADER_BYTES::read(s.lut);
