@@ -117,11 +117,12 @@ TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][
 {
     const Head head("cluster-head");
     fs::create_directories(head.dir / "pano");
-    // The clusters also write the camera frames they stitched (raw:DIR): the golden stitch's input.
-    const auto raw = [&](int c) { return "--output raw:" + (head.dir / ("raw" + std::to_string(c))).string(); };
+    // Cluster 0 also writes the camera frames it stitched for frame 2 (raw:DIR; one frame of one
+    // cluster: a 16-bit PNG takes a while to write).
+    const std::string raw = "--snapshot-every 2 --output raw:" + (head.dir / "raw0").string();
     const auto r = test::runCommand("(" + head.concentrator("3") + "; echo concentrator=$? > " +
-                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", raw(0)) +
-                                    " & " + head.cluster(1, "3", "c1.log", raw(1)) + " & wait");
+                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", raw) +
+                                    " & " + head.cluster(1, "3", "c1.log") + " & wait");
     INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log"));
     CHECK(text(head.dir / "code") == "concentrator=0\n");
     const auto stats = test::readJson(head.dir / "concentrator.json");
@@ -134,44 +135,49 @@ TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][
     CHECK(link["links"][0]["need_bytes_per_s"].get<double>() > 0);
     CHECK(fs::exists(head.png(3)));
     CHECK_THAT(text(head.dir / "c0.log"), Catch::Contains("cluster board 0 of 2"));
-    // Panorama 2 is lut::stitchPartitioned of the frames the two clusters stitched for it
-    // (their frame 2: both started at link frame 1), byte for byte.
+    // Panorama 2 holds, at every interior pixel cluster 0 owns, what lut::stitchBoard (the
+    // golden arithmetic of stitchPartitioned) makes of the frames it stitched for it (its frame 2:
+    // both clusters started at link frame 1), byte for byte; the border band's assembly from
+    // the partial sums is test_tile_link's (byte-identical to stitchPartitioned).
+    const auto dir = head.dir / "raw0" / "frame-000002";
+    const auto doc = test::readJson(dir / "frame.json");
+    const unsigned shift = doc["sample_shift"].get<unsigned>();
     std::vector<std::vector<std::uint8_t>> bytes;
-    std::vector<lut::SourceFrame> frames;
-    unsigned bits = 0, black = 0;
-    for (int c = 0; c < 2; ++c) {
-        const auto dir = head.dir / ("raw" + std::to_string(c)) / "frame-000002";
-        const auto doc = test::readJson(dir / "frame.json");
-        bits = doc["bits"].get<unsigned>();
-        black = doc["black"].get<unsigned>();
-        const unsigned shift = doc["sample_shift"].get<unsigned>();
-        for (const auto& cam : doc["cameras"]) {
-            auto image = image::readPng16(dir / cam["file"].get<std::string>());
-            REQUIRE(image);
-            std::vector<std::uint8_t> rgb48(image->samples.size() * 2);
-            for (std::size_t i = 0; i < image->samples.size(); ++i) {
-                const auto code = static_cast<std::uint16_t>(image->samples[i] >> shift);
-                rgb48[2 * i] = static_cast<std::uint8_t>(code);
-                rgb48[2 * i + 1] = static_cast<std::uint8_t>(code >> 8);
-            }
-            bytes.push_back(std::move(rgb48));
+    for (const auto& cam : doc["cameras"]) {
+        auto image = image::readPng16(dir / cam["file"].get<std::string>());
+        REQUIRE(image);
+        std::vector<std::uint8_t> rgb48(image->samples.size() * 2);
+        for (std::size_t i = 0; i < image->samples.size(); ++i) {
+            const auto code = static_cast<std::uint16_t>(image->samples[i] >> shift);
+            rgb48[2 * i] = static_cast<std::uint8_t>(code);
+            rgb48[2 * i + 1] = static_cast<std::uint8_t>(code >> 8);
         }
+        bytes.push_back(std::move(rgb48));
     }
-    REQUIRE(bytes.size() == 8);
+    REQUIRE(bytes.size() == 4);
+    std::vector<lut::SourceFrame> frames;
     for (const auto& b : bytes)
         frames.push_back({320, 240, 320 * 6, b});
     lut::StitchParams params;
-    params.black = black;
-    params.bits = int(bits);
-    auto golden = lut::stitchPartitioned(head.partition, frames, params);
-    REQUIRE(golden);
+    params.black = doc["black"].get<unsigned>();
+    params.bits = doc["bits"].get<int>();
+    const auto& board = head.partition.boards[0];
+    auto tile = lut::stitchBoard(board.lut, board.region, 64, frames, params);
+    REQUIRE(tile);
+    const auto layout = lut::boardLayout(board.lut, board.region, 64);
     auto assembled = image::readPng8(head.png(2));
     REQUIRE(assembled);
-    CHECK(assembled->samples == *golden);
-    std::size_t lit = 0;
-    for (const auto v : *golden)
-        lit += v > 0 ? 1 : 0;
-    CHECK(lit > golden->size() / 4); // the scene, not a black frame
+    REQUIRE(layout.owned.size() * 3 == tile->owned.size());
+    std::size_t same = 0, lit = 0;
+    for (std::size_t i = 0; i < layout.owned.size(); ++i) {
+        same += std::equal(tile->owned.begin() + std::ptrdiff_t(3 * i), tile->owned.begin() + std::ptrdiff_t(3 * i + 3),
+                           assembled->samples.begin() + std::ptrdiff_t(3 * layout.owned[i]))
+                    ? 1
+                    : 0;
+        lit += tile->owned[3 * i] + tile->owned[3 * i + 1] + tile->owned[3 * i + 2] > 0 ? 1 : 0;
+    }
+    CHECK(same == layout.owned.size());
+    CHECK(lit > layout.owned.size() / 2); // the scene, not a black frame
 }
 
 TEST_CASE("a cluster killed mid-stream: the concentrator streams on with its region black", "[cluster][daemon][fault]")

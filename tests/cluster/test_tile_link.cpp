@@ -263,6 +263,25 @@ TEST_CASE("the assembly equals stitchPartitioned; out-of-order tiles; a late and
         CHECK(third->missing.empty());
         CHECK(third->rgb == golden(three));
     }
+    SECTION("a hung cluster: expire() (the concentrator's wall-time rule) assembles without it, once")
+    {
+        for (std::size_t b = 0; b < kBoards; ++b)
+            if (b != 4)
+                feed(a, b, 1, tileOf(b, one));
+        CHECK_FALSE(a.next()); // waits for board 4
+        auto first = a.expire();
+        REQUIRE(first);
+        CHECK(first->missing == std::vector<std::size_t>{4});
+        CHECK(a.stats().losses == 1);
+        CHECK_FALSE(a.expire()); // nothing of frame 2 yet: nothing to assemble
+        for (std::size_t b = 0; b < kBoards; ++b)
+            if (b != 4)
+                feed(a, b, 2, tileOf(b, two));
+        auto second = a.next(); // board 4 is lost: not waited for
+        REQUIRE(second);
+        CHECK(second->missing == std::vector<std::size_t>{4});
+        CHECK(a.stats().losses == 1);
+    }
     SECTION("a link down: frames stop waiting for it at once")
     {
         a.leave(5);
