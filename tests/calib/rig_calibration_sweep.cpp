@@ -2,6 +2,7 @@
 //
 //   build/tests/calib/rig_calibration_sweep [--rig ring8-imx219|hemisphere49-vga|...] [--seeds N]
 //       [--first S] [--divisor D] [--refine rotation,focal,principal,distortion] [--panorama W]
+//       [--tilt DEG]
 //
 // For each seed: the shipped rig (sensors D times smaller, default 1: full size) perturbed by
 // camhead-calib perturb's defaults (0.5 degree per camera, +-1 % focal, +-2 / D px principal point,
@@ -14,10 +15,14 @@
 // the principal point error (px), for the nominal rig and the calibrated one; the seam error; and
 // with --panorama W the PSNR of a W x W/2 panorama (each direction from the camera that sees it
 // nearest its axis, vignetting corrected by the rig's model) against the scene, in covered pixels.
+// --tilt DEG adds a second capture with the head tipped by DEG about the world y axis (the shared
+// photo's sky is blank: a hemisphere's upper rows match nothing in the upright capture).
 #include "rig_frames.hpp"
 
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/calib/rig_perturb.hpp"
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <chrono>
@@ -25,6 +30,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -103,6 +109,7 @@ int main(int argc, char** argv)
 {
     std::string rigName = "ring8-imx219";
     int seeds = 5, first = 1, divisor = 1, panorama = 0;
+    double tiltDeg = 0;
     calib::CalibrationOptions options;
     options.holdUnmatched = true; // a camera that sees no texture stays nominal (counted)
     for (int i = 1; i < argc; ++i) {
@@ -122,6 +129,8 @@ int main(int argc, char** argv)
             first = std::atoi(value().c_str());
         else if (a == "--divisor")
             divisor = std::max(1, std::atoi(value().c_str()));
+        else if (a == "--tilt")
+            tiltDeg = std::atof(value().c_str());
         else if (a == "--panorama")
             panorama = std::atoi(value().c_str());
         else if (a == "--refine") {
@@ -133,7 +142,7 @@ int main(int argc, char** argv)
             options.refine.distortion = list.find("distortion") != std::string::npos;
         } else {
             std::fprintf(stderr, "usage: rig_calibration_sweep [--rig NAME] [--seeds N] [--first S] [--divisor D] "
-                                 "[--refine LIST] [--panorama W]\n");
+                                 "[--refine LIST] [--panorama W] [--tilt DEG]\n");
             return 2;
         }
     }
@@ -165,7 +174,18 @@ int main(int argc, char** argv)
             continue;
         }
         const auto capture = test::renderCapture(truth->truth, *scene);
-        auto matches = calib::matchFeatures(nominal, {capture}, pairs);
+        std::vector<calib::RigCapture> captures{capture};
+        if (tiltDeg != 0) {
+            // A second capture with the whole head tipped by tiltDeg about the world y axis (on
+            // its side on the tripod): the cameras that saw only sky see the ground and the
+            // horizon. The scene directions are free per capture, so the turn need not be known.
+            calib::Rig tipped = truth->truth;
+            const Eigen::Matrix3d turn = Eigen::AngleAxisd(tiltDeg * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+            for (auto& c : tipped.cameras)
+                c.rotation = turn * c.rotation;
+            captures.push_back(test::renderCapture(tipped, *scene));
+        }
+        auto matches = calib::matchFeatures(nominal, captures, pairs);
         if (!matches) {
             std::printf("seed %d: %s\n", seed, matches.error().describe().c_str());
             return 1;
@@ -229,6 +249,12 @@ int main(int argc, char** argv)
             psnrAfter.v.push_back(panoramaPsnr(result->rig, capture, *scene, panorama));
             std::printf(", PSNR %.2f -> %.2f dB", psnrBefore.v.back(), psnrAfter.v.back());
         }
+        std::string unmatchedIds;
+        for (const auto& c : result->cameras)
+            if (c.unmatched)
+                unmatchedIds += " " + c.id;
+        if (!unmatchedIds.empty())
+            std::printf("\n          without matches (kept nominal):%s", unmatchedIds.c_str());
         std::printf("\n");
         std::fflush(stdout);
     }
