@@ -20,6 +20,8 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 // Per camera: rotation w (3), focal scale s (1), principal point (2), distortion (5).
 constexpr int K = 11;
 constexpr int kRot = 0, kFocal = 3, kPrincipal = 4, kDistortion = 6;
+// The prior's standard deviations: focal scale (2 %) and each distortion coefficient.
+constexpr double kFocalPrior = 0.02, kDistortionPrior = 0.01;
 
 int distortionCount(LensModel model)
 {
@@ -223,6 +225,12 @@ public:
 private:
     double gaugeWeight() const { return 1e3 / double(states_.size()); }
 
+    static double priorSigma(int k) { return k == kFocal ? kFocalPrior : kDistortionPrior; }
+    static double value(const CameraState& s, int k)
+    {
+        return k == kFocal ? s.focalScale : s.distortion[std::size_t(k - kDistortion)];
+    }
+
     Eigen::Vector3d meanCorrection(const std::vector<CameraState>& states) const
     {
         Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -246,6 +254,12 @@ private:
         }
         if (rotationActive_)
             cost += (gaugeWeight() * meanCorrection(states)).squaredNorm();
+        for (std::size_t c = 0; c < states.size(); ++c)
+            for (int k = kFocal; k < K; ++k)
+                if (active_[c][std::size_t(k)] && k != kPrincipal && k != kPrincipal + 1) {
+                    const double r = value(states[c], k) / priorSigma(k);
+                    cost += r * r;
+                }
         return cost;
     }
 
@@ -362,6 +376,18 @@ private:
                 g.segment<3>(Eigen::Index(c) * K) += w * r;
             }
         }
+        // The prior on the lens (a CAD or data-sheet value is not far off): focal and distortion
+        // held near the nominal with a standard deviation of kFocalPrior and kDistortionPrior, a
+        // weak pull that well-observed cameras do not feel and that keeps a camera with a narrow
+        // overlap from trading focal length against distortion.
+        for (std::size_t c = 0; c < states_.size(); ++c)
+            for (int k = kFocal; k < K; ++k)
+                if (k != kPrincipal && k != kPrincipal + 1) {
+                    const Eigen::Index i = Eigen::Index(c) * K + k;
+                    const double w = 1 / (priorSigma(k) * priorSigma(k));
+                    h(i, i) += w;
+                    g(i) += w * value(states_[c], k);
+                }
         for (Eigen::Index i = 0; i < n; ++i) {
             if (!active_[std::size_t(i / K)][std::size_t(i % K)]) {
                 h.row(i).setZero();
