@@ -72,7 +72,9 @@ struct Head {
                   {{"schema", "camhead-board/1"}, {"name", "concentrator"}, {"emulated", true},
                    {"design", "panohead"}, {"rig", rigFile.string()}, {"role", "concentrator"},
                    {"link", {{"listen", link}, {"clusters", 2}, {"partition", "../partition"},
-                             {"bandwidth_bytes_per_s", bandwidth}, {"join_timeout_s", 30}}},
+                             {"bandwidth_bytes_per_s", bandwidth}, {"join_timeout_s", 30},
+                             // No wall-time lateness here (ASan, qemu): losses are links closing.
+                             {"late_min_s", 60}}},
                    {"memory", {{"emu_base", "0x10000000"}, {"emu_size", "0x1000000"}}}});
     }
     std::string concentrator(const std::string& frames) const
