@@ -31,7 +31,9 @@ const char* const kRigUsage = R"(  camhead-calib rig --nominal RIG --frames DIR/
     degrees of the nominal geometry, RANSAC on the pair's rotation), then a bundle adjustment
     (Huber loss) moves, per camera, what --refine lists (default rotation,focal): the rotation,
     fx and fy by one scale, the principal point (held at RIG's when the overlaps do not determine
-    it to 0.5 px), the distortion coefficients. Scene points are directions at infinity (a scene
+    it to 0.5 px), the distortion coefficients (focal and distortion under a weak prior
+    towards RIG's: 2 %, 0.01). Several --frames may show the head in different poses (tipped
+    on its side: cameras that saw only sky see texture); the poses need not be known. Scene points are directions at infinity (a scene
     metres away): positions are kept. The overlaps cannot see a turn of the whole rig: the mean
     rotation correction is held at zero (the rig keeps RIG's average orientation). A pair with
     fewer than N (12) matches is not used; a camera left without a used pair is a failure, or

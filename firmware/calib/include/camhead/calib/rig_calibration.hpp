@@ -14,6 +14,9 @@
 // two cameras; the residual is the pixel distance between where the camera projects it and where
 // the feature was found, with a Huber loss. Levenberg-Marquardt on dense normal equations with the
 // scene directions eliminated (Schur complement): a 49-camera rig has at most 539 camera unknowns.
+// A weak prior holds the lens near the nominal (focal scale sigma 2 %, each distortion coefficient
+// 0.01): well-observed cameras do not feel it; a camera with a narrow overlap cannot trade focal
+// length against distortion (one hemisphere camera went 30 % off without it).
 //
 // The gauge. Overlaps see only how the cameras point relative to each other: turning the whole
 // rig and the scene together changes no residual. The adjustment fixes it by holding the mean
