@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include <filesystem>
 
 using namespace camhead;
@@ -115,6 +117,20 @@ TEST_CASE("fitPhotometry: a camera without a frame is not fitted; a frame of the
     // The others relative to each other: the ratio of two fitted cameras is the truth's.
     const double ratio = fit->cameras[2].gain / fit->cameras[6].gain;
     CHECK(ratio == Approx(truth.cameras[2].gain / truth.cameras[6].gain).epsilon(0.005));
+    // A rig calibrated before on another scale (every gain 1.3): the fitted cameras keep its
+    // mean log gain, so camera 4, not refitted, stays on their scale.
+    Rig scaled = given;
+    for (auto& camera : scaled.cameras)
+        camera.gain = 1.3;
+    auto refit = fitPhotometry(scaled, frames);
+    REQUIRE(refit);
+    double meanLog = 0;
+    for (std::size_t i = 0; i < refit->cameras.size(); ++i)
+        if (refit->cameras[i].fitted)
+            meanLog += std::log(refit->cameras[i].gain) / 7;
+    CHECK(meanLog == Approx(std::log(1.3)).margin(1e-9));
+    CHECK(refit->cameras[4].gain == 1.3);
+    CHECK(refit->cameras[2].gain / refit->cameras[6].gain == Approx(ratio).epsilon(1e-9));
 
     frames = capture.frames;
     frames[1].width = 100;

@@ -23,8 +23,9 @@ const char* const kPhotometricUsage = R"(  camhead-calib photometric --rig RIG -
     Each camera's gain and colour (white balance) matched across the overlaps of one capture of
     any scene (camheadd --output raw:DIR): directions seen by two cameras are compared after the
     rig's vignetting correction, and per channel the log sensitivities are solved by least
-    squares over all pairs, with the mean log gain over the cameras 0 (the overlaps give the
-    cameras relative to each other, not an absolute level or white point). RIG's geometry
+    squares over all pairs; the fitted cameras keep RIG's mean log sensitivity (the overlaps
+    give the cameras relative to each other, not an absolute level or white point). All or
+    none of frame.json's cameras must give exposure_us and gain. RIG's geometry
     should be calibrated first (camhead-calib rig): misregistered overlaps bias the match.
     Codes are taken as linear. Writes RIG with each fitted camera's "gain" and "colour";
     the LUT built from it folds the gain into the contribution gains (the colour has no
@@ -33,7 +34,7 @@ const char* const kPhotometricUsage = R"(  camhead-calib photometric --rig RIG -
 
 namespace {
 
-nlohmann::json reportJson(const calib::PhotometricFit& fit, const std::string& out)
+nlohmann::json reportJson(const calib::PhotometricFit& fit, const std::string& out, bool exposures)
 {
     nlohmann::json cameras = nlohmann::json::array();
     for (std::size_t i = 0; i < fit.cameras.size(); ++i) {
@@ -53,7 +54,8 @@ nlohmann::json reportJson(const calib::PhotometricFit& fit, const std::string& o
     return {{"ok", true},
             {"command", "photometric"},
             {"out", out},
-            {"gauge", "mean log gain and each channel's mean log colour over the fitted cameras = 0"},
+            {"gauge", "the fitted cameras keep the input rig's mean log sensitivity per channel"},
+            {"exposures_used", exposures},
             {"samples", fit.samples},
             {"outliers", fit.outliers},
             {"mismatch_before_percent", fit.mismatchBeforePercent},
@@ -109,9 +111,17 @@ int photometricCommand(int argc, char** argv)
         return failWith(raw.error().describe(), rawFramesExitStatus(raw.error()));
     // Cameras exposed apart are compared per unit of exposure x gain, when frame.json says it
     // for every camera; otherwise they are taken as exposed alike.
-    bool exposures = !raw->cameras.empty();
+    // Some cameras with an exposure and others without is a broken capture: taken as equal,
+    // an HDR pair's exposure ratio would be fitted as sensor gain.
+    std::size_t withExposure = 0;
     for (const auto& f : raw->cameras)
-        exposures = exposures && f.exposureUs > 0 && f.gain > 0;
+        withExposure += f.exposureUs > 0 && f.gain > 0 ? 1 : 0;
+    if (withExposure > 0 && withExposure < raw->cameras.size())
+        return failWith(framesDir + "/frame.json: " + std::to_string(withExposure) + " of " +
+                            std::to_string(raw->cameras.size()) +
+                            " cameras give a positive exposure_us and gain; all or none must",
+                        kExitUsage);
+    const bool exposures = withExposure > 0;
     std::vector<calib::PhotometricFrame> frames(rig->cameras.size());
     for (const auto& f : raw->cameras) {
         auto& frame = frames[f.slot];
@@ -126,9 +136,14 @@ int photometricCommand(int argc, char** argv)
     if (!fit)
         return failWith(fit.error().describe(),
                         fit.error().code() == Errc::invalid_argument ? kExitUsage : kExitFailure);
-    if (auto written = writeFileAtomic(out, calib::formatCamheadRig(calib::applyPhotometry(*rig, *fit))); !written)
+    // A fit the rig format cannot hold (a camera 20x darker than the rest) is a failure, not
+    // a file no later command can load.
+    const calib::Rig fitted = calib::applyPhotometry(*rig, *fit);
+    if (auto valid = fitted.validate(); !valid)
+        return failWith("the fit leaves the rig invalid, not written: " + valid.error().message(), kExitFailure);
+    if (auto written = writeFileAtomic(out, calib::formatCamheadRig(fitted)); !written)
         return failWith(written.error().describe(), kExitFailure);
-    const auto report = reportJson(*fit, out);
+    const auto report = reportJson(*fit, out, exposures);
     if (!reportFile.empty())
         if (auto written = writeFileAtomic(reportFile, dumpJson(report) + "\n"); !written)
             return failWith(written.error().describe(), kExitFailure);
@@ -141,7 +156,7 @@ int photometricCommand(int argc, char** argv)
                 "  camera   samples  gain     colour r  g        b        mismatch before -> after (%%)\n",
                 raw->cameras.size(), framesDir.c_str(), fit->samples, fit->pairs.size(), fit->outliers,
                 fit->mismatchBeforePercent, fit->mismatchAfterPercent,
-                exposures ? "" : " (frame.json gives no exposure for every camera: taken as equal)");
+                exposures ? "" : " (frame.json gives no exposures: the cameras are taken as exposed alike)");
     for (const auto& c : fit->cameras) {
         if (!c.fitted) {
             std::printf("  %-7s  not fitted (no frame, or no overlap with the others)\n", c.id.c_str());

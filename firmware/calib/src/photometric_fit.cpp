@@ -144,7 +144,8 @@ Result<PhotometricFit> fitPhotometry(const Rig& rig, std::span<const Photometric
             return fail(Errc::invalid_argument, "photometric fit: camera " + c.id +
                                                     ": exposure must be positive and white above black");
     }
-    if (o.directions < 2 || !(o.outlierSigmas > 0) || !(o.maxLocalContrast >= 0) || o.edgeMargin < 1)
+    if (o.directions < 2 || !(o.outlierSigmas > 0) || !(o.maxLocalContrast >= 0) || o.edgeMargin < 1 ||
+        o.minPairSamples < 1 || !(o.clippedFraction > 0 && o.clippedFraction <= 1))
         return fail(Errc::invalid_argument, "photometric fit: options out of range");
 
     // Every pair of cameras seeing a direction of the lattice gives a sample.
@@ -239,6 +240,14 @@ Result<PhotometricFit> fitPhotometry(const Rig& rig, std::span<const Photometric
         solution = solve(samples, keep, index, unknowns);
     }
 
+    // The overlaps fix only ratios (the gauge: log sensitivities sum to 0 over the fitted
+    // cameras). The fitted cameras keep the rig's mean log sensitivity over the same cameras,
+    // per channel, so a camera left out (no frame, not connected) stays on their scale.
+    std::array<double, 3> offset{};
+    for (std::size_t i = 0; i < n; ++i)
+        if (index[i] >= 0)
+            for (std::size_t c = 0; c < 3; ++c)
+                offset[c] += std::log(rig.cameras[i].gain * rig.cameras[i].colour[c]) / unknowns;
     fit.cameras.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         auto& cam = fit.cameras[i];
@@ -248,6 +257,8 @@ Result<PhotometricFit> fitPhotometry(const Rig& rig, std::span<const Photometric
         if (index[i] < 0)
             continue;
         cam.fitted = true;
+        for (std::size_t c = 0; c < 3; ++c)
+            solution[c](index[i]) += offset[c];
         const double mean = (solution[0](index[i]) + solution[1](index[i]) + solution[2](index[i])) / 3;
         cam.gain = std::exp(mean);
         for (std::size_t c = 0; c < 3; ++c)

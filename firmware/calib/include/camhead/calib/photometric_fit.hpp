@@ -32,7 +32,7 @@ struct PhotometricOptions {
     unsigned darkCodes = 8;         // a sample within this many codes above black is too dark
     double clippedFraction = 0.97;  // ... above this fraction of white, clipped
     // A sample whose 5 x 5 neighbourhood varies by more than this (max / min - 1 of either
-    // camera's green, after vignetting correction) is left out: in texture a small
+    // camera's green codes above black) is left out: in texture a small
     // registration error between the cameras is a large brightness difference.
     double maxLocalContrast = 0.15;
     int edgeMargin = 3;                 // pixels kept from the sensor border (demosaic, neighbourhood)
@@ -71,10 +71,11 @@ struct PhotometricFit {
 // textured samples. Per channel c, the log sensitivities s_ic minimise
 // sum over samples (log a_ic - log a_jc - (s_ic - s_jc))^2 (a linear least-squares problem on
 // the overlap graph, solved twice: the second time without the samples more than
-// outlierSigmas RMS off), with the gauge sum_i s_ic = 0 over the fitted cameras: the
-// overlaps tell cameras apart, not the absolute level or white point. Then
-// gain_i = exp(mean_c s_ic) and colour_ic = exp(s_ic - mean_c s_ic), so the mean log gain and
-// each channel's mean log colour over the fitted cameras are 0. Only the cameras connected by
+// outlierSigmas RMS off), with the gauge that the fitted cameras keep the rig's mean log
+// sensitivity log(gain x colour_c) over the same cameras, per channel: the overlaps tell
+// cameras apart, not the absolute level or white point (from a nominal rig, all 1: the mean
+// log gain and each channel's mean log colour are 0), and a camera left out stays on the
+// fitted cameras' scale. Then gain_i = exp(mean_c s_ic), colour_ic = exp(s_ic - mean_c s_ic). Only the cameras connected by
 // pairs to the largest connected group are fitted. Codes are taken as linear (a sensor with a
 // response curve needs it undone first). Errors: invalid_argument when `frames` is not one
 // per camera or a frame's size is not its camera's; not_found when fewer than two cameras
