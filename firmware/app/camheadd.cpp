@@ -147,6 +147,11 @@ int run(const app::Options& options, FILE* out, app::Log& log)
     const board::Board& desc = *loaded;
     std::fprintf(out, "camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),
                  desc.emulated ? "emulated" : "hardware", desc.design.c_str(), desc.description.c_str());
+    if (options.stream.multibandLevels > 0 && board::isCosimulated(desc, "stitcher")) {
+        log.error("blend", "--blend " + pipeline::blendName(options.stream) + ": board " + desc.name +
+                               " co-simulates the RTL stitcher, which has no multi-band path (multiband.md)");
+        return app::exitUsage;
+    }
     platform::EmuOptions emu;
     if (const int code = emulatorOptions(options, desc, log, emu); code != app::exitOk)
         return code;

@@ -229,7 +229,7 @@ int Daemon::startStreamer(FILE* out)
     std::fprintf(out,
                  "\nStreaming %dx%d %s panoramas, blend %s, K=%d; LUT %zu bytes (%.2f B/px), "
                  "%llu uncovered pixels\n",
-                 cfg.width, cfg.height, projectionText(cfg.projection), std::string(lut::blendModeName(cfg.blend)).c_str(),
+                 cfg.width, cfg.height, projectionText(cfg.projection), pipeline::blendName(cfg).c_str(),
                  cfg.k, streamer_->lutBytes(), double(streamer_->lutBytes()) / (double(cfg.width) * cfg.height),
                  static_cast<unsigned long long>(streamer_->lutStats().uncoveredPixels));
     log_.info("lut", "LUT " + streamer_->lutSource());

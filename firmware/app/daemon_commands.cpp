@@ -135,7 +135,7 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         aeSpec_ = request["ae"].get<std::string>();
         log_.info("set", "control: exposure " + aeSpec_);
     }
-    Json reply{{"ae", aeSpec_}, {"blend", lut::blendModeName(streamer_->config().blend)}};
+    Json reply{{"ae", aeSpec_}, {"blend", pipeline::blendName(streamer_->config())}};
     if (hdr)
         reply["hdr_ratio"] = hdrConfig_.coverage || hdrConfig_.hdrRatio == 0 ? Json(exposure::hdrRatioName(hdrConfig_))
                                                                              : Json(hdrConfig_.hdrRatio);

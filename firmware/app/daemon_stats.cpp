@@ -97,7 +97,7 @@ Json Daemon::statsJson()
                              {"sensors", bringup_.sensors.size()}}},
                 {"steps", steps},
                 {"ae", aeSpec_},
-                {"blend", streamer_ ? lut::blendModeName(streamer_->config().blend) : ""},
+                {"blend", streamer_ ? pipeline::blendName(streamer_->config()) : ""},
                 {"cameras", cams},
                 {"failed_cameras", failed},
                 {"coverage", streamer_ ? streamer_->coverage() : 0.0},

@@ -169,10 +169,8 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("on or off");
         o.flow = value == "on";
     } else if (key == "blend") {
-        auto mode = lut::blendModeFromName(value);
-        if (!mode)
-            return bad("nearest, feather or gaussian");
-        o.stream.blend = *mode;
+        if (!pipeline::parseBlend(value, o.stream))
+            return bad("nearest, feather, gaussian or multiband[:1..6]");
     } else if (key == "projection") {
         if (value == "equirect")
             o.stream.projection = lut::GridType::equirect;
@@ -287,7 +285,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
     std::fprintf(out,
                  "usage: camheadd --board NAME|PATH [--config FILE] [--bsp-dir DIR] [--scene FILE]\n"
                  "                [--frames N|inf] [--output SPEC]... [--snapshot-every N] [--size WxH]\n"
-                 "                [--blend nearest|feather|gaussian] [--projection equirect|cpd|cylinder]\n"
+                 "                [--blend nearest|feather|gaussian|multiband[:L]] [--projection equirect|cpd|cylinder]\n"
                  "                [--ae MODE] [--stats-json FILE] [--log-json] [--control SOCKET]\n"
                  "                [--inject FAULT]... [--lut-cache DIR] [--no-lut-cache] [--no-noise]\n"
                  "                [--hdr off|pairs] [--hdr-ratio N|adaptive|coverage] [--response FILE]\n"
@@ -352,6 +350,12 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"
+                 "  --blend MODE     the LUT's weights: feather (default), gaussian (with its\n"
+                 "                   adaptive range term) or nearest; multiband[:L] blends a\n"
+                 "                   Gaussian LUT's contributions through Laplacian pyramids of L\n"
+                 "                   levels (1..6, default 4; multiband.md), not with --hdr pairs,\n"
+                 "                   and not on co-simulated boards (the RTL stitcher has no\n"
+                 "                   multi-band path)\n"
                  "  --hdr pairs      long/short exposure classes over the LUT's overlaps (the --ae\n"
                  "                   mode drives the loop) and the stitcher's HDR merge; --hdr-ratio\n"
                  "                   is coverage (the default: both exposures, and so the ratio,\n"
@@ -446,6 +450,9 @@ Result<Options> parseOptions(int argc, char** argv)
          o.stream.latitudes->max >= lut::kCylinderLatitudeLimit))
         return fail(Errc::invalid_argument, "--lat-range: a cylinder cannot reach the poles: "
                                             "its latitudes must lie strictly within +-89.9999 degrees");
+    if (o.stream.multibandLevels > 0 && o.stream.hdr)
+        return fail(Errc::invalid_argument, "--blend multiband does not combine with --hdr pairs: the stitcher's "
+                                            "multi-band path has no HDR merge (multiband.md)");
     if (o.stream.response && !o.stream.hdr)
         return fail(Errc::invalid_argument, "--response needs --hdr pairs: the stitcher inverts the "
                                             "response in its HDR merge only");

@@ -467,3 +467,18 @@ TEST_CASE("camheadd: LUT cache keyed by calibration and grid; a corrupt file is 
     auto again = run(args);
     CHECK(again.out.find("LUT cache " + cache) != std::string::npos);
 }
+
+TEST_CASE("camheadd --blend multiband[:L]: the stitcher blends through pyramids; refused with HDR, bad levels")
+{
+    const auto dir = scratch("multiband");
+    auto run3 = run(quick + " --frames 2 --blend multiband:3 --no-lut-cache --stats-json " + (dir / "s.json").string());
+    REQUIRE(run3.code == 0);
+    CHECK(run3.out.find("blend multiband:3, K=2") != std::string::npos);
+    CHECK(readJson(dir / "s.json")["blend"] == "multiband:3");
+    auto bad = run(quick + " --frames 1 --blend multiband:7");
+    CHECK(bad.code == 2);
+    CHECK(bad.out.find("multiband[:1..6]") != std::string::npos);
+    auto hdr = run(quick + " --frames 1 --blend multiband --hdr pairs");
+    CHECK(hdr.code == 2);
+    CHECK(hdr.out.find("does not combine with --hdr pairs") != std::string::npos);
+}

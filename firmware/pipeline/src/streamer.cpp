@@ -283,6 +283,40 @@ Status Streamer::startFrameSync()
     return ok();
 }
 
+std::string blendName(const StreamConfig& config)
+{
+    if (config.multibandLevels > 0)
+        return "multiband:" + std::to_string(config.multibandLevels);
+    return std::string(lut::blendModeName(config.blend));
+}
+
+Status parseBlend(std::string_view text, StreamConfig& config)
+{
+    constexpr unsigned kDefaultLevels = 4; // GigaEye II's pyramid
+    const auto bad = [&] {
+        return fail(Errc::invalid_argument, "--blend " + std::string(text) +
+                                                ": expected nearest, feather, gaussian or multiband[:1..6]");
+    };
+    if (text == "multiband" || text.starts_with("multiband:")) {
+        unsigned levels = kDefaultLevels;
+        if (text != "multiband") {
+            const std::string_view n = text.substr(10);
+            if (n.size() != 1 || n[0] < '1' || n[0] > '6')
+                return bad();
+            levels = unsigned(n[0] - '0');
+        }
+        config.blend = lut::BlendMode::gaussian; // the contributions and their order; multiband.md
+        config.multibandLevels = levels;
+        return ok();
+    }
+    const auto mode = lut::blendModeFromName(text);
+    if (!mode)
+        return bad();
+    config.blend = *mode;
+    config.multibandLevels = 0;
+    return ok();
+}
+
 const char* cameraStateName(CameraState state)
 {
     switch (state) {

@@ -57,6 +57,13 @@ struct StreamConfig {
     drivers::Tonemap tonemap = drivers::Tonemap::clip; // --tonemap
 };
 
+// --blend as written: "nearest", "feather", "gaussian" (the LUT's weights) or "multiband:L"
+// (a Gaussian LUT blended through L pyramid levels).
+std::string blendName(const StreamConfig& config);
+// Parses a --blend value into config.blend and config.multibandLevels ("multiband" is
+// "multiband:4"); the error names the value and what is accepted.
+Status parseBlend(std::string_view text, StreamConfig& config);
+
 const char* cameraStateName(CameraState state);
 
 struct CameraStatus {
