@@ -44,10 +44,12 @@ const char* const kUsageHead = R"(usage:
     --bits 8 (default) reads 8-bit PNGs; 9..12 reads 16-bit PNGs holding codes below 2^bits.
   camhead-calib perturb --nominal RIG --out RIG [--seed N] [--rotation-deg D] [--position-mm MM]
                         [--focal-percent P] [--principal-px PX] [--distortion D] [--vignetting V]
+                        [--gain-percent G] [--colour-percent C]
     A truth rig for the emulator (camheadd --emu-truth-rig): every camera of the nominal
     rig turned by exactly D degrees (default 0.5) about a random axis, moved by up to MM
     (2), fx and fy scaled by up to +-P % (1), cx and cy moved by up to PX pixels (2), each
-    distortion coefficient by up to D (0.002), each vignetting coefficient by up to V (0.05);
+    distortion coefficient by up to D (0.002), each vignetting coefficient by up to V (0.05),
+    the camera's gain by up to +-G % and each colour gain by up to +-C % (both 0: off);
     the same seed (default 1) gives the same draws on every machine. Prints what changed.
   camhead-calib vignetting --rig RIG --frames DIR --out RIG
     Each camera's vignetting (falloff 1 + a r^2 + b r^4 + c r^6) fitted to a flat field: DIR is
@@ -205,6 +207,10 @@ int perturb(int argc, char** argv)
             options.distortion = amount(1);
         else if (arg == "--vignetting")
             options.vignetting = amount(1);
+        else if (arg == "--gain-percent")
+            options.gainFraction = amount(49) / 100;
+        else if (arg == "--colour-percent")
+            options.colourFraction = amount(49) / 100;
         else
             throw UsageError{"unexpected argument " + arg};
     }
