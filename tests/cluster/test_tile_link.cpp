@@ -12,6 +12,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <fstream>
+
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -308,7 +310,10 @@ TEST_CASE("the assembly equals stitchPartitioned; out-of-order tiles; a late and
         CHECK_THAT(refused.error().message(), Catch::Contains("not its border pixel"));
         refused = a.accept(2, tileHeader(cluster::Kind::owned, 2, 1000), tile.owned);
         REQUIRE_FALSE(refused);
-        CHECK_THAT(refused.error().message(), Catch::Contains("far in the future"));
+        CHECK_THAT(refused.error().message(), Catch::Contains("beyond its credit"));
+        // The window is anchored to the assembly point (frame 1, credit 2: up to frame 6), so a
+        // peer cannot ratchet it forward frame after frame.
+        CHECK_FALSE(a.accept(2, tileHeader(cluster::Kind::owned, 2, 7), tile.owned));
         CHECK(a.pendingFrames() == 0); // nothing refused was kept
     }
 }
@@ -400,7 +405,14 @@ TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[c
         auto m = cluster::encodeMessage(h, std::vector<std::uint8_t>(48, 0));
         oversize.insert(oversize.end(), m.begin(), m.end());
     }
+    // A second hello on a connection (to take another board's place) is refused.
+    auto twice = valid;
+    {
+        const auto again = hello(1, f.info.calibrationHash);
+        twice.insert(twice.end(), again.begin(), again.end());
+    }
     const std::vector<std::pair<std::vector<std::uint8_t>, std::string>> peers{
+        {twice, "already board 0"},
         {std::vector<std::uint8_t>(40, 0x55), "bad magic"},
         {hello(9, f.info.calibrationHash), "board 9 is not in the partition"},
         {hello(1, f.info.calibrationHash ^ 1), "another calibration"},
@@ -437,5 +449,18 @@ TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[c
         CHECK(said);
     }
     CHECK((*conc)->connections() == 0);
+    // A second concentrator on the live path, or on a path that is a plain file, is refused.
+    auto second = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2, 0.5});
+    REQUIRE_FALSE(second);
+    CHECK_THAT(second.error().message(), Catch::Contains("another process listens there"));
+    const auto plain = socketPath("plain-file");
+    std::ofstream(plain) << "keep me";
+    auto onFile = cluster::parseEndpoint("unix:" + plain.string());
+    REQUIRE(onFile);
+    auto third = cluster::Concentrator::start(f.info, {}, {*onFile, 1e9, 2, 0.5});
+    REQUIRE_FALSE(third);
+    CHECK_THAT(third.error().message(), Catch::Contains("not a socket"));
+    CHECK(fs::file_size(plain) == 7);
+    fs::remove(plain);
     fs::remove(path);
 }

@@ -13,7 +13,7 @@ namespace camhead::cluster {
 
 namespace {
 
-constexpr std::uint64_t kFarFrames = 64; // a frame this far from the assembly point is refused
+constexpr std::uint64_t kFarFrames = 64; // a frame this far before the assembly point is refused
 
 std::uint64_t hexValue(const nlohmann::json& j)
 {
@@ -186,9 +186,13 @@ Status Assembler::accept(std::size_t board, const Header& header, std::span<cons
     if (header.frame + kFarFrames < done_ || header.frame == 0)
         return fail(Errc::invalid_argument, who + "far in the past (the concentrator is at frame " +
                                                 std::to_string(done_ + 1) + ")");
-    if (header.frame > std::max(done_, newestAny_) + kFarFrames)
-        return fail(Errc::invalid_argument, who + "far in the future (the concentrator is at frame " +
-                                                std::to_string(done_ + 1) + ")");
+    // Ahead of the assembly point by more than the credit allows (lateFrames past the last
+    // ack, twice that for a cluster that came back while others ran ahead): anchored to the
+    // assembly point, not to the newest frame, so a peer cannot ratchet the window forward.
+    if (header.frame > done_ + 2 * lateFrames_ + 1)
+        return fail(Errc::invalid_argument, who + "beyond its credit (the concentrator is at frame " +
+                                                std::to_string(done_ + 1) + ", credit " +
+                                                std::to_string(lateFrames_) + " frames)");
     const bool owned = header.kind == Kind::owned;
     const std::size_t want = owned ? layout.owned.size() * 3 : layout.border.size() * lut::kPartialRecordBytes;
     if (payload.size() != want)

@@ -68,7 +68,7 @@ void Concentrator::drop(Connection& c, const std::string& why)
 std::size_t Concentrator::expectedPayload(const Connection& c, const Header& header) const
 {
     if (header.kind == Kind::hello)
-        return c.board < 0 ? kHelloBytes : 0;
+        return kHelloBytes; // a second one on a connection is refused by handle()
     if (c.board < 0)
         return 0;
     const auto& layout = partition_.boards[std::size_t(c.board)].layout;
@@ -82,6 +82,8 @@ std::size_t Concentrator::expectedPayload(const Connection& c, const Header& hea
 Status Concentrator::handle(Connection& c, const Header& header, std::span<const std::uint8_t> payload)
 {
     if (header.kind == Kind::hello) {
+        if (c.board >= 0)
+            return fail(Errc::invalid_argument, "hello: this connection is already board " + std::to_string(c.board));
         const Hello hello = decodeHello(std::span<const std::uint8_t, kHelloBytes>(payload.data(), kHelloBytes));
         if (auto s = checkHello(partition_, header, hello); !s)
             return s;

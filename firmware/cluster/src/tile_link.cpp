@@ -8,6 +8,7 @@
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -185,18 +186,25 @@ void Socket::close()
 Status Socket::sendAll(std::span<const std::uint8_t> bytes)
 {
     std::size_t done = 0;
+    auto progress = std::chrono::steady_clock::now();
     while (done < bytes.size()) {
         const ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
         if (n < 0 && errno == EINTR)
             continue;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+            // The socket's send timeout (kSendStallMs, set when it was made) passed without
+            // progress: a peer that does not read is a dead link, not a reason to hang.
+            if (std::chrono::steady_clock::now() - progress > std::chrono::milliseconds(kSendStallMs))
+                return fail(Errc::timeout, "send: the peer has read nothing for " + std::to_string(kSendStallMs) +
+                                               " ms");
             pollfd p{fd_, POLLOUT, 0};
-            (void)::poll(&p, 1, 1000);
+            (void)::poll(&p, 1, 100);
             continue;
         }
         if (n <= 0)
             return fail(Errc::io, errnoText("send"));
         done += std::size_t(n);
+        progress = std::chrono::steady_clock::now();
     }
     return ok();
 }
@@ -277,6 +285,14 @@ Address addressOf(const Endpoint& e)
     return a;
 }
 
+// A blocking send returns after this long without progress (EAGAIN), so sendAll can give up.
+void sendTimeout(int fd)
+{
+    timeval t{};
+    t.tv_sec = 1;
+    (void)::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &t, sizeof t);
+}
+
 void noDelay(int fd, int family)
 {
     if (family == AF_INET) {
@@ -296,6 +312,7 @@ Result<Socket> connectTo(const Endpoint& endpoint)
     if (::connect(s.fd(), reinterpret_cast<const sockaddr*>(&a.storage), a.size) != 0)
         return fail(Errc::io, errnoText("connect to " + endpoint.text()));
     noDelay(s.fd(), a.family);
+    sendTimeout(s.fd());
     return s;
 }
 
@@ -305,8 +322,18 @@ Result<Socket> listenOn(const Endpoint& endpoint)
     Socket s(::socket(a.family, SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (!s.open())
         return fail(Errc::io, errnoText("socket"));
-    if (endpoint.isUnix)
-        (void)::unlink(endpoint.path.c_str());
+    if (endpoint.isUnix) {
+        // Only a stale socket is replaced: not a file of another kind, not a live listener.
+        struct stat st{};
+        if (::lstat(endpoint.path.c_str(), &st) == 0) {
+            if (!S_ISSOCK(st.st_mode))
+                return fail(Errc::refused, endpoint.text() + ": the path exists and is not a socket; not replaced");
+            Socket probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+            if (probe.open() && ::connect(probe.fd(), reinterpret_cast<const sockaddr*>(&a.storage), a.size) == 0)
+                return fail(Errc::busy, endpoint.text() + ": another process listens there");
+            (void)::unlink(endpoint.path.c_str());
+        }
+    }
     int one = 1;
     (void)::setsockopt(s.fd(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     if (::bind(s.fd(), reinterpret_cast<const sockaddr*>(&a.storage), a.size) != 0)
@@ -323,6 +350,7 @@ Result<Socket> acceptFrom(const Socket& listener)
         return fail(Errc::io, errnoText("accept"));
     int one = 1;
     (void)::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one); // fails harmlessly on a Unix socket
+    sendTimeout(fd);
     return Socket(fd);
 }
 

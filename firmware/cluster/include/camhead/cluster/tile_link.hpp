@@ -18,6 +18,8 @@ namespace camhead::cluster {
 inline constexpr std::uint32_t kMagic = 0x4C544843; // "CHTL" little-endian
 inline constexpr std::uint16_t kVersion = 1;
 inline constexpr std::size_t kHeaderBytes = 40;
+// Socket::sendAll gives up (Errc::timeout) when the peer has read nothing for this long.
+inline constexpr int kSendStallMs = 5000;
 
 enum class Kind : std::uint16_t {
     hello = 1,    // cluster -> concentrator, frame 0: who it is and which partition it runs
@@ -88,7 +90,8 @@ public:
     int fd() const { return fd_; }
     bool open() const { return fd_ >= 0; }
     void close();
-    // Every byte, or an error (the peer gone: Errc::io).
+    // Every byte, or an error (the peer gone: Errc::io; a peer that reads nothing for
+    // kSendStallMs: Errc::timeout).
     Status sendAll(std::span<const std::uint8_t> bytes);
     // Exactly bytes.size() bytes within `timeoutMs` (a whole message), or an error.
     Status receiveAll(std::span<std::uint8_t> bytes, int timeoutMs);
