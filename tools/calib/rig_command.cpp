@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -126,6 +127,18 @@ int rigCommand(int argc, char** argv)
     if (nominalFile.empty() || framesDirs.empty() || out.empty())
         throw UsageError{"--nominal, --frames and --out are required"};
     options.refine = refineList(refineText);
+    const auto samePath = [](const std::string& a, const std::string& b) {
+        std::error_code ea, eb;
+        const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
+        return ea || eb ? a == b : ca == cb;
+    };
+    if (!reportFile.empty() && samePath(reportFile, out))
+        throw UsageError{"--report and --out name the same file"};
+    // The same capture twice would count its matches twice (and halve the reported spread).
+    for (std::size_t i = 0; i < framesDirs.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+            if (samePath(framesDirs[i], framesDirs[j]))
+                throw UsageError{"--frames " + framesDirs[i] + " is given twice"};
     for (const auto& dir : framesDirs) {
         refuseOutInside(out, dir, "--frames");
         if (!reportFile.empty())
@@ -155,6 +168,13 @@ int rigCommand(int argc, char** argv)
         return failWith(result.error().describe(),
                         result.error().code() == Errc::invalid_argument ? kExitUsage : kExitFailure);
 
+    // --hold-unmatched on a capture without texture (a black scene) would write the nominal rig as
+    // calibrated: at least one pair must have been used.
+    if (std::none_of(result->pairs.begin(), result->pairs.end(), [](const auto& p) { return p.used; }))
+        return failWith("rig: no overlap pair had enough matches (--min-matches " +
+                            std::to_string(options.minMatchesPerPair) + "): nothing was calibrated, " + out +
+                            " not written",
+                        kExitFailure);
     nlohmann::json cameras = nlohmann::json::array();
     for (std::size_t c = 0; c < result->cameras.size(); ++c) {
         const auto& cc = result->cameras[c];
