@@ -147,6 +147,11 @@ int run(const app::Options& options, FILE* out, app::Log& log)
     const board::Board& desc = *loaded;
     std::fprintf(out, "camheadd: board %s (%s), design %s\n  %s\n", desc.name.c_str(),
                  desc.emulated ? "emulated" : "hardware", desc.design.c_str(), desc.description.c_str());
+    if (!options.tileLink.empty() && desc.role == board::Role::single) {
+        log.error("tile-link", "--tile-link " + options.tileLink + ": board " + desc.name +
+                                   " is a single board (no \"role\": cluster or concentrator in its board file)");
+        return app::exitUsage;
+    }
     if (options.stream.multibandLevels > 0 && board::isCosimulated(desc, "stitcher")) {
         log.error("blend", "--blend " + pipeline::blendName(options.stream) + ": board " + desc.name +
                                " co-simulates the RTL stitcher, which has no multi-band path (multiband.md)");

@@ -263,4 +263,10 @@ TEST_CASE("board files and modes a head refuses before streaming", "[cluster][da
             CHECK_THAT(r.out, Catch::Contains(words));
         }
     }
+    SECTION("--tile-link on a single board")
+    {
+        const auto r = test::run("--board emu-ring8-small --frames 1 --tile-link unix:/nonexistent/x.sock");
+        CHECK(r.code == 2);
+        CHECK_THAT(r.out, Catch::Contains("is a single board"));
+    }
 }
