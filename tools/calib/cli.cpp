@@ -65,7 +65,14 @@ void refuseOutInside(const std::string& out, const std::string& dir, const std::
     const auto outPath = std::filesystem::weakly_canonical(out, ec);
     const auto dirPath = std::filesystem::weakly_canonical(dir, ec);
     if (!ec && outPath.parent_path() == dirPath)
-        throw UsageError{"--out " + out + " is inside " + option + " " + dir + ": it would replace the capture"};
+        throw UsageError{out + " is inside " + option + " " + dir + ": it would replace the capture"};
+}
+
+bool samePath(const std::string& a, const std::string& b)
+{
+    std::error_code ea, eb;
+    const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
+    return ea || eb ? a == b : ca == cb;
 }
 
 } // namespace camhead::calibcli

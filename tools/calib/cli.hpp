@@ -39,4 +39,8 @@ std::string optionValue(int argc, char** argv, int& i);
 // writing there would replace or mix with the capture.
 void refuseOutInside(const std::string& out, const std::string& dir, const std::string& option);
 
+// The two names are the same file (after resolving . and .. and links; as text when either
+// cannot be resolved).
+bool samePath(const std::string& a, const std::string& b);
+
 } // namespace camhead::calibcli

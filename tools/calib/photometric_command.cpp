@@ -88,19 +88,11 @@ int photometricCommand(int argc, char** argv)
     }
     if (rigFile.empty() || framesDir.empty() || out.empty())
         throw UsageError{"--rig, --frames and --out are required"};
-    {
-        // Neither output may replace what this run reads.
-        std::error_code ec;
-        const auto framesPath = std::filesystem::weakly_canonical(framesDir, ec);
-        for (const auto& written : {out, reportFile}) {
-            if (written.empty())
-                continue;
-            std::error_code ec2;
-            const auto path = std::filesystem::weakly_canonical(written, ec2);
-            if (!ec && !ec2 && path.parent_path() == framesPath)
-                throw UsageError{written + " is inside --frames " + framesDir + ": it would replace the capture"};
-        }
-        if (!reportFile.empty() && reportFile == out)
+    // Neither output may replace what this run reads, nor the other.
+    refuseOutInside(out, framesDir, "--frames");
+    if (!reportFile.empty()) {
+        refuseOutInside(reportFile, framesDir, "--frames");
+        if (samePath(reportFile, out))
             throw UsageError{"--report and --out name the same file"};
     }
     auto rig = calib::loadRig(rigFile, calib::RigFormat::camhead);

@@ -127,11 +127,6 @@ int rigCommand(int argc, char** argv)
     if (nominalFile.empty() || framesDirs.empty() || out.empty())
         throw UsageError{"--nominal, --frames and --out are required"};
     options.refine = refineList(refineText);
-    const auto samePath = [](const std::string& a, const std::string& b) {
-        std::error_code ea, eb;
-        const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
-        return ea || eb ? a == b : ca == cb;
-    };
     if (!reportFile.empty() && samePath(reportFile, out))
         throw UsageError{"--report and --out name the same file"};
     // The same capture twice would count its matches twice (and halve the reported spread).
