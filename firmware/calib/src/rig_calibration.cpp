@@ -342,9 +342,20 @@ private:
         }
     }
 
-    // The camera system with the points eliminated (Schur complement), damped by lambda.
-    void reduced(double lambda, Eigen::MatrixXd& h, Eigen::VectorXd& g) const
+    // One point's blocks of the elimination, kept for its back-substitution.
+    struct PointBlocks {
+        Eigen::Matrix2d inv;                 // the point's damped Hessian, inverted
+        Eigen::Vector2d gp;                  // its gradient
+        Eigen::Matrix<double, K, 2> hap, hbp; // its coupling to cameras a and b
+    };
+
+    // The camera system with the points eliminated (Schur complement), damped by lambda;
+    // `blocks` (when given) receives each valid point's blocks.
+    void reduced(double lambda, Eigen::MatrixXd& h, Eigen::VectorXd& g,
+                 std::vector<PointBlocks>* blocks = nullptr) const
     {
+        if (blocks)
+            blocks->resize(points_.size());
         const Eigen::Index n = Eigen::Index(states_.size()) * K;
         h = Eigen::MatrixXd::Zero(n, n);
         g = Eigen::VectorXd::Zero(n);
@@ -358,6 +369,8 @@ private:
             const Eigen::Matrix<double, K, 2> hap = l.wa * l.ja.transpose() * l.pa;
             const Eigen::Matrix<double, K, 2> hbp = l.wb * l.jb.transpose() * l.pb;
             const Eigen::Matrix2d inv = hpp.inverse();
+            if (blocks)
+                (*blocks)[i] = {inv, gp, hap, hbp};
             h.block<K, K>(a, a) += l.wa * l.ja.transpose() * l.ja - hap * inv * hap.transpose();
             h.block<K, K>(b, b) += l.wb * l.jb.transpose() * l.jb - hbp * inv * hbp.transpose();
             const Eigen::Matrix<double, K, K> ab = -hap * inv * hbp.transpose();
@@ -404,7 +417,8 @@ private:
     {
         Eigen::MatrixXd h;
         Eigen::VectorXd g;
-        reduced(lambda, h, g);
+        std::vector<PointBlocks> blocks;
+        reduced(lambda, h, g, &blocks);
         const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
         if (ldlt.info() != Eigen::Success)
             return false;
@@ -418,11 +432,11 @@ private:
             if (!l.valid)
                 continue;
             const Eigen::Index a = Eigen::Index(points[i].a) * K, b = Eigen::Index(points[i].b) * K;
-            const Eigen::Matrix2d hpp = pointHessian(l, lambda);
-            Eigen::Vector2d rhs = l.wa * l.pa.transpose() * l.ra + l.wb * l.pb.transpose() * l.rb;
-            rhs += (l.wa * l.ja.transpose() * l.pa).transpose() * delta.segment<K>(a);
-            rhs += (l.wb * l.jb.transpose() * l.pb).transpose() * delta.segment<K>(b);
-            const Eigen::Vector2d dp = -hpp.inverse() * rhs;
+            const PointBlocks& pb = blocks[i];
+            Eigen::Vector2d rhs = pb.gp;
+            rhs += pb.hap.transpose() * delta.segment<K>(a);
+            rhs += pb.hbp.transpose() * delta.segment<K>(b);
+            const Eigen::Vector2d dp = -pb.inv * rhs;
             points[i].direction = (points[i].direction + l.tangent * dp).normalized();
         }
         return true;
