@@ -12,7 +12,7 @@
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/lut/panorama_grid.hpp"
-#include "stitcher_run.hpp"
+#include "view_quality.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -29,20 +29,7 @@ namespace st = regs::panohead::stitcher;
 
 namespace {
 
-// Bilinear linear-light sample of the equirect photo in direction d (x forward, z up; the
-// panorama grid's own longitude convention through its pixelOf).
-double photoAt(const image::ImageF& photo, const lut::PanoramaGrid& full, const Eigen::Vector3d& d, int c)
-{
-    const auto p = full.pixelOf(d);
-    if (!p)
-        return 0;
-    const double x = std::clamp(p->x() / full.width() * photo.width - 0.5, 0.0, photo.width - 1.0);
-    const double y = std::clamp(p->y() / full.height() * photo.height - 0.5, 0.0, photo.height - 1.0);
-    const int x0 = int(x), y0 = int(y), x1 = std::min(x0 + 1, photo.width - 1), y1 = std::min(y0 + 1, photo.height - 1);
-    const double fx = x - x0, fy = y - y0;
-    return (1 - fy) * ((1 - fx) * photo.at(x0, y0, c) + fx * photo.at(x1, y0, c)) +
-           fy * ((1 - fx) * photo.at(x0, y1, c) + fx * photo.at(x1, y1, c));
-}
+using test::photoAt; // the photo in a direction, bilinear (view_quality.hpp)
 
 struct Figures {
     double psnr = 0, seam = 0, elsewhere = 0;
@@ -64,13 +51,7 @@ int main(int argc, char** argv)
     double rotationDeg = 0; // --rotation-deg: the cameras render through a truth rig turned this much
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        auto next = [&]() -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "%s needs a value\n", a.c_str());
-                std::exit(2);
-            }
-            return argv[++i];
-        };
+        auto next = [&] { return test::optionValue(argc, argv, i); };
         if (a == "--seeds")
             seeds = std::atoi(next());
         else if (a == "--gain")
