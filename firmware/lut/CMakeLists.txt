@@ -8,7 +8,8 @@ add_library(camhead_lut
     src/lut.cpp
     src/lut_file.cpp
     src/lut_builder.cpp
-    src/partition.cpp)
+    src/partition.cpp
+    src/lut_mesh.cpp)
 target_include_directories(camhead_lut PUBLIC include)
 target_link_libraries(camhead_lut
     PUBLIC camhead_calib camhead_base camhead_lutfmt

@@ -2,6 +2,7 @@
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/lut_file.hpp"
+#include "camhead/lut/lut_mesh.hpp"
 #include "camhead/lut/partition.hpp"
 #include "camhead/base/file_io.hpp"
 #include "camhead/image/image.hpp"
@@ -10,7 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cctype>
+#include <fstream>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -41,12 +44,15 @@ const char* const kUsage = R"(usage:
                                       auto: the band the rig's cameras see)
                     [--view YAW,PITCH,ROLL,HFOV]                      (degrees; rectilinear)
                     [--threads N] [--max-design-cameras N]
+                    [--lut-format v1|v2] [--tile 16|32|64]  (v2: the mesh format; default v1)
                     --out FILE.lut [--report FILE.json]
                     [--coverage-png FILE] [--seams-png FILE]
       (PNG maps with a title and a legend strip below: the cameras' colours, or the
        number of cameras seeing each pixel and the seams)
   camhead-lut info FILE.lut [--json]
-  camhead-lut verify FILE.lut --rig FILE [--format F]
+  camhead-lut verify FILE.lut --rig FILE [--format F] [--against V1.lut] [--json]
+      (a v2 file: rebuilt and compared byte for byte, its decoded positions proven against the
+       camera model; --against: its decoded records compared with a v1 LUT's)
   camhead-lut partition --rig FILE [--format F] --lut FILE.lut --boards N [--assign FILE.json]
                         --out DIR [--json]
       (N cluster boards by camera ownership: DIR/board<i>.lut and DIR/partition.json;
@@ -307,13 +313,24 @@ int runBuild(int argc, char** argv)
                          {"rig", "format", "projection", "width", "height", "blend", "sigma-d",
                           "sigma-r", "confidence", "max-cameras", "lon-range", "lat-range", "view",
                           "threads", "out", "report", "coverage-png", "seams-png",
-                          "max-design-cameras"},
+                          "max-design-cameras", "lut-format", "tile"},
                          {});
     if (!args.positional().empty())
         throw UsageError{"unexpected argument " + args.positional().front()};
     const auto rigFile = args.required("rig");
     const auto format = parseFormat(args);
     const auto out = args.required("out");
+    const std::string lutFormat = args.get("lut-format").value_or("v1");
+    if (lutFormat != "v1" && lutFormat != "v2")
+        throw UsageError{"--lut-format: \"" + lutFormat + "\" is not v1 or v2"};
+    lut::MeshOptions meshOptions;
+    if (auto v = args.get("tile")) {
+        if (lutFormat != "v2")
+            throw UsageError{"--tile applies to --lut-format v2"};
+        meshOptions.tile = parseInteger("tile", *v, 16, 64);
+        if (meshOptions.tile != 16 && meshOptions.tile != 32 && meshOptions.tile != 64)
+            throw UsageError{"--tile: " + *v + " is not 16, 32 or 64"};
+    }
     auto params = gridFromArguments(args);
     auto options = optionsFromArguments(args);
     options.recordOverlap = args.has("seams-png") || args.has("report");
@@ -351,20 +368,35 @@ int runBuild(int argc, char** argv)
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!built)
         return failWith(built.error());
-    auto bytes = lut::serializeLut(built->lut);
+    std::optional<lut::MeshBuildResult> mesh;
+    if (lutFormat == "v2") {
+        auto meshBuilt = lut::buildMeshLut(*rig, *grid, options, meshOptions, built->lut);
+        if (!meshBuilt)
+            return failWith(meshBuilt.error());
+        mesh = std::move(*meshBuilt);
+    }
+    const std::size_t v1Bytes = lut::LutFormat::headerBytes(built->lut.cameras.size()) +
+                                built->lut.entries.size() * lut::LutFormat::kEntryBytes;
+    auto bytes = mesh ? lut::serializeMeshLut(mesh->mesh) : lut::serializeLut(built->lut);
     if (!bytes)
         return failWith(bytes.error());
     if (auto status = writeFileAtomic(out, *bytes); !status)
         return failWith(status.error());
+    const auto totalMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
+    // The stitcher's records: v1's, or those the v2 mesh decodes to.
+    if (mesh)
+        built->lut = lut::decodeMeshLut(mesh->mesh);
     const auto& table = built->lut;
     const auto& stats = built->stats;
     const double pixels = double(table.pixelCount());
     std::uint64_t doubleCovered = 0;
     for (auto count : stats.overlap)
         doubleCovered += count >= 2;
-    const json report = {
+    json report = {
         {"rig", rig->name},
+        {"format_version", mesh ? 2 : 1},
         {"projection", lut::gridTypeName(params.type)},
         {"blend", lut::blendModeName(options.blend)},
         {"k", options.k},
@@ -372,18 +404,37 @@ int runBuild(int argc, char** argv)
         {"height", params.height},
         {"lat_range_deg", {params.latMin / kDegree, params.latMax / kDegree}},
         {"cameras", cameraCounts(table)},
-        {"uncovered_pixels", stats.uncoveredPixels},
-        {"uncovered_fraction", double(stats.uncoveredPixels) / pixels},
+        {"uncovered_pixels", mesh ? mesh->stats.uncoveredPixels : stats.uncoveredPixels},
+        {"uncovered_fraction", double(mesh ? mesh->stats.uncoveredPixels : stats.uncoveredPixels) / pixels},
         {"seen_by_two_or_more_fraction", stats.overlap.empty() ? 0.0 : double(doubleCovered) / pixels},
         {"bytes", bytes->size()},
         {"bytes_per_pixel", double(bytes->size()) / pixels},
         {"ddr_read_bytes_per_frame", bytes->size()},
         {"position_error_px", {{"max", stats.positionErrorMax}, {"mean", stats.positionErrorMean}}},
-        {"contributions", stats.contributions},
+        {"contributions", mesh ? mesh->stats.contributions : stats.contributions},
         {"interpolated_contributions", stats.interpolatedContributions},
         {"calibration_hash", hex(table.calibrationHash, 16)},
-        {"build_ms", buildMs},
+        {"build_ms", mesh ? totalMs : buildMs},
     };
+    if (mesh) {
+        const auto& m = mesh->stats;
+        report["position_error_px"] = {{"max", m.position.max}, {"p99", m.position.p99}, {"mean", m.position.mean}};
+        report["sampled_position_error_px"] = {{"max", m.sampled.max}, {"p99", m.sampled.p99}, {"mean", m.sampled.mean}};
+        report.erase("interpolated_contributions");
+        json bySize = json::object();
+        for (std::size_t i = 0; i < m.leavesBySize.size(); ++i)
+            if (m.leavesBySize[i])
+                bySize[std::to_string(1 << i)] = m.leavesBySize[i];
+        report["mesh"] = {{"tile", mesh->mesh.tile},
+                          {"min_tile", mesh->mesh.minTile},
+                          {"leaves", m.leaves},
+                          {"leaves_by_edge", bySize},
+                          {"slots", m.slots},
+                          {"failed_pixels", m.failedPixels},
+                          {"camera_set_differs_from_v1", m.cameraSetDiffers},
+                          {"v1_bytes", v1Bytes},
+                          {"v1_bytes_per_pixel", double(v1Bytes) / pixels}};
+    }
     if (auto file = args.get("report"))
         if (auto status = writeJson(*file, report); !status)
             return failWith(status.error());
@@ -395,12 +446,30 @@ int runBuild(int argc, char** argv)
             return failWith(status.error());
     std::cout << out << ": " << params.width << "x" << params.height << " "
               << lut::gridTypeName(params.type) << ", " << lut::blendModeName(options.blend)
-              << ", K=" << options.k << ", " << bytes->size() << " bytes ("
+              << ", K=" << options.k << ", v" << (mesh ? 2 : 1) << ", " << bytes->size() << " bytes ("
               << rounded(double(bytes->size()) / pixels) << " per pixel), uncovered "
-              << stats.uncoveredPixels << ", position error max " << rounded(stats.positionErrorMax)
+              << (mesh ? mesh->stats.uncoveredPixels : stats.uncoveredPixels);
+    if (mesh) {
+        const auto& m = mesh->stats;
+        std::cout << ", mesh position error max " << rounded(m.position.max) << " p99 " << rounded(m.position.p99)
+                  << " mean " << rounded(m.position.mean) << " px (u12.4 record: max " << rounded(m.sampled.max)
+                  << "), " << m.leaves << " leaves, " << m.failedPixels << " pixels above tolerance, built in "
+                  << rounded(totalMs) << " ms\n";
+        return kExitOk;
+    }
+    std::cout << ", position error max " << rounded(stats.positionErrorMax)
               << " px mean " << rounded(stats.positionErrorMean) << " px, built in "
               << rounded(buildMs) << " ms\n";
     return kExitOk;
+}
+
+// Whether FILE starts like a v2 (mesh) LUT.
+bool isMeshFile(const std::string& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    std::array<std::uint8_t, 8> head{};
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    return in.gcount() == std::streamsize(head.size()) && lut::lutFileVersion(head) == 2;
 }
 
 json describeLut(const lut::Lut& table, std::size_t bytes)
@@ -432,16 +501,35 @@ int runInfo(int argc, char** argv)
     if (args.positional().size() != 1)
         throw UsageError{"info takes one LUT file"};
     const auto file = args.positional().front();
-    auto table = lut::readLutFile(file);
+    auto table = lut::readAnyLutFile(file);
     if (!table)
         return failWith(table.error());
     const auto bytes = std::filesystem::file_size(file);
-    const json info = describeLut(*table, static_cast<std::size_t>(bytes));
+    json info = describeLut(*table, static_cast<std::size_t>(bytes));
+    int version = 1;
+    if (auto raw = isMeshFile(file) ? readFileLimited(file, bytes) : Result<std::vector<std::uint8_t>>(fail(Errc::unsupported, ""));
+        raw && lut::lutFileVersion(*raw) == 2) {
+        auto mesh = lut::parseMeshLut(*raw, file);
+        if (!mesh)
+            return failWith(mesh.error());
+        version = 2;
+        info["header_bytes"] = bytes - mesh->body.size();
+        info["mesh"] = {{"tile", mesh->tile}, {"min_tile", mesh->minTile}, {"leaves", mesh->leaves},
+                        {"mesh_bytes", mesh->body.size()}};
+        // The builder's proof against the camera model, as recorded in the header.
+        info["position_error_px"] = {{"max", mesh->recordedError[0] / 65536.0},
+                                     {"p99", mesh->recordedError[1] / 65536.0},
+                                     {"mean", mesh->recordedError[2] / 65536.0}};
+        info["v1_bytes_per_pixel"] =
+            double(lut::LutFormat::headerBytes(table->cameras.size()) + table->entries.size() * 8) /
+            double(table->pixelCount());
+    }
+    info["format_version"] = version;
     if (args.has("json")) {
         std::cout << info.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
         return kExitOk;
     }
-    std::cout << file << ": camhead LUT v" << lut::LutFormat::kVersion << ", " << info["width"]
+    std::cout << file << ": camhead LUT v" << version << ", " << info["width"]
               << "x" << info["height"] << " " << lut::gridTypeName(table->grid.type) << "\n";
     for (const auto& [key, value] : info.items())
         if (key != "cameras")
@@ -643,15 +731,125 @@ int runVerifyPartition(int argc, char** argv)
     return kExitOk;
 }
 
+// The build options a LUT's header records (what verify rebuilds it with), and --threads.
+lut::BuildOptions rebuildOptions(const lut::Lut& table, const Arguments& args)
+{
+    lut::BuildOptions options;
+    options.blend = table.blend;
+    options.k = table.k;
+    options.sigmaD = table.sigmaD;
+    options.sigmaR = table.sigmaR;
+    options.confidenceThreshold = table.confidenceThreshold;
+    if (auto v = args.get("threads"))
+        options.threads = parseInteger("threads", *v, 1, 256);
+    return options;
+}
+
+// verify of a v2 (mesh) file: rebuilt from the rig and compared byte for byte; the rebuild's
+// proof (decoded positions against the camera model) printed; --against V1.lut compares the
+// decoded records with a v1 LUT's.
+int runVerifyMesh(const Arguments& args, const std::string& file)
+{
+    auto raw = readFileLimited(file, std::size_t(1) << 31);
+    if (!raw)
+        return failWith(raw.error());
+    auto mesh = lut::parseMeshLut(*raw, file);
+    if (!mesh)
+        return failWith(mesh.error());
+    const lut::Lut decoded = lut::decodeMeshLut(*mesh);
+    const auto rigFile = args.required("rig");
+    auto rig = calib::loadRig(rigFile, parseFormat(args));
+    if (!rig)
+        return failWith(rig.error());
+    if (auto mismatch = calibrationMismatch(*rig, rigFile, decoded, file))
+        return failWith(*mismatch, kExitFailure);
+    auto grid = lut::PanoramaGrid::create(mesh->grid);
+    if (!grid)
+        return failWith(grid.error());
+    const lut::BuildOptions options = rebuildOptions(decoded, args);
+    auto reference = lut::buildLut(*rig, *grid, options);
+    if (!reference)
+        return failWith(reference.error());
+    lut::MeshOptions meshOptions;
+    meshOptions.tile = mesh->tile;
+    meshOptions.minTile = mesh->minTile;
+    auto rebuilt = lut::buildMeshLut(*rig, *grid, options, meshOptions, reference->lut);
+    if (!rebuilt)
+        return failWith(rebuilt.error());
+    auto bytes = lut::serializeMeshLut(rebuilt->mesh);
+    if (!bytes)
+        return failWith(bytes.error());
+    if (*bytes != *raw)
+        return failWith(file + ": differs from the rebuild from " + rigFile, kExitFailure);
+    const auto& m = rebuilt->stats;
+    const double pixels = double(decoded.pixelCount());
+    json report = {{"ok", true},
+                   {"format_version", 2},
+                   {"bytes", raw->size()},
+                   {"bytes_per_pixel", double(raw->size()) / pixels},
+                   {"position_error_px", {{"max", m.position.max}, {"p99", m.position.p99}, {"mean", m.position.mean}}},
+                   {"sampled_position_error_px", {{"max", m.sampled.max}, {"p99", m.sampled.p99}, {"mean", m.sampled.mean}}},
+                   {"failed_pixels", m.failedPixels}};
+    if (auto against = args.get("against")) {
+        auto v1 = lut::readLutFile(*against);
+        if (!v1)
+            return failWith(v1.error());
+        if (v1->grid.width != decoded.grid.width || v1->grid.height != decoded.grid.height || v1->k != decoded.k)
+            return failWith(*against + ": not the same grid and K as " + file, kExitFailure);
+        std::uint64_t differs = 0, compared = 0;
+        double weightMax = 0, weightSum = 0, positionMax = 0;
+        for (std::size_t p = 0; p < decoded.pixelCount(); ++p) {
+            const int u = int(p % std::size_t(decoded.grid.width)), v = int(p / std::size_t(decoded.grid.width));
+            bool same = true;
+            for (int s = 0; s < decoded.k; ++s) {
+                const auto a = decoded.at(u, v, s);
+                bool found = a.empty();
+                for (int t = 0; t < decoded.k && !found; ++t) {
+                    const auto b = v1->at(u, v, t);
+                    if (b.empty() || b.camera != a.camera)
+                        continue;
+                    found = true;
+                    const double dw = std::abs(a.weightValue() - b.weightValue());
+                    weightMax = std::max(weightMax, dw);
+                    weightSum += dw;
+                    ++compared;
+                    positionMax = std::max(positionMax, std::hypot(a.sourceX() - b.sourceX(), a.sourceY() - b.sourceY()));
+                }
+                same = same && found;
+            }
+            differs += !same;
+        }
+        report["against_v1"] = {{"file", *against},
+                                {"v1_bytes", std::filesystem::file_size(*against)},
+                                {"pixels_with_other_cameras", differs},
+                                {"weight_difference", {{"max", weightMax}, {"mean", compared ? weightSum / double(compared) : 0.0}}},
+                                {"record_position_difference_px_max", positionMax}};
+    }
+    if (jsonOutput) {
+        std::cout << report.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
+        return kExitOk;
+    }
+    std::cout << file << ": matches " << rigFile << " (v2 mesh, " << raw->size() << " bytes, "
+              << rounded(double(raw->size()) / pixels) << " per pixel)\n";
+    for (const auto& [key, value] : report.items())
+        if (key != "ok")
+            std::cout << "  " << key << ": " << humanValue(value) << "\n";
+    return kExitOk;
+}
+
 int runVerify(int argc, char** argv)
 {
     for (int i = 2; i < argc; ++i)
         if (std::string_view(argv[i]) == "--partition")
             return runVerifyPartition(argc, argv);
-    const Arguments args(argc, argv, 2, {"rig", "format", "threads"}, {});
+    const Arguments args(argc, argv, 2, {"rig", "format", "threads", "against"}, {"json"});
     if (args.positional().size() != 1)
         throw UsageError{"verify takes one LUT file"};
     const auto file = args.positional().front();
+    if (isMeshFile(file))
+        return runVerifyMesh(args, file);
+    if (args.has("against"))
+        throw UsageError{"--against compares a v2 (mesh) LUT with a v1 one"};
     const auto rigFile = args.required("rig");
     const auto format = parseFormat(args);
     auto table = lut::readLutFile(file);
@@ -665,14 +863,7 @@ int runVerify(int argc, char** argv)
     auto grid = lut::PanoramaGrid::create(table->grid);
     if (!grid)
         return failWith(grid.error());
-    lut::BuildOptions options;
-    options.blend = table->blend;
-    options.k = table->k;
-    options.sigmaD = table->sigmaD;
-    options.sigmaR = table->sigmaR;
-    options.confidenceThreshold = table->confidenceThreshold;
-    if (auto v = args.get("threads"))
-        options.threads = parseInteger("threads", *v, 1, 256);
+    const lut::BuildOptions options = rebuildOptions(*table, args);
     auto rebuilt = lut::buildLut(*rig, *grid, options);
     if (!rebuilt)
         return failWith(rebuilt.error());
