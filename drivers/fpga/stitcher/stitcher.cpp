@@ -23,56 +23,96 @@ std::uint32_t fixed16(double value)
 
 } // namespace
 
-Status StitcherDriver::loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK)
+Result<StitcherDriver::LoadedLut> StitcherDriver::upload(std::span<const std::uint8_t> lutFile, unsigned maxK)
 {
     // The fields the IP needs (lut-format.md, generated from lut-header.json).
     if (lutFile.size() < lutfmt::FIXED_HEADER_BYTES || hdr::MAGIC::read(lutFile) != lutfmt::MAGIC)
         return fail(Errc::parse, "stitcher: not a camhead LUT (" + std::to_string(lutFile.size()) + " bytes)");
     const auto headerBytes = static_cast<std::size_t>(hdr::HEADER_BYTES::read(lutFile));
-    const auto width = int(hdr::WIDTH::read(lutFile)), height = int(hdr::HEIGHT::read(lutFile));
-    const auto k = unsigned(hdr::K::read(lutFile));
-    const auto cameras = unsigned(hdr::CAMERA_COUNT::read(lutFile));
+    LoadedLut lut;
+    lut.width = int(hdr::WIDTH::read(lutFile));
+    lut.height = int(hdr::HEIGHT::read(lutFile));
+    lut.k = std::uint32_t(hdr::K::read(lutFile));
+    lut.cameras = unsigned(hdr::CAMERA_COUNT::read(lutFile));
     const auto entryBytes = static_cast<std::size_t>(hdr::ENTRY_BYTES::read(lutFile));
-    const auto entriesCrc = hdr::ENTRIES_CRC::read(lutFile);
-    const auto blend = unsigned(hdr::BLEND::read(lutFile));
+    lut.crc = hdr::ENTRIES_CRC::read(lutFile);
+    lut.blend = unsigned(hdr::BLEND::read(lutFile));
     if (headerBytes + entryBytes != lutFile.size())
         return fail(Errc::parse, "stitcher: LUT header says " + std::to_string(headerBytes + entryBytes) +
                                      " bytes, the file has " + std::to_string(lutFile.size()));
-    if (k < 1 || k > maxK)
-        return fail(Errc::refused, "stitcher: LUT has K=" + std::to_string(k) +
+    if (lut.k < 1 || lut.k > maxK)
+        return fail(Errc::refused, "stitcher: LUT has K=" + std::to_string(lut.k) +
                                        ", the design takes at most " + std::to_string(maxK));
-    if (cameras > 8)
-        return fail(Errc::refused, "stitcher: LUT names " + std::to_string(cameras) +
+    if (lut.cameras > 8)
+        return fail(Errc::refused, "stitcher: LUT names " + std::to_string(lut.cameras) +
                                        " cameras, the IP has 8 source ports");
     // CTRL.BLEND must match the mode the LUT was built for (lut-header.json): it is what turns
     // the adaptive Gaussian range term on for a GAUSSIAN LUT with sigma_r.
-    if (blend > st::CTRL::BLEND::GAUSSIAN)
-        return fail(Errc::parse, "stitcher: LUT blend mode " + std::to_string(blend) +
+    if (lut.blend > st::CTRL::BLEND::GAUSSIAN)
+        return fail(Errc::parse, "stitcher: LUT blend mode " + std::to_string(lut.blend) +
                                      " is not nearest (0), feather (1) or gaussian (2)");
     auto buffer = dma_.allocate(lutFile.size(), "lut");
     if (!buffer)
         return fail(buffer.error());
     std::memcpy((*buffer)->cpu(), lutFile.data(), lutFile.size());
     if (auto s = (*buffer)->syncForDevice(0, lutFile.size()); !s)
-        return s;
-    const std::uint64_t bus = (*buffer)->busAddress();
+        return fail(s.error());
+    lut.buffer = std::move(*buffer);
+    lut.size = std::uint32_t(lutFile.size());
+    return lut;
+}
+
+// LUT_* and OUT_WIDTH/OUT_HEIGHT of one LUT.
+Status StitcherDriver::programLut(const LoadedLut& lut)
+{
+    const std::uint64_t bus = lut.buffer->busAddress();
     const std::pair<std::uint32_t, std::uint32_t> writes[] = {
         {st::LUT_ADDR_LO::offset, std::uint32_t(bus)},
         {st::LUT_ADDR_HI::offset, std::uint32_t(bus >> 32)},
-        {st::LUT_SIZE::offset, std::uint32_t(lutFile.size())},
-        {st::LUT_CRC_EXPECTED::offset, entriesCrc},
-        {st::LUT_K::offset, st::LUT_K::K::make(k)},
-        {st::OUT_WIDTH::offset, std::uint32_t(width)},
-        {st::OUT_HEIGHT::offset, std::uint32_t(height)},
+        {st::LUT_SIZE::offset, lut.size},
+        {st::LUT_CRC_EXPECTED::offset, lut.crc},
+        {st::LUT_K::offset, st::LUT_K::K::make(lut.k)},
+        {st::OUT_WIDTH::offset, std::uint32_t(lut.width)},
+        {st::OUT_HEIGHT::offset, std::uint32_t(lut.height)},
     };
     for (const auto& [offset, value] : writes)
         if (auto s = window_.write32(offset, value); !s)
             return s;
-    lut_ = std::move(*buffer);
-    width_ = width;
-    height_ = height;
-    cameras_ = cameras;
-    blend_ = blend;
+    return ok();
+}
+
+// Every register of one LUT job: what the IP reads at START to run it.
+Status StitcherDriver::program(const LoadedLut& lut, const std::array<std::uint64_t, 2>& out, std::uint32_t stride,
+                               unsigned next, bool autoFlip)
+{
+    if (auto s = programLut(lut); !s)
+        return s;
+    const std::pair<std::uint32_t, std::uint32_t> writes[] = {
+        {st::OUT_ADDR::offset(0), std::uint32_t(out[0])},
+        {st::OUT_ADDR::offset(1), std::uint32_t(out[1])},
+        {st::OUT_STRIDE::offset, stride},
+        {st::OUT_INDEX::offset, st::OUT_INDEX::NEXT::make(next) | st::OUT_INDEX::AUTO_FLIP::make(autoFlip ? 1 : 0)},
+    };
+    for (const auto& [offset, value] : writes)
+        if (auto s = window_.write32(offset, value); !s)
+            return s;
+    return ok();
+}
+
+Status StitcherDriver::loadLut(std::span<const std::uint8_t> lutFile, unsigned maxK)
+{
+    auto lut = upload(lutFile, maxK);
+    if (!lut)
+        return fail(lut.error());
+    if (auto s = programLut(*lut); !s)
+        return s;
+    width_ = lut->width;
+    height_ = lut->height;
+    cameras_ = lut->cameras;
+    blend_ = lut->blend;
+    panorama_ = std::move(*lut);
+    // The output registers still hold the last job's: stitch() programs the panorama's again.
+    registersHoldPanorama_ = views_.empty();
     return ok();
 }
 
@@ -128,6 +168,9 @@ Status StitcherDriver::configureOutput(const StitcherOutput& output)
             return s;
     outStride_ = stride;
     multibandLevels_ = output.multibandLevels;
+    outAddr_ = {output.framebuffers[0]->busAddress(), output.framebuffers[1]->busAddress()};
+    next_ = 0;
+    registersHoldPanorama_ = views_.empty();
     return ok();
 }
 
@@ -186,6 +229,8 @@ Status StitcherDriver::setInverseExposures(std::span<const double> inverseExposu
 
 Result<StitcherFrameStats> StitcherDriver::frameStats()
 {
+    if (panoramaStats_)
+        return *panoramaStats_; // the registers hold the last view's
     StitcherFrameStats stats;
     std::uint32_t* fields[] = {&stats.covered, &stats.clipHigh, &stats.clipLow};
     const std::uint32_t offsets[] = {st::HDR_STAT_COVERED::offset, st::HDR_STAT_CLIP_HIGH::offset,
@@ -207,32 +252,21 @@ Result<StitcherFrameStats> StitcherDriver::frameStats()
     return stats;
 }
 
-Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos timeout)
+Status StitcherDriver::run(unsigned blend, hal::Nanos timeout, const std::string& job)
 {
-    if (sources.size() < cameras_)
-        return fail(Errc::invalid_argument, "stitcher: " + std::to_string(sources.size()) +
-                                                " source frames for a LUT of " +
-                                                std::to_string(cameras_) + " cameras");
-    for (std::size_t c = 0; c < sources.size() && c < 8; ++c)
-        if (auto s = window_.write32(st::CAM_BASE::offset(std::uint32_t(c)), std::uint32_t(sources[c])); !s)
-            return s;
-    auto index = window_.read32(st::OUT_INDEX::offset);
-    if (!index)
-        return fail(index.error());
-    const unsigned target = st::OUT_INDEX::NEXT::get(*index);
     if (auto s = window_.write32(st::IRQ_STATUS::offset, 0xffffffffu); !s)
         return s;
     if (irq_)
         if (auto s = irq_->enable(); !s)
             return s;
     const std::uint32_t ctrl = st::CTRL::START::make(1) | st::CTRL::BILINEAR::make(1) |
-                               st::CTRL::BLEND::make(blend_) | st::CTRL::TONEMAP_ENABLE::make(1) |
+                               st::CTRL::BLEND::make(blend) | st::CTRL::TONEMAP_ENABLE::make(1) |
                                st::CTRL::HDR_ENABLE::make(hdr_ ? 1 : 0);
     if (auto s = window_.write32(st::CTRL::offset, ctrl); !s)
         return s;
     if (irq_)
         if (auto waited = irq_->wait(timeout); !waited)
-            return fail(Error(waited.error()).context("stitcher: frame did not complete"));
+            return fail(Error(waited.error()).context("stitcher: " + job + " did not complete"));
     auto status = window_.read32(st::STATUS::offset);
     if (!status)
         return fail(status.error());
@@ -247,12 +281,115 @@ Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos
                         if (const auto* e = field->findEnum(value))
                             name = std::string(e->name);
         return fail(value == st::ERR_CODE::CODE::LUT_CRC ? Errc::mismatch : Errc::io,
-                    "stitcher: frame stopped with ERR_CODE " + name);
+                    "stitcher: " + job + " stopped with ERR_CODE " + name);
     }
     if (!st::STATUS::DONE::get(*status))
-        return fail(Errc::timeout, "stitcher: STATUS " + hex(*status, 8) + " without DONE");
-    lastFramebuffer_ = target;
+        return fail(Errc::timeout, "stitcher: " + job + ": STATUS " + hex(*status, 8) + " without DONE");
+    auto counted = perf();
+    if (!counted)
+        return fail(counted.error());
+    lastJobs_.back().perf = *counted;
     return ok();
+}
+
+Status StitcherDriver::stitch(std::span<const std::uint64_t> sources, hal::Nanos timeout)
+{
+    if (sources.size() < cameras_)
+        return fail(Errc::invalid_argument, "stitcher: " + std::to_string(sources.size()) +
+                                                " source frames for a LUT of " +
+                                                std::to_string(cameras_) + " cameras");
+    for (std::size_t c = 0; c < sources.size() && c < 8; ++c)
+        if (auto s = window_.write32(st::CAM_BASE::offset(std::uint32_t(c)), std::uint32_t(sources[c])); !s)
+            return s;
+    lastJobs_.assign(1, StitcherJobPerf{width_, height_, {}});
+    panoramaStats_.reset();
+    if (!registersHoldPanorama_ || !views_.empty()) {
+        // The registers may hold the last view's job: the panorama's, with NEXT set by the
+        // driver (AUTO_FLIP flips after every job, so it is off while views run).
+        if (!panorama_.buffer || outAddr_[0] == 0)
+            return fail(Errc::invalid_argument, "stitcher: load a LUT and configure the output before stitching");
+        if (auto s = program(panorama_, outAddr_, outStride_, next_, views_.empty()); !s)
+            return s;
+        registersHoldPanorama_ = true;
+    }
+    auto index = window_.read32(st::OUT_INDEX::offset);
+    if (!index)
+        return fail(index.error());
+    const unsigned target = st::OUT_INDEX::NEXT::get(*index);
+    if (auto s = run(blend_, timeout, "frame"); !s)
+        return s;
+    lastFramebuffer_ = target;
+    next_ = target ^ 1u;
+    if (views_.empty())
+        return ok();
+    auto stats = frameStats();
+    if (!stats)
+        return fail(stats.error());
+    panoramaStats_ = *stats;
+    registersHoldPanorama_ = false;
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+        View& view = views_[v];
+        lastJobs_.push_back({view.width, view.height, {}});
+        if (auto s = program(view.lut, view.out, view.stride, view.next, false); !s)
+            return s;
+        if (auto s = run(view.lut.blend, timeout, "view " + std::to_string(v)); !s)
+            return s;
+        view.last = view.next;
+        view.next ^= 1u;
+    }
+    return ok();
+}
+
+Result<std::size_t> StitcherDriver::addView(std::span<const std::uint8_t> lutFile, unsigned maxK,
+                                            const StitcherViewOutput& output)
+{
+    if (width_ == 0 || outAddr_[0] == 0)
+        return fail(Errc::invalid_argument, "stitcher: load the panorama's LUT and configure its output before a view");
+    auto lut = upload(lutFile, maxK);
+    if (!lut)
+        return fail(lut.error());
+    if (lut->cameras != cameras_)
+        return fail(Errc::mismatch, "stitcher: a view's LUT names " + std::to_string(lut->cameras) +
+                                        " cameras, the panorama's " + std::to_string(cameras_));
+    View view;
+    view.width = lut->width;
+    view.height = lut->height;
+    view.stride = output.stride ? output.stride : framebufferStride(view.width);
+    const std::size_t bytes = std::size_t(view.stride) * std::size_t(view.height);
+    for (std::size_t i = 0; i < 2; ++i) {
+        const auto* fb = output.framebuffers[i];
+        if (!fb || fb->size() < bytes || fb->busAddress() % 64 || view.stride % 64)
+            return fail(Errc::invalid_argument, "stitcher: view framebuffer " + std::to_string(i) +
+                                                    " must be a 64-byte aligned buffer of " +
+                                                    std::to_string(bytes) + " bytes");
+        view.out[i] = fb->busAddress();
+    }
+    view.lut = std::move(*lut);
+    views_.push_back(std::move(view));
+    return views_.size() - 1;
+}
+
+Status StitcherDriver::replaceViewLut(std::size_t view, std::span<const std::uint8_t> lutFile, unsigned maxK)
+{
+    if (view >= views_.size())
+        return fail(Errc::not_found, "stitcher: no view " + std::to_string(view));
+    auto lut = upload(lutFile, maxK);
+    if (!lut)
+        return fail(lut.error());
+    View& v = views_[view];
+    if (lut->width != v.width || lut->height != v.height || lut->cameras != cameras_)
+        return fail(Errc::mismatch, "stitcher: view " + std::to_string(view) + " is " + std::to_string(v.width) + "x" +
+                                        std::to_string(v.height) + " of " + std::to_string(cameras_) +
+                                        " cameras, the new LUT " + std::to_string(lut->width) + "x" +
+                                        std::to_string(lut->height) + " of " + std::to_string(lut->cameras));
+    v.lut = std::move(*lut);
+    return ok();
+}
+
+void StitcherDriver::clearViews()
+{
+    views_.clear();
+    registersHoldPanorama_ = false;
 }
 
 Result<StitcherPerf> StitcherDriver::perf()

@@ -1,4 +1,5 @@
-// Driver of the stitcher IP: LUT upload with CRC check, sources, framebuffers, one frame at a time.
+// Driver of the stitcher IP: LUT upload with CRC check, sources, framebuffers, one frame at a time;
+// a frame is a list of LUT jobs (the panorama, then each view) over the same source frames.
 #pragma once
 
 #include "camhead/drivers/perf_counters.hpp"
@@ -9,6 +10,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 #include <span>
@@ -64,6 +66,19 @@ struct StitcherSources {
 
 using StitcherPerf = IpPerf;
 
+// A view stitched after the panorama in every frame, from the same source frames: its own LUT
+// (any grid, e.g. rectilinear) and its own pair of framebuffers (stitcher.json "Job list").
+struct StitcherViewOutput {
+    std::array<const hal::DmaBuffer*, 2> framebuffers{};
+    std::uint32_t stride = 0; // bytes per line, multiple of 64; 0: smallest for RGB888
+};
+
+// One LUT job of the last frame: its output size and PERF_* as the IP counted that run.
+struct StitcherJobPerf {
+    int width = 0, height = 0;
+    StitcherPerf perf;
+};
+
 class StitcherDriver {
 public:
     // `irq` may be null: then stitch() polls STATUS on `clock`-free retries.
@@ -88,8 +103,27 @@ public:
     Result<StitcherFrameStats> frameStats();
 
     // One frame from the given source frames (bus addresses, camera order of
-    // the LUT); waits for done. An error names the IP's ERR_CODE.
+    // the LUT); waits for done. With views, the panorama runs first, then each view: the LUT,
+    // output size and framebuffer registers are programmed again before each START (each job
+    // waits up to `timeout`). An error names the IP's ERR_CODE (and the view).
     Status stitch(std::span<const std::uint64_t> sources, hal::Nanos timeout);
+
+    // Adds a view job (after loadLut and configureOutput): its LUT is checked like loadLut's
+    // (K, cameras: the same camera order as the panorama's) and copied into its own DMA buffer.
+    // Returns the view's index.
+    Result<std::size_t> addView(std::span<const std::uint8_t> lutFile, unsigned maxK, const StitcherViewOutput& output);
+    // Replaces a view's LUT between frames (a view moved); the size must stay (its framebuffers
+    // do). On an error the old LUT stays.
+    Status replaceViewLut(std::size_t view, std::span<const std::uint8_t> lutFile, unsigned maxK);
+    void clearViews();
+    std::size_t viewCount() const { return views_.size(); }
+    int viewWidth(std::size_t view) const { return views_.at(view).width; }
+    int viewHeight(std::size_t view) const { return views_.at(view).height; }
+    std::uint32_t viewStride(std::size_t view) const { return views_.at(view).stride; }
+    // Framebuffer (0 or 1 of its StitcherViewOutput) the view's last frame went to.
+    unsigned viewLastFramebuffer(std::size_t view) const { return views_.at(view).last; }
+    // The jobs of the last frame (the panorama first): the stitcher's time per frame is their sum.
+    const std::vector<StitcherJobPerf>& lastJobs() const { return lastJobs_; }
     // Framebuffer the last frame went to.
     unsigned lastFramebuffer() const { return lastFramebuffer_; }
     Result<StitcherPerf> perf();
@@ -100,10 +134,30 @@ public:
     unsigned cameraCount() const { return cameras_; }
 
 private:
+    // A LUT in its DMA buffer, as LUT_* and OUT_WIDTH/OUT_HEIGHT take it.
+    struct LoadedLut {
+        std::unique_ptr<hal::DmaBuffer> buffer;
+        std::uint32_t size = 0, crc = 0, k = 0;
+        int width = 0, height = 0;
+        unsigned cameras = 0, blend = 0;
+    };
+    struct View {
+        LoadedLut lut;
+        int width = 0, height = 0;
+        std::array<std::uint64_t, 2> out{};
+        std::uint32_t stride = 0;
+        unsigned next = 0, last = 0;
+    };
+    Result<LoadedLut> upload(std::span<const std::uint8_t> lutFile, unsigned maxK);
+    Status programLut(const LoadedLut& lut);
+    Status program(const LoadedLut& lut, const std::array<std::uint64_t, 2>& out, std::uint32_t stride,
+                   unsigned next, bool autoFlip);
+    Status run(unsigned blend, hal::Nanos timeout, const std::string& job);
+
     hal::MmioWindow& window_;
     hal::EventSource* irq_;
     hal::DmaAllocator& dma_;
-    std::unique_ptr<hal::DmaBuffer> lut_;
+    LoadedLut panorama_;
     int width_ = 0;
     int height_ = 0;
     unsigned cameras_ = 0;
@@ -112,6 +166,12 @@ private:
     unsigned lastFramebuffer_ = 0;
     bool hdr_ = false;
     unsigned multibandLevels_ = 0;
+    std::array<std::uint64_t, 2> outAddr_{};
+    unsigned next_ = 0;              // the panorama's OUT_INDEX.NEXT
+    bool registersHoldPanorama_ = true;
+    std::vector<View> views_;
+    std::vector<StitcherJobPerf> lastJobs_;
+    std::optional<StitcherFrameStats> panoramaStats_; // HDR_STAT_* read after the panorama's job
 };
 
 } // namespace camhead::drivers
