@@ -19,3 +19,8 @@ if(CMAKE_CROSSCOMPILING_EMULATOR)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " cluster_run_prefix)
     target_compile_definitions(test_cluster_daemon PRIVATE CAMHEAD_RUN_PREFIX="${cluster_run_prefix} ")
 endif()
+
+# Byte-identity of an assembled panorama with the single-board golden stitch at any size
+# (bsp/emu-gigaeye/run.sh GOLDEN=1): run by hand, not by ctest.
+add_executable(gigaeye_golden gigaeye_golden.cpp)
+target_link_libraries(gigaeye_golden PRIVATE camhead_warnings camhead_lut camhead_image nlohmann_json::nlohmann_json)

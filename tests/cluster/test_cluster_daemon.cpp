@@ -3,6 +3,7 @@
 // the unchanged camheadd on a Unix socket. A whole run; a cluster killed mid-stream and started
 // again; board files and modes refused before streaming.
 #include "../daemon/camheadd_run.hpp"
+#include "golden_frames.hpp"
 
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/image/image.hpp"
@@ -28,6 +29,7 @@ struct Head {
     fs::path dir;
     std::string link;
     lut::Partition partition;
+    lut::Lut whole; // the unpartitioned LUT
     explicit Head(const std::string& name, double bandwidth = 125e6) : dir(test::scratch(name))
     {
         link = "unix:" + (dir / "link.sock").string();
@@ -45,6 +47,7 @@ struct Head {
         REQUIRE(part);
         REQUIRE(lut::writePartition(*part, built->lut, {rig->name, "/nonexistent.lut", 0}, dir / "partition"));
         partition = *part;
+        whole = built->lut;
         const json rigDoc = test::readJson(rigFile);
         const json small = test::readJson(source / "bsp/emu-ring8-small/board.json");
         for (int c = 0; c < 2; ++c) {
@@ -115,17 +118,23 @@ std::string text(const fs::path& file)
 
 } // namespace
 
-TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][daemon][run]")
+TEST_CASE("two cluster boards and a concentrator make the panorama a single board makes", "[cluster][daemon][run]")
 {
     const Head head("cluster-head");
     fs::create_directories(head.dir / "pano");
-    // Cluster 0 also writes the camera frames it stitched for frame 2 (raw:DIR; one frame of one
-    // cluster: a 16-bit PNG takes a while to write).
-    const std::string raw = "--snapshot-every 2 --output raw:" + (head.dir / "raw0").string();
+    // Beside the head, the single virtual board of the same eight cameras (emu-ring8-small, the
+    // rig the partition was cut from) writes the camera frames of its frame 1 (raw:DIR). Noise off
+    // on every board: the emulated sensor's noise stream is seeded by its board slot, so cluster
+    // 1's slots 0..3 would draw other noise than the single board's slots 4..7 (real sensors have
+    // their own noise anyway). Exposure: every board at the default fixed 10 ms.
+    const auto single = head.dir / "single";
+    const std::string singleRun = test::camheadd + " --board emu-ring8-small --scene " + scene +
+                                  " --frames 1 --size 32x16 --no-lut-cache --no-noise --output raw:" +
+                                  single.string() + " > " + (head.dir / "single.log").string() + " 2>&1";
     const auto r = test::runCommand("(" + head.concentrator("3") + "; echo concentrator=$? > " +
-                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", raw) +
-                                    " & " + head.cluster(1, "3", "c1.log") + " & wait");
-    INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log"));
+                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", "--no-noise") +
+                                    " & " + head.cluster(1, "3", "c1.log", "--no-noise") + " & " + singleRun + " & wait");
+    INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log") + text(head.dir / "single.log"));
     CHECK(text(head.dir / "code") == "concentrator=0\n");
     const auto stats = test::readJson(head.dir / "concentrator.json");
     const auto& link = stats["tile_link"];
@@ -137,49 +146,27 @@ TEST_CASE("two cluster boards and a concentrator make the panorama", "[cluster][
     CHECK(link["links"][0]["need_bytes_per_s"].get<double>() > 0);
     CHECK(fs::exists(head.png(3)));
     CHECK_THAT(text(head.dir / "c0.log"), Catch::Contains("cluster board 0 of 2"));
-    // Panorama 2 holds, at every interior pixel cluster 0 owns, what lut::stitchBoard (the
-    // golden arithmetic of stitchPartitioned) makes of the frames it stitched for it (its frame 2:
-    // both clusters started at link frame 1), byte for byte; the border band's assembly from
-    // the partial sums is test_tile_link's (byte-identical to stitchPartitioned).
-    const auto dir = head.dir / "raw0" / "frame-000002";
-    const auto doc = test::readJson(dir / "frame.json");
-    const unsigned shift = doc["sample_shift"].get<unsigned>();
-    std::vector<std::vector<std::uint8_t>> bytes;
-    for (const auto& cam : doc["cameras"]) {
-        auto image = image::readPng16(dir / cam["file"].get<std::string>());
-        REQUIRE(image);
-        std::vector<std::uint8_t> rgb48(image->samples.size() * 2);
-        for (std::size_t i = 0; i < image->samples.size(); ++i) {
-            const auto code = static_cast<std::uint16_t>(image->samples[i] >> shift);
-            rgb48[2 * i] = static_cast<std::uint8_t>(code);
-            rgb48[2 * i + 1] = static_cast<std::uint8_t>(code >> 8);
-        }
-        bytes.push_back(std::move(rgb48));
-    }
-    REQUIRE(bytes.size() == 4);
-    std::vector<lut::SourceFrame> frames;
-    for (const auto& b : bytes)
-        frames.push_back({320, 240, 320 * 6, b});
-    lut::StitchParams params;
-    params.black = doc["black"].get<unsigned>();
-    params.bits = doc["bits"].get<int>();
-    const auto& board = head.partition.boards[0];
-    auto tile = lut::stitchBoard(board.lut, board.region, 64, frames, params);
-    REQUIRE(tile);
-    const auto layout = lut::boardLayout(board.lut, board.region, 64);
-    auto assembled = image::readPng8(head.png(2));
+    // Panorama 1 (both clusters started at link frame 1: their frame 1) is, byte for byte, what the single
+    // board's frames make through the unpartitioned LUT (the golden stitch: stitchPartitioned of
+    // one board, equal to StitcherModel), every pixel: owned, border band and uncovered.
+    test::RawFrames raw;
+    REQUIRE(test::appendRawFrames(single / "frame-000001", raw));
+    REQUIRE(raw.rgb48.size() == 8);
+    for (const double us : raw.exposureUs)
+        CHECK(us == raw.exposureUs[0]); // fixed exposure: one for all
+    auto golden = test::goldenSingleBoard(head.whole, raw);
+    REQUIRE(golden);
+    auto assembled = image::readPng8(head.png(1));
     REQUIRE(assembled);
-    REQUIRE(layout.owned.size() * 3 == tile->owned.size());
-    std::size_t same = 0, lit = 0;
-    for (std::size_t i = 0; i < layout.owned.size(); ++i) {
-        same += std::equal(tile->owned.begin() + std::ptrdiff_t(3 * i), tile->owned.begin() + std::ptrdiff_t(3 * i + 3),
-                           assembled->samples.begin() + std::ptrdiff_t(3 * layout.owned[i]))
-                    ? 1
-                    : 0;
-        lit += tile->owned[3 * i] + tile->owned[3 * i + 1] + tile->owned[3 * i + 2] > 0 ? 1 : 0;
+    REQUIRE(assembled->samples.size() == golden->size());
+    std::size_t differ = 0, lit = 0;
+    for (std::size_t i = 0; i < golden->size(); ++i) {
+        differ += assembled->samples[i] != (*golden)[i] ? 1 : 0;
+        lit += (*golden)[i] > 0 ? 1 : 0;
     }
-    CHECK(same == layout.owned.size());
-    CHECK(lit > layout.owned.size() / 2); // the scene, not a black frame
+    CHECK(differ == 0);
+    CHECK(lit > golden->size() / 2); // the scene, not a black frame
+    CHECK(blackPixels(head.png(1)) == blackPixels(head.png(3)));
 }
 
 TEST_CASE("a cluster killed mid-stream: the concentrator streams on with its region black", "[cluster][daemon][fault]")
