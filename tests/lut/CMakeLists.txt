@@ -1,6 +1,6 @@
 camhead_add_test(test_lut
     SOURCES test_panorama_grid.cpp test_lut_builder.cpp test_lut_file.cpp test_lut_reference.cpp
-        test_lat_range.cpp
+        test_lat_range.cpp test_lut_mesh.cpp
     LIBS camhead_lut camhead_calib)
 
 # camhead-lut end to end (tools/lut); in a cross build it runs through the
@@ -37,3 +37,11 @@ if(TARGET camhead-lut)
         CAMHEAD_LUT="$<TARGET_FILE:camhead-lut>" CAMHEAD_LUT_EMULATOR="${partition_emulator}")
     add_dependencies(test_lut_partition camhead-lut)
 endif()
+
+# LUT v2 (mesh) against v1 on the shared photo through the stitcher golden model (issue #19):
+# run by hand, not by ctest (renders the ring's 8 sensors): build/tests/lut/lut_mesh_psnr.
+add_executable(lut_mesh_psnr lut_mesh_psnr.cpp)
+target_link_libraries(lut_mesh_psnr PRIVATE camhead_warnings camhead_hal_emu camhead_lut camhead_calib camhead_image)
+target_include_directories(lut_mesh_psnr PRIVATE ${CMAKE_SOURCE_DIR}/tests/hal_emu)
+target_compile_definitions(lut_mesh_psnr PRIVATE
+    CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

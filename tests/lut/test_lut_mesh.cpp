@@ -1,0 +1,282 @@
+// LUT format v2 (mesh): round trip, determinism, the decoder's positions against the camera
+// model within the reported bound, the reader's refusals of hostile bytes, v1 still read.
+#include "camhead/base/crc32.hpp"
+#include "camhead/calib/rig_import.hpp"
+#include "camhead/lut/lut_file.hpp"
+#include "camhead/lut/lut_mesh.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <unistd.h>
+
+using namespace camhead;
+using namespace camhead::lut;
+
+namespace {
+
+const std::filesystem::path meshRigs = std::filesystem::path(CAMHEAD_SOURCE_DIR) / "bsp" / "rigs";
+
+struct Built {
+    calib::Rig rig;
+    Lut v1;
+    MeshBuildResult mesh;
+    std::vector<std::uint8_t> bytes;
+};
+
+Built buildBoth(const std::string& rigName, GridType type, int w, int h, BlendMode blend = BlendMode::gaussian,
+                int threads = 2)
+{
+    auto rig = calib::loadRig(meshRigs / rigName, calib::RigFormat::camhead);
+    REQUIRE(rig);
+    auto grid = PanoramaGrid::create(PanoramaGrid::defaults(type, w, h));
+    REQUIRE(grid);
+    BuildOptions options;
+    options.blend = blend;
+    options.threads = threads;
+    if (blend == BlendMode::gaussian)
+        options.sigmaD = 200.0 * rig->cameras[0].width / 1640;
+    auto v1 = buildLut(*rig, *grid, options);
+    REQUIRE(v1);
+    auto mesh = buildMeshLut(*rig, *grid, options, MeshOptions{}, v1->lut);
+    REQUIRE(mesh);
+    auto bytes = serializeMeshLut(mesh->mesh);
+    REQUIRE(bytes);
+    return {std::move(*rig), std::move(v1->lut), std::move(*mesh), std::move(*bytes)};
+}
+
+std::uint32_t get32(const std::vector<std::uint8_t>& b, std::size_t at)
+{
+    return std::uint32_t(b[at]) | std::uint32_t(b[at + 1]) << 8 | std::uint32_t(b[at + 2]) << 16 |
+           std::uint32_t(b[at + 3]) << 24;
+}
+void put32(std::vector<std::uint8_t>& b, std::size_t at, std::uint32_t v)
+{
+    for (int i = 0; i < 4; ++i)
+        b[at + std::size_t(i)] = std::uint8_t(v >> (8 * i));
+}
+std::size_t headerOf(const std::vector<std::uint8_t>& b) { return b[6] | std::size_t(b[7]) << 8; }
+
+// Rewrites the mesh and header CRCs after a deliberate edit, so the check behind them is reached.
+void reseal(std::vector<std::uint8_t>& b)
+{
+    const std::size_t header = headerOf(b);
+    put32(b, 28, crc32(std::span<const std::uint8_t>(b).subspan(header)));
+    auto crc = crc32(std::span<const std::uint8_t>(b).subspan(0, 124));
+    crc = crc32(std::span<const std::uint8_t>(b).subspan(128, header - 128), crc);
+    put32(b, 124, crc);
+}
+
+// File offset of the first leaf record with a slot (the first leaf of each top-level tile).
+std::size_t firstLeafWithSlots(const std::vector<std::uint8_t>& b, const MeshLut& mesh)
+{
+    const std::size_t header = headerOf(b);
+    for (int t = 0; t < mesh.tilesX() * mesh.tilesY(); ++t) {
+        std::size_t at = header + get32(b, header + 4 * std::size_t(t));
+        while (b[at] == 1) // a split: its first child follows its header
+            at += 8;
+        if (b[at] == 0 && b[at + 1] > 0)
+            return at;
+    }
+    FAIL("no top-level leaf with a slot");
+    return 0;
+}
+
+std::string refusal(const std::vector<std::uint8_t>& b)
+{
+    auto parsed = parseMeshLut(b, "m.lut");
+    REQUIRE_FALSE(parsed);
+    CHECK(parsed.error().code() == Errc::parse);
+    return parsed.error().message();
+}
+
+} // namespace
+
+TEST_CASE("a v2 mesh LUT reads back to the same bytes and decodes to the same records", "[lut][mesh]")
+{
+    const auto b = buildBoth("ring8-imx219.json", GridType::cpd, 256, 128);
+    auto parsed = parseMeshLut(b.bytes, "m.lut");
+    REQUIRE(parsed);
+    auto again = serializeMeshLut(*parsed);
+    REQUIRE(again);
+    CHECK(*again == b.bytes);
+    CHECK(decodeMeshLut(*parsed).entries == decodeMeshLut(b.mesh.mesh).entries);
+    // The decoded records are a valid v1 LUT (weights sum to 16384, positions on the sensors).
+    auto v1Bytes = serializeLut(decodeMeshLut(*parsed));
+    REQUIRE(v1Bytes);
+    REQUIRE(parseLut(*v1Bytes, "decoded"));
+    CHECK(b.mesh.stats.bytes == b.bytes.size());
+    // Same bytes whatever the thread count.
+    CHECK(buildBoth("ring8-imx219.json", GridType::cpd, 256, 128, BlendMode::gaussian, 1).bytes == b.bytes);
+}
+
+TEST_CASE("decoded mesh positions lie within the reported bound of the camera model", "[lut][mesh]")
+{
+    for (const auto& [name, blend] : {std::pair{"ring8-imx219.json", BlendMode::gaussian},
+                                      std::pair{"hemisphere49-vga.json", BlendMode::feather},
+                                      std::pair{"ring4-mixed-320.json", BlendMode::nearest}}) {
+        INFO(name);
+        const auto b = buildBoth(name, GridType::equirect, 256, 128, blend);
+        const auto& stats = b.mesh.stats;
+        CHECK(stats.failedPixels == 0);
+        CHECK(stats.position.max <= MeshOptions{}.positionTolerance);
+        CHECK(stats.position.p99 <= stats.position.max);
+        CHECK(stats.position.mean <= stats.position.p99);
+        const auto& mesh = b.mesh.mesh;
+        const std::size_t k = std::size_t(mesh.k), n = std::size_t(mesh.grid.width) * std::size_t(mesh.grid.height) * k;
+        std::vector<std::uint64_t> words(n);
+        std::vector<std::int32_t> positions(2 * n);
+        for (int ty = 0; ty < mesh.tilesY(); ++ty)
+            for (int tx = 0; tx < mesh.tilesX(); ++tx)
+                expandMeshTile(mesh, tx, ty, words.data(), positions.data());
+        auto grid = PanoramaGrid::create(mesh.grid);
+        REQUIRE(grid);
+        double worst = 0;
+        std::uint64_t used = 0, sameCameras = 0, covered = 0;
+        for (int v = 0; v < grid->height(); ++v)
+            for (int u = 0; u < grid->width(); ++u) {
+                const std::size_t base = (std::size_t(v) * std::size_t(grid->width()) + std::size_t(u)) * k;
+                std::uint32_t sum = 0;
+                for (std::size_t s = 0; s < k; ++s) {
+                    const auto c = Contribution::unpack(words[base + s]);
+                    if (c.empty())
+                        continue;
+                    sum += c.weight;
+                    const auto p = b.rig.cameras[c.camera].project(grid->direction(u, v));
+                    REQUIRE(p);
+                    const double x = positions[2 * (base + s)] / 1024.0, y = positions[2 * (base + s) + 1] / 1024.0;
+                    worst = std::max(worst, std::hypot(x - p->x(), y - p->y()));
+                    // The record is the mesh position rounded to 1/16 px.
+                    CHECK(std::abs(c.sourceX() - x) <= 1.0 / 32);
+                    CHECK(std::abs(c.sourceY() - y) <= 1.0 / 32);
+                    ++used;
+                }
+                CHECK((sum == 0 || sum == Contribution::kWeightOne));
+                covered += sum != 0;
+                sameCameras += (sum != 0) == !b.v1.at(u, v, 0).empty() &&
+                               (sum == 0 || Contribution::unpack(words[base]).camera == b.v1.at(u, v, 0).camera);
+            }
+        CHECK(used == stats.contributions);
+        CHECK(worst <= stats.position.max);
+        CHECK(worst > 0);
+        // Coverage and the strongest camera follow v1 but for border pixels and, with feather's
+        // kinked raw weight (the nearer of border and cone) smoothed by the cubic, where two of
+        // the hemisphere's overlapping pinholes are nearly equal (97.4 % the same at 256x128).
+        const double pixels = double(grid->width()) * double(grid->height());
+        CHECK(double(sameCameras) / pixels > (blend == BlendMode::feather ? 0.97 : 0.99));
+        CHECK(covered + stats.uncoveredPixels == std::uint64_t(pixels));
+    }
+}
+
+TEST_CASE("pinhole rigs split mesh tiles where one mesh per tile is not enough", "[lut][mesh]")
+{
+    const auto b = buildBoth("hemisphere49-vga.json", GridType::equirect, 512, 256);
+    const auto& bySize = b.mesh.stats.leavesBySize;
+    CHECK(bySize[5] > 0);                    // 32 px leaves
+    CHECK(bySize[2] + bySize[3] + bySize[4] > 0); // and smaller ones
+    CHECK(b.mesh.stats.failedPixels == 0);
+    CHECK(b.mesh.stats.position.max <= 1.0 / 32);
+}
+
+TEST_CASE("hostile v2 bytes are refused with a reason", "[lut][mesh]")
+{
+    const auto b = buildBoth("ring8-imx219.json", GridType::cpd, 128, 64);
+    const auto& good = b.bytes;
+    REQUIRE(parseMeshLut(good, "m.lut"));
+    const std::size_t header = headerOf(good);
+    SECTION("truncated anywhere")
+    {
+        for (std::size_t size : {std::size_t(0), std::size_t(5), std::size_t(127), header - 1, header + 3,
+                                 good.size() - 1}) {
+            INFO(size);
+            CHECK(refusal(std::vector<std::uint8_t>(good.begin(), good.begin() + std::ptrdiff_t(size))).find("truncated") !=
+                  std::string::npos);
+        }
+    }
+    SECTION("CRCs")
+    {
+        auto bad = good;
+        bad[header + 40] ^= 1;
+        CHECK(refusal(bad).find("mesh CRC32 mismatch") != std::string::npos);
+        bad = good;
+        bad[20] ^= 1;
+        CHECK(refusal(bad).find("header CRC32 mismatch") != std::string::npos);
+    }
+    SECTION("counts out of range")
+    {
+        auto bad = good;
+        bad[16] = 5; // K
+        reseal(bad);
+        CHECK(refusal(bad).find("K = 5") != std::string::npos);
+        bad = good;
+        bad[20] = 24; // tile
+        reseal(bad);
+        CHECK(refusal(bad).find("tile size 24") != std::string::npos);
+        bad = good;
+        bad[17] = 0;
+        CHECK(refusal(bad).find("camera count 0") != std::string::npos);
+        bad = good;
+        put32(bad, 112, get32(bad, 112) + 1); // leaf count
+        reseal(bad);
+        CHECK(refusal(bad).find("leaf count") != std::string::npos);
+    }
+    SECTION("records")
+    {
+        const std::size_t leaf = firstLeafWithSlots(good, b.mesh.mesh);
+        auto bad = good;
+        bad[leaf + 1] = 5;
+        reseal(bad);
+        CHECK(refusal(bad).find("5 slots") != std::string::npos);
+        bad = good;
+        bad[leaf + 2] = 9; // the ring has 8 cameras
+        reseal(bad);
+        CHECK(refusal(bad).find("beyond the camera table") != std::string::npos);
+        bad = good;
+        bad[leaf] = 7;
+        reseal(bad);
+        CHECK(refusal(bad).find("record kind 7") != std::string::npos);
+        bad = good;
+        bad[leaf + 8 + 2] = 0x7f; // node 0's x: +8191 px, far outside a 1640 px sensor
+        bad[leaf + 8 + 11] = 0x40; // with a valid confidence
+        reseal(bad);
+        CHECK(refusal(bad).find("outside its sensor") != std::string::npos);
+        bad = good;
+        put32(bad, header + 4, get32(bad, header + 4) + 8); // tile 1's directory offset
+        reseal(bad);
+        CHECK(refusal(bad).find("directory offset") != std::string::npos);
+        bad = good;
+        bad.push_back(0);
+        put32(bad, 24, get32(bad, 24) + 1); // body size covers it: a trailing byte after the records
+        reseal(bad);
+        CHECK(refusal(bad).find("trailing bytes") != std::string::npos);
+    }
+}
+
+TEST_CASE("v1 files still read, and a v2 file reads as the records it decodes to", "[lut][mesh]")
+{
+    const auto b = buildBoth("ring8-imx219.json", GridType::cpd, 128, 64);
+    CHECK(lutFileVersion(b.bytes) == 2);
+    CHECK_FALSE(parseLut(b.bytes, "m.lut")); // the v1 reader names the version
+    auto v1Bytes = serializeLut(b.v1);
+    REQUIRE(v1Bytes);
+    CHECK(lutFileVersion(*v1Bytes) == 1);
+    char pattern[] = "/tmp/camhead-mesh-XXXXXX";
+    REQUIRE(::mkdtemp(pattern));
+    const std::filesystem::path dir = pattern;
+    auto write = [&](const std::string& name, const std::vector<std::uint8_t>& bytes) {
+        std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                           std::streamsize(bytes.size()));
+        return dir / name;
+    };
+    auto v1 = readAnyLutFile(write("v1.lut", *v1Bytes));
+    REQUIRE(v1);
+    CHECK(v1->entries == b.v1.entries);
+    auto v2 = readAnyLutFile(write("v2.lut", b.bytes));
+    REQUIRE(v2);
+    CHECK(v2->entries == decodeMeshLut(b.mesh.mesh).entries);
+    auto longer = b.bytes;
+    longer.push_back(0);
+    CHECK_FALSE(readAnyLutFile(write("long.lut", longer)));
+    std::filesystem::remove_all(dir);
+}
