@@ -124,6 +124,45 @@ TEST_CASE("camhead-lut build, info and verify round trip", "[lut][cli]")
     CHECK(s.listing() == std::vector<std::string>{"ring.json", "ring.lut"});
 }
 
+TEST_CASE("camhead-lut build --lut-format v2: info, verify against the rig and against v1", "[lut][cli][mesh]")
+{
+    Scratch s;
+    REQUIRE(lutTool(smallBuild(s, "v1.lut")).status == 0);
+    const auto built = lutTool(smallBuild(s, "v2.lut") + " --lut-format v2 --report " + s.q("v2.json"));
+    INFO(built.output);
+    REQUIRE(built.status == 0);
+    CHECK(contains(built, "K=2, v2, "));
+    CHECK(contains(built, "mesh position error max"));
+    {
+        std::ifstream in(s.dir / "v2.json");
+        const std::string report((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        CHECK(report.find("\"format_version\": 2") != std::string::npos);
+        CHECK(report.find("\"p99\"") != std::string::npos);
+        CHECK(report.find("\"sampled_position_error_px\"") != std::string::npos);
+    }
+    CHECK(fs::file_size(s.dir / "v2.lut") < fs::file_size(s.dir / "v1.lut"));
+    const auto info = lutTool("info " + s.q("v2.lut"));
+    INFO(info.output);
+    CHECK(info.status == 0);
+    CHECK(contains(info, "camhead LUT v2, 64x32 equirect"));
+    CHECK(contains(info, "position_error_px: {max: "));
+    const auto verified = lutTool("verify " + s.q("v2.lut") + " --rig " + ring8 + " --against " + s.q("v1.lut"));
+    INFO(verified.output);
+    CHECK(verified.status == 0);
+    CHECK(contains(verified, "matches"));
+    CHECK(contains(verified, "against_v1: {"));
+    CHECK(lutTool("verify " + s.q("v2.lut") + " --rig " + ring8 + " --json").output.find("\"format_version\": 2") !=
+          std::string::npos);
+    // Usage errors.
+    CHECK(lutTool(smallBuild(s, "x.lut") + " --lut-format v3").status == 2);
+    CHECK(lutTool(smallBuild(s, "x.lut") + " --lut-format v2 --tile 24").status == 2);
+    CHECK(lutTool(smallBuild(s, "x.lut") + " --tile 32").status == 2);
+    CHECK(lutTool("verify " + s.q("v1.lut") + " --rig " + ring8 + " --against " + s.q("v1.lut")).status == 2);
+    // Another rig's v2 LUT does not verify.
+    const auto other = lutTool("verify " + s.q("v2.lut") + " --rig " + quote((rigs / "ring4-mixed-320.json").string()));
+    CHECK(other.status == 1);
+}
+
 TEST_CASE("camhead-lut verify against another rig fails on the calibration hash", "[lut][cli]")
 {
     Scratch s;
