@@ -606,7 +606,7 @@ int runPartition(int argc, char** argv)
     auto rig = calib::loadRig(rigFile, format);
     if (!rig)
         return failWith(rig.error());
-    auto table = lut::readLutFile(lutFile);
+    auto table = lut::readAnyLutFile(lutFile);
     if (!table)
         return failWith(table.error());
     if (auto mismatch = calibrationMismatch(*rig, rigFile, *table, lutFile))
@@ -686,7 +686,7 @@ int runVerifyPartition(int argc, char** argv)
                             kExitFailure);
         lutFile = manifest["source"]["lut_file"].get<std::string>();
     }
-    auto table = lut::readLutFile(lutFile);
+    auto table = lut::readAnyLutFile(lutFile);
     if (!table)
         return failWith(table.error());
     const auto rigFile = args.get("rig");
