@@ -280,3 +280,179 @@ TEST_CASE("v1 files still read, and a v2 file reads as the records it decodes to
     CHECK_FALSE(readAnyLutFile(write("long.lut", longer)));
     std::filesystem::remove_all(dir);
 }
+
+namespace {
+
+// lut-format.md's decoder written again from the page, straight from the file's bytes (no
+// library code but Contribution::pack): the reference an RTL decoder is held to.
+struct PageDecoder {
+    const std::vector<std::uint8_t>& b;
+    std::size_t header = 0;
+    int width = 0, height = 0, k = 0, blend = 0, tile = 0;
+    std::uint32_t threshold = 0;
+    std::vector<int> camW, camH, cone;
+    std::vector<std::uint64_t> out;
+
+    static std::int64_t le(const std::vector<std::uint8_t>& v, std::size_t at, int n)
+    {
+        std::int64_t x = 0;
+        for (int i = n - 1; i >= 0; --i)
+            x = x * 256 + v[at + std::size_t(i)];
+        return x;
+    }
+    static std::int64_t signedLe(const std::vector<std::uint8_t>& v, std::size_t at, int n)
+    {
+        const std::int64_t x = le(v, at, n), half = std::int64_t(1) << (8 * n - 1);
+        return x >= half ? x - 2 * half : x;
+    }
+    // round(16384 N / D), half away from zero, D > 0.
+    static std::int64_t roundRatio(std::int64_t n, std::int64_t d)
+    {
+        const std::int64_t a = std::abs(16384 * n);
+        const std::int64_t q = a / d, r = a % d;
+        const std::int64_t m = 2 * r >= d ? q + 1 : q;
+        return n < 0 ? -m : m;
+    }
+    static std::array<std::int64_t, 4> coefficients(int i, int n)
+    {
+        if (n == 0)
+            return {16384, 0, 0, 0};
+        const std::int64_t s = 3 * i, m = n;
+        const std::int64_t c0 = roundRatio(-(s - m) * (s - 2 * m) * (s - 3 * m), 6 * m * m * m);
+        const std::int64_t c2 = roundRatio(-s * (s - m) * (s - 3 * m), 2 * m * m * m);
+        const std::int64_t c3 = roundRatio(s * (s - m) * (s - 2 * m), 6 * m * m * m);
+        return {c0, 16384 - c0 - c2 - c3, c2, c3};
+    }
+    static std::int64_t floorShift14(std::int64_t v) // (v + 2^13) >> 14, floor
+    {
+        const std::int64_t t = v + 8192;
+        return t >= 0 ? t / 16384 : -((-t + 16383) / 16384);
+    }
+
+    explicit PageDecoder(const std::vector<std::uint8_t>& bytes) : b(bytes)
+    {
+        header = std::size_t(le(b, 6, 2));
+        width = int(le(b, 8, 4));
+        height = int(le(b, 12, 4));
+        k = b[16];
+        blend = b[18];
+        tile = b[20];
+        threshold = std::uint32_t(le(b, 46, 2));
+        for (int c = 0; c < b[17]; ++c) {
+            camW.push_back(int(le(b, 128 + 32 * std::size_t(c) + 20, 2)));
+            camH.push_back(int(le(b, 128 + 32 * std::size_t(c) + 22, 2)));
+            cone.push_back(int(signedLe(b, 128 + 32 * std::size_t(c) + 28, 2)));
+        }
+        out.assign(std::size_t(width) * std::size_t(height) * std::size_t(k), Contribution().pack());
+        const int tx = (width + tile - 1) / tile, ty = (height + tile - 1) / tile;
+        for (int t = 0; t < tx * ty; ++t) {
+            const int u0 = (t % tx) * tile, v0 = (t / tx) * tile;
+            record(header + std::size_t(le(b, header + 4 * std::size_t(t), 4)), u0, v0, std::min(tile, width - u0),
+                   std::min(tile, height - v0));
+        }
+    }
+
+    std::size_t record(std::size_t at, int u0, int v0, int w, int h)
+    {
+        if (b[at] == 1) {
+            const int lw = (w + 1) / 2, th = (h + 1) / 2;
+            at += 8;
+            at = record(at, u0, v0, lw, th);
+            at = record(at, u0 + lw, v0, w - lw, th);
+            at = record(at, u0, v0 + th, lw, h - th);
+            return record(at, u0 + lw, v0 + th, w - lw, h - th);
+        }
+        const int slots = b[at + 1];
+        const std::size_t nodes = at + 8;
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i)
+                pixel(at, nodes, slots, i, j, w, h, std::size_t(v0 + j) * std::size_t(width) + std::size_t(u0 + i));
+        return nodes + std::size_t(slots) * 16 * 12;
+    }
+
+    void pixel(std::size_t at, std::size_t nodes, int slots, int col, int row, int w, int h, std::size_t p)
+    {
+        const auto cu = coefficients(col, w - 1), cv = coefficients(row, h - 1);
+        struct Slot {
+            int slot, camera;
+            std::int64_t x, y, gain, weight, conf;
+        };
+        std::vector<Slot> valid;
+        for (int s = 0; s < slots; ++s) {
+            std::array<std::int64_t, 5> q{};
+            for (int ch = 0; ch < 5; ++ch) {
+                std::int64_t column = 0;
+                for (int a = 0; a < 4; ++a) {
+                    std::int64_t along = 0;
+                    for (int c = 0; c < 4; ++c) {
+                        const std::size_t node = nodes + (std::size_t(s) * 16 + std::size_t(4 * a + c)) * 12;
+                        const std::int64_t value = ch == 0 ? signedLe(b, node, 3)
+                                                   : ch == 1 ? signedLe(b, node + 3, 3)
+                                                   : ch == 2 ? le(b, node + 6, 2)
+                                                   : ch == 3 ? le(b, node + 8, 2)
+                                                             : signedLe(b, node + 10, 2);
+                        along += cu[std::size_t(c)] * value;
+                    }
+                    column += cv[std::size_t(a)] * floorShift14(along);
+                }
+                q[std::size_t(ch)] = floorShift14(column);
+            }
+            const int camera = b[at + 2 + std::size_t(s)];
+            if (q[4] > cone[std::size_t(camera)] && q[0] >= 0 && q[1] >= 0 &&
+                q[0] <= (camW[std::size_t(camera)] - 1) * 1024 && q[1] <= (camH[std::size_t(camera)] - 1) * 1024)
+                valid.push_back({s, camera, q[0], q[1], q[2], std::max<std::int64_t>(q[3], 0), q[4]});
+        }
+        if (valid.empty())
+            return;
+        std::stable_sort(valid.begin(), valid.end(), [](const Slot& x, const Slot& y) { return x.weight > y.weight; });
+        std::size_t kept = blend == 0 ? 1 : std::min(valid.size(), std::size_t(k));
+        std::int64_t n = 0, best = -32768;
+        for (std::size_t j = 0; j < kept; ++j) {
+            n += valid[j].weight;
+            best = std::max(best, valid[j].conf);
+        }
+        std::vector<std::int64_t> wk(kept, 0);
+        if (n == 0) {
+            kept = 1;
+            wk = {16384};
+        } else {
+            std::int64_t rest = 0;
+            for (std::size_t j = 1; j < kept; ++j)
+                rest += wk[j] = valid[j].weight * 16384 / n;
+            wk[0] = 16384 - rest;
+        }
+        const bool range = blend == 2 && 2 * best < std::int64_t(threshold);
+        std::size_t slot = 0;
+        for (std::size_t j = 0; j < kept; ++j) {
+            if (wk[j] == 0)
+                continue;
+            Contribution c;
+            c.camera = std::uint8_t(valid[j].camera);
+            c.x = std::uint16_t((valid[j].x + 32) / 64);
+            c.y = std::uint16_t((valid[j].y + 32) / 64);
+            c.gain = std::uint16_t(std::min<std::int64_t>((std::max<std::int64_t>(valid[j].gain, 0) + 8) / 16, 1023));
+            c.weight = std::uint16_t(wk[j]);
+            c.rangeTerm = range;
+            out[p * std::size_t(k) + slot++] = c.pack();
+        }
+    }
+};
+
+} // namespace
+
+TEST_CASE("the decoder is lut-format.md's arithmetic, written again from the page", "[lut][mesh]")
+{
+    for (const auto& [name, blend] : {std::pair{"ring8-imx219.json", BlendMode::gaussian},
+                                      std::pair{"hemisphere49-vga.json", BlendMode::feather},
+                                      std::pair{"ring4-mixed-320.json", BlendMode::nearest}}) {
+        INFO(name);
+        const auto b = buildBoth(name, GridType::equirect, 200, 100, blend); // edge tiles: 200 = 6 x 32 + 8
+        const PageDecoder page(b.bytes);
+        const auto decoded = decodeMeshLut(b.mesh.mesh);
+        REQUIRE(page.out.size() == decoded.entries.size());
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < page.out.size(); ++i)
+            differ += page.out[i] != decoded.entries[i];
+        CHECK(differ == 0);
+    }
+}
