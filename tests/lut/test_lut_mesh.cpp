@@ -214,6 +214,11 @@ TEST_CASE("hostile v2 bytes are refused with a reason", "[lut][mesh]")
         reseal(bad);
         CHECK(refusal(bad).find("tile size 24") != std::string::npos);
         bad = good;
+        put32(bad, 8, 65535); // W x H x K x 8 beyond the 1 GiB a decode may allocate
+        put32(bad, 12, 32768);
+        reseal(bad);
+        CHECK(refusal(bad).find("MiB maximum") != std::string::npos);
+        bad = good;
         bad[17] = 0;
         CHECK(refusal(bad).find("camera count 0") != std::string::npos);
         bad = good;

@@ -863,6 +863,11 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
         *grid[i] = std::bit_cast<double>(get64(h + 48 + 8 * i));
     if (auto checked = PanoramaGrid::create(mesh.grid); !checked)
         return bad(checked.error().message());
+    // What the decoder expands it to is bounded as buildLut bounds a v1 LUT.
+    if (const auto decoded = lutEntryBytes(mesh.grid.width, mesh.grid.height, mesh.k); decoded > kMaxLutEntryBytes)
+        return bad(std::to_string(mesh.grid.width) + "x" + std::to_string(mesh.grid.height) + " with K=" +
+                   std::to_string(mesh.k) + " decodes to " + std::to_string(decoded >> 20) + " MiB of records, more than the " +
+                   std::to_string(kMaxLutEntryBytes >> 20) + " MiB maximum");
     const std::size_t bodyBytes = get32(h + 24);
     if (bytes.size() != headerBytes + bodyBytes)
         return bad((bytes.size() < headerBytes + bodyBytes ? "truncated: " : "trailing bytes: ") +
