@@ -19,6 +19,54 @@ namespace camhead::app {
 
 namespace {
 
+constexpr std::uint64_t kPtpCheckFrames = 30; // about a second at 30 fps
+
+// The PTP offset now: good (within the bound, a master present) or reported. Logged when the
+// verdict changes, so a board that stays beyond its bound is said once, not every second.
+void checkPtp(ClusterRun& run, Log& log)
+{
+    if (!run.ptp)
+        return;
+    ++run.ptpChecks;
+    auto status = cluster::readTimeStatus(*run.ptp);
+    std::string verdict = "ok";
+    if (!status) {
+        ++run.ptpUnread;
+        verdict = status.error().message();
+    } else {
+        run.ptpOffsetNs = status->masterOffsetNs;
+        if (auto s = cluster::checkOffset(*status, *run.ptp); !s) {
+            ++run.ptpBeyond;
+            verdict = s.error().message();
+        }
+    }
+    run.ptpGood = verdict == "ok";
+    if (verdict != run.ptpState) {
+        if (run.ptpGood)
+            log.info("ptp", "offset " + std::to_string(run.ptpOffsetNs) + " ns from the master: tiles carry PTP time");
+        else
+            log.warn("ptp", verdict + ": not accepted as PTP time (tiles carry the board's own clock)");
+    }
+    run.ptpState = verdict;
+}
+
+// frame_sync "ptp": ptp4l's and phc2sys's config files written, then the first offset check.
+bool startPtp(ClusterRun& run, const board::Board& desc, Log& log)
+{
+    if (!desc.ptp)
+        return true;
+    run.ptp = desc.ptp;
+    auto files = cluster::writePtpConfig(*desc.ptp, desc.name);
+    if (!files) {
+        log.error("ptp", files.error().describe());
+        return false;
+    }
+    log.info("ptp", "wrote " + files->ptp4l.string() + " and " + files->phc2sys.string() + " (run: " +
+                        files->commands.string() + ")");
+    checkPtp(run, log);
+    return true;
+}
+
 // The cluster's share of every frame, to the concentrator. A link that is down is said once
 // (and counted); the cluster streams on and connects again at the next frame.
 class TileSink final : public pipeline::FrameSink {
@@ -56,7 +104,9 @@ public:
         auto tile = lut::stitchBoard(*board.lut, board.region, run_.partition.width, frames, params);
         if (!tile)
             return fail(Error(tile.error()).context(spec_ + ": "));
-        const auto now = std::uint64_t(platform_.clock().now().count());
+        if (run_.ptp && sources.index % kPtpCheckFrames == 0)
+            checkPtp(run_, log_);
+        const auto now = run_.ptpGood ? cluster::ptpTimeNs() : std::uint64_t(platform_.clock().now().count());
         if (auto s = run_.link->sendTile(sources.index, now, *tile); !s) {
             ++run_.tilesUnsent;
             if (run_.linkWasUp || !downWarned_) {
@@ -164,6 +214,8 @@ int Daemon::startCluster()
     }
     log_.info("tile_link", "cluster board " + std::to_string(run->board) + " of " +
                                std::to_string(run->partition.boards.size()) + ", " + needText);
+    if (!startPtp(*run, desc, log_))
+        return exitFailed;
     cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc, 0,
                          std::uint64_t(period > 0 ? period : 1e9 / 30)};
     run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
@@ -197,6 +249,8 @@ int Daemon::runConcentrator(FILE* out)
     }
     options_.stream.width = run->partition.width;
     options_.stream.height = run->partition.height;
+    if (!startPtp(*run, desc, log_))
+        return exitFailed;
     auto conc = cluster::Concentrator::start(run->partition, {},
                                              {*endpoint, run->bandwidth, std::uint64_t(desc.link->lateFrames), desc.link->lateMinS});
     if (!conc) {
@@ -228,6 +282,8 @@ int Daemon::runConcentrator(FILE* out)
         panorama_.channels = 3;
         panorama_.samples = std::move(frame.rgb);
         noteFrame();
+        if (cluster_->ptp && frame_ % kPtpCheckFrames == 0)
+            checkPtp(*cluster_, log_);
         for (auto& sink : sinks)
             if (auto s = sink->write(panorama_, frame_); !s) {
                 log_.error("output", s.error().message());
@@ -314,6 +370,18 @@ nlohmann::json Daemon::tileLinkStats() const
                 {"boards", cluster_->partition.boards.size()},
                 {"width", cluster_->partition.width},
                 {"height", cluster_->partition.height}};
+    if (cluster_->ptp)
+        out["ptp"] = {{"interface", cluster_->ptp->interface},
+                      {"domain", cluster_->ptp->domain},
+                      {"clock", board::ptpClockName(cluster_->ptp->clock)},
+                      {"max_offset_ns", cluster_->ptp->maxOffsetNs},
+                      {"config_dir", cluster_->ptp->configDir.string()},
+                      {"offset_ns", cluster_->ptpOffsetNs},
+                      {"good", cluster_->ptpGood},
+                      {"state", cluster_->ptpState},
+                      {"checks", cluster_->ptpChecks},
+                      {"beyond_bound", cluster_->ptpBeyond},
+                      {"unread", cluster_->ptpUnread}};
     if (cluster_->link) {
         out["board"] = cluster_->board;
         out["tile_bytes_per_frame"] = cluster_->partition.tileBytes(std::size_t(cluster_->board));

@@ -1,9 +1,9 @@
 # The tile link (issue #22, docs/tile-link.md): framing and its refusals, the concentrator's
 # assembly against lut::stitchPartitioned (byte for byte), frame order, a late and a missing
-# cluster, hostile peers on a real socket.
+# cluster, hostile peers on a real socket; PTP's board keys, config files and pmc parser.
 camhead_add_test(test_tile_link
-    SOURCES test_tile_link.cpp
-    LIBS camhead_cluster camhead_lut camhead_calib)
+    SOURCES test_tile_link.cpp test_ptp.cpp
+    LIBS camhead_cluster camhead_lut camhead_calib camhead_board nlohmann_json::nlohmann_json)
 
 # The unchanged camheadd as two clusters and a concentrator (several small processes), one
 # ctest entry per case (each about 1.2-1.7 s natively).

@@ -237,7 +237,7 @@ TEST_CASE("board files and modes a head refuses before streaming", "[cluster][da
             {[](json& b) { b["link"]["concentrator"] = "udp:1"; }, "$.link.concentrator"},
             {[](json& b) { b["link"]["bandwidth_bytes_per_s"] = 0; }, "$.link.bandwidth_bytes_per_s"},
             {[](json& b) { b["link"]["partition"] = "nowhere"; }, "$.link.partition: no partition.json"},
-            {[](json& b) { b["frame_sync"] = "ptp"; }, "$.frame_sync: \"ptp\" is not supported yet"},
+            {[](json& b) { b["frame_sync"] = "ptp"; }, "$.frame_sync: an emulated board has no PTP hardware clock"},
             {[](json& b) { b["link"]["clusters"] = 2; }, "$.link"},
         };
         for (const auto& [edit, words] : edits) {

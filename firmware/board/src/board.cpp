@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <set>
 
@@ -403,6 +405,67 @@ bool isCosimulated(const Board& board, std::string_view ipType)
 
 namespace {
 
+// "ptp": required with frame_sync "ptp", refused without it (docs/tile-link.md).
+void readPtp(Reader& r, const json& root, Board& board)
+{
+    const json* ptp = r.member(root, "$", "ptp", !r.failed() && board.frameSync == FrameSync::ptp);
+    if (r.failed() || !ptp)
+        return;
+    if (board.frameSync != FrameSync::ptp) {
+        r.problem("$.ptp", "only with \"frame_sync\": \"ptp\"");
+        return;
+    }
+    if (!ptp->is_object()) {
+        r.problem("$.ptp", "must be an object");
+        return;
+    }
+    r.onlyKeys(*ptp, "$.ptp",
+               {"interface", "domain", "clock", "transport", "delay_mechanism", "time_stamping", "priority1",
+                "log_sync_interval", "max_offset_ns", "config_dir"});
+    PtpDesc desc;
+    desc.interface = r.string(*ptp, "$.ptp", "interface", true);
+    // A Linux interface name: 1..15 characters, none that would end a config line or a section.
+    const bool nameOk = !desc.interface.empty() && desc.interface.size() <= 15 &&
+                        std::all_of(desc.interface.begin(), desc.interface.end(), [](char c) {
+                            return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+                        });
+    if (!r.failed() && !nameOk)
+        r.problem("$.ptp.interface", "\"" + desc.interface + "\" is not an interface name (1..15 of A-Z a-z 0-9 . _ -)");
+    desc.domain = static_cast<int>(r.integer(*ptp, "$.ptp", "domain", false, 0, 127));
+    desc.priority1 = static_cast<int>(r.integer(*ptp, "$.ptp", "priority1", false, 128, 255));
+    const auto pick = [&](const char* key, const std::vector<std::string>& names, const std::string& fallback) {
+        const std::string value = r.string(*ptp, "$.ptp", key, false, fallback);
+        for (std::size_t i = 0; i < names.size(); ++i)
+            if (value == names[i])
+                return int(i);
+        if (!r.failed()) {
+            std::string known;
+            for (const auto& n : names)
+                known += (known.empty() ? "" : ", ") + n;
+            r.problem(std::string("$.ptp.") + key, "\"" + value + "\" is not one of " + known);
+        }
+        return 0;
+    };
+    desc.clock = static_cast<PtpDesc::Clock>(pick("clock", {"auto", "master", "slave"}, "auto"));
+    desc.transport = static_cast<PtpDesc::Transport>(pick("transport", {"UDPv4", "UDPv6", "L2"}, "UDPv4"));
+    desc.delay = static_cast<PtpDesc::Delay>(pick("delay_mechanism", {"E2E", "P2P"}, "E2E"));
+    desc.hardwareTimestamps = pick("time_stamping", {"hardware", "software"}, "hardware") == 0;
+    const double interval = r.number(*ptp, "$.ptp", "log_sync_interval", false, 0);
+    if (!r.failed() && !(interval >= -7 && interval <= 4 && interval == std::floor(interval)))
+        r.problem("$.ptp.log_sync_interval", "an integer -7..4 (log2 seconds between Sync messages)");
+    desc.logSyncInterval = static_cast<int>(interval);
+    desc.maxOffsetNs = r.number(*ptp, "$.ptp", "max_offset_ns", false, 1000);
+    if (!r.failed() && !(desc.maxOffsetNs > 0 && desc.maxOffsetNs <= 1e9))
+        r.problem("$.ptp.max_offset_ns", "0 < nanoseconds <= 1e9");
+    const std::string dir = r.string(*ptp, "$.ptp", "config_dir", false, desc.configDir.string());
+    if (!r.failed() && dir.empty())
+        r.problem("$.ptp.config_dir", "an empty path");
+    if (r.failed())
+        return;
+    desc.configDir = board.file.parent_path() / dir; // an absolute dir stays as it is
+    board.ptp = desc;
+}
+
 // "role", "link" and "frame_sync" (docs/tile-link.md).
 void readRole(Reader& r, const json& root, Board& board)
 {
@@ -417,14 +480,19 @@ void readRole(Reader& r, const json& root, Board& board)
     if (sync == "link")
         board.frameSync = FrameSync::link;
     else if (sync == "ptp")
-        r.problem("$.frame_sync", "\"ptp\" is not supported yet (known: local, link)");
+        board.frameSync = FrameSync::ptp;
     else if (sync != "local")
-        r.problem("$.frame_sync", "\"" + sync + "\" is not a frame-sync source (known: local, link)");
-    if (!r.failed() && board.role == Role::cluster && board.frameSync != FrameSync::link)
-        r.problem("$.frame_sync", "a cluster takes its frame numbers from its concentrator: \"link\"");
+        r.problem("$.frame_sync", "\"" + sync + "\" is not a frame-sync source (known: local, link, ptp)");
+    if (!r.failed() && board.role == Role::cluster && board.frameSync == FrameSync::local)
+        r.problem("$.frame_sync", "a cluster takes its frame numbers from its concentrator: \"link\" (or \"ptp\")");
     if (!r.failed() && board.role != Role::cluster && board.frameSync == FrameSync::link)
         r.problem("$.frame_sync", "\"link\" is for a cluster; a " + std::string(roleName(board.role)) +
-                                      " board keeps its own frame sync: \"local\"");
+                                      " board keeps its own frame sync: \"local\" (or \"ptp\")");
+    if (!r.failed() && board.frameSync == FrameSync::ptp && board.role == Role::single)
+        r.problem("$.frame_sync", "\"ptp\" is for the boards of a head (\"role\": \"cluster\" or \"concentrator\")");
+    if (!r.failed() && board.frameSync == FrameSync::ptp && board.emulated)
+        r.problem("$.frame_sync", "an emulated board has no PTP hardware clock: \"link\" (a cluster) or \"local\"");
+    readPtp(r, root, board);
     const json* link = r.member(root, "$", "link", board.role != Role::single);
     if (r.failed() || !link)
         return;
@@ -478,6 +546,11 @@ void readRole(Reader& r, const json& root, Board& board)
 
 } // namespace
 
+const char* ptpClockName(PtpDesc::Clock clock)
+{
+    return clock == PtpDesc::Clock::master ? "master" : clock == PtpDesc::Clock::slave ? "slave" : "auto";
+}
+
 const char* roleName(Role role)
 {
     return role == Role::cluster ? "cluster" : role == Role::concentrator ? "concentrator" : "single";
@@ -498,7 +571,7 @@ Result<Board> parseBoard(const std::string& text, const fs::path& file)
     if (root.is_object()) // a misspelt section ("sensor") must not read as an absent one
         r.onlyKeys(root, "$", {"schema", "name", "description", "emulated", "design", "rig", "bitstream", "i2c",
                                "i2c_muxes", "spi", "gpio", "sensors", "ip", "memory", "hdmi", "cosim", "role",
-                               "link", "frame_sync"});
+                               "link", "frame_sync", "ptp"});
     board.name = r.string(root, "$", "name", true);
     board.description = r.string(root, "$", "description", false);
     board.emulated = r.boolean(root, "$", "emulated", false);

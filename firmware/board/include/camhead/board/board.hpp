@@ -102,9 +102,28 @@ struct HdmiDesc {
 // into the panorama and feeds the outputs.
 enum class Role : std::uint8_t { single, cluster, concentrator };
 const char* roleName(Role role);
-// Where frame numbers and timing come from: this board's frame-sync generator, or (a cluster)
-// the concentrator's sync and credit over the tile link. ("ptp" is refused: not yet.)
-enum class FrameSync : std::uint8_t { local, link };
+// Where frame numbers and timing come from: this board's frame-sync generator, (a cluster) the
+// concentrator's sync and credit over the tile link, or (a cluster or a concentrator on real
+// hardware) PTP: the board's clock disciplined by linuxptp (ptp4l and phc2sys, their config
+// files written by the firmware, "ptp" below); a cluster still numbers its frames from the
+// link's sync, and its tiles carry the PTP time. Emulated boards have no PTP clock: refused.
+enum class FrameSync : std::uint8_t { local, link, ptp };
+
+// The "ptp" section (frame_sync "ptp"; docs/tile-link.md): what ptp4l's and phc2sys's config
+// files say (cluster::ptp4lConfig) and the offset bound the board reports beyond.
+struct PtpDesc {
+    std::string interface;             // the network interface ptp4l runs on (eth0)
+    int domain = 0;                    // domainNumber, 0..127
+    enum class Clock : std::uint8_t { automatic, master, slave } clock = Clock::automatic;
+    enum class Transport : std::uint8_t { udpv4, udpv6, l2 } transport = Transport::udpv4;
+    enum class Delay : std::uint8_t { e2e, p2p } delay = Delay::e2e;
+    bool hardwareTimestamps = true;    // time_stamping hardware (else software)
+    int priority1 = 128;               // the best-master-clock priority, 0..255
+    int logSyncInterval = 0;           // log2 seconds between Syncs, -7..4
+    double maxOffsetNs = 1000;         // |master_offset| above this is reported, not accepted
+    std::filesystem::path configDir = "/run/camhead/ptp"; // where the firmware writes the files
+};
+const char* ptpClockName(PtpDesc::Clock clock);
 
 // The "link" section of a cluster or a concentrator.
 struct LinkDesc {
@@ -139,6 +158,7 @@ struct Board {
     Role role = Role::single;
     std::optional<LinkDesc> link; // cluster and concentrator
     FrameSync frameSync = FrameSync::local;
+    std::optional<PtpDesc> ptp; // frame_sync "ptp"
 
     const I2cBusDesc* findI2cBus(const std::string& name) const;
     const MuxDesc* findMux(const std::string& name) const;

@@ -37,7 +37,7 @@ struct Header {
     std::uint16_t board = 0;  // cluster board index in the partition (the concentrator's: 0xffff)
     std::uint16_t boards = 0; // boards in the partition, as the sender knows it
     std::uint64_t frame = 0;
-    std::uint64_t timestampNs = 0; // the sender's virtual frame time (PTP later)
+    std::uint64_t timestampNs = 0; // the sender's frame time: PTP time when its offset is good, else its own clock
     std::uint32_t payloadBytes = 0;
     std::uint32_t payloadCrc = 0; // CRC32 of the payload
 };
