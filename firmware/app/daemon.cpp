@@ -233,6 +233,21 @@ int Daemon::startStreamer(FILE* out)
                  cfg.k, streamer_->lutBytes(), double(streamer_->lutBytes()) / (double(cfg.width) * cfg.height),
                  static_cast<unsigned long long>(streamer_->lutStats().uncoveredPixels));
     log_.info("lut", "LUT " + streamer_->lutSource());
+    // Each view is one more LUT job a frame: its pixels are the stitcher's added time.
+    const double panoramaPixels = double(cfg.width) * double(cfg.height);
+    double viewPixels = 0;
+    for (const auto& view : cfg.views) {
+        viewPixels += double(view.width) * double(view.height);
+        std::fprintf(out, "View %s: %dx%d rectilinear, yaw %.2f pitch %.2f hfov %.2f deg\n", view.name.c_str(),
+                     view.width, view.height, view.yaw * 180 / std::numbers::pi, view.pitch * 180 / std::numbers::pi,
+                     view.hfov * 180 / std::numbers::pi);
+    }
+    if (!cfg.views.empty())
+        std::fprintf(out, "Stitcher jobs a frame: %zu (panorama + views), %.0f output pixels (+%.1f %% over the panorama)\n",
+                     cfg.views.size() + 1, panoramaPixels + viewPixels, 100 * viewPixels / panoramaPixels);
+    views_.assign(cfg.views.size(), {});
+    for (std::size_t v = 0; v < cfg.views.size(); ++v)
+        views_[v].name = cfg.views[v].name;
     return exitOk;
 }
 
@@ -376,6 +391,21 @@ bool Daemon::writeOutputs(Sinks& sinks)
             log_.error("output", s.error().message());
             sinkFailed = true;
         }
+    // The views, from their own framebuffers, to every sink (those without views ignore them).
+    if (!views_.empty()) {
+        bool copied = true;
+        for (std::size_t v = 0; v < views_.size() && copied; ++v)
+            if (auto s = streamer_->viewFrame(v, views_[v].frame); !s) {
+                log_.error("output", "view " + views_[v].name + ": " + s.error().message());
+                sinkFailed = copied = false;
+            }
+        for (auto& sink : sinks)
+            if (copied)
+                if (auto s = sink->writeViews(views_, frame_); !s) {
+                    log_.error("output", s.error().message());
+                    sinkFailed = true;
+                }
+    }
     // Sinks of the camera frames (raw:DIR): the sources are gathered once, if wanted.
     std::optional<Result<pipeline::SourceFrames>> sources;
     for (auto& sink : sinks) {

@@ -125,6 +125,7 @@ private:
     hal::Nanos virtualStart_{0};
     hal::Nanos firstFrameDone_{0}, lastFrameDone_{0}; // virtual time each came out of the stitcher
     image::Image8 panorama_;
+    std::vector<pipeline::ViewFrame> views_; // --view: each view's last frame
     std::unique_ptr<control::Server> server_;
     std::unique_ptr<web::Server> web_; // --http
     // Per frame, per rig camera: the exposure and gain set (the newest kSeriesFrames frames),

@@ -8,6 +8,7 @@
 #include "camhead/exposure/schedule.hpp"
 #include "camhead/pipeline/exposure.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,20 @@ namespace camhead::app {
 
 Result<nlohmann::json> Daemon::status(const Json&)
 {
-    return Json{{"state", state_}, {"board", platform_.board().name}, {"frame", frame_}, {"cameras", cameras()}};
+    Json out{{"state", state_}, {"board", platform_.board().name}, {"frame", frame_}, {"cameras", cameras()}};
+    if (streamer_ && !streamer_->config().views.empty()) {
+        Json views = Json::array();
+        for (const auto& view : streamer_->config().views)
+            views.push_back(pipeline::viewSpec(view));
+        out["views"] = views;
+        // The stitcher's LUT jobs of the last frame (the panorama first): its time a frame is their sum.
+        Json jobs = Json::array();
+        for (const auto& job : streamer_->lastJobs())
+            jobs.push_back({{"width", job.width}, {"height", job.height}, {"cycles", job.perf.cycles},
+                            {"ddr_read_bytes", job.perf.ddrReadBytes}, {"ddr_write_bytes", job.perf.ddrWriteBytes}});
+        out["stitcher_jobs"] = jobs;
+    }
+    return out;
 }
 
 Result<nlohmann::json> Daemon::stats(const Json&)
@@ -74,8 +88,9 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         return fail(Errc::refused, "not streaming");
     // Every key is checked before anything is applied: a refused set changes nothing.
     for (const auto& [key, value] : request.items())
-        if (key != "cmd" && key != "id" && key != "ae" && key != "blend" && key != "hdr_ratio")
-            return fail(Errc::invalid_argument, "set takes \"ae\", \"blend\" and \"hdr_ratio\", not \"" + key + "\"");
+        if (key != "cmd" && key != "id" && key != "ae" && key != "blend" && key != "hdr_ratio" && key != "view")
+            return fail(Errc::invalid_argument,
+                        "set takes \"ae\", \"blend\", \"hdr_ratio\" and \"view\", not \"" + key + "\"");
     const bool hdr = hdrConfig_.hdr == exposure::HdrMode::pairs;
     std::unique_ptr<pipeline::ExposureController> controller;
     std::optional<lut::BlendMode> mode;
@@ -113,8 +128,33 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         if (!mode)
             return fail(Errc::invalid_argument, "\"blend\" takes nearest, feather or gaussian");
     }
-    if (!controller && !mode && !pairs)
-        return fail(Errc::invalid_argument, "set needs \"ae\", \"blend\" or \"hdr_ratio\"");
+    // "view": "NAME YAW,PITCH,HFOV" (degrees) moves a --view; its size stays.
+    std::optional<std::pair<std::string, pipeline::ViewConfig>> moved;
+    if (request.contains("view")) {
+        if (!request["view"].is_string())
+            return fail(Errc::invalid_argument, "\"view\" must be a string \"NAME YAW,PITCH,HFOV\"");
+        const std::string text = request["view"].get<std::string>();
+        const auto space = text.find(' ');
+        if (space == std::string::npos)
+            return fail(Errc::invalid_argument, "\"view\" takes \"NAME YAW,PITCH,HFOV\" (degrees), got '" +
+                                                    text.substr(0, 80) + "'");
+        const std::string name = text.substr(0, space);
+        const auto& views = streamer_->config().views;
+        const auto found = std::find_if(views.begin(), views.end(), [&](const auto& v) { return v.name == name; });
+        if (found == views.end())
+            return fail(Errc::not_found, "\"view\": no view '" + name.substr(0, 40) + "' (camheadd --view names them)");
+        pipeline::ViewConfig pose = *found;
+        if (auto s = pipeline::parseViewPose(text.substr(space + 1), pose); !s)
+            return fail(Errc::invalid_argument, "\"view\" " + s.error().message());
+        moved.emplace(name, pose);
+    }
+    if (!controller && !mode && !pairs && !moved)
+        return fail(Errc::invalid_argument, "set needs \"ae\", \"blend\", \"hdr_ratio\" or \"view\"");
+    if (moved) { // the LUT build is the step most likely to fail: first, before anything is applied
+        if (auto s = streamer_->moveView(moved->first, moved->second); !s)
+            return fail(s.error());
+        log_.info("set", "control: view " + request["view"].get<std::string>());
+    }
     if (pairs) {
         const std::string before = hdrAe_;
         if (request.contains("ae"))
@@ -136,6 +176,10 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         log_.info("set", "control: exposure " + aeSpec_);
     }
     Json reply{{"ae", aeSpec_}, {"blend", pipeline::blendName(streamer_->config())}};
+    if (moved)
+        for (const auto& view : streamer_->config().views)
+            if (view.name == moved->first)
+                reply["view"] = pipeline::viewSpec(view);
     if (hdr)
         reply["hdr_ratio"] = hdrConfig_.coverage || hdrConfig_.hdrRatio == 0 ? Json(exposure::hdrRatioName(hdrConfig_))
                                                                              : Json(hdrConfig_.hdrRatio);

@@ -50,7 +50,7 @@ bool parseReal(const std::string& text, double min, double max, double& out)
 }
 
 const std::set<std::string> switchKeys = {"log-json", "no-noise", "no-lut-cache", "control-allow-write"};
-const std::set<std::string> listKeys = {"output", "inject", "control-write-uid"};
+const std::set<std::string> listKeys = {"output", "inject", "control-write-uid", "view"};
 const std::set<std::string> valueKeys = {"board", "bsp-dir", "scene", "frames", "snapshot-every", "ae",
                                          "blend", "projection", "size", "lat-range", "stats-json", "control", "lut-cache",
                                          "hdr", "hdr-ratio", "response", "tonemap", "flow",
@@ -63,6 +63,8 @@ void clearList(Options& o, const std::string& key)
         o.outputs.clear();
     else if (key == "inject")
         o.injects.clear();
+    else if (key == "view")
+        o.stream.views.clear();
     else
         o.controlWriteUids.clear();
 }
@@ -212,6 +214,18 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
         o.outputs.push_back(value);
     } else if (key == "inject") {
         o.injects.push_back(value);
+    } else if (key == "view") {
+        auto view = pipeline::parseView(value);
+        if (!view)
+            return fail(Errc::invalid_argument, view.error().message());
+        for (const auto& other : o.stream.views)
+            if (other.name == view->name)
+                return fail(Errc::invalid_argument, "'" + value + "': a view named '" + view->name +
+                                                        "' is already given (names are unique)");
+        if (o.stream.views.size() >= pipeline::kMaxViews)
+            return fail(Errc::invalid_argument, "'" + value + "': at most " + std::to_string(pipeline::kMaxViews) +
+                                                    " views (each one adds its pixels to the stitcher's frame)");
+        o.stream.views.push_back(std::move(*view));
     } else if (key == "log-json")
         o.logJson = value == "true";
     else if (key == "no-noise")
@@ -294,7 +308,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                [--control-group GROUP]\n"
                  "                [--control-allow-write] [--control-write-uid UID]... [--snapshot-dir DIR]\n"
                  "                [--control-idle-timeout S] [--http ADDR:PORT] [--http-token-file FILE]\n"
-                 "                [--http-fps N] [--lat-range MIN,MAX|auto]\n"
+                 "                [--http-fps N] [--lat-range MIN,MAX|auto] [--view NAME:YAW,PITCH,HFOV,WxH]...\n"
                  "       camheadd --version | --help\n"
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
@@ -322,8 +336,10 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                   addresses, layout, LUT, frame sync, CTRL) unless the request\n"
                  "                   has \"force\": true\n"
                  "                   {\"cmd\":\"set\"} takes \"ae\" (an --ae mode), \"blend\" (nearest,\n"
-                 "                   feather, gaussian) and, with --hdr pairs, \"hdr_ratio\" (1..256,\n"
-                 "                   \"adaptive\" or \"coverage\"); nothing is applied when one of them is refused\n"
+                 "                   feather, gaussian), \"view\" (\"NAME YAW,PITCH,HFOV\": a --view moved,\n"
+                 "                   its LUT rebuilt and swapped in before the next frame) and, with --hdr\n"
+                 "                   pairs, \"hdr_ratio\" (1..256, \"adaptive\" or \"coverage\"); nothing is\n"
+                 "                   applied when one of them is refused\n"
                  "  --control-group G  the socket's group (name or number; default the daemon's)\n"
                  "  --control-idle-timeout S  close a client that sends nothing for S seconds\n"
                  "                   (default 30, 0: never)\n"
@@ -347,6 +363,14 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "                   over them (default the full sphere; a cylinder stays inside\n"
                  "                   -90..90); auto: the band the rig's cameras see (lowest to highest\n"
                  "                   latitude some camera images, from their models), printed at start\n"
+                 "  --view NAME:YAW,PITCH,HFOV,WxH  a rectilinear view (degrees: yaw -180..180 and\n"
+                 "                   pitch -90..90 as a rig file's rotation_ypr_deg, horizontal fov 1..150; size\n"
+                 "                   16x8..4096x2048) stitched from the camera frames after the panorama\n"
+                 "                   in every frame, with its own LUT (cached like the panorama's) and\n"
+                 "                   framebuffers: sharper than a crop of the panorama. Up to 4, names\n"
+                 "                   unique (letters, digits, '_', '-'); png:DIR writes view-NAME-NNNN.png\n"
+                 "                   next to each panorama; {\"cmd\":\"set\",\"view\":\"NAME YAW,PITCH,HFOV\"}\n"
+                 "                   moves one between frames\n"
                  "  --lut-cache DIR  where built LUTs are cached by calibration hash and grid\n"
                  "                   (default: <build dir>/lut-cache when run from a build tree,\n"
                  "                   else ~/.cache/camhead/lut); --no-lut-cache always builds\n"

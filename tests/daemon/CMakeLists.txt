@@ -4,7 +4,7 @@ camhead_add_test(test_daemon_control_commands SOURCES test_control_commands.cpp 
 add_dependencies(test_daemon_control_commands camheadd) # --help names the table's commands
 camhead_add_test(test_daemon_run SOURCES test_daemon_run.cpp LIBS nlohmann_json::nlohmann_json camhead_image)
 add_dependencies(test_daemon_run camheadd)
-camhead_add_test(test_daemon_control_run SOURCES test_daemon_control.cpp LIBS nlohmann_json::nlohmann_json)
+camhead_add_test(test_daemon_control_run SOURCES test_daemon_control.cpp LIBS nlohmann_json::nlohmann_json camhead_image)
 add_dependencies(test_daemon_control_run camheadd)
 camhead_add_test(test_daemon_hdr_flow SOURCES test_daemon_hdr_flow.cpp LIBS nlohmann_json::nlohmann_json camhead_image)
 add_dependencies(test_daemon_hdr_flow camheadd)

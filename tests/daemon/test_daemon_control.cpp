@@ -4,6 +4,8 @@
 #include "camheadd_run.hpp"
 #include "small_ring.hpp"
 
+#include "camhead/image/image.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
@@ -369,4 +371,97 @@ TEST_CASE("camheadd --control: set hdr_ratio without --hdr pairs is refused")
     const auto r = daemon.ask(R"({"cmd": "set", "hdr_ratio": 8})");
     CHECK(r["ok"] == false);
     CHECK(errorOf(r).find("--hdr pairs") != std::string::npos);
+}
+
+TEST_CASE("camheadd --view: refused before bring-up (exit 2) when malformed, out of range or a name twice")
+{
+    const std::vector<std::pair<std::string, std::string>> refused{
+        {"--view front", "no NAME:"},
+        {"--view front:0,0,60", "expected NAME:YAW,PITCH,HFOV,WxH"},
+        {"--view front:181,0,60,64x36", "bad yaw"},
+        {"--view front:0,-91,60,64x36", "bad pitch"},
+        {"--view front:0,0,0,64x36", "bad hfov"},
+        {"--view front:0,0,151,64x36", "bad hfov"},
+        {"--view front:0,0,60,8x8", "16x8..4096x2048"},
+        {"--view front:0,0,60,8192x36", "max_out_width"},
+        {"--view 'fr ont:0,0,60,64x36'", "letters, digits"},
+        {"--view front:0,0,60,64x36 --view front:10,0,60,64x36", "names are unique"},
+        {"--view a:0,0,60,64x36 --view b:0,0,60,64x36 --view c:0,0,60,64x36 --view d:0,0,60,64x36 "
+         "--view e:0,0,60,64x36", "at most 4 views"},
+    };
+    for (const auto& [args, message] : refused) {
+        const auto r = run("--board emu-ring8 --frames 1 " + args);
+        INFO(args << ": " << r.out);
+        CHECK(r.code == 2);
+        CHECK(r.out.find("--view") != std::string::npos);
+        CHECK(r.out.find(message) != std::string::npos);
+        CHECK(r.out.find("PL design id") == std::string::npos);
+    }
+}
+
+TEST_CASE("camheadd --view: each view in its own PNG; set view moves one live, a bad one changes nothing", "[view]")
+{
+    const std::string scene = " --scene " + std::string(CAMHEAD_DATA_DIR) + "/scenes/pannellum_examplepano.jpg";
+    const std::string views = " --view front:0,0,60,64x36 --view side:-90,10,40,48x32";
+    // The view moved to 30 degrees, streamed from the start: what a moved view must show.
+    // The ring at a quarter of its sensor size (what each frame renders).
+    const auto boards = scratch("views-board");
+    const std::string small = " --board " + smallBoard(boards).string() + " --size 64x32 --no-noise --no-lut-cache";
+    const auto still = scratch("views-still");
+    auto r = run(small + scene + " --frames 1 --view front:30,0,60,64x36 --view side:-90,10,40,48x32 --output png:" +
+                 still.string());
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("View front: 64x36 rectilinear, yaw 30.00 pitch 0.00 hfov 60.00 deg") != std::string::npos);
+    CHECK(r.out.find("Stitcher jobs a frame: 3 (panorama + views), 5888 output pixels (+187.5 % over the panorama)") !=
+          std::string::npos);
+    auto moved = camhead::image::readPng8(still / "view-front-0001.png");
+    auto side = camhead::image::readPng8(still / "view-side-0001.png");
+    REQUIRE((moved && side));
+    CHECK((moved->width == 64 && moved->height == 36 && side->width == 48 && side->height == 32));
+    CHECK(std::count(moved->samples.begin(), moved->samples.end(), 0) < std::ptrdiff_t(moved->samples.size() / 10));
+    CHECK(fs::exists(still / "panorama-0001.png"));
+
+    const auto dir = scratch("views-live");
+    const auto sock = socketPath("views");
+    Background daemon(small + scene + views + " --frames inf --control '" + sock + "' --control-allow-write --output png:" +
+                          dir.string(),
+                      dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    waitForFrame(daemon);
+    Json status = daemon.ask(R"({"cmd": "status"})");
+    CHECK(status["views"] == Json::array({"front:0,0,60,64x36", "side:-90,10,40,48x32"}));
+    REQUIRE(status["stitcher_jobs"].size() == 3);
+    CHECK(status["stitcher_jobs"][1]["width"] == 64);
+    CHECK(status["stitcher_jobs"][1]["ddr_write_bytes"] == 64 * 36 * 3);
+    CHECK(status["stitcher_jobs"][2]["height"] == 32);
+    // Refused: nothing moves.
+    for (const char* bad : {R"({"cmd": "set", "view": "front 200,0,60"})", R"({"cmd": "set", "view": "back 0,0,60"})",
+                            R"({"cmd": "set", "view": "front"})", R"({"cmd": "set", "view": 5})",
+                            R"({"cmd": "set", "view": "front 30,0,60", "blend": "bogus"})"}) {
+        INFO(bad);
+        const Json reply = daemon.ask(bad);
+        CHECK(reply["ok"] == false);
+        CHECK(errorOf(reply).find(std::string(bad).find("blend") != std::string::npos ? "blend" : "view") != std::string::npos);
+    }
+    CHECK(daemon.ask(R"({"cmd": "status"})")["views"][0] == "front:0,0,60,64x36");
+    const Json set = daemon.ask(R"({"cmd": "set", "view": "front 30,0,60"})");
+    CHECK(set["ok"] == true);
+    CHECK(set["view"] == "front:30,0,60,64x36");
+    const auto before = daemon.ask(R"({"cmd": "status"})")["frame"].get<int>();
+    for (int i = 0; i < 2400 && daemon.ask(R"({"cmd": "status"})")["frame"].get<int>() < before + 2; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    CHECK(daemon.stop() == 4);
+    // The last frame's view (written at the end) is the moved view's, byte for byte; the other
+    // view did not move.
+    std::string last;
+    for (const auto& entry : fs::directory_iterator(dir))
+        if (entry.path().filename().string().rfind("view-front-", 0) == 0)
+            last = std::max(last, entry.path().string());
+    REQUIRE(!last.empty());
+    auto live = camhead::image::readPng8(last);
+    auto liveSide = camhead::image::readPng8(std::string(last).replace(last.find("view-front-"), 11, "view-side-"));
+    REQUIRE((live && liveSide));
+    CHECK(live->samples == moved->samples);
+    CHECK(liveSide->samples == side->samples);
 }

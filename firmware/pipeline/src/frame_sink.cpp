@@ -48,11 +48,24 @@ public:
     Status write(const image::Image8& frame, std::uint64_t index) override
     {
         lastIndex_ = index;
-        if (options_.snapshotEvery > 0 && index % std::uint64_t(options_.snapshotEvery) == 0) {
+        if (due(index)) {
             lastWritten_ = index;
-            return save(frame, index);
+            return save("panorama", frame, index);
         }
         last_ = frame;
+        return ok();
+    }
+
+    // Each view next to its panorama: view-NAME-NNNN.png, at the panorama's cadence.
+    Status writeViews(const std::vector<ViewFrame>& views, std::uint64_t index) override
+    {
+        if (!due(index)) {
+            lastViews_ = views;
+            return ok();
+        }
+        for (const auto& view : views)
+            if (auto s = save("view-" + view.name, view.frame, index); !s)
+                return s;
         return ok();
     }
 
@@ -62,17 +75,27 @@ public:
             return ok();
         const auto index = lastIndex_;
         lastWritten_ = index;
-        return save(last_, index);
+        if (auto s = save("panorama", last_, index); !s)
+            return s;
+        for (const auto& view : lastViews_)
+            if (auto s = save("view-" + view.name, view.frame, index); !s)
+                return s;
+        return ok();
     }
 
     const std::string& spec() const override { return spec_; }
 
 private:
-    Status save(const image::Image8& frame, std::uint64_t index)
+    bool due(std::uint64_t index) const
     {
-        char name[64];
-        std::snprintf(name, sizeof name, "panorama-%04llu.png", static_cast<unsigned long long>(index));
-        const auto path = dir_ / name;
+        return options_.snapshotEvery > 0 && index % std::uint64_t(options_.snapshotEvery) == 0;
+    }
+
+    Status save(const std::string& stem, const image::Image8& frame, std::uint64_t index)
+    {
+        char number[32];
+        std::snprintf(number, sizeof number, "-%04llu.png", static_cast<unsigned long long>(index));
+        const auto path = dir_ / (stem + number);
         if (auto s = savePng(path, frame); !s)
             return fail(Error(s.error()).context(spec_));
         if (options_.note)
@@ -84,6 +107,7 @@ private:
     std::filesystem::path dir_;
     SinkOptions options_;
     image::Image8 last_;
+    std::vector<ViewFrame> lastViews_;
     std::uint64_t lastIndex_ = 0;
     std::uint64_t lastWritten_ = 0;
 };

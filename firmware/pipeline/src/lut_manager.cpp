@@ -48,13 +48,30 @@ std::string lutMismatch(const lut::Lut& lut, const calib::Rig& rig, const lut::G
 
 Status LutManager::build(const calib::Rig& working, const StreamConfig& config, int maxK)
 {
-    if (working.cameras.empty())
-        return fail(Errc::refused, "no camera is up; nothing to stitch");
     auto params = lut::PanoramaGrid::defaults(config.projection, config.width, config.height);
     if (config.latitudes) {
         params.latMin = config.latitudes->min;
         params.latMax = config.latitudes->max;
     }
+    const char* projection = config.projection == lut::GridType::cpd        ? "cpd"
+                             : config.projection == lut::GridType::cylinder ? "cylinder"
+                                                                            : "equirect";
+    // A latitude band is part of the key (the header check catches what the rounding hides).
+    char band[64] = "";
+    if (config.latitudes)
+        std::snprintf(band, sizeof band, "-lat%.6f,%.6f", config.latitudes->min * 180 / std::numbers::pi,
+                      config.latitudes->max * 180 / std::numbers::pi);
+    return buildGrid(working, params,
+                     std::string(projection) + "-" + std::to_string(config.width) + "x" +
+                         std::to_string(config.height) + band,
+                     config, maxK);
+}
+
+Status LutManager::buildGrid(const calib::Rig& working, const lut::GridParams& params, const std::string& key,
+                             const StreamConfig& config, int maxK)
+{
+    if (working.cameras.empty())
+        return fail(Errc::refused, "no camera is up; nothing to stitch");
     auto grid = lut::PanoramaGrid::create(params);
     if (!grid)
         return fail(grid.error());
@@ -65,19 +82,11 @@ Status LutManager::build(const calib::Rig& working, const StreamConfig& config, 
     firstSource_ = working.cameras.front();
     std::filesystem::path cached;
     if (!config.lutCache.empty()) {
-        const char* projection = config.projection == lut::GridType::cpd        ? "cpd"
-                                 : config.projection == lut::GridType::cylinder ? "cylinder"
-                                                                                : "equirect";
-        // A latitude band is part of the key (the header check catches what the rounding hides).
-        char band[64] = "";
-        if (config.latitudes)
-            std::snprintf(band, sizeof band, "-lat%.6f,%.6f", config.latitudes->min * 180 / std::numbers::pi,
-                          config.latitudes->max * 180 / std::numbers::pi);
-        char name[224];
-        std::snprintf(name, sizeof name, "%016llx-%s-%dx%d%s-%s-k%d-of%d-b%d.lut",
-                      static_cast<unsigned long long>(working.calibrationHash()), projection, config.width,
-                      config.height, band, std::string(lut::blendModeName(config.blend)).c_str(), config.k,
-                      options.maxK, lut::kBuilderRevision);
+        char name[320];
+        std::snprintf(name, sizeof name, "%016llx-%s-%s-k%d-of%d-b%d.lut",
+                      static_cast<unsigned long long>(working.calibrationHash()), key.c_str(),
+                      std::string(lut::blendModeName(config.blend)).c_str(), config.k, options.maxK,
+                      lut::kBuilderRevision);
         cached = config.lutCache / name;
         if (loadCached(cached, working, grid->params(), options))
             return ok();

@@ -156,15 +156,17 @@ Status Streamer::startReceivers()
 
 // Cameras that are not up are left out of the LUT: their directions fall to the neighbours
 // or stay black.
-Status Streamer::buildLut(const StreamConfig& config)
+calib::Rig Streamer::workingRig() const
 {
     calib::Rig working = rig_;
     working.cameras.clear();
     for (auto& camera : cameras_)
         if (camera->up)
             working.cameras.push_back(rig_.cameras[std::size_t(camera->slot().slot)]);
-    return luts_.build(working, config, maxK());
+    return working;
 }
+
+Status Streamer::buildLut(const StreamConfig& config) { return luts_.build(workingRig(), config, maxK()); }
 
 Status Streamer::uploadLut() { return luts_.upload(*stitcher_, maxK(), kSourceBlack, kSourceBits); }
 
@@ -197,13 +199,15 @@ Status Streamer::buildAndLoadLut(const StreamConfig& config)
     output.multibandLevels = config.multibandLevels;
     if (auto s = stitcher_->configureOutput(output); !s)
         return s;
-    if (!config.hdr)
-        return ok();
-    drivers::StitcherHdr hdr;
-    hdr.enable = true;
-    if (config.response)
-        hdr.inverseResponse = exposure::inverseResponseTable(*config.response, kSourceBits, kSourceBlack);
-    return stitcher_->configureHdr(hdr);
+    if (config.hdr) {
+        drivers::StitcherHdr hdr;
+        hdr.enable = true;
+        if (config.response)
+            hdr.inverseResponse = exposure::inverseResponseTable(*config.response, kSourceBits, kSourceBlack);
+        if (auto s = stitcher_->configureHdr(hdr); !s)
+            return s;
+    }
+    return buildViews();
 }
 
 Result<lut::Lut> Streamer::lut() const { return luts_.parsed(); }
@@ -237,7 +241,9 @@ Status Streamer::rebuildLut(const std::string& why)
     return time("LUT rebuild (" + why + ")", [&]() -> Status {
         if (auto s = buildLut(config_); !s)
             return s;
-        return uploadLut();
+        if (auto s = uploadLut(); !s)
+            return s;
+        return rebuildViews();
     });
 }
 

@@ -43,6 +43,12 @@ struct SourceFrames {
     std::vector<SourceFrame> cameras;
 };
 
+// A view's frame (--view): its name and picture (RGB888 sRGB, the view's own size).
+struct ViewFrame {
+    std::string name;
+    image::Image8 frame;
+};
+
 // One output. The loop calls open() once, write() for every frame (index
 // counts from 1) and close() at the end, also after an error or a stop
 // signal. Frames are RGB888 sRGB of the size given to open().
@@ -59,6 +65,8 @@ public:
     // True when the sink also wants frame `index`'s camera frames (writeSources() after write()).
     virtual bool wantsSources(std::uint64_t /*index*/) const { return false; }
     virtual Status writeSources(const SourceFrames& /*sources*/) { return ok(); }
+    // The views of frame `index` (--view order), after write(); sinks without views ignore them.
+    virtual Status writeViews(const std::vector<ViewFrame>& /*views*/, std::uint64_t /*index*/) { return ok(); }
 };
 
 // Makes a sink of one kind from the text after "KIND:" of a spec.

@@ -25,6 +25,12 @@ public:
     // The LUT of `working` (the rig's cameras that are up, slot order) on the grid and with
     // the blend, K and cache of `config`; refused when no camera is up.
     Status build(const calib::Rig& working, const StreamConfig& config, int maxK);
+    // The same for another grid (a view's rectilinear grid) with the blend, K and cache of
+    // `config`; `key` names the grid in the cache file's name ("rect-y10.000000,...").
+    Status buildGrid(const calib::Rig& working, const lut::GridParams& params, const std::string& key,
+                     const StreamConfig& config, int maxK);
+    // The LUT file as built or read from the cache (header included).
+    const std::vector<std::uint8_t>& file() const { return file_; }
     // To the stitcher, with the first camera's size as the sources' geometry.
     Status upload(drivers::StitcherDriver& stitcher, int maxK, unsigned sourceBlack, unsigned sourceBits) const;
 

@@ -31,6 +31,27 @@
 
 namespace camhead::pipeline {
 
+// --view NAME:YAW,PITCH,HFOV,WxH: a rectilinear view stitched from the camera frames after the
+// panorama in every frame (its own LUT and framebuffers; ip/stitcher-jobs.md). Angles in radians.
+struct ViewConfig {
+    std::string name;
+    double yaw = 0, pitch = 0, hfov = 0;
+    int width = 0, height = 0;
+    lut::GridParams grid() const; // the rectilinear grid (roll 0)
+};
+
+// At most this many views (each adds its pixels to the stitcher's frame: ip/stitcher-jobs.md).
+inline constexpr std::size_t kMaxViews = 4;
+
+// "NAME:YAW,PITCH,HFOV,WxH" (degrees; NAME 1..32 of [A-Za-z0-9_-]; yaw -180..180, pitch
+// -90..90, hfov 1..150, size 16x8 up to the stitcher's max_out_width x max_out_height);
+// the error names the part that is wrong.
+Result<ViewConfig> parseView(std::string_view text);
+// "YAW,PITCH,HFOV" (degrees, the same ranges) onto `view`: the control socket's set view.
+Status parseViewPose(std::string_view text, ViewConfig& view);
+// "NAME:YAW,PITCH,HFOV,WxH" back, with the angles in degrees.
+std::string viewSpec(const ViewConfig& view);
+
 struct StreamConfig {
     lut::GridType projection = lut::GridType::equirect;
     int width = 2048;
@@ -55,6 +76,7 @@ struct StreamConfig {
     // stitcher's one RESPONSE_DATA table shared by every camera; unset: the linear path.
     std::optional<exposure::ResponseCurve> response;
     drivers::Tonemap tonemap = drivers::Tonemap::clip; // --tonemap
+    std::vector<ViewConfig> views;                      // --view, names unique
 };
 
 // --blend as written: "nearest", "feather", "gaussian" (the LUT's weights) or "multiband:L"
@@ -96,6 +118,13 @@ public:
     Status stop();
     // Rebuilds and reloads the LUT with another blend mode, between frames.
     Status setBlend(lut::BlendMode blend);
+    // The view `index`'s last frame (RGB888 sRGB) into `out`, after frame().
+    Status viewFrame(std::size_t index, image::Image8& out) const;
+    // Moves view `name` to the pose of `moved` (same size): its LUT is rebuilt and swapped
+    // in before the next frame; on an error the view keeps its pose and LUT.
+    Status moveView(const std::string& name, const ViewConfig& moved);
+    // Per LUT job of the last frame (the panorama, then each view): size and PERF_*.
+    const std::vector<drivers::StitcherJobPerf>& lastJobs() const;
     const StreamConfig& config() const { return config_; }
     // The frame-sync period (after start()).
     hal::Nanos framePeriod() const { return framePeriod_; }
@@ -132,6 +161,9 @@ private:
     Status buildAndLoadLut(const StreamConfig& config);
     Status buildLut(const StreamConfig& config);
     Status uploadLut();
+    calib::Rig workingRig() const; // the rig's cameras that are up, slot order
+    Status buildViews();          // every view's LUT and framebuffers, added to the stitcher
+    Status rebuildViews();        // every view's LUT again (a camera dropped, the blend changed)
     Status rebuildLut(const std::string& why);
     int maxK() const;
     void event(const std::string& name, const std::string& message);
@@ -169,6 +201,12 @@ private:
     std::map<std::string, std::uint64_t> health_;
     StreamConfig config_;
     LutManager luts_; // build, cache, upload
+    struct View {
+        ViewConfig config;
+        LutManager luts;
+        std::array<const hal::DmaBuffer*, 2> framebuffers{};
+    };
+    std::vector<View> views_;
     std::vector<std::pair<std::string, std::string>> events_;
 };
 
