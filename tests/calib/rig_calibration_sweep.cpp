@@ -2,7 +2,7 @@
 //
 //   build/tests/calib/rig_calibration_sweep [--rig ring8-imx219|hemisphere49-vga|...] [--seeds N]
 //       [--first S] [--divisor D] [--refine rotation,focal,principal,distortion] [--panorama W]
-//       [--tilt DEG]
+//       [--tilt DEG] [--max-iterations N] [--truth-intrinsics]
 //
 // For each seed: the shipped rig (sensors D times smaller, default 1: full size) perturbed by
 // camhead-calib perturb's defaults (0.5 degree per camera, +-1 % focal, +-2 / D px principal point,
@@ -110,6 +110,7 @@ int main(int argc, char** argv)
     std::string rigName = "ring8-imx219";
     int seeds = 5, first = 1, divisor = 1, panorama = 0;
     double tiltDeg = 0;
+    bool truthIntrinsics = false;
     calib::CalibrationOptions options;
     options.holdUnmatched = true; // a camera that sees no texture stays nominal (counted)
     for (int i = 1; i < argc; ++i) {
@@ -133,6 +134,10 @@ int main(int argc, char** argv)
             tiltDeg = std::atof(value().c_str());
         else if (a == "--panorama")
             panorama = std::atoi(value().c_str());
+        else if (a == "--truth-intrinsics")
+            truthIntrinsics = true;
+        else if (a == "--max-iterations")
+            options.maxIterations = std::max(1, std::atoi(value().c_str()));
         else if (a == "--refine") {
             const std::string list = value();
             options.refine = {};
@@ -142,7 +147,7 @@ int main(int argc, char** argv)
             options.refine.distortion = list.find("distortion") != std::string::npos;
         } else {
             std::fprintf(stderr, "usage: rig_calibration_sweep [--rig NAME] [--seeds N] [--first S] [--divisor D] "
-                                 "[--refine LIST] [--panorama W] [--tilt DEG]\n");
+                                 "[--refine LIST] [--panorama W] [--tilt DEG] [--max-iterations N] [--truth-intrinsics]\n");
             return 2;
         }
     }
@@ -173,6 +178,15 @@ int main(int argc, char** argv)
             ++failures;
             continue;
         }
+        // --truth-intrinsics: the calibration starts from the nominal extrinsics and the truth's
+        // lens (focal, principal point, distortion), as after a per-camera target calibration.
+        calib::Rig start = nominal;
+        if (truthIntrinsics)
+            for (std::size_t c = 0; c < start.cameras.size(); ++c) {
+                const auto& t = truth->truth.cameras[c];
+                auto& s = start.cameras[c];
+                s.fx = t.fx, s.fy = t.fy, s.cx = t.cx, s.cy = t.cy, s.distortion = t.distortion;
+            }
         const auto capture = test::renderCapture(truth->truth, *scene);
         std::vector<calib::RigCapture> captures{capture};
         if (tiltDeg != 0) {
@@ -185,7 +199,7 @@ int main(int argc, char** argv)
                 c.rotation = turn * c.rotation;
             captures.push_back(test::renderCapture(tipped, *scene));
         }
-        auto matches = calib::matchFeatures(nominal, captures, pairs);
+        auto matches = calib::matchFeatures(start, captures, pairs);
         if (!matches) {
             std::printf("seed %d: %s\n", seed, matches.error().describe().c_str());
             return 1;
@@ -193,14 +207,14 @@ int main(int argc, char** argv)
         std::size_t used = 0;
         for (const auto& m : *matches)
             used += m.matches.size();
-        auto result = calib::calibrateRig(nominal, *matches, options);
+        auto result = calib::calibrateRig(start, *matches, options);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (!result) {
             std::printf("seed %d: calibration failed: %s\n", seed, result.error().describe().c_str());
             ++failures;
             continue;
         }
-        auto before = calib::compareToTruth(nominal, truth->truth);
+        auto before = calib::compareToTruth(start, truth->truth);
         auto after = calib::compareToTruth(result->rig, truth->truth);
         // The distributions are over the cameras that were calibrated: a camera with no matched
         // overlap (it sees only sky) keeps the nominal and is counted apart.
@@ -245,10 +259,22 @@ int main(int argc, char** argv)
                       double(nominal.cameras.size());
         std::printf(", mean pp offset %+.2f %+.2f px", meanPp.x(), meanPp.y());
         if (panorama > 0) {
-            psnrBefore.v.push_back(panoramaPsnr(nominal, capture, *scene, panorama));
+            psnrBefore.v.push_back(panoramaPsnr(start, capture, *scene, panorama));
             psnrAfter.v.push_back(panoramaPsnr(result->rig, capture, *scene, panorama));
             std::printf(", PSNR %.2f -> %.2f dB", psnrBefore.v.back(), psnrAfter.v.back());
         }
+        // The cameras furthest off (aligned rotation above 0.1 degree): id, error, observations.
+        const auto perCamera = calib::compareToTruth(result->rig, truth->truth);
+        std::string worst;
+        for (std::size_t c = 0; c < result->cameras.size(); ++c)
+            if (!result->cameras[c].unmatched && perCamera.rotationAlignedDeg[c] > 0.1) {
+                char line[96];
+                std::snprintf(line, sizeof line, " %s %.3f deg (%zu obs, rms %.2f px)", result->cameras[c].id.c_str(),
+                              perCamera.rotationAlignedDeg[c], result->cameras[c].observations, result->cameras[c].rmsPx);
+                worst += line;
+            }
+        if (!worst.empty())
+            std::printf("\n          above 0.1 deg aligned:%s", worst.c_str());
         std::string unmatchedIds;
         for (const auto& c : result->cameras)
             if (c.unmatched)

@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -22,6 +23,9 @@ constexpr int K = 11;
 constexpr int kRot = 0, kFocal = 3, kPrincipal = 4, kDistortion = 6;
 // The prior's standard deviations: focal scale (2 %) and each distortion coefficient.
 constexpr double kFocalPrior = 0.02, kDistortionPrior = 0.01;
+// A parameter change below these is no change at all (each moves a pixel by well under
+// 1e-3 px): rotation (rad), focal scale, principal point (px), distortion coefficients.
+constexpr std::array<double, K> kStepResolution{1e-7, 1e-7, 1e-7, 1e-7, 1e-4, 1e-4, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7};
 
 int distortionCount(LensModel model)
 {
@@ -168,7 +172,8 @@ public:
             for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
                 std::vector<CameraState> states = states_;
                 std::vector<Point> points = points_;
-                if (!solveStep(lambda, states, points)) {
+                double largest = 0;
+                if (!solveStep(lambda, states, points, largest)) {
                     lambda *= 10;
                     continue;
                 }
@@ -184,7 +189,10 @@ public:
                     cost = next;
                     lambda = std::max(lambda / 3, 1e-9);
                     accepted = true;
-                    if (gain < 1e-6) // a millionth of the cost: converged for pixel-level residuals
+                    // Converged: a millionth of the cost, or a step that moves no parameter by
+                    // more than its resolution (kStepResolution: the cost falls only slowly
+                    // when a few matches sit in the Huber loss's linear part).
+                    if (gain < 1e-6 || largest < 1)
                         return ok();
                 } else {
                     lambda *= 4;
@@ -413,7 +421,8 @@ private:
         }
     }
 
-    bool solveStep(double lambda, std::vector<CameraState>& states, std::vector<Point>& points) const
+    // `largest`: the step's largest parameter change in units of kStepResolution.
+    bool solveStep(double lambda, std::vector<CameraState>& states, std::vector<Point>& points, double& largest) const
     {
         Eigen::MatrixXd h;
         Eigen::VectorXd g;
@@ -425,6 +434,9 @@ private:
         const Eigen::VectorXd delta = ldlt.solve(-g);
         if (!delta.allFinite())
             return false;
+        largest = 0;
+        for (Eigen::Index i = 0; i < delta.size(); ++i)
+            largest = std::max(largest, std::abs(delta[i]) / kStepResolution[std::size_t(i % K)]);
         for (std::size_t c = 0; c < states.size(); ++c)
             step(states[c], delta.data() + Eigen::Index(c) * K);
         for (std::size_t i = 0; i < points.size(); ++i) {
