@@ -25,11 +25,20 @@ target_link_libraries(camhead_calib
 # libopencv-dev); it is optional: without it (the aarch64 cross build) matchFeatures reports that
 # this build has no feature matching, and the adjustment still builds.
 find_package(OpenCV QUIET COMPONENTS core features2d)
-add_library(camhead_rig_calibration src/rig_calibration.cpp src/rig_features.cpp)
+add_library(camhead_rig_calibration src/rig_calibration.cpp src/rig_features.cpp src/target_calibration.cpp)
 target_include_directories(camhead_rig_calibration PUBLIC include)
 target_link_libraries(camhead_rig_calibration PUBLIC camhead_calib PRIVATE camhead_warnings)
 if(OpenCV_FOUND)
     target_compile_definitions(camhead_rig_calibration PRIVATE CAMHEAD_HAVE_OPENCV=1)
     target_include_directories(camhead_rig_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
     target_link_libraries(camhead_rig_calibration PRIVATE opencv_core opencv_features2d)
+endif()
+# Intrinsics from a chessboard (target_calibration.cpp): OpenCV calib3d's corner detector and
+# calibrateCamera / fisheye::calibrate, the reference implementations of Zhang's method — same
+# package, same optionality.
+find_package(OpenCV QUIET COMPONENTS core imgproc calib3d)
+if(OpenCV_FOUND)
+    target_compile_definitions(camhead_rig_calibration PRIVATE CAMHEAD_HAVE_OPENCV_CALIB3D=1)
+    target_include_directories(camhead_rig_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+    target_link_libraries(camhead_rig_calibration PRIVATE opencv_core opencv_imgproc opencv_calib3d)
 endif()

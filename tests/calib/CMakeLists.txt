@@ -19,8 +19,9 @@ target_link_libraries(rig_calibration_sweep PRIVATE camhead_warnings camhead_rig
 target_compile_definitions(rig_calibration_sweep PRIVATE
     CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# Rig calibration on the emulator's frames (quarter-size ring8, one seed; about 1.2 s).
-camhead_add_test(test_rig_calibration SOURCES test_rig_calibration.cpp
+# Rig calibration on the emulator's frames (quarter-size ring8, one seed; about 1.2 s) and intrinsics
+# from a chessboard (the shared real photos against their published intrinsics).
+camhead_add_test(test_rig_calibration SOURCES test_rig_calibration.cpp test_target_calibration.cpp
     LIBS camhead_rig_calibration camhead_calib camhead_hal_emu camhead_image)
 target_compile_definitions(test_rig_calibration PRIVATE
     CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -21,9 +21,10 @@ target_compile_definitions(hdr_scene_sweep PRIVATE
 # camhead-calib end to end (tools/calib), through the emulator in a cross build.
 if(TARGET camhead-calib)
     camhead_add_test(test_calib_cli SOURCES test_calib_cli.cpp
-        LIBS camhead_exposure camhead_hal_emu camhead_image)
+        LIBS camhead_exposure camhead_hal_emu camhead_image nlohmann_json::nlohmann_json)
     list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " calib_emulator)
     target_compile_definitions(test_calib_cli PRIVATE
-        CAMHEAD_CALIB="$<TARGET_FILE:camhead-calib>" CAMHEAD_CALIB_EMULATOR="${calib_emulator}")
+        CAMHEAD_CALIB="$<TARGET_FILE:camhead-calib>" CAMHEAD_CALIB_EMULATOR="${calib_emulator}"
+        CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}")
     add_dependencies(test_calib_cli camhead-calib)
 endif()

@@ -4,6 +4,7 @@
 #include "../flash/command.hpp"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -120,4 +121,89 @@ TEST_CASE("camhead-calib --version and --json", "[exposure][response][cli]")
     CHECK(r.status == 1);
     CHECK(r.output.rfind("{\"error\":\"parse: " + missing, 0) == 0);
     CHECK(r.output.find("\"ok\":false") != std::string::npos);
+}
+
+TEST_CASE("camhead-calib intrinsics: the shared chessboard photos, and what it refuses", "[calib][target][cli]")
+{
+    const fs::path dir = scratch();
+    // A rig of one 640x480 camera with a data-sheet guess for a lens: 60 degrees, centred.
+    const fs::path rig = dir / "one.json";
+    {
+        std::ofstream f(rig);
+        f << R"({"schema": "camhead-rig/1", "name": "one", "cameras": [{"id": "left", "model": "pinhole",
+              "resolution": [640, 480], "fx": 554.0, "fy": 554.0, "cx": 319.5, "cy": 239.5,
+              "distortion": [0, 0, 0, 0, 0], "rotation_ypr_deg": [0, 0, 0], "position_m": [0, 0, 0]}]})";
+    }
+    const fs::path photos = fs::path(CAMHEAD_DATA_DIR) / "calib/opencv-chessboard-left";
+    std::string images;
+    for (const auto& name : {"left01", "left02", "left03", "left04", "left05", "left06", "left07", "left08", "left09",
+                             "left11", "left12", "left13", "left14"})
+        images += " " + shellQuote((photos / (std::string(name) + ".jpg")).string());
+    const fs::path out = dir / "cal.json";
+    const std::string base = "intrinsics --rig " + shellQuote(rig.string()) + " --board 9x6:25 --out " + shellQuote(out.string());
+    auto r = calibTool(base + " --images" + images + " --fit-k3 --square-pixels --json");
+    INFO(r.output);
+    if (r.status == 1 && r.output.find("without OpenCV") != std::string::npos) {
+        CHECK_FALSE(fs::exists(out)); // a cross build: no calib3d, nothing written
+    } else {
+        REQUIRE(r.status == 0);
+        const auto report = nlohmann::json::parse(r.output);
+        CHECK(report["cameras"][0]["boards_found"] == 13);
+        // left_intrinsics.yml (OpenCV's sample, the same 13 photos, aspect ratio fixed): fx = fy =
+        // 535.916, cx 342.283, cy 235.571, RMS 0.393 px. Its corners were refined differently (its
+        // RMS is twice ours, 0.186 px), so the fits differ by more than our standard deviations
+        // (measured: fx -0.48 % at a sigma of 0.11 %, cx -0.05 px, cy -1.54 px at 0.70 px): the
+        // bounds are 1 % and 2 px, which a wrong model, corner order or pixel convention breaks.
+        const auto& cam = report["cameras"][0];
+        const double fx = cam["fx"][1];
+        CHECK(std::abs(fx / 535.916 - 1) < 0.01);
+        CHECK(double(cam["fy"][1]) == Approx(fx));
+        CHECK(std::abs(double(cam["cx"][1]) - 342.283) < 2);
+        CHECK(std::abs(double(cam["cy"][1]) - 235.571) < 2);
+        CHECK(double(cam["rms_px"]) < 0.5);
+        CHECK(double(cam["sigma_fx_percent"]) < 0.5); // the sigmas of a usable calibration
+        CHECK(double(cam["sigma_principal_px"][0]) < 1.5);
+        CHECK(cam["view_rms_px"].size() == 13);
+        std::ifstream written(out);
+        const auto calibrated = nlohmann::json::parse(written);
+        CHECK(std::abs(double(calibrated["cameras"][0]["fx"]) - fx) < 1e-6);
+    }
+    // Usage errors (exit 2, nothing written), checked before any image is read.
+    fs::remove(out);
+    for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+             {"intrinsics --rig " + shellQuote(rig.string()) + " --out x.json --images a.png", "--board"},
+             {base + " --images a.png --frames d", "either --images"},
+             {base, "either --images"},
+             {base + " --frames d --camera left", "--camera goes with --images"},
+             {"intrinsics --rig " + shellQuote(rig.string()) + " --board 2x6 --out x.json --images a.png", "outside 3..64"},
+             {"intrinsics --rig " + shellQuote(rig.string()) + " --board 9x6:-4 --out x.json --images a.png", "square size"},
+             {"intrinsics --rig " + shellQuote(rig.string()) + " --board 9by6 --out x.json --images a.png", "COLSxROWS"},
+             {base + " --images a.png a.png", "given twice"},
+             {base + " --images a.png --camera nobody", "no camera nobody"},
+         }) {
+        INFO(args);
+        r = calibTool(args);
+        CHECK(r.status == 2);
+        CHECK(r.output.find(message) != std::string::npos);
+    }
+    CHECK_FALSE(fs::exists(out));
+    // Photos without a board: nothing calibrated, exit 1, nothing written.
+    std::string blanks;
+    for (int i = 0; i < 3; ++i) {
+        const fs::path file = dir / ("blank" + std::to_string(i) + ".png");
+        REQUIRE(image::writePng(file, image::Image8{640, 480, 1, std::vector<std::uint8_t>(640 * 480, std::uint8_t(100 + 20 * i))}));
+        blanks += " " + shellQuote(file.string());
+    }
+    r = calibTool(base + " --images" + blanks);
+    CHECK(r.status == 1);
+    CHECK_FALSE(fs::exists(out));
+    // A photo of another size than the rig's camera.
+    const fs::path small = dir / "small.png";
+    REQUIRE(image::writePng(small, image::Image8{64, 48, 1, std::vector<std::uint8_t>(64 * 48, 128)}));
+    r = calibTool(base + " --images " + shellQuote(small.string()));
+    if (r.output.find("without OpenCV") == std::string::npos) {
+        CHECK(r.status == 2);
+        CHECK(r.output.find("64x48") != std::string::npos);
+    }
+    CHECK_FALSE(fs::exists(out));
 }

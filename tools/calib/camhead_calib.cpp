@@ -11,6 +11,7 @@
 
 #include "cli.hpp"
 #include "raw_frames.hpp"
+#include "intrinsics_command.hpp"
 #include "photometric_command.hpp"
 #include "rig_command.hpp"
 
@@ -64,7 +65,7 @@ const char* const kUsageTail = R"(  camhead-calib --version [--json]
 exit status: 0 ok, 1 failure, 2 usage
 )";
 
-std::string usage() { return std::string(kUsageHead) + kPhotometricUsage + kRigUsage + kUsageTail; }
+std::string usage() { return std::string(kUsageHead) + kPhotometricUsage + kRigUsage + kIntrinsicsUsage + kUsageTail; }
 
 Result<exposure::BracketImage> readImage(const std::string& file, int bits, double time)
 {
@@ -346,6 +347,8 @@ int main(int argc, char** argv)
             return photometricCommand(count, args.data());
         if (command == "rig")
             return rigCommand(count, args.data());
+        if (command == "intrinsics")
+            return intrinsicsCommand(count, args.data());
         if (command == "--version") {
             if (count > 2)
                 throw UsageError{"--version takes no arguments"};

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <utility>
 
@@ -119,6 +120,23 @@ Result<RawFrames> loadRawFrames(const std::string& dir, std::size_t rigCameras)
         frames.cameras.push_back(std::move(camera));
     }
     return frames;
+}
+
+calib::RigCapture greyCapture(const RawFrames& frames, std::size_t cameras)
+{
+    calib::RigCapture capture(cameras);
+    const double range = double(frames.white) - double(frames.black);
+    for (const auto& f : frames.cameras) {
+        calib::GreyImage& g = capture[f.slot];
+        g.width = f.width;
+        g.height = f.height;
+        g.pixels.resize(std::size_t(f.width) * std::size_t(f.height));
+        for (std::size_t i = 0; i < g.pixels.size(); ++i) {
+            const double v = (f.rgb[3 * i] + 2.0 * f.rgb[3 * i + 1] + f.rgb[3 * i + 2]) / 4 - frames.black;
+            g.pixels[i] = std::uint8_t(std::lround(255 * std::sqrt(std::clamp(v / range, 0.0, 1.0))));
+        }
+    }
+    return capture;
 }
 
 } // namespace camhead::calibcli

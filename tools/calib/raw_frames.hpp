@@ -4,6 +4,7 @@
 #pragma once
 
 #include "camhead/base/result.hpp"
+#include "camhead/calib/rig_calibration.hpp"
 
 #include <cstdint>
 #include <string>
@@ -34,6 +35,11 @@ struct RawFrames {
 // for a manifest that is not camhead-raw-frames version 1 or does not fit the rig (a usage
 // error: wrong directory or rig), not_found for a missing frame.json, other codes for unreadable or malformed images.
 Result<RawFrames> loadRawFrames(const std::string& dir, std::size_t rigCameras);
+
+// The capture as the grey frames the feature and corner detectors read: (R + 2G + B) / 4 above
+// black, over the code range, square-rooted (a display-like encoding: the detectors' thresholds
+// are for such), one per rig camera (empty for a camera the capture does not hold).
+calib::RigCapture greyCapture(const RawFrames& frames, std::size_t cameras);
 
 // Exit status for a loadRawFrames error: 2 for invalid_argument and not_found (no such
 // capture), 1 otherwise.

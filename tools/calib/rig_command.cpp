@@ -47,25 +47,6 @@ const char* const kRigUsage = R"(  camhead-calib rig --nominal RIG --frames DIR/
 
 namespace {
 
-// A raw capture as the grey frames the detector reads: (R + 2G + B) / 4 above black, over the
-// code range, square-rooted (a display-like encoding: the detector's thresholds are for such).
-calib::RigCapture greyCapture(const RawFrames& frames, std::size_t cameras)
-{
-    calib::RigCapture capture(cameras);
-    const double range = double(frames.white) - double(frames.black);
-    for (const auto& f : frames.cameras) {
-        calib::GreyImage& g = capture[f.slot];
-        g.width = f.width;
-        g.height = f.height;
-        g.pixels.resize(std::size_t(f.width) * std::size_t(f.height));
-        for (std::size_t i = 0; i < g.pixels.size(); ++i) {
-            const double v = (f.rgb[3 * i] + 2.0 * f.rgb[3 * i + 1] + f.rgb[3 * i + 2]) / 4 - frames.black;
-            g.pixels[i] = std::uint8_t(std::lround(255 * std::sqrt(std::clamp(v / range, 0.0, 1.0))));
-        }
-    }
-    return capture;
-}
-
 calib::RefineSet refineList(const std::string& text)
 {
     calib::RefineSet r{false, false, false, false};
