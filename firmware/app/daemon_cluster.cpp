@@ -409,6 +409,8 @@ nlohmann::json Daemon::tileLinkStats() const
         out["skipped_while_joining"] = st.skipped;
         out["late_tiles"] = st.lateTiles;
         out["rejected_messages"] = c.rejected();
+        out["refused_connections"] = c.refusedConnections();
+        out["silent_peers_dropped"] = c.silentDropped();
         out["losses"] = st.losses;
         out["returns"] = st.returns;
         out["ended"] = st.ended;

@@ -7,6 +7,7 @@
 #include "camhead/cluster/link.hpp"
 #include "camhead/cluster/tile_link.hpp"
 #include "camhead/lut/lut_builder.hpp"
+#include "camhead/lut/lut_file.hpp"
 #include "camhead/lut/panorama_grid.hpp"
 #include "camhead/lut/partition.hpp"
 
@@ -134,6 +135,25 @@ void feed(cluster::Assembler& a, std::size_t b, std::uint64_t frame, const lut::
 fs::path socketPath(const std::string& tag)
 {
     return fs::temp_directory_path() / ("camhead-tl-" + tag + "-" + std::to_string(::getpid()) + ".sock");
+}
+
+cluster::Endpoint endpointFor(const fs::path& path)
+{
+    auto endpoint = cluster::parseEndpoint("unix:" + path.string());
+    REQUIRE(endpoint);
+    return *endpoint;
+}
+
+// A ClusterLink per board of the fixture's partition, each with its right hello.
+std::vector<std::unique_ptr<cluster::ClusterLink>> clusterLinks(const cluster::Endpoint& endpoint)
+{
+    auto& f = fixture();
+    std::vector<std::unique_ptr<cluster::ClusterLink>> links;
+    for (std::size_t b = 0; b < kBoards; ++b) {
+        cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333};
+        links.push_back(std::make_unique<cluster::ClusterLink>(endpoint, std::uint16_t(b), kBoards, hello));
+    }
+    return links;
 }
 
 } // namespace
@@ -323,9 +343,8 @@ TEST_CASE("seven clusters over a Unix socket: the concentrator's panoramas are s
 {
     auto& f = fixture();
     const auto path = socketPath("seven");
-    auto endpoint = cluster::parseEndpoint("unix:" + path.string());
-    REQUIRE(endpoint);
-    auto conc = cluster::Concentrator::start(f.info, {}, {*endpoint, 1e9, 2, 0.5});
+    const auto endpoint = endpointFor(path);
+    auto conc = cluster::Concentrator::start(f.info, {}, {endpoint, 1e9, 2, 0.5});
     REQUIRE(conc);
     const Frames one(f.camW, f.camH, 11), two(f.camW, f.camH, 12), three(f.camW, f.camH, 13);
     std::vector<lut::BoardTile> tiles[3];
@@ -336,11 +355,9 @@ TEST_CASE("seven clusters over a Unix socket: the concentrator's panoramas are s
     }
     std::atomic<bool> clustersOk{true};
     std::thread clusters([&] {
-        std::vector<std::unique_ptr<cluster::ClusterLink>> links;
+        auto links = clusterLinks(endpoint);
         std::vector<std::thread> opening; // each waits for its sync, sent when all seven said hello
         for (std::size_t b = 0; b < kBoards; ++b) {
-            cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333};
-            links.push_back(std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(b), kBoards, hello));
             opening.emplace_back([&, b] {
                 if (!links[b]->open(1))
                     clustersOk = false;
@@ -463,4 +480,176 @@ TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[c
     CHECK(fs::file_size(plain) == 7);
     fs::remove(plain);
     fs::remove(path);
+}
+
+TEST_CASE("peers: a connection limit, a hello deadline, a silent board's slot taken over", "[cluster][link][socket]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("peers");
+    const auto endpoint = endpointFor(path);
+    cluster::ConcentratorConfig config{endpoint, 1e9, 2, 0.5};
+    config.maxPeers = 3;
+    config.helloDeadlineMs = 150;
+    config.takeoverSilentMs = 100;
+    auto conc = cluster::Concentrator::start(f.info, {}, config);
+    REQUIRE(conc);
+    const auto closedByPeer = [&](cluster::Socket& s) { // polls the concentrator meanwhile
+        for (int i = 0; i < 50; ++i) {
+            (*conc)->poll(10);
+            std::uint8_t byte = 0;
+            while (s.readable(0)) {
+                const ssize_t n = ::recv(s.fd(), &byte, 1, MSG_DONTWAIT);
+                if (n == 0)
+                    return true;
+                if (n < 0)
+                    break;
+            }
+        }
+        return false;
+    };
+    const auto said = [&](const std::string& words) {
+        bool found = false;
+        for (const auto& e : (*conc)->takeEvents())
+            found = found || e.second.find(words) != std::string::npos;
+        return found;
+    };
+    // Three idle peers fill the limit; a fourth is closed at once (no fd, no buffer kept for it).
+    std::vector<cluster::Socket> idle;
+    for (int i = 0; i < 3; ++i) {
+        auto s = cluster::connectTo(endpoint);
+        REQUIRE(s);
+        (*conc)->poll(10);
+        idle.push_back(std::move(*s));
+    }
+    CHECK((*conc)->peers() == 3);
+    CHECK((*conc)->connections() == 0); // none said hello
+    auto fourth = cluster::connectTo(endpoint);
+    REQUIRE(fourth);
+    (*conc)->poll(20);
+    CHECK((*conc)->refusedConnections() == 1);
+    CHECK(said("connections open (the limit"));
+    // None said hello: each is dropped at the deadline.
+    for (auto& s : idle)
+        CHECK(closedByPeer(s));
+    CHECK((*conc)->peers() == 0);
+    CHECK((*conc)->silentDropped() == 3);
+    CHECK(said("no hello within 150 ms"));
+
+    // A squatter says board 0's hello (it knows the partition) and nothing more.
+    const auto hello0 = [&] {
+        cluster::Header h;
+        h.kind = cluster::Kind::hello;
+        h.board = 0;
+        h.boards = kBoards;
+        return cluster::encodeMessage(h, cluster::encodeHello({f.info.calibrationHash, f.info.boards[0].lutEntriesCrc,
+                                                               0, 33'333'333}));
+    }();
+    auto squatter = cluster::connectTo(endpoint);
+    REQUIRE(squatter);
+    REQUIRE(squatter->sendAll(hello0));
+    (*conc)->poll(20);
+    (*conc)->poll(20);
+    CHECK((*conc)->connections() == 1);
+    // The real board 0 at once: refused (the holder talked just now) ...
+    auto early = cluster::connectTo(endpoint);
+    REQUIRE(early);
+    REQUIRE(early->sendAll(hello0));
+    CHECK(closedByPeer(*early));
+    CHECK(said("board 0 is already connected"));
+    // ... once the holder has been silent 100 ms, its slot goes to the new hello.
+    std::this_thread::sleep_for(std::chrono::milliseconds(120));
+    auto real = cluster::connectTo(endpoint);
+    REQUIRE(real);
+    REQUIRE(real->sendAll(hello0));
+    CHECK(closedByPeer(*squatter));
+    CHECK(said("its slot goes to the new one"));
+    CHECK((*conc)->connections() == 1);
+    CHECK((*conc)->silentDropped() == 4);
+    fs::remove(path);
+}
+
+TEST_CASE("late_min_s beyond the clusters' credit timeout: healthy links stay up while a hung one is judged",
+          "[cluster][link][socket]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("heartbeat");
+    const auto endpoint = endpointFor(path);
+    // The lateness (0.45 s) is three times the clusters' credit timeout (150 ms): without the
+    // heartbeat acks the six healthy clusters would drop their links waiting for frame 3.
+    cluster::ConcentratorConfig config{endpoint, 1e9, 2, 0.45};
+    config.heartbeatMs = 30;
+    auto conc = cluster::Concentrator::start(f.info, {}, config);
+    REQUIRE(conc);
+    const Frames frames(f.camW, f.camH, 21);
+    std::vector<lut::BoardTile> tiles;
+    for (std::size_t b = 0; b < kBoards; ++b)
+        tiles.push_back(tileOf(b, frames));
+    std::atomic<int> failures{0};
+    std::atomic<bool> stop{false};
+    std::thread clusters([&] {
+        auto links = clusterLinks(endpoint);
+        std::vector<std::thread> threads;
+        for (auto& link : links)
+            link->creditTimeoutMs = 150;
+        for (std::size_t b = 0; b < kBoards; ++b)
+            threads.emplace_back([&, b] {
+                // Board 6 hangs after frame 2 (its link open, nothing sent); the others send 6 frames.
+                const std::uint64_t last = b == kBoards - 1 ? 2 : 6;
+                for (std::uint64_t frame = 1; frame <= last; ++frame)
+                    if (!links[b]->sendTile(frame, frame * 1000, tiles[b]))
+                        ++failures;
+            });
+        for (auto& t : threads)
+            t.join();
+        while (!stop)
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    });
+    std::vector<cluster::Assembler::Frame> out;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20); // a hang guard only
+    while (out.size() < 4 && std::chrono::steady_clock::now() < deadline) {
+        (*conc)->poll(10);
+        while (auto frame = (*conc)->nextFrame())
+            out.push_back(std::move(*frame));
+        (*conc)->sendAcks();
+    }
+    stop = true;
+    clusters.join();
+    CHECK(failures == 0); // no healthy link timed out
+    REQUIRE(out.size() == 4);
+    CHECK(out[1].missing.empty());
+    CHECK(out[2].missing == std::vector<std::size_t>{kBoards - 1}); // frame 3: expired without board 6
+    CHECK((*conc)->assembler().stats().losses == 1);
+    CHECK((*conc)->connections() == kBoards);
+    fs::remove(path);
+}
+
+TEST_CASE("a board LUT file changed after the partition is refused (the hello's CRC is the file's)", "[cluster][link]")
+{
+    auto& f = fixture();
+    const auto dir = fs::temp_directory_path() / ("camhead-tile-link-changed-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::copy(f.dir, dir);
+    // A valid LUT file (its own CRCs right) whose entries are not the ones the manifest records.
+    auto lut = lut::readLutFile(dir / lut::boardLutName(3));
+    REQUIRE(lut);
+    bool changed = false;
+    for (auto& word : lut->entries) {
+        auto c = lut::Contribution::unpack(word);
+        if (!c.empty() && c.gain > 0 && c.gain < lut::Contribution::kMaxGain) {
+            ++c.gain;
+            word = c.pack();
+            changed = true;
+            break;
+        }
+    }
+    REQUIRE(changed);
+    auto bytes = lut::serializeLut(*lut);
+    REQUIRE(bytes);
+    std::ofstream(dir / lut::boardLutName(3), std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes->data()), std::streamsize(bytes->size()));
+    auto loaded = cluster::loadPartitionInfo(dir);
+    REQUIRE_FALSE(loaded);
+    CHECK_THAT(loaded.error().message(), Catch::Contains("is not the manifest's"));
+    CHECK_THAT(loaded.error().message(), Catch::Contains(lut::boardLutName(3)));
+    fs::remove_all(dir);
 }

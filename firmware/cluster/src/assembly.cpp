@@ -66,6 +66,11 @@ Result<PartitionInfo> loadPartitionInfo(const std::filesystem::path& dir, int ke
                                                         " grid is not the manifest's region in the panorama");
             if (lut->calibrationHash != info.calibrationHash)
                 return fail(Errc::invalid_argument, lutFile.string() + ": calibration hash is not the manifest's");
+            // The hello's CRC is checked against this: the file's entries, not only the manifest.
+            if (const auto crc = lut::entriesCrc32(*lut); crc != board.lutEntriesCrc)
+                return fail(Errc::mismatch, lutFile.string() + ": its entries' CRC32 " + hex(crc, 8) +
+                                                " is not the manifest's " + hex(board.lutEntriesCrc, 8) +
+                                                " (the file was changed after camhead-lut partition)");
             if (lut->cameras.size() != board.cameras)
                 return fail(Errc::invalid_argument, lutFile.string() + ": " + std::to_string(lut->cameras.size()) +
                                                         " cameras, the manifest lists " + std::to_string(board.cameras));

@@ -40,6 +40,12 @@ Concentrator::Concentrator(const PartitionInfo& partition, lut::StitchParams par
 {
 }
 
+std::size_t Concentrator::peers() const
+{
+    return std::size_t(
+        std::count_if(connections_.begin(), connections_.end(), [](const auto& c) { return c->socket.open(); }));
+}
+
 std::size_t Concentrator::connections() const
 {
     return std::size_t(std::count_if(connections_.begin(), connections_.end(),
@@ -87,10 +93,21 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
         const Hello hello = decodeHello(std::span<const std::uint8_t, kHelloBytes>(payload.data(), kHelloBytes));
         if (auto s = checkHello(partition_, header, hello); !s)
             return s;
-        for (const auto& other : connections_)
-            if (other.get() != &c && other->socket.open() && other->board == int(header.board))
+        const auto now = std::chrono::steady_clock::now();
+        for (const auto& other : connections_) {
+            if (other.get() == &c || !other->socket.open() || other->board != int(header.board))
+                continue;
+            // A slot is kept by a board that talks: one silent this long (a squatter that said
+            // hello and nothing since, a hung board) goes to the new hello.
+            const auto silentMs =
+                std::chrono::duration_cast<std::chrono::milliseconds>(now - other->lastHeard).count();
+            if (silentMs < config_.takeoverSilentMs)
                 return fail(Errc::invalid_argument, "hello: board " + std::to_string(header.board) +
                                                         " is already connected");
+            ++silentDropped_;
+            drop(*other, "silent for " + std::to_string(silentMs) + " ms when a new hello for board " +
+                             std::to_string(header.board) + " came: its slot goes to the new one");
+        }
         const double need = double(partition_.tileBytes(header.board)) * 1e9 / double(hello.framePeriodNs);
         if (config_.bandwidthBytesPerS > 0 && need > config_.bandwidthBytesPerS)
             return fail(Errc::refused, "board " + std::to_string(header.board) + "'s tiles do not fit its link: " +
@@ -143,6 +160,8 @@ Status Concentrator::sendSync(Connection& c)
     sync.boards = std::uint16_t(partition_.boards.size());
     sync.frame = c.syncFrame;
     c.syncFrame = 0;
+    c.synced = true;
+    c.lastAck = std::chrono::steady_clock::now();
     // The credit: lateFrames frames ahead of the last ack, so a cluster that is slow but alive
     // is never lateFrames behind the others (lockstep); a hung one is judged in wall time.
     return c.socket.sendAll(encodeMessage(sync, syncPayload(config_.lateFrames)));
@@ -165,6 +184,7 @@ void Concentrator::readFrom(Connection& c)
             break;
         }
         c.buffer.insert(c.buffer.end(), chunk, chunk + n);
+        c.lastHeard = std::chrono::steady_clock::now();
         if (std::size_t(n) < sizeof chunk)
             break;
     }
@@ -203,16 +223,37 @@ void Concentrator::poll(int timeoutMs)
     std::vector<pollfd> fds{{listener_.fd(), POLLIN, 0}};
     for (const auto& c : connections_)
         fds.push_back({c->socket.fd(), POLLIN, 0});
-    if (::poll(fds.data(), fds.size(), timeoutMs) <= 0)
-        return;
-    for (std::size_t i = 1; i < fds.size(); ++i)
-        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR))
-            readFrom(*connections_[i - 1]);
+    if (::poll(fds.data(), fds.size(), timeoutMs) > 0)
+        for (std::size_t i = 1; i < fds.size(); ++i)
+            if (fds[i].revents & (POLLIN | POLLHUP | POLLERR))
+                readFrom(*connections_[i - 1]);
+    const auto now = std::chrono::steady_clock::now();
     if (fds[0].revents & POLLIN)
         if (auto s = acceptFrom(listener_)) {
-            auto c = std::make_unique<Connection>();
-            c->socket = std::move(*s);
-            connections_.push_back(std::move(c));
+            const std::size_t limit = config_.maxPeers ? config_.maxPeers : 2 * partition_.boards.size() + 4;
+            std::size_t open = 0;
+            for (const auto& c : connections_)
+                open += c->socket.open() ? 1 : 0;
+            if (open >= limit) {
+                // Closed at once: neither an fd nor a buffer is held for it.
+                ++refusedConnections_;
+                if (!atLimit_)
+                    events_.emplace_back("tile_link", "a peer refused: " + std::to_string(limit) +
+                                                          " connections open (the limit; said once until fewer)");
+                atLimit_ = true;
+            } else {
+                atLimit_ = false;
+                auto c = std::make_unique<Connection>();
+                c->socket = std::move(*s);
+                c->opened = c->lastHeard = now;
+                connections_.push_back(std::move(c));
+            }
+        }
+    for (auto& c : connections_)
+        if (c->socket.open() && c->board < 0 &&
+            std::chrono::duration_cast<std::chrono::milliseconds>(now - c->opened).count() > config_.helloDeadlineMs) {
+            ++silentDropped_;
+            drop(*c, "no hello within " + std::to_string(config_.helloDeadlineMs) + " ms");
         }
     std::erase_if(connections_, [](const auto& c) { return !c->socket.open(); });
 }
@@ -239,20 +280,27 @@ std::optional<Assembler::Frame> Concentrator::nextFrame()
 void Concentrator::sendAcks()
 {
     const std::uint64_t done = assembler_.doneThrough();
+    const auto now = std::chrono::steady_clock::now();
     for (auto& c : connections_) {
-        if (!c->socket.open() || c->board < 0 || c->acked >= done)
+        if (!c->socket.open() || c->board < 0 || !c->synced || c->acked == ~std::uint64_t(0))
+            continue;
+        const bool heartbeat =
+            std::chrono::duration_cast<std::chrono::milliseconds>(now - c->lastAck).count() >= config_.heartbeatMs;
+        if (c->acked >= done && !heartbeat)
             continue;
         Header ack;
         ack.kind = Kind::ack;
         ack.board = kConcentratorId;
         ack.boards = std::uint16_t(partition_.boards.size());
-        ack.frame = done;
+        ack.frame = std::max(done, c->acked);
         // A cluster that closed its end may have tiles and its bye still unread: a failed ack
         // stops the acks, the reads go on to the end of its stream.
         if (auto s = c->socket.sendAll(encodeMessage(ack, {})); !s)
             c->acked = ~std::uint64_t(0);
-        else
-            c->acked = done;
+        else {
+            c->acked = std::max(done, c->acked);
+            c->lastAck = now;
+        }
     }
 }
 
@@ -312,6 +360,7 @@ Status ClusterLink::readAcks(int timeoutMs)
         if (m->first.kind != Kind::ack)
             return fail(Errc::invalid_argument, std::string("a ") + kindName(m->first.kind) + " from the concentrator");
         acked_ = std::max(acked_, m->first.frame);
+        heard_ = std::chrono::steady_clock::now();
         timeoutMs = 0;
     }
     return ok();
@@ -324,11 +373,14 @@ Status ClusterLink::sendTile(std::uint64_t localFrame, std::uint64_t timestampNs
             return s;
     const std::uint64_t frame = localFrame + offset_;
     Status s = readAcks(0);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(creditTimeoutMs);
+    // The wait ends when the concentrator says nothing for creditTimeoutMs (it sends an ack
+    // every heartbeat while alive), however long the assembly takes.
+    const auto waitStart = std::chrono::steady_clock::now();
     while (s && frame > acked_ + window_) {
-        if (std::chrono::steady_clock::now() > deadline) {
-            s = fail(Errc::timeout, "no credit from the concentrator for frame " + std::to_string(frame) + " in " +
-                                        std::to_string(creditTimeoutMs) + " ms");
+        const auto now = std::chrono::steady_clock::now();
+        if (now - std::max(heard_, waitStart) > std::chrono::milliseconds(creditTimeoutMs)) {
+            s = fail(Errc::timeout, "no credit from the concentrator for frame " + std::to_string(frame) +
+                                        ": no word from it in " + std::to_string(creditTimeoutMs) + " ms");
             break;
         }
         s = readAcks(100);

@@ -60,6 +60,8 @@ std::uint32_t entriesCrc(const Lut& lut)
 
 } // namespace
 
+std::uint32_t entriesCrc32(const Lut& lut) { return entriesCrc(lut); }
+
 bool isFiller(const Contribution& c)
 {
     return !c.empty() && c.gain == 0 && c.camera == 0 && c.x == 0 && c.y == 0;

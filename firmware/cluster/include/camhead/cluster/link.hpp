@@ -19,6 +19,17 @@ struct ConcentratorConfig {
     double bandwidthBytesPerS = 0; // each link's modelled bandwidth
     std::uint64_t lateFrames = 2;  // the credit window; frames a cluster may be late
     double lateMinS = 0.5;         // the wall-time lateness is never judged shorter than this
+    // Peers: a connection that has not said hello within helloDeadlineMs is dropped; at most
+    // maxPeers connections at once (0: 2 x boards + 4), a new one beyond it is closed at once;
+    // a board's slot held by a connection silent for takeoverSilentMs goes to a new hello.
+    int helloDeadlineMs = 2000;
+    std::size_t maxPeers = 0;
+    int takeoverSilentMs = 2000;
+    // Every synced cluster hears an ack at least this often (the same frame again when nothing
+    // was assembled): its credit timeout measures the concentrator's silence, not the
+    // assembly's pace, so any late_min_s (a slow or hung cluster judged late after minutes) keeps
+    // the healthy clusters' links.
+    int heartbeatMs = 1000;
 };
 
 class Concentrator {
@@ -37,8 +48,11 @@ public:
     const Assembler& assembler() const { return assembler_; }
     // Log lines (name, text): refusals, joins, the per-link bandwidth; each once.
     std::vector<std::pair<std::string, std::string>> takeEvents();
-    std::size_t connections() const;
+    std::size_t connections() const; // of clusters that said hello
+    std::size_t peers() const;       // every open connection
     std::uint64_t rejected() const { return rejected_; }
+    std::uint64_t refusedConnections() const { return refusedConnections_; } // beyond maxPeers
+    std::uint64_t silentDropped() const { return silentDropped_; } // no hello in time, or a silent slot taken over
     // Per board: the bandwidth its link needs at its frame rate (0 before its hello).
     const std::vector<double>& linkNeed() const { return need_; }
     std::vector<std::uint64_t> framesReceived() const { return received_; }
@@ -51,6 +65,8 @@ private:
         std::vector<std::uint8_t> buffer;
         std::uint64_t acked = 0;
         std::uint64_t syncFrame = 0; // its sync, held until every cluster has said hello
+        bool synced = false;         // its sync was sent (acks may follow)
+        std::chrono::steady_clock::time_point opened, lastHeard, lastAck;
     };
     Status sendSync(Connection& c);
     void drop(Connection& c, const std::string& why);
@@ -64,7 +80,8 @@ private:
     Assembler assembler_;
     std::vector<std::unique_ptr<Connection>> connections_;
     std::vector<std::pair<std::string, std::string>> events_;
-    std::uint64_t rejected_ = 0;
+    std::uint64_t rejected_ = 0, refusedConnections_ = 0, silentDropped_ = 0;
+    bool atLimit_ = false; // the peer limit was said (once until it is below again)
     std::vector<double> need_;
     std::vector<std::uint64_t> received_;
     std::chrono::steady_clock::time_point lastOut_{};
@@ -88,7 +105,7 @@ public:
     std::uint64_t lastFrame() const { return lastFrame_; } // the link's number of the last frame sent
     std::uint64_t bytesSent() const { return bytesSent_; }
     int syncTimeoutMs = 60000; // the start waits for every cluster's hello
-    int creditTimeoutMs = 10000;
+    int creditTimeoutMs = 10000; // without a word (an ack) from the concentrator while waiting for credit
 
 private:
     Status connect(std::uint64_t localFrame);
@@ -101,6 +118,7 @@ private:
     std::uint64_t offset_ = 0; // link frame = local frame + offset
     std::uint64_t window_ = 3;
     std::uint64_t acked_ = 0;
+    std::chrono::steady_clock::time_point heard_{}; // the last ack
     std::uint64_t lastFrame_ = 0;
     std::uint64_t bytesSent_ = 0;
 };

@@ -122,6 +122,10 @@ Result<BoardTile> stitchBoard(const Lut& boardLut, const BoardRegion& region, in
 std::uint8_t outputCode(std::uint64_t value, const StitchParams& params);
 Status checkStitchParams(const StitchParams& params);
 
+// The CRC32 of a LUT's entries as its file stores them (the header's ENTRIES_CRC; the
+// manifest's lut_entries_crc32 of a board).
+std::uint32_t entriesCrc32(const Lut& lut);
+
 // --- Files: DIR/board<i>.lut (v1) and DIR/partition.json ---
 inline constexpr const char* kManifestName = "partition.json";
 std::string boardLutName(std::size_t board);
