@@ -150,10 +150,10 @@ Result<nlohmann::json> Daemon::set(const Json& request)
     }
     if (!controller && !mode && !pairs && !moved)
         return fail(Errc::invalid_argument, "set needs \"ae\", \"blend\", \"hdr_ratio\" or \"view\"");
-    if (moved) { // the LUT build is the step most likely to fail: first, before anything is applied
+    if (moved) { // its LUT is built in the background and swapped in at a frame's start
         if (auto s = streamer_->moveView(moved->first, moved->second); !s)
             return fail(s.error());
-        log_.info("set", "control: view " + request["view"].get<std::string>());
+        log_.info("set", "control: view " + request["view"].get<std::string>() + " (LUT building)");
     }
     if (pairs) {
         const std::string before = hdrAe_;
@@ -176,10 +176,8 @@ Result<nlohmann::json> Daemon::set(const Json& request)
         log_.info("set", "control: exposure " + aeSpec_);
     }
     Json reply{{"ae", aeSpec_}, {"blend", pipeline::blendName(streamer_->config())}};
-    if (moved)
-        for (const auto& view : streamer_->config().views)
-            if (view.name == moved->first)
-                reply["view"] = pipeline::viewSpec(view);
+    if (moved) // being built: status's "views" says it once it is in
+        reply["view"] = pipeline::viewSpec(moved->second);
     if (hdr)
         reply["hdr_ratio"] = hdrConfig_.coverage || hdrConfig_.hdrRatio == 0 ? Json(exposure::hdrRatioName(hdrConfig_))
                                                                              : Json(hdrConfig_.hdrRatio);

@@ -448,6 +448,10 @@ TEST_CASE("camheadd --view: each view in its own PNG; set view moves one live, a
     const Json set = daemon.ask(R"({"cmd": "set", "view": "front 30,0,60"})");
     CHECK(set["ok"] == true);
     CHECK(set["view"] == "front:30,0,60,64x36");
+    // Built in the background, in at a frame's start: status says it then; two frames more.
+    for (int i = 0; i < 2400 && daemon.ask(R"({"cmd": "status"})")["views"][0] != "front:30,0,60,64x36"; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    CHECK(daemon.ask(R"({"cmd": "status"})")["views"][0] == "front:30,0,60,64x36");
     const auto before = daemon.ask(R"({"cmd": "status"})")["frame"].get<int>();
     for (int i = 0; i < 2400 && daemon.ask(R"({"cmd": "status"})")["frame"].get<int>() < before + 2; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(20));

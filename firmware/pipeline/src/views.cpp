@@ -4,11 +4,13 @@
 
 #include "camhead/regs/panohead_manifest.hpp"
 
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numbers>
+#include <thread>
 
 namespace camhead::pipeline {
 
@@ -127,7 +129,7 @@ Status Streamer::buildViews()
     views_.clear();
     const calib::Rig working = workingRig();
     for (const ViewConfig& config : config_.views) {
-        View view{config, LutManager([this](const std::string& name, const std::string& message) { event(name, message); }), {}};
+        View view{config, LutManager([this](const std::string& name, const std::string& message) { event(name, message); }), {}, nullptr};
         if (auto s = view.luts.buildGrid(working, config.grid(), viewKey(config), config_, maxK()); !s)
             return fail(Error(s.error()).context("view " + config.name));
         const std::uint32_t stride = drivers::StitcherDriver::framebufferStride(config.width);
@@ -163,27 +165,72 @@ Status Streamer::rebuildViews()
     return ok();
 }
 
+// A move's LUT, built on its own thread from copies of everything it reads; its warnings are
+// kept and replayed as events on the frame loop's thread when it is swapped in.
+struct Streamer::PendingView {
+    ViewConfig target;
+    std::vector<std::pair<std::string, std::string>> events;
+    LutManager luts{[this](const std::string& name, const std::string& message) { events.emplace_back(name, message); }};
+    Status built = ok();
+    std::atomic<bool> done{false};
+    std::thread thread;
+    ~PendingView()
+    {
+        if (thread.joinable())
+            thread.join();
+    }
+};
+
 Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
 {
     auto found = std::find_if(views_.begin(), views_.end(), [&](const View& v) { return v.config.name == name; });
     if (found == views_.end())
         return fail(Errc::not_found, "no view '" + name + "'");
-    ViewConfig target = found->config;
-    target.yaw = moved.yaw;
-    target.pitch = moved.pitch;
-    target.hfov = moved.hfov;
-    // Built into a LutManager of its own: the view's stays as it is until the new LUT is in.
-    LutManager luts([this](const std::string& n, const std::string& message) { event(n, message); });
-    if (auto s = luts.buildGrid(workingRig(), target.grid(), viewKey(target), config_, maxK()); !s)
-        return fail(Error(s.error()).context("view " + name));
-    const std::size_t index = std::size_t(found - views_.begin());
-    if (auto s = stitcher_->replaceViewLut(index, luts.file(), unsigned(maxK())); !s)
-        return fail(Error(s.error()).context("view " + name));
-    found->luts = std::move(luts);
-    found->config = target;
-    auto stored = std::find_if(config_.views.begin(), config_.views.end(), [&](const ViewConfig& v) { return v.name == name; });
-    if (stored != config_.views.end())
-        *stored = target;
+    auto pending = std::make_shared<PendingView>();
+    pending->target = found->config;
+    pending->target.yaw = moved.yaw;
+    pending->target.pitch = moved.pitch;
+    pending->target.hfov = moved.hfov;
+    // Everything the build reads, copied: the frame loop goes on meanwhile.
+    pending->thread = std::thread([p = pending.get(), working = workingRig(), config = config_, k = maxK()] {
+        p->built = p->luts.buildGrid(working, p->target.grid(), viewKey(p->target), config, k);
+        p->done.store(true);
+    });
+    found->pending = std::move(pending); // a previous pending move is joined and dropped
+    return ok();
+}
+
+Status Streamer::swapPendingViews(bool wait)
+{
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+        View& view = views_[v];
+        if (!view.pending)
+            continue;
+        PendingView& p = *view.pending;
+        // A build in progress is left for a later frame (unless asked to wait).
+        if (!wait && !p.done.load())
+            continue;
+        if (p.thread.joinable())
+            p.thread.join();
+        for (auto& [name, message] : p.events)
+            event(name, message);
+        Status s = p.built;
+        if (s)
+            s = stitcher_->replaceViewLut(v, p.luts.file(), unsigned(maxK()));
+        if (!s) {
+            event("view_errors", "view " + view.config.name + ": moving it to " + viewSpec(p.target) +
+                                     " failed (it stays at " + viewSpec(view.config) + "): " + s.error().message());
+        } else {
+            view.luts = std::move(p.luts);
+            view.luts.setEvent([this](const std::string& name, const std::string& message) { event(name, message); });
+            view.config = p.target;
+            auto stored = std::find_if(config_.views.begin(), config_.views.end(),
+                                       [&](const ViewConfig& c) { return c.name == view.config.name; });
+            if (stored != config_.views.end())
+                *stored = view.config;
+        }
+        view.pending.reset();
+    }
     return ok();
 }
 

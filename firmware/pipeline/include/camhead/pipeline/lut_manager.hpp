@@ -21,6 +21,7 @@ public:
     // Warnings (name, message): a cache file that is corrupt, another LUT, or not writable.
     using Event = std::function<void(const std::string& name, const std::string& message)>;
     explicit LutManager(Event event) : event_(std::move(event)) {}
+    void setEvent(Event event) { event_ = std::move(event); }
 
     // The LUT of `working` (the rig's cameras that are up, slot order) on the grid and with
     // the blend, K and cache of `config`; refused when no camera is up.

@@ -120,8 +120,11 @@ public:
     Status setBlend(lut::BlendMode blend);
     // The view `index`'s last frame (RGB888 sRGB) into `out`, after frame().
     Status viewFrame(std::size_t index, image::Image8& out) const;
-    // Moves view `name` to the pose of `moved` (same size): its LUT is rebuilt and swapped
-    // in before the next frame; on an error the view keeps its pose and LUT.
+    // Moves view `name` to the pose of `moved` (same size): its LUT is built on a thread of
+    // its own while frames go on and swapped in at the start of the first frame() after it is
+    // done (a frame never mixes two LUTs of a view); a later move of the same view replaces a
+    // pending one. Refused (nothing changes) for an unknown name; a build that fails is a
+    // "view_errors" event and the view keeps its pose and LUT.
     Status moveView(const std::string& name, const ViewConfig& moved);
     // Per LUT job of the last frame (the panorama, then each view): size and PERF_*.
     const std::vector<drivers::StitcherJobPerf>& lastJobs() const;
@@ -201,11 +204,14 @@ private:
     std::map<std::string, std::uint64_t> health_;
     StreamConfig config_;
     LutManager luts_; // build, cache, upload
+    struct PendingView; // a move's LUT being built (views.cpp)
     struct View {
         ViewConfig config;
         LutManager luts;
         std::array<const hal::DmaBuffer*, 2> framebuffers{};
+        std::shared_ptr<PendingView> pending;
     };
+    Status swapPendingViews(bool wait);
     std::vector<View> views_;
     std::vector<std::pair<std::string, std::string>> events_;
 };
