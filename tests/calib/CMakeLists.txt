@@ -25,3 +25,9 @@ camhead_add_test(test_rig_calibration SOURCES test_rig_calibration.cpp test_targ
     LIBS camhead_rig_calibration camhead_calib camhead_hal_emu camhead_image)
 target_compile_definitions(test_rig_calibration PRIVATE
     CAMHEAD_DATA_DIR="${CAMHEAD_DATA_DIR}" CAMHEAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# Rig calibration judged end to end through camheadd's panoramas (issue #20 item 5): run by hand;
+# the header comment of calibration_stream_check.cpp says how.
+add_executable(calibration_stream_check calibration_stream_check.cpp)
+target_link_libraries(calibration_stream_check PRIVATE camhead_warnings camhead_rig_calibration camhead_calib
+    camhead_lut camhead_hal_emu camhead_image)
