@@ -6,6 +6,13 @@
 #
 #   bsp/emu-gigaeye/run.sh [WIDTHxHEIGHT [FRAMES]]      (default 256x128, 10 frames)
 #   SNAPSHOT=N: a PNG every N panoramas (and the last) instead of every one
+#   GOLDEN=1: emulated sensor noise off on every cluster (its stream is seeded by the board slot,
+#             so it is not the one a single board would draw), each cluster writes the camera
+#             frames of the last frame (OUT/raw<c>, raw:DIR), and build/tests/cluster/gigaeye_golden
+#             compares the last panorama byte for byte with the single-board golden stitch of the
+#             unpartitioned LUT over those 49 frames (its exit code is the script's). The dump
+#             makes that frame slow: the concentrator runs from a copy of its board file with
+#             late_min_s 120 (OUT/concentrator-golden) so it is not judged late.
 #
 # Needs build/firmware/app/camheadd and build/tools/lut/camhead-lut. OUT is
 # out/emu-gigaeye (the boards' link.partition points there); each board's log is OUT/<board>.log,
@@ -27,15 +34,35 @@ rm -rf "$OUT/pano" && mkdir -p "$OUT/pano"
     --width "$W" --height "$H" --lat-range auto --blend feather --max-cameras 2 --out "$OUT/hemi.lut"
 "$BUILD/tools/lut/camhead-lut" partition --rig "$ROOT/bsp/rigs/hemisphere49-vga.json" --lut "$OUT/hemi.lut" \
     --boards 7 --out "$OUT/partition" > "$OUT/partition.log"
-"$BUILD/firmware/app/camheadd" --board "$ROOT/bsp/emu-gigaeye/concentrator" --tile-link "$LINK" \
+CONC_BOARD=$ROOT/bsp/emu-gigaeye/concentrator
+if [ "${GOLDEN:-0}" = 1 ]; then
+    CONC_BOARD=$OUT/concentrator-golden
+    mkdir -p "$CONC_BOARD"
+    python3 - "$ROOT/bsp/emu-gigaeye/concentrator/board.json" "$CONC_BOARD/board.json" "$OUT/partition" <<'PY'
+import json, os, sys
+board = json.load(open(sys.argv[1]))
+board["rig"] = os.path.normpath(os.path.join(os.path.dirname(sys.argv[1]), board["rig"]))
+board["link"]["partition"] = sys.argv[3]
+board["link"]["late_min_s"] = 120
+json.dump(board, open(sys.argv[2], "w"), indent=2)
+PY
+fi
+"$BUILD/firmware/app/camheadd" --board "$CONC_BOARD" --tile-link "$LINK" \
     --frames "$FRAMES" --output "png:$OUT/pano" --snapshot-every "${SNAPSHOT:-1}" --stats-json "$OUT/concentrator.json" \
     > "$OUT/concentrator.log" 2>&1 &
 CONC=$!
 PIDS=()
+GOLDEN_DIRS=()
 for c in 0 1 2 3 4 5 6; do
+    EXTRA=()
+    if [ "${GOLDEN:-0}" = 1 ]; then
+        rm -rf "$OUT/raw$c"
+        EXTRA=(--no-noise --snapshot-every "$FRAMES" --output "raw:$OUT/raw$c")
+        GOLDEN_DIRS+=("$OUT/raw$c/$(printf frame-%06d "$FRAMES")")
+    fi
     # The clusters' own panoramas are not used: the smallest the streamer makes.
     "$BUILD/firmware/app/camheadd" --board "$ROOT/bsp/emu-gigaeye/cluster$c" --tile-link "$LINK" \
-        --scene "$SCENE" --frames "$FRAMES" --size 32x16 --stats-json "$OUT/cluster$c.json" \
+        --scene "$SCENE" --frames "$FRAMES" --size 32x16 --stats-json "$OUT/cluster$c.json" "${EXTRA[@]}" \
         > "$OUT/cluster$c.log" 2>&1 &
     PIDS+=($!)
 done
@@ -44,4 +71,8 @@ wait "$CONC" || status=$?
 for p in "${PIDS[@]}"; do wait "$p" || true; done
 sed -n '/^Assembled/,$p' "$OUT/concentrator.log"
 echo "panoramas in $OUT/pano (concentrator exit $status)"
+if [ "${GOLDEN:-0}" = 1 ] && [ "$status" = 0 ]; then
+    "$BUILD/tests/cluster/gigaeye_golden" --lut "$OUT/hemi.lut" \
+        --panorama "$OUT/pano/$(printf panorama-%04d.png "$FRAMES")" "${GOLDEN_DIRS[@]}" || status=$?
+fi
 exit "$status"
