@@ -7,6 +7,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -191,4 +193,44 @@ TEST_CASE("pmc's TIME_STATUS_NP: the offset, and hostile output refused", "[clus
         CHECK(refused.error().code() == Errc::parse);
         CHECK_THAT(refused.error().describe(), Catch::Contains(words));
     }
+}
+
+TEST_CASE("readTimeStatus runs pmc: its answer, a pmc that hangs, none at all", "[cluster][ptp]")
+{
+    // Stand-ins for pmc on PATH (the real one needs a running ptp4l): one prints the documented
+    // answer and checks its arguments, one never answers.
+    const auto dir = fs::temp_directory_path() / ("camhead-pmc-" + std::to_string(::getpid()));
+    fs::create_directories(dir / "answers");
+    fs::create_directories(dir / "hangs");
+    {
+        std::ofstream(dir / "answers/text") << kPmc;
+        std::ofstream script(dir / "answers/pmc");
+        script << "#!/bin/sh\n[ \"$*\" = \"-u -b 0 -d 7 GET TIME_STATUS_NP\" ] || { echo \"args: $*\"; exit 1; }\n"
+               << "exec /bin/cat " << (dir / "answers/text").string() << "\n";
+        std::ofstream hang(dir / "hangs/pmc");
+        hang << "#!/bin/sh\nexec /bin/sleep 5\n";
+    }
+    fs::permissions(dir / "answers/pmc", fs::perms::owner_all);
+    fs::permissions(dir / "hangs/pmc", fs::perms::owner_all);
+    const std::string oldPath = std::getenv("PATH") ? std::getenv("PATH") : "";
+    board::PtpDesc ptp;
+    ptp.domain = 7;
+    ::setenv("PATH", (dir / "answers").c_str(), 1);
+    auto status = cluster::readTimeStatus(ptp, 2000);
+    ::setenv("PATH", (dir / "hangs").c_str(), 1);
+    const auto start = std::chrono::steady_clock::now();
+    auto hung = cluster::readTimeStatus(ptp, 150);
+    const auto waited = std::chrono::steady_clock::now() - start;
+    ::setenv("PATH", (dir / "nowhere").c_str(), 1);
+    auto none = cluster::readTimeStatus(ptp, 150);
+    ::setenv("PATH", oldPath.c_str(), 1);
+    fs::remove_all(dir);
+    INFO((status ? std::string() : status.error().describe()));
+    REQUIRE(status);
+    CHECK(status->masterOffsetNs == -310);
+    REQUIRE(!hung);
+    CHECK(hung.error().code() == Errc::timeout);
+    CHECK(waited < std::chrono::seconds(3)); // killed, not waited for (a hang guard, not a timing check)
+    REQUIRE(!none);
+    CHECK(none.error().code() == Errc::not_found);
 }
