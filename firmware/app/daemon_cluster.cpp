@@ -165,6 +165,16 @@ std::optional<cluster::Endpoint> Daemon::openLink(ClusterRun& run, const std::st
     return *endpoint;
 }
 
+static cluster::ConcentratorConfig concentratorConfig(const cluster::Endpoint& endpoint, const ClusterRun& run,
+                                                      const board::Board& desc)
+{
+    cluster::ConcentratorConfig config{endpoint, run.bandwidth, std::uint64_t(desc.link->lateFrames),
+                                       desc.link->lateMinS};
+    if (desc.ptp)
+        config.ptpMaxOffsetNs = desc.ptp->maxOffsetNs; // a cluster's hello beyond it is reported
+    return config;
+}
+
 // A cluster board: its partition and board LUT checked against its rig, its link's need
 // against the modelled bandwidth (a mode that does not fit is refused: exit 2), and the link.
 int Daemon::startCluster()
@@ -216,7 +226,8 @@ int Daemon::startCluster()
                                std::to_string(run->partition.boards.size()) + ", " + needText);
     if (!startPtp(*run, desc, log_))
         return exitFailed;
-    cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc, 0,
+    cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc,
+                         run->ptp && run->ptpChecks > run->ptpUnread ? cluster::encodePtpOffset(run->ptpOffsetNs) : 0,
                          std::uint64_t(period > 0 ? period : 1e9 / 30)};
     run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
                                                        std::uint16_t(run->partition.boards.size()), hello);
@@ -252,7 +263,7 @@ int Daemon::runConcentrator(FILE* out)
     if (!startPtp(*run, desc, log_))
         return exitFailed;
     auto conc = cluster::Concentrator::start(run->partition, {},
-                                             {*endpoint, run->bandwidth, std::uint64_t(desc.link->lateFrames), desc.link->lateMinS});
+                                             concentratorConfig(*endpoint, *run, desc));
     if (!conc) {
         log_.error("tile_link", conc.error().describe());
         return exitFailed;
@@ -411,6 +422,7 @@ nlohmann::json Daemon::tileLinkStats() const
         out["rejected_messages"] = c.rejected();
         out["refused_connections"] = c.refusedConnections();
         out["silent_peers_dropped"] = c.silentDropped();
+        out["ptp_hellos_beyond_bound"] = c.ptpBeyond();
         out["losses"] = st.losses;
         out["returns"] = st.returns;
         out["ended"] = st.ended;

@@ -491,6 +491,7 @@ TEST_CASE("peers: a connection limit, a hello deadline, a silent board's slot ta
     config.maxPeers = 3;
     config.helloDeadlineMs = 150;
     config.takeoverSilentMs = 100;
+    config.ptpMaxOffsetNs = 1000;
     auto conc = cluster::Concentrator::start(f.info, {}, config);
     REQUIRE(conc);
     const auto closedByPeer = [&](cluster::Socket& s) { // polls the concentrator meanwhile
@@ -536,14 +537,15 @@ TEST_CASE("peers: a connection limit, a hello deadline, a silent board's slot ta
     CHECK(said("no hello within 150 ms"));
 
     // A squatter says board 0's hello (it knows the partition) and nothing more.
-    const auto hello0 = [&] {
+    const auto helloWith = [&](std::uint32_t ptpOffset) {
         cluster::Header h;
         h.kind = cluster::Kind::hello;
         h.board = 0;
         h.boards = kBoards;
         return cluster::encodeMessage(h, cluster::encodeHello({f.info.calibrationHash, f.info.boards[0].lutEntriesCrc,
-                                                               0, 33'333'333}));
-    }();
+                                                               ptpOffset, 33'333'333}));
+    };
+    const auto hello0 = helloWith(cluster::encodePtpOffset(200)); // within the bound: not reported
     auto squatter = cluster::connectTo(endpoint);
     REQUIRE(squatter);
     REQUIRE(squatter->sendAll(hello0));
@@ -558,13 +560,21 @@ TEST_CASE("peers: a connection limit, a hello deadline, a silent board's slot ta
     CHECK(said("board 0 is already connected"));
     // ... once the holder has been silent 100 ms, its slot goes to the new hello.
     std::this_thread::sleep_for(std::chrono::milliseconds(120));
+    // The real board's PTP offset (5 us) is beyond the concentrator's bound: reported, kept.
     auto real = cluster::connectTo(endpoint);
     REQUIRE(real);
-    REQUIRE(real->sendAll(hello0));
+    REQUIRE(real->sendAll(helloWith(cluster::encodePtpOffset(-5000))));
     CHECK(closedByPeer(*squatter));
-    CHECK(said("its slot goes to the new one"));
+    const auto events = (*conc)->takeEvents();
+    std::string all;
+    for (const auto& e : events)
+        all += e.second + "\n";
+    CHECK_THAT(all, Catch::Contains("its slot goes to the new one"));
+    CHECK_THAT(all, Catch::Contains("cluster 0: PTP offset 5000 ns at its hello, beyond the bound of 1000 ns"));
+    CHECK((*conc)->ptpBeyond() == 1);
     CHECK((*conc)->connections() == 1);
     CHECK((*conc)->silentDropped() == 4);
+    CHECK(cluster::encodePtpOffset(std::int64_t(1) << 40) == 0xffffffffu); // saturated, flagged
     fs::remove(path);
 }
 

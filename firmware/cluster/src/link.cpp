@@ -1,6 +1,8 @@
 // The tile link's concentrator and cluster ends (docs/tile-link.md).
 #include "camhead/cluster/link.hpp"
 
+#include <cmath>
+
 #include <poll.h>
 
 #include <algorithm>
@@ -112,6 +114,15 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
         if (config_.bandwidthBytesPerS > 0 && need > config_.bandwidthBytesPerS)
             return fail(Errc::refused, "board " + std::to_string(header.board) + "'s tiles do not fit its link: " +
                                            bandwidthText(need, config_.bandwidthBytesPerS));
+        if (config_.ptpMaxOffsetNs > 0 && (hello.ptpOffset & kPtpOffsetValid) &&
+            double(hello.ptpOffset & ~kPtpOffsetValid) > config_.ptpMaxOffsetNs) {
+            ++ptpBeyond_;
+            events_.emplace_back("ptp", "cluster " + std::to_string(header.board) + ": PTP offset " +
+                                            std::to_string(hello.ptpOffset & ~kPtpOffsetValid) +
+                                            " ns at its hello, beyond the bound of " +
+                                            std::to_string(std::llround(config_.ptpMaxOffsetNs)) +
+                                            " ns: its timestamps are not to be trusted (the link is kept)");
+        }
         c.board = header.board;
         need_[header.board] = need;
         const bool starting = !assembler_.everyoneJoined();

@@ -12,6 +12,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -74,12 +75,18 @@ std::vector<std::uint8_t> encodeMessage(Header header, std::span<const std::uint
     return out;
 }
 
+std::uint32_t encodePtpOffset(std::int64_t offsetNs)
+{
+    const std::uint64_t magnitude = offsetNs < 0 ? std::uint64_t(0) - std::uint64_t(offsetNs) : std::uint64_t(offsetNs);
+    return kPtpOffsetValid | std::uint32_t(std::min<std::uint64_t>(magnitude, 0x7fffffffu));
+}
+
 std::vector<std::uint8_t> encodeHello(const Hello& hello)
 {
     std::vector<std::uint8_t> out(kHelloBytes);
     put(out.data(), hello.calibrationHash);
     put(out.data() + 8, hello.lutEntriesCrc);
-    put(out.data() + 12, hello.reserved);
+    put(out.data() + 12, hello.ptpOffset);
     put(out.data() + 16, hello.framePeriodNs);
     return out;
 }
@@ -89,7 +96,7 @@ Hello decodeHello(std::span<const std::uint8_t, kHelloBytes> bytes)
     Hello hello;
     hello.calibrationHash = get<std::uint64_t>(bytes.data());
     hello.lutEntriesCrc = get<std::uint32_t>(bytes.data() + 8);
-    hello.reserved = get<std::uint32_t>(bytes.data() + 12);
+    hello.ptpOffset = get<std::uint32_t>(bytes.data() + 12);
     hello.framePeriodNs = get<std::uint64_t>(bytes.data() + 16);
     return hello;
 }

@@ -30,6 +30,9 @@ struct ConcentratorConfig {
     // assembly's pace, so any late_min_s (a slow or hung cluster judged late after minutes) keeps
     // the healthy clusters' links.
     int heartbeatMs = 1000;
+    // A hello whose PTP offset is beyond this (ns) is reported (an event, ptpBeyond()), not
+    // refused; 0: not judged (a concentrator without PTP).
+    double ptpMaxOffsetNs = 0;
 };
 
 class Concentrator {
@@ -52,7 +55,8 @@ public:
     std::size_t peers() const;       // every open connection
     std::uint64_t rejected() const { return rejected_; }
     std::uint64_t refusedConnections() const { return refusedConnections_; } // beyond maxPeers
-    std::uint64_t silentDropped() const { return silentDropped_; } // no hello in time, or a silent slot taken over
+    std::uint64_t silentDropped() const { return silentDropped_; }
+    std::uint64_t ptpBeyond() const { return ptpBeyond_; } // hellos with a PTP offset beyond the bound // no hello in time, or a silent slot taken over
     // Per board: the bandwidth its link needs at its frame rate (0 before its hello).
     const std::vector<double>& linkNeed() const { return need_; }
     std::vector<std::uint64_t> framesReceived() const { return received_; }
@@ -80,7 +84,7 @@ private:
     Assembler assembler_;
     std::vector<std::unique_ptr<Connection>> connections_;
     std::vector<std::pair<std::string, std::string>> events_;
-    std::uint64_t rejected_ = 0, refusedConnections_ = 0, silentDropped_ = 0;
+    std::uint64_t rejected_ = 0, refusedConnections_ = 0, silentDropped_ = 0, ptpBeyond_ = 0;
     bool atLimit_ = false; // the peer limit was said (once until it is below again)
     std::vector<double> need_;
     std::vector<std::uint64_t> received_;

@@ -47,10 +47,15 @@ struct Header {
 struct Hello {
     std::uint64_t calibrationHash = 0;
     std::uint32_t lutEntriesCrc = 0;
-    std::uint32_t reserved = 0;
+    // The cluster's PTP offset when it said hello: 0 without PTP (or unread), else
+    // kPtpOffsetValid | min(|master_offset| ns, 0x7fffffff). The concentrator reports one beyond
+    // its bound (ConcentratorConfig::ptpMaxOffsetNs); it does not refuse it.
+    std::uint32_t ptpOffset = 0;
     std::uint64_t framePeriodNs = 0;
 };
 inline constexpr std::size_t kHelloBytes = 24;
+inline constexpr std::uint32_t kPtpOffsetValid = 0x80000000u;
+std::uint32_t encodePtpOffset(std::int64_t offsetNs);
 // What a sync carries (8 bytes): the credit window (frames a cluster may send ahead of the
 // last ack), then 4 reserved bytes.
 inline constexpr std::size_t kSyncBytes = 8;
