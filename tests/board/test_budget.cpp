@@ -221,3 +221,24 @@ TEST_CASE("what-if: rings of another pixel size scale the receiver and source tr
     mode.ringBytesPerPixel = 9;
     CHECK_FALSE(budget::compute(board, rig, *design, mode));
 }
+
+TEST_CASE("what-if: a v2 mesh LUT's file bytes replace the v1 LUT's reads and memory, v1 still reported", "[budget]")
+{
+    const auto [board, rig, design] = load("zed-ring8");
+    budget::Mode mode;
+    mode.lutFileBytes = 467328; // camhead-lut build --lut-format v2, ring8 at 2048x1024
+    mode.lutFormat = 2;
+    auto v2 = budget::compute(board, rig, *design, mode);
+    auto v1 = budget::compute(board, rig, *design, budget::Mode{});
+    REQUIRE(v2);
+    REQUIRE(v1);
+    const double pixels = 2048.0 * 1024;
+    CHECK(line(*v2, "stitcher LUT reads").bytesPerFrame == Approx(467328));
+    CHECK(line(*v2, "stitcher LUT reads").detail.find("what-if") != std::string::npos);
+    CHECK(v2->lutBytesPerOutputPixel == Approx(467328 / pixels));
+    CHECK(v2->lutV1BytesPerOutputPixel == Approx(v1->lutBytesPerOutputPixel));
+    CHECK(v1->lutV1BytesPerOutputPixel == Approx(v1->lutBytesPerOutputPixel));
+    CHECK(v2->ddrBytesPerOutputPixel == Approx(v1->ddrBytesPerOutputPixel - (v1->lutBytesPerOutputPixel - 467328 / pixels)));
+    CHECK(v2->maxFps > v1->maxFps);
+    CHECK(v2->poolBytes < v1->poolBytes);
+}

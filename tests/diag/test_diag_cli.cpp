@@ -807,6 +807,9 @@ TEST_CASE("budget: DDR traffic and DMA memory from the board file, exit 1 when t
     for (const char* bad : {"--size 16x0x10", "--size 0x10", "--k 0x2", "--fps 0x10", "--fps ' 30'",
                             "--display 1920x1080@0x3c", "--ddr ''", "--ring-bytes 0x2"})
         CHECK(diag(std::string("--board zed-ring8 budget ") + bad).status == 2);
+    // --lut FILE that is missing or not a LUT: usage errors.
+    CHECK(diag("--board zed-ring8 budget --lut /nonexistent.lut").status == 2);
+    CHECK(diag("--board zed-ring8 budget --lut " + std::string(CAMHEAD_SOURCE_DIR) + "/README.md").status == 2);
     auto unknown = diag("--board zed-ring8 budget --ddr lpddr5");
     CHECK(unknown.status == 2);
     CHECK(contains(unknown, "unknown DDR \"lpddr5\""));

@@ -3,7 +3,10 @@
 #include "diag.hpp"
 
 #include "camhead/budget/budget.hpp"
+#include "camhead/base/file_io.hpp"
 #include "camhead/calib/rig_import.hpp"
+#include "camhead/lut/lut_file.hpp"
+#include "camhead/lut/lut_mesh.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -78,7 +81,9 @@ json reportJson(const budget::Report& r)
                 {"ring_bytes_per_pixel", r.mode.ringBytesPerPixel ? r.mode.ringBytesPerPixel : 6},
                 {"traffic", traffic},
                 {"total_bytes_per_second", r.totalBytesPerSecond},
+                {"lut_format", r.mode.lutFileBytes ? r.mode.lutFormat : 1},
                 {"lut_bytes_per_output_pixel", r.lutBytesPerOutputPixel},
+                {"lut_v1_bytes_per_output_pixel", r.lutV1BytesPerOutputPixel},
                 {"ddr_bytes_per_output_pixel", r.ddrBytesPerOutputPixel},
                 {"memory", memory},
                 {"dma_pool_bytes", r.poolBytes}};
@@ -110,6 +115,9 @@ void printReport(const budget::Report& r)
     std::printf("  %-27s %7s\n", "total", gb(r.totalBytesPerSecond).c_str());
     std::printf("  per output pixel and frame: %.2f B of LUT, %.2f B over all masters but the scan-out\n", r.lutBytesPerOutputPixel,
                 r.ddrBytesPerOutputPixel);
+    if (r.mode.lutFileBytes && r.mode.lutFormat != 1)
+        std::printf("  LUT format v%d: %.3f B per output pixel against %.2f B in v1 (%.1fx less)\n", r.mode.lutFormat,
+                    r.lutBytesPerOutputPixel, r.lutV1BytesPerOutputPixel, r.lutV1BytesPerOutputPixel / r.lutBytesPerOutputPixel);
     if (r.ddr)
         std::printf("  %s: peak %s GB/s, usable %s GB/s at %.0f %% efficiency: %.0f %% used, %s; up to %.1f fps "
                     "fit\n",
@@ -189,6 +197,37 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
         if (!e)
             return usageError("budget", "--ddr-efficiency '" + *text + "' is not a fraction in 0.01..1");
         mode.ddrEfficiency = *e;
+    }
+    if (const auto* file = option("--lut")) {
+        // The LUT's own panorama size and K; --size and --k, when given, must agree with it.
+        auto bytes = readFileLimited(*file, std::size_t(1) << 31);
+        if (!bytes) {
+            failWith(bytes.error());
+            return exitUsage;
+        }
+        int width = 0, height = 0, k = 0;
+        mode.lutFormat = lut::lutFileVersion(*bytes);
+        if (mode.lutFormat == 2) {
+            auto mesh = lut::parseMeshLut(*bytes, *file);
+            if (!mesh) {
+                failWith(mesh.error());
+                return exitUsage;
+            }
+            width = mesh->grid.width, height = mesh->grid.height, k = mesh->k;
+        } else {
+            auto v1 = lut::parseLut(*bytes, *file);
+            if (!v1) {
+                failWith(v1.error());
+                return exitUsage;
+            }
+            width = v1->grid.width, height = v1->grid.height, k = v1->k;
+            mode.lutFormat = 1;
+        }
+        if ((option("--size") && (width != mode.width || height != mode.height)) || (option("--k") && k != mode.k))
+            return usageError("budget", "--lut " + *file + " is a " + std::to_string(width) + "x" + std::to_string(height) +
+                                            " K=" + std::to_string(k) + " LUT, not the --size/--k given");
+        mode.width = width, mode.height = height, mode.k = k;
+        mode.lutFileBytes = bytes->size();
     }
     auto board = board::loadBoard(options.board, options.bspDir.empty() ? board::defaultBspDir() : std::filesystem::path(options.bspDir));
     if (!board) {

@@ -138,7 +138,7 @@ const std::map<std::string, const char*> helps = {
              "  and reads the monitor's EDID over DDC (with --board); a FILE needs no board.\n"},
     {"budget",
      "usage: camhead-diag --board NAME budget [--size WxH] [--k K] [--fps F] [--display WxH[@HZ]|none]\n"
-     "                                        [--ddr PRESET] [--ddr-efficiency E] [--ring-bytes B]\n"
+     "                                        [--ddr PRESET] [--ddr-efficiency E] [--ring-bytes B] [--lut FILE]\n"
      "  The DDR traffic of every DMA master (sensor writes, the stitcher's LUT, source and\n"
      "  framebuffer traffic, HDMI composition, scan-out) in GB/s and MB per frame, against the\n"
      "  board's DDR (memory.ddr, or --ddr: ddr3-1066-x32, ddr4-2400-x64) at E of its peak\n"
@@ -146,7 +146,9 @@ const std::map<std::string, const char*> helps = {
      "  LUTs, framebuffers) with the u-dma-buf pool it needs. Defaults: 2048x1024, K=2, the\n"
      "  sensors' frame rate, a 1920x1080@60 display. Reads the board file only; exit 1 when\n"
      "  the mode does not fit the DDR. --ring-bytes B: what if the receivers stored B bytes a\n"
-     "  pixel (2: RAW16 Bayer, demosaic in the stitcher) instead of RGB48's 6.\n"},
+     "  pixel (2: RAW16 Bayer, demosaic in the stitcher) instead of RGB48's 6. --lut FILE: the\n"
+     "  LUT's size, K and file bytes (camhead-lut build; a v2 mesh LUT is a what-if: the\n"
+     "  stitcher reads the v1 records the firmware decodes it into).\n"},
     {"selftest",
      "usage: camhead-diag selftest [--lut FILE]\n"
      "  Scratch walking ones/zeros, read-only registers at their reset values, bus scan against\n"
@@ -168,7 +170,7 @@ const std::map<std::string, std::set<std::string>> commandOptions = {
     {"regs", {"--count", "--interval", "--all"}},
     {"selftest", {"--lut"}},
     {"edid", {"--live"}},
-    {"budget", {"--size", "--k", "--fps", "--display", "--ddr", "--ddr-efficiency", "--ring-bytes"}},
+    {"budget", {"--size", "--k", "--fps", "--display", "--ddr", "--ddr-efficiency", "--ring-bytes", "--lut"}},
 };
 
 using Handler = std::function<int(Session&, const Args&)>;

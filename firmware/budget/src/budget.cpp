@@ -137,10 +137,13 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
     for (const auto& [bytes, count] : ringSizes)
         report.memory.push_back({"frame rings", count, alignUp(bytes, kPageBytes)});
     const std::uint64_t pixels = std::uint64_t(mode.width) * std::uint64_t(mode.height);
-    const std::uint64_t lutBytes =
+    const std::uint64_t lutV1Bytes =
         lut::LutFormat::headerBytes(cameras.size()) + pixels * std::uint64_t(mode.k) * lut::LutFormat::kEntryBytes;
+    const std::uint64_t lutBytes = mode.lutFileBytes ? mode.lutFileBytes : lutV1Bytes;
+    const bool lutWhatIf = mode.lutFileBytes && mode.lutFormat != 1;
     // Two LUTs: a rebuilt one is loaded while the old one is still the stitcher's.
-    report.memory.push_back({"LUTs", 2, alignUp(lutBytes, kPageBytes)});
+    report.memory.push_back({lutWhatIf ? "LUTs (v" + std::to_string(mode.lutFormat) + ", what-if)" : std::string("LUTs"), 2,
+                             alignUp(lutBytes, kPageBytes)});
     const std::uint64_t fbBytes =
         std::uint64_t(drivers::StitcherDriver::framebufferStride(mode.width)) * std::uint64_t(mode.height);
     report.memory.push_back(
@@ -165,8 +168,11 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
             (mode.ringBytesPerPixel ? std::to_string(pixelBytes) + " B/px (what-if)" : std::string("RGB48 (6 B/px)")),
         sensorBytesPerFrame,
         report.fps);
-    add("stitcher LUT reads", "K=" + std::to_string(mode.k) + " x 8 B per output pixel, header", double(lutBytes),
-        report.fps);
+    add("stitcher LUT reads",
+        lutWhatIf ? "format v" + std::to_string(mode.lutFormat) + " file, " + std::to_string(mode.lutFileBytes) +
+                        " B (what-if: the stitcher reads v1 records today)"
+                  : "K=" + std::to_string(mode.k) + " x 8 B per output pixel, header",
+        double(lutBytes), report.fps);
     add("stitcher source reads", number(mode.sourceReadFactor, 2) + " x each source byte (source cache)",
         sensorBytesPerFrame * mode.sourceReadFactor, report.fps);
     add("stitcher framebuffer writes", "RGB888 (3 B/px)", double(pixels) * 3, report.fps);
@@ -188,6 +194,7 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
             perFrame += t.bytesPerFrame;
     }
     report.lutBytesPerOutputPixel = double(lutBytes) / double(pixels);
+    report.lutV1BytesPerOutputPixel = double(lutV1Bytes) / double(pixels);
     report.ddrBytesPerOutputPixel = perFrame / double(pixels);
     if (report.ddr) {
         report.usableBytesPerSecond = report.ddr->peakBytesPerSecond() * mode.ddrEfficiency;

@@ -42,6 +42,12 @@ struct Mode {
     // the stitcher's source fetch) would need: a what-if, not something the IP can do today.
     int ringBytesPerPixel = 0;
     std::string ddr; // a DdrPreset name; empty: the board's memory.ddr
+    // The LUT the stitcher reads: 0 bytes, format v1 at K (8 B per contribution, what the
+    // stitcher streams today); otherwise a LUT file's size and format (camhead-diag budget
+    // --lut FILE). A v2 (mesh) file is a what-if: the firmware decodes it into v1 records
+    // on the CPU, so today's stitcher still reads and holds the v1 size.
+    std::uint64_t lutFileBytes = 0;
+    int lutFormat = 1;
 };
 
 struct Traffic {
@@ -66,7 +72,8 @@ struct Report {
     Mode mode;
     std::vector<Traffic> traffic;
     double totalBytesPerSecond = 0;
-    double lutBytesPerOutputPixel = 0; // header included
+    double lutBytesPerOutputPixel = 0; // header included, of the LUT the mode names
+    double lutV1BytesPerOutputPixel = 0; // the same panorama and K in format v1
     double ddrBytesPerOutputPixel = 0; // every master's bytes per frame over W x H
     const board::DdrPreset* ddr = nullptr; // null: the board names none and --ddr was not given
     double usableBytesPerSecond = 0;       // peak x efficiency
