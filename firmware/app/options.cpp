@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -480,6 +481,18 @@ Result<Options> parseOptions(int argc, char** argv)
     if (o.stream.response && !o.stream.hdr)
         return fail(Errc::invalid_argument, "--response needs --hdr pairs: the stitcher inverts the "
                                             "response in its HDR merge only");
+    // hdmi:...,views=NAME,NAME: each a --view (its own framebuffers are what the tiles show).
+    for (const auto& spec : o.outputs) {
+        const auto at = spec.find("views=");
+        if (!spec.starts_with("hdmi:") || at == std::string::npos)
+            continue;
+        std::string names = spec.substr(at + 6) + ",";
+        for (std::size_t start = 0, comma; (comma = names.find(',', start)) != std::string::npos; start = comma + 1) {
+            const std::string name = names.substr(start, comma - start);
+            if (std::none_of(o.stream.views.begin(), o.stream.views.end(), [&](const auto& v) { return v.name == name; }))
+                return fail(Errc::invalid_argument, "--output " + spec + ": no --view named '" + name + "'");
+        }
+    }
     if (o.board.empty() && !o.version)
         return fail(Errc::invalid_argument, "--board is required");
     return o;

@@ -386,6 +386,7 @@ TEST_CASE("camheadd --view: refused before bring-up (exit 2) when malformed, out
         {"--view front:0,0,60,8192x36", "max_out_width"},
         {"--view 'fr ont:0,0,60,64x36'", "letters, digits"},
         {"--view front:0,0,60,64x36 --view front:10,0,60,64x36", "names are unique"},
+        {"--view front:0,0,60,64x36 --output hdmi:views=front,back", "no --view named 'back'"},
         {"--view a:0,0,60,64x36 --view b:0,0,60,64x36 --view c:0,0,60,64x36 --view d:0,0,60,64x36 "
          "--view e:0,0,60,64x36", "at most 4 views"},
     };
@@ -408,19 +409,27 @@ TEST_CASE("camheadd --view: each view in its own PNG; set view moves one live, a
     const auto boards = scratch("views-board");
     const std::string small = " --board " + smallBoard(boards).string() + " --size 64x32 --no-noise --no-lut-cache";
     const auto still = scratch("views-still");
-    auto r = run(small + scene + " --frames 1 --view front:30,0,60,64x36 --view side:-90,10,40,48x32 --output png:" +
-                 still.string());
+    // Two frames: with --frames 1 the HDMI capture (what the monitor last showed) had a black bottom half.
+    auto r = run(small + scene + " --frames 2 --view front:30,0,60,64x36 --view side:-90,10,40,48x32 --output png:" +
+                 still.string() + " --output hdmi:capture=" + still.string() + ",views=side,front");
     INFO(r.out);
     REQUIRE(r.code == 0);
     CHECK(r.out.find("View front: 64x36 rectilinear, yaw 30.00 pitch 0.00 hfov 60.00 deg") != std::string::npos);
     CHECK(r.out.find("Stitcher jobs a frame: 3 (panorama + views), 5888 output pixels (+187.5 % over the panorama)") !=
           std::string::npos);
-    auto moved = camhead::image::readPng8(still / "view-front-0001.png");
-    auto side = camhead::image::readPng8(still / "view-side-0001.png");
+    auto moved = camhead::image::readPng8(still / "view-front-0002.png");
+    auto side = camhead::image::readPng8(still / "view-side-0002.png");
     REQUIRE((moved && side));
     CHECK((moved->width == 64 && moved->height == 36 && side->width == 48 && side->height == 32));
     CHECK(std::count(moved->samples.begin(), moved->samples.end(), 0) < std::ptrdiff_t(moved->samples.size() / 10));
-    CHECK(fs::exists(still / "panorama-0001.png"));
+    CHECK(fs::exists(still / "panorama-0002.png"));
+    // hdmi:views=side,front: the monitor's bottom half holds the two views, side on the left.
+    auto hdmi = camhead::image::readPng8(still / "hdmi-0002.png");
+    REQUIRE(hdmi);
+    const auto at = [&](int x, int y) { return &hdmi->samples[(std::size_t(y) * std::size_t(hdmi->width) + std::size_t(x)) * 3]; };
+    const int quarter = hdmi->width / 4, below = hdmi->height * 3 / 4;
+    CHECK(at(quarter, below)[0] + at(quarter, below)[1] + at(quarter, below)[2] > 30);
+    CHECK(at(3 * quarter, below)[0] + at(3 * quarter, below)[1] + at(3 * quarter, below)[2] > 30);
 
     const auto dir = scratch("views-live");
     const auto sock = socketPath("views");

@@ -245,3 +245,28 @@ TEST_CASE("an ROI view looking at the red half shows red, at the blue half blue"
     REQUIRE(drawRectilinear(pano, grid, {-1.5707963, 0.3, 0.8}, fb, {0, 0, 64, 48}));
     CHECK(bytes[(10 * 64 + 32) * 4 + 0] == 220); // B
 }
+
+TEST_CASE("stitched views fill their tiles letterboxed from their own pictures, not from the panorama", "[layout][view]")
+{
+    // A grey panorama; two views of their own colours and aspect (16:9 and 1:1).
+    image::Image8 pano{64, 32, 3, std::vector<std::uint8_t>(64 * 32 * 3, 100)};
+    image::Image8 wide{32, 18, 3, {}}, square{20, 20, 3, {}};
+    for (int i = 0; i < 32 * 18; ++i)
+        wide.samples.insert(wide.samples.end(), {250, 0, 0});
+    for (int i = 0; i < 20 * 20; ++i)
+        square.samples.insert(square.samples.end(), {0, 0, 250});
+    std::vector<std::uint8_t> bytes(128 * 4 * 96, 7);
+    Framebuffer fb{bytes, 128, 96, 128 * 4};
+    const image::Image8* views[] = {&wide, &square};
+    composeStitchedViews(pano, views, fb);
+    auto px = [&](int x, int y, int c) { return bytes[(std::size_t(y) * 128 + std::size_t(x)) * 4 + std::size_t(c)]; };
+    // planMultiView: the panorama letterboxed into the top half, tiles of 64x48 below.
+    CHECK(px(64, 24, 1) == 100);
+    // The wide view: 64x36 in its 64x48 tile (rows 54..89), red; black bands above and below.
+    CHECK(px(32, 72, 2) == 250);
+    CHECK(px(32, 72, 0) == 0);
+    CHECK(px(32, 50, 2) == 0);
+    // The square view: 48x48 centred in the right tile (columns 72..119), blue; black at its sides.
+    CHECK(px(96, 72, 0) == 250);
+    CHECK(px(66, 72, 0) == 0);
+}

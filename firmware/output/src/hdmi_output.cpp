@@ -181,11 +181,25 @@ Status HdmiOutput::poll()
 
 Status HdmiOutput::present(const image::Image8& panorama, const lut::PanoramaGrid& grid)
 {
+    return show([&](Framebuffer& fb) { return compose(panorama, grid, config_.fit, config_.views, fb); });
+}
+
+Status HdmiOutput::presentViews(const image::Image8& panorama, std::span<const image::Image8* const> views)
+{
+    return show([&](Framebuffer& fb) {
+        composeStitchedViews(panorama, views, fb);
+        return ok();
+    });
+}
+
+// Draws into the back framebuffer and flips to it at the next vertical blank.
+Status HdmiOutput::show(const std::function<Status(Framebuffer&)>& draw)
+{
     if (!running_)
         return ok();
     auto& buffer = *buffers_[back_];
     Framebuffer fb{buffer.bytes(), mode_->timing.width(), mode_->timing.height(), stride_};
-    if (auto s = compose(panorama, grid, config_.fit, config_.views, fb); !s)
+    if (auto s = draw(fb); !s)
         return fail(s.error().context("hdmi: "));
     if (auto s = buffer.syncForDevice(0, buffer.size()); !s)
         return fail(s.error().context("hdmi: "));

@@ -167,4 +167,19 @@ Status compose(const image::Image8& panorama, const lut::PanoramaGrid& grid, Fit
     return ok();
 }
 
+void composeStitchedViews(const image::Image8& panorama, std::span<const image::Image8* const> views, Framebuffer& fb)
+{
+    clear(fb);
+    const auto layout = planMultiView(panorama.width, panorama.height, fb.width, fb.height, views.size());
+    drawScaled(panorama, {0, 0, panorama.width, panorama.height}, fb, layout.panorama);
+    for (std::size_t i = 0; i < views.size(); ++i) {
+        const image::Image8& view = *views[i];
+        const Rect& tile = layout.views[i];
+        auto plan = planFit(view.width, view.height, tile.width, tile.height, FitMode::letterbox);
+        plan.destination.x += tile.x;
+        plan.destination.y += tile.y;
+        drawScaled(view, plan.source, fb, plan.destination);
+    }
+}
+
 } // namespace camhead::output

@@ -6,7 +6,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <utility>
 
 namespace camhead::output {
 
@@ -63,7 +65,26 @@ public:
         if (auto s = output_->poll(); !s)
             return fail(s.error().context(spec_));
         lastIndex_ = index;
+        if (!config_.viewNames.empty()) { // shown with the views (writeViews, right after)
+            panorama_ = &frame;
+            return ok();
+        }
         return output_->present(frame, *grid_);
+    }
+
+    Status writeViews(const std::vector<pipeline::ViewFrame>& views, std::uint64_t) override
+    {
+        if (config_.viewNames.empty() || !panorama_)
+            return ok();
+        std::vector<const image::Image8*> tiles;
+        for (const auto& name : config_.viewNames) {
+            const auto found = std::find_if(views.begin(), views.end(), [&](const auto& v) { return v.name == name; });
+            if (found == views.end())
+                return fail(Errc::not_found, spec_ + ": no view '" + name + "' (camheadd --view names them)");
+            tiles.push_back(&found->frame);
+        }
+        const auto* panorama = std::exchange(panorama_, nullptr);
+        return output_->presentViews(*panorama, tiles);
     }
 
     Status close() override
@@ -117,6 +138,7 @@ private:
     std::unique_ptr<drivers::ScanoutDriver> scanout_;
     std::unique_ptr<lut::PanoramaGrid> grid_;
     std::unique_ptr<HdmiOutput> output_;
+    const image::Image8* panorama_ = nullptr; // hdmi:views=: this frame's, until its views come
     std::uint64_t lastIndex_ = 0;
 };
 
@@ -148,8 +170,16 @@ Result<HdmiSpec> parseHdmiSpec(const std::string& spec, const std::string& argum
 {
     HdmiSpec parsed;
     parsed.config.mode.maxPixelClockKhz = drivers::Adv7511::maxPixelClockKhz;
+    bool views = false;
     for (const auto& item : specItems(argument)) {
-        if (item == "letterbox") {
+        if (views) { // views=NAME,NAME,... is the last item: the rest are names
+            parsed.config.viewNames.push_back(item);
+            continue;
+        }
+        if (item.starts_with("views=")) {
+            views = true;
+            parsed.config.viewNames.push_back(item.substr(6));
+        } else if (item == "letterbox") {
             parsed.config.fit = FitMode::letterbox;
         } else if (item == "crop") {
             parsed.config.fit = FitMode::crop;
@@ -161,9 +191,12 @@ Result<HdmiSpec> parseHdmiSpec(const std::string& spec, const std::string& argum
             parsed.config.mode.configured = item;
         } else {
             return fail(Errc::parse, spec + ": \"" + item + "\" is not a mode (" + timing.error().message() +
-                                         "), letterbox, crop or capture=DIR");
+                                         "), letterbox, crop, capture=DIR or views=NAME,...");
         }
     }
+    for (const auto& name : parsed.config.viewNames)
+        if (name.empty())
+            return fail(Errc::parse, spec + ": views= needs the names of camheadd --view views, comma-separated");
     return parsed;
 }
 
@@ -407,7 +440,9 @@ Result<std::vector<std::filesystem::path>> checkOutputSpec(const std::string& ki
 }
 
 namespace {
-const char* const hdmiUsage = "hdmi[:MODE,letterbox|crop,capture=DIR]  HDMI out through the ADV7511 (EDID mode)";
+const char* const hdmiUsage = "hdmi[:MODE,letterbox|crop,capture=DIR,views=NAME,...]  HDMI out through the ADV7511 "
+                              "(EDID mode); views= (last): the panorama on top, these --view views below from "
+                              "their own framebuffers";
 const char* const uvcUsage = "uvc[:device=/dev/videoN,mjpeg|yuyv,udc=NAME,capture=DIR]  USB webcam (UVC gadget)";
 } // namespace
 

@@ -18,6 +18,9 @@ struct HdmiOutputConfig {
     ModeRequest mode;
     FitMode fit = FitMode::letterbox;
     std::vector<RoiView> views; // non-empty: multi-view layout
+    // hdmi:views=NAME,...: the multi-view layout with these camheadd --view pictures (the
+    // stitcher's own view framebuffers) in the tiles, in this order.
+    std::vector<std::string> viewNames;
 };
 
 struct HdmiHardware {
@@ -48,6 +51,8 @@ public:
     // Composes the panorama into the back framebuffer and flips to it at
     // the next vertical blank; does nothing while no monitor is attached.
     Status present(const image::Image8& panorama, const lut::PanoramaGrid& grid);
+    // The same with stitched views in the tiles (composeStitchedViews).
+    Status presentViews(const image::Image8& panorama, std::span<const image::Image8* const> views);
     Status stop();
 
     bool running() const { return running_; }
@@ -60,6 +65,7 @@ private:
     Status bringUp();
     Status shutDown();
     Status allocate(const VideoTiming& timing);
+    Status show(const std::function<Status(Framebuffer&)>& draw);
     void note(const std::string& text) const;
 
     HdmiHardware hw_;

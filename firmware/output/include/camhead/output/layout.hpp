@@ -58,6 +58,11 @@ void drawScaled(const image::Image8& source, const Rect& sourceRect, Framebuffer
 Status drawRectilinear(const image::Image8& panorama, const lut::PanoramaGrid& grid,
                        const RoiView& view, Framebuffer& fb, const Rect& destination);
 
+// The multi-view layout with views stitched by the stitcher at source resolution (camheadd
+// --view, hdmi:views=...): each picture letterboxed into its tile, not resampled from the
+// panorama.
+void composeStitchedViews(const image::Image8& panorama, std::span<const image::Image8* const> views, Framebuffer& fb);
+
 // The whole display: letterbox/crop, or the multi-view layout when views are given.
 Status compose(const image::Image8& panorama, const lut::PanoramaGrid& grid, FitMode mode,
                std::span<const RoiView> views, Framebuffer& fb);
