@@ -187,3 +187,38 @@ TEST_CASE("exposure modes: fixed:US, errors, registration")
     REQUIRE(half);
     CHECK((*half)->update(1, cams)[0].gain == 2);
 }
+
+TEST_CASE("png and y4m sinks write each view next to the panorama, named by the view", "[view]")
+{
+    const auto dir = scratch("views");
+    SinkOptions options;
+    options.snapshotEvery = 2;
+    auto png = makeSink("png:" + (dir / "png").string(), options);
+    auto y4m = makeSink("y4m:" + (dir / "out.y4m").string(), options);
+    REQUIRE((png && y4m));
+    REQUIRE((*png)->open(32, 16, 30));
+    REQUIRE((*y4m)->open(32, 16, 30));
+    const auto pano = gradient(32, 16);
+    const std::vector<ViewFrame> views{{"front", gradient(20, 12)}, {"up", gradient(16, 16)}};
+    for (std::uint64_t i = 1; i <= 3; ++i)
+        for (auto* sink : {&*png, &*y4m}) {
+            REQUIRE((*sink)->write(pano, i));
+            REQUIRE((*sink)->writeViews(views, i));
+        }
+    REQUIRE((*png)->close());
+    REQUIRE((*y4m)->close());
+    // png: at the panorama's cadence (every 2nd, and the last).
+    for (const char* name : {"view-front-0002.png", "view-up-0002.png", "view-front-0003.png", "view-up-0003.png"})
+        CHECK(std::filesystem::exists(dir / "png" / name));
+    CHECK(!std::filesystem::exists(dir / "png" / "view-front-0001.png"));
+    auto back = image::readPng8(dir / "png" / "view-front-0003.png");
+    REQUIRE(back);
+    CHECK(back->samples == views[0].frame.samples);
+    // y4m: a stream per view of its own size, every frame (4:2:0: w*h + 2 * ceil(w/2) * ceil(h/2)).
+    std::ifstream front(dir / "out-front.y4m", std::ios::binary);
+    std::string header;
+    REQUIRE(std::getline(front, header));
+    CHECK(header.rfind("YUV4MPEG2 W20 H12 ", 0) == 0);
+    CHECK(std::filesystem::file_size(dir / "out-front.y4m") == header.size() + 1 + 3 * (6 + 20 * 12 + 2 * 10 * 6));
+    CHECK(std::filesystem::file_size(dir / "out-up.y4m") > 3 * (6 + 16 * 16));
+}

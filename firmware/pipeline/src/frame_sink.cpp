@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <numeric>
 #include <optional>
 #include <utility>
@@ -258,6 +259,7 @@ public:
                                                     std::to_string(height) + " is empty");
         width_ = width;
         height_ = height;
+        fps_ = fps;
         if (path_ == "-") {
             file_ = stdout;
         } else {
@@ -335,8 +337,37 @@ public:
         return ok();
     }
 
+    // Each view into a stream of its own next to PATH (out.y4m: out-NAME.y4m), opened at its
+    // first frame with the view's size; not with y4m:- (one stream on standard output).
+    Status writeViews(const std::vector<ViewFrame>& views, std::uint64_t index) override
+    {
+        if (path_ == "-")
+            return ok();
+        for (const auto& view : views) {
+            auto& sink = views_[view.name];
+            if (!sink) {
+                const std::filesystem::path path = path_;
+                const auto file = path.parent_path() / (path.stem().string() + "-" + view.name +
+                                                        (path.has_extension() ? path.extension().string() : ".y4m"));
+                sink = std::make_unique<Y4mSink>(spec_ + " (view " + view.name + ")", file.string(), chroma444_);
+                if (auto s = sink->open(view.frame.width, view.frame.height, fps_); !s)
+                    return s;
+            }
+            if (auto s = sink->write(view.frame, index); !s)
+                return s;
+        }
+        return ok();
+    }
+
     Status close() override
     {
+        Status views = ok();
+        for (auto& [name, sink] : views_)
+            if (auto s = sink->close(); !s && views)
+                views = s;
+        views_.clear();
+        if (!views)
+            return views;
         if (!file_)
             return ok();
         FILE* f = file_;
@@ -369,7 +400,9 @@ private:
     FILE* file_ = nullptr;
     int width_ = 0;
     int height_ = 0;
+    double fps_ = 0;
     std::vector<std::uint8_t> buffer_;
+    std::map<std::string, std::unique_ptr<Y4mSink>> views_; // --view NAME: its own stream
 };
 
 // ---- registry ---------------------------------------------------------------
