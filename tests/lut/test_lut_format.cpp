@@ -1,6 +1,7 @@
 // The generated LUT layout (camhead/regs/lut_format.hpp) against its JSON source,
 // re-read at test time, and the bytes serializeLut writes read back through it.
 #include "camhead/lut/lut_file.hpp"
+#include "camhead/lut/lut_mesh.hpp"
 #include "camhead/regs/lut_format.hpp"
 #include "camhead/regs/panohead_manifest.hpp"
 
@@ -72,6 +73,10 @@ TEST_CASE("the generated LUT constants equal lut-header.json and the design's ca
     CHECK(lutfmt::MAX_CAMERAS == spec["max_cameras"].get<std::size_t>());
     CHECK(lutfmt::VERSION == regs::panohead::capability::lut_format_version);
     CHECK(lutfmt::MAX_K == regs::panohead::capability::max_contributions);
+    // A v2 (mesh) LUT is at most one stitcher's output, as its reader refuses.
+    CHECK(camhead::lut::MeshFormat::kMaxWidth == int(regs::panohead::capability::max_out_width));
+    CHECK(camhead::lut::MeshFormat::kMaxHeight == int(regs::panohead::capability::max_out_height));
+    CHECK(camhead::lut::MeshFormat::kMaxSourceSize - 1 <= int(lutfmt::entry::X::max >> 4));
 }
 
 TEST_CASE("the generated LUT header and camera fields sit at the offsets of lut-header.json", "[lut][format]")

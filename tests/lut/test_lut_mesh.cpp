@@ -26,7 +26,7 @@ struct Built {
 };
 
 Built buildBoth(const std::string& rigName, GridType type, int w, int h, BlendMode blend = BlendMode::gaussian,
-                int threads = 2)
+                int threads = 2, const MeshOptions& meshOptions = {})
 {
     auto rig = calib::loadRig(meshRigs / rigName, calib::RigFormat::camhead);
     REQUIRE(rig);
@@ -39,7 +39,7 @@ Built buildBoth(const std::string& rigName, GridType type, int w, int h, BlendMo
         options.sigmaD = 200.0 * rig->cameras[0].width / 1640;
     auto v1 = buildLut(*rig, *grid, options);
     REQUIRE(v1);
-    auto mesh = buildMeshLut(*rig, *grid, options, MeshOptions{}, v1->lut);
+    auto mesh = buildMeshLut(*rig, *grid, options, meshOptions, v1->lut);
     REQUIRE(mesh);
     auto bytes = serializeMeshLut(mesh->mesh);
     REQUIRE(bytes);
@@ -102,6 +102,21 @@ TEST_CASE("a v2 mesh LUT reads back to the same bytes and decodes to the same re
     REQUIRE(again);
     CHECK(*again == b.bytes);
     CHECK(decodeMeshLut(*parsed).entries == decodeMeshLut(b.mesh.mesh).entries);
+    // Cameras' pixels are the decoded records', not the header's.
+    const Lut decoded = decodeMeshLut(*parsed);
+    REQUIRE(decoded.cameras.size() == b.mesh.mesh.cameras.size());
+    std::uint64_t used = 0;
+    for (std::size_t c = 0; c < decoded.cameras.size(); ++c) {
+        CHECK(decoded.cameras[c].pixels == b.mesh.mesh.cameras[c].pixels);
+        used += decoded.cameras[c].pixels;
+    }
+    CHECK(used > 0);
+    auto edited = b.bytes;
+    put32(edited, 128 + 24, 12345); // camera 0's stored pixel count
+    reseal(edited);
+    auto parsedEdited = parseMeshLut(edited, "m.lut");
+    REQUIRE(parsedEdited);
+    CHECK(decodeMeshLut(*parsedEdited).cameras[0].pixels == decoded.cameras[0].pixels);
     // The decoded records are a valid v1 LUT (weights sum to 16384, positions on the sensors).
     auto v1Bytes = serializeLut(decodeMeshLut(*parsed));
     REQUIRE(v1Bytes);
@@ -177,6 +192,38 @@ TEST_CASE("pinhole rigs split mesh tiles where one mesh per tile is not enough",
     CHECK(bySize[2] + bySize[3] + bySize[4] > 0); // and smaller ones
     CHECK(b.mesh.stats.failedPixels == 0);
     CHECK(b.mesh.stats.position.max <= 1.0 / 32);
+    REQUIRE(parseMeshLut(b.bytes, "m.lut"));
+    // A split record's bytes 1..7 are reserved: refused when not zero.
+    const std::size_t header = headerOf(b.bytes);
+    std::size_t split = 0;
+    for (int t = 0; t < b.mesh.mesh.tilesX() * b.mesh.mesh.tilesY() && !split; ++t)
+        if (const std::size_t at = header + get32(b.bytes, header + 4 * std::size_t(t)); b.bytes[at] == 1)
+            split = at;
+    REQUIRE(split != 0);
+    for (std::size_t i = 1; i < 8; ++i) {
+        auto bad = b.bytes;
+        bad[split + i] = 0x20;
+        reseal(bad);
+        CHECK(refusal(bad).find("split reserved bytes") != std::string::npos);
+    }
+}
+
+TEST_CASE("the builder keeps every node within the reader's bound, coarse grids included", "[lut][mesh]")
+{
+    // Coarse panoramas put a leaf's nodes far from the pixels that use them; with no split
+    // allowed (minimum tile = tile) such a leaf is kept: a node beyond a sensor size of its
+    // sensor is stored unused, so the reader accepts what the builder writes.
+    MeshOptions unsplit;
+    unsplit.tile = unsplit.minTile = 16;
+    for (const auto& name : {"hemisphere49-vga.json", "ring4-mixed-320.json", "ring8-imx219.json"})
+        for (const auto& [w, h] : {std::pair{32, 16}, std::pair{64, 32}}) {
+            INFO(name << " " << w << "x" << h);
+            const auto b = buildBoth(name, GridType::equirect, w, h, BlendMode::feather, 2, unsplit);
+            auto parsed = parseMeshLut(b.bytes, "m.lut");
+            CHECK(parsed);
+            if (!parsed)
+                UNSCOPED_INFO(parsed.error().message());
+        }
 }
 
 TEST_CASE("hostile v2 bytes are refused with a reason", "[lut][mesh]")
@@ -217,10 +264,35 @@ TEST_CASE("hostile v2 bytes are refused with a reason", "[lut][mesh]")
         put32(bad, 8, 65535); // W x H x K x 8 beyond the 1 GiB a decode may allocate
         put32(bad, 12, 32768);
         reseal(bad);
-        CHECK(refusal(bad).find("MiB maximum") != std::string::npos);
+        CHECK(refusal(bad).find("4096x2048 maximum") != std::string::npos);
+        bad = good;
+        put32(bad, 8, 8192); // 1 GiB at K = 4, within kMaxLutEntryBytes: beyond one stitcher's output
+        put32(bad, 12, 4096);
+        bad[16] = 4;
+        reseal(bad);
+        CHECK(refusal(bad).find("8192x4096 is larger than a v2 LUT's 4096x2048 maximum") != std::string::npos);
+        bad = good;
+        put32(bad, 8, 4097); // one column too wide
+        reseal(bad);
+        CHECK(refusal(bad).find("4097x64 is larger") != std::string::npos);
         bad = good;
         bad[17] = 0;
         CHECK(refusal(bad).find("camera count 0") != std::string::npos);
+        // A camera the decoded u12.4 record cannot address (its positions wrap at 4096 px).
+        bad = good;
+        bad[128 + 20] = std::uint8_t(5000 & 0xff);
+        bad[128 + 21] = std::uint8_t(5000 >> 8);
+        reseal(bad);
+        CHECK(refusal(bad).find("size 5000x1232 is not 1..4096") != std::string::npos);
+        bad = good;
+        bad[128 + 20] = 0x00; // exactly 4096 is addressable
+        bad[128 + 21] = 0x10;
+        reseal(bad);
+        CHECK(parseMeshLut(bad, "m.lut"));
+        bad = good;
+        bad[128 + 30] = 1; // the camera record's reserved u16
+        reseal(bad);
+        CHECK(refusal(bad).find("reserved bytes at +30") != std::string::npos);
         bad = good;
         put32(bad, 112, get32(bad, 112) + 1); // leaf count
         reseal(bad);
@@ -246,6 +318,21 @@ TEST_CASE("hostile v2 bytes are refused with a reason", "[lut][mesh]")
         bad[leaf + 8 + 11] = 0x40; // with a valid confidence
         reseal(bad);
         CHECK(refusal(bad).find("outside its sensor") != std::string::npos);
+        // An unused node (confidence -32768) is interpolated with its neighbours: only the
+        // builder's zeros are accepted.
+        bad = good;
+        bad[leaf + 8 + 10] = 0x00;
+        bad[leaf + 8 + 11] = 0x80;
+        REQUIRE((bad[leaf + 8] | bad[leaf + 9] | bad[leaf + 10]) != 0); // node 0's x as built
+        reseal(bad);
+        CHECK(refusal(bad).find("unused mesh node") != std::string::npos);
+        for (int i = 0; i < 10; ++i)
+            bad[leaf + 8 + std::size_t(i)] = 0;
+        reseal(bad);
+        CHECK(parseMeshLut(bad, "m.lut"));
+        bad[leaf + 8 + 7] = 1; // weight
+        reseal(bad);
+        CHECK(refusal(bad).find("unused mesh node") != std::string::npos);
         bad = good;
         put32(bad, header + 4, get32(bad, header + 4) + 8); // tile 1's directory offset
         reseal(bad);
@@ -283,6 +370,28 @@ TEST_CASE("v1 files still read, and a v2 file reads as the records it decodes to
     auto longer = b.bytes;
     longer.push_back(0);
     CHECK_FALSE(readAnyLutFile(write("long.lut", longer)));
+    // The header is checked before the body is read: a huge declared body with a refused grid
+    // names the grid; a declared body beyond the file is "truncated".
+    auto huge = std::vector<std::uint8_t>(b.bytes.begin(), b.bytes.begin() + std::ptrdiff_t(headerOf(b.bytes)));
+    put32(huge, 8, 8192);
+    put32(huge, 12, 4096);
+    put32(huge, 24, 0xfffffff0u);
+    reseal(huge);
+    auto refused = readAnyLutFile(write("huge.lut", huge));
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().message().find("4096x2048 maximum") != std::string::npos);
+    auto shortBody = std::vector<std::uint8_t>(b.bytes.begin(), b.bytes.begin() + std::ptrdiff_t(headerOf(b.bytes)));
+    put32(shortBody, 24, 0xfffffff0u);
+    reseal(shortBody);
+    refused = readAnyLutFile(write("short.lut", shortBody));
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().message().find("truncated") != std::string::npos);
+    auto corrupt = b.bytes;
+    corrupt[headerOf(corrupt) + 40] ^= 1;
+    refused = readAnyLutFile(write("corrupt.lut", corrupt));
+    REQUIRE_FALSE(refused);
+    CHECK(refused.error().message().find("mesh CRC32 mismatch") != std::string::npos);
+    CHECK(readAnyLutFile(write("again.lut", b.bytes))->cameras[0].pixels == v2->cameras[0].pixels);
     std::filesystem::remove_all(dir);
 }
 

@@ -135,6 +135,14 @@ void interpolateLeaf(const LeafView& leaf, int w, int h, std::vector<Decoded>& o
     }
 }
 
+// A used node's position bound (the reader's): within a sensor size of its camera's sensor.
+bool nodeInBounds(long x, long y, const MeshCamera& camera)
+{
+    const long wx = long(camera.width) << F::kPositionFracBits, wy = long(camera.height) << F::kPositionFracBits;
+    return x >= -wx && x <= 2 * wx && y >= -wy && y <= 2 * wy && std::abs(x) <= F::kPositionLimit &&
+           std::abs(y) <= F::kPositionLimit;
+}
+
 bool slotValid(const Decoded& d, const MeshCamera& camera)
 {
     return d.confidence > camera.coneLimit && d.x >= 0 && d.y >= 0 &&
@@ -221,6 +229,11 @@ const std::uint8_t* walk(const std::uint8_t* p, const std::uint8_t* end, int u0,
             error = "split of a " + std::to_string(w) + "x" + std::to_string(h) + " leaf";
             return nullptr;
         }
+        for (std::size_t i = 1; i < F::kRecordHeaderBytes; ++i)
+            if (p[i] != 0) {
+                error = "split reserved bytes 1..7 are not zero";
+                return nullptr;
+            }
         const int lw = (w + 1) / 2, th = (h + 1) / 2;
         p += F::kRecordHeaderBytes;
         const std::array<std::array<int, 4>, 4> children{{{u0, v0, lw, th},
@@ -335,8 +348,11 @@ public:
                     const Eigen::Vector3d d = grid_.directionAt(u, v);
                     Raw& r = raw[s * F::kNodesPerSlot + std::size_t(a * 4 + b)];
                     const auto p = m.camera->project(d);
-                    const double lim = double(F::kPositionLimit) / (1 << F::kPositionFracBits);
-                    if (!p || !(std::abs(p->x()) < lim && std::abs(p->y()) < lim))
+                    // The reader's bound: within a sensor size of the sensor ([-w, 2w] x [-h, 2h]),
+                    // in s24. A node beyond is stored unused; the proof then splits the leaf.
+                    if (!p || !nodeInBounds(std::lround(p->x() * (1 << F::kPositionFracBits)),
+                                            std::lround(p->y() * (1 << F::kPositionFracBits)),
+                                            mesh_.cameras[std::size_t(cams[s])]))
                         continue;
                     r.ok = true;
                     r.p = *p;
@@ -700,12 +716,25 @@ Lut decodeMeshLut(const MeshLut& mesh)
     lut.confidenceThreshold = mesh.confidenceThreshold;
     lut.calibrationHash = mesh.calibrationHash;
     for (const auto& c : mesh.cameras)
-        lut.cameras.push_back({c.id, c.width, c.height, c.pixels});
+        lut.cameras.push_back({c.id, c.width, c.height, 0});
     lut.entries.resize(lut.pixelCount() * std::size_t(lut.k));
     const int threads = int(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
     parallelFor(mesh.tilesX() * mesh.tilesY(), threads, [&](int, int t) {
         expandMeshTile(mesh, t % mesh.tilesX(), t / mesh.tilesX(), lut.entries.data());
     });
+    // Each camera's pixels counted from the decoded records, not the header's (v1's meaning:
+    // output pixels with a contribution of it).
+    for (auto& c : lut.cameras)
+        c.pixels = 0;
+    const std::size_t k = std::size_t(lut.k);
+    for (std::size_t p = 0; p < lut.pixelCount(); ++p) {
+        std::uint64_t seen = 0;
+        for (std::size_t s = 0; s < k; ++s)
+            if (const auto c = Contribution::unpack(lut.entries[p * k + s]); !c.empty())
+                seen |= std::uint64_t(1) << c.camera;
+        for (std::size_t c = 0; seen; ++c, seen >>= 1)
+            lut.cameras[c].pixels += std::uint32_t(seen & 1);
+    }
     return lut;
 }
 
@@ -720,9 +749,16 @@ Result<MeshBuildResult> buildMeshLut(const calib::Rig& rig, const PanoramaGrid& 
     if (reference.grid.width != grid.width() || reference.grid.height != grid.height() ||
         reference.cameras.size() != rig.cameras.size())
         return fail(Errc::invalid_argument, "mesh: the reference LUT is not of this rig and grid");
+    if (grid.width() > F::kMaxWidth || grid.height() > F::kMaxHeight)
+        return fail(Errc::invalid_argument, "mesh: " + std::to_string(grid.width()) + "x" + std::to_string(grid.height()) +
+                                                " is larger than a v2 LUT's " + std::to_string(F::kMaxWidth) + "x" +
+                                                std::to_string(F::kMaxHeight) +
+                                                " maximum (the stitcher's max_out_width x max_out_height)");
     for (const auto& camera : rig.cameras)
-        if (camera.width > 8191 || camera.height > 8191)
-            return fail(Errc::invalid_argument, "camera \"" + camera.id + "\": wider than the mesh's s13.10 positions");
+        if (camera.width > F::kMaxSourceSize || camera.height > F::kMaxSourceSize)
+            return fail(Errc::invalid_argument, "camera \"" + camera.id + "\": larger than the " +
+                                                    std::to_string(F::kMaxSourceSize) +
+                                                    " px the decoded record's u12.4 positions address");
     MeshBuildResult result;
     MeshLut& mesh = result.mesh;
     mesh.grid = reference.grid;
@@ -811,7 +847,14 @@ Result<std::vector<std::uint8_t>> serializeMeshLut(const MeshLut& mesh)
     return bytes;
 }
 
-Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::string& source)
+namespace {
+
+// The largest header: 63 cameras.
+constexpr std::size_t kMaxHeaderBytes = (F::kFixedHeaderBytes + F::kCameraRecordBytes * 63 + 63) / 64 * 64;
+
+// The header of `bytes` (at least the header; the body may follow): every field but the body's,
+// into `mesh` (no body). Returns the header size.
+Result<std::size_t> parseMeshHeader(std::span<const std::uint8_t> bytes, const std::string& source, MeshLut& mesh)
 {
     auto bad = [&](const std::string& what) { return fail(Errc::parse, source + ": " + what); };
     if (bytes.size() < F::kFixedHeaderBytes)
@@ -834,9 +877,13 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
     if (headerCrcOf(bytes, headerBytes) != get32(h + 124))
         return bad("header CRC32 mismatch (stored " + hex(get32(h + 124), 8) + ", computed " +
                    hex(headerCrcOf(bytes, headerBytes), 8) + "): the header is corrupted");
-    MeshLut mesh;
-    mesh.grid.width = int(get32(h + 8));
-    mesh.grid.height = int(get32(h + 12));
+    const std::uint32_t width = get32(h + 8), height = get32(h + 12);
+    if (width > std::uint32_t(F::kMaxWidth) || height > std::uint32_t(F::kMaxHeight))
+        return bad(std::to_string(width) + "x" + std::to_string(height) + " is larger than a v2 LUT's " +
+                   std::to_string(F::kMaxWidth) + "x" + std::to_string(F::kMaxHeight) +
+                   " maximum (the stitcher's max_out_width x max_out_height)");
+    mesh.grid.width = int(width);
+    mesh.grid.height = int(height);
     mesh.k = h[16];
     if (mesh.k < 1 || mesh.k > 4)
         return bad("K = " + std::to_string(mesh.k) + " is not 1..4");
@@ -863,19 +910,12 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
         *grid[i] = std::bit_cast<double>(get64(h + 48 + 8 * i));
     if (auto checked = PanoramaGrid::create(mesh.grid); !checked)
         return bad(checked.error().message());
-    // What the decoder expands it to is bounded as buildLut bounds a v1 LUT.
+    // What the decoder expands it to is bounded as buildLut bounds a v1 LUT (the size cap above
+    // keeps it at 256 MiB; this stays as the second line).
     if (const auto decoded = lutEntryBytes(mesh.grid.width, mesh.grid.height, mesh.k); decoded > kMaxLutEntryBytes)
         return bad(std::to_string(mesh.grid.width) + "x" + std::to_string(mesh.grid.height) + " with K=" +
                    std::to_string(mesh.k) + " decodes to " + std::to_string(decoded >> 20) + " MiB of records, more than the " +
                    std::to_string(kMaxLutEntryBytes >> 20) + " MiB maximum");
-    const std::size_t bodyBytes = get32(h + 24);
-    if (bytes.size() != headerBytes + bodyBytes)
-        return bad((bytes.size() < headerBytes + bodyBytes ? "truncated: " : "trailing bytes: ") +
-                   std::to_string(bytes.size()) + " bytes, expected " + std::to_string(headerBytes + bodyBytes));
-    const auto body = bytes.subspan(headerBytes);
-    if (crc32(body) != get32(h + 28))
-        return bad("mesh CRC32 mismatch (stored " + hex(get32(h + 28), 8) + ", computed " + hex(crc32(body), 8) +
-                   "): the mesh is corrupted");
     mesh.calibrationHash = get64(h + 32);
     mesh.sigmaD = get32(h + 40) / 65536.0;
     mesh.sigmaR = get16(h + 44) / 65536.0;
@@ -890,14 +930,26 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
             return bad("camera " + std::to_string(i) + ": id is empty or not NUL-terminated");
         c.width = std::uint16_t(get16(r + 20));
         c.height = std::uint16_t(get16(r + 22));
-        if (c.width < 1 || c.height < 1 || c.width > 8191 || c.height > 8191)
+        if (c.width < 1 || c.height < 1 || c.width > F::kMaxSourceSize || c.height > F::kMaxSourceSize)
             return bad("camera \"" + c.id + "\": size " + std::to_string(c.width) + "x" + std::to_string(c.height) +
-                       " is not 1..8191");
-        c.pixels = get32(r + 24);
+                       " is not 1.." + std::to_string(F::kMaxSourceSize) +
+                       " (the decoded record's u12.4 positions wrap at 4096 px)");
+        c.pixels = get32(r + 24); // as stored; decodeMeshLut recounts its records'
         c.coneLimit = std::int16_t(get16(r + 28));
+        if (get16(r + 30) != 0)
+            return bad("camera \"" + c.id + "\": reserved bytes at +30 are not zero");
         mesh.cameras.push_back(c);
     }
-    mesh.body.assign(body.begin(), body.end());
+    return headerBytes;
+}
+
+// The body of a mesh whose header parseMeshHeader read: its CRC, the directory and every record.
+Status checkMeshBody(MeshLut& mesh, std::uint32_t storedCrc, const std::string& source)
+{
+    auto bad = [&](const std::string& what) { return fail(Errc::parse, source + ": " + what); };
+    if (crc32(mesh.body) != storedCrc)
+        return bad("mesh CRC32 mismatch (stored " + hex(storedCrc, 8) + ", computed " + hex(crc32(mesh.body), 8) +
+                   "): the mesh is corrupted");
     const std::size_t tiles = std::size_t(mesh.tilesX()) * std::size_t(mesh.tilesY());
     if (mesh.body.size() < 4 * tiles)
         return bad("truncated: the tile directory needs " + std::to_string(4 * tiles) + " bytes");
@@ -920,14 +972,19 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
                      ++leaves;
                      for (int s = 0; s < leaf.slots; ++s) {
                          const auto& cam = mesh.cameras[leaf.cameras[std::size_t(s)]];
-                         const std::int32_t wx = std::int32_t(cam.width) << F::kPositionFracBits;
-                         const std::int32_t wy = std::int32_t(cam.height) << F::kPositionFracBits;
                          for (int n = 0; n < F::kNodesPerSlot; ++n) {
                              std::array<std::int32_t, kChannels> c{};
                              nodeChannels(leaf.nodes + (std::size_t(s) * F::kNodesPerSlot + std::size_t(n)) * F::kNodeBytes, c);
-                             if (c[4] == F::kInvalidConfidence)
+                             if (c[4] == F::kInvalidConfidence) {
+                                 // Interpolated like any node: only the builder's zeros.
+                                 if (c[0] != 0 || c[1] != 0 || c[2] != 0 || c[3] != 0) {
+                                     error = "an unused mesh node of camera \"" + cam.id +
+                                             "\" (confidence -32768) is not 0, 0, 0, 0";
+                                     return false;
+                                 }
                                  continue;
-                             if (c[0] < -wx || c[0] > 2 * wx || c[1] < -wy || c[1] > 2 * wy) {
+                             }
+                             if (!nodeInBounds(c[0], c[1], cam)) {
                                  error = "a mesh node of camera \"" + cam.id +
                                          "\" lies more than a sensor size outside its sensor";
                                  return false;
@@ -945,6 +1002,26 @@ Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::str
     if (leaves != mesh.leaves)
         return bad("leaf count " + std::to_string(mesh.leaves) + " in the header, " + std::to_string(leaves) +
                    " in the mesh");
+    return {};
+}
+
+} // namespace
+
+Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::string& source)
+{
+    MeshLut mesh;
+    const auto headerBytes = parseMeshHeader(bytes, source, mesh);
+    if (!headerBytes)
+        return fail(headerBytes.error());
+    const std::size_t bodyBytes = get32(bytes.data() + 24);
+    if (bytes.size() != *headerBytes + bodyBytes)
+        return fail(Errc::parse, source + ": " + (bytes.size() < *headerBytes + bodyBytes ? "truncated: " : "trailing bytes: ") +
+                                     std::to_string(bytes.size()) + " bytes, expected " +
+                                     std::to_string(*headerBytes + bodyBytes));
+    const auto body = bytes.subspan(*headerBytes);
+    mesh.body.assign(body.begin(), body.end());
+    if (auto checked = checkMeshBody(mesh, get32(bytes.data() + 28), source); !checked)
+        return fail(checked.error());
     return mesh;
 }
 
@@ -960,7 +1037,7 @@ Result<Lut> readAnyLutFile(const std::filesystem::path& file)
     const std::string source = file.string();
     if (auto regular = requireRegularFile(source); !regular)
         return fail(regular.error());
-    std::vector<std::uint8_t> head(F::kFixedHeaderBytes);
+    std::vector<std::uint8_t> head(kMaxHeaderBytes);
     {
         std::ifstream in(file, std::ios::binary);
         if (!in)
@@ -970,18 +1047,32 @@ Result<Lut> readAnyLutFile(const std::filesystem::path& file)
     }
     if (lutFileVersion(head) != F::kVersion || head.size() < F::kFixedHeaderBytes)
         return readLutFile(file);
+    // The header first (sizes, grid, cameras, CRC): nothing is read or allocated for the body
+    // of a file whose header is refused.
+    MeshLut mesh;
+    const auto headerBytes = parseMeshHeader(head, source, mesh);
+    if (!headerBytes)
+        return fail(headerBytes.error());
+    const std::uint32_t storedCrc = get32(head.data() + 28);
     // Read no more than the header declares (header + mesh bytes): trailing data is refused.
-    const std::size_t declared = headerBytesFor(std::min<std::size_t>(head[17], 63)) + get32(head.data() + 24);
+    const std::size_t declared = *headerBytes + get32(head.data() + 24);
     auto bytes = readFileLimited(source, declared);
     if (!bytes && bytes.error().code() == Errc::refused)
         return fail(Errc::parse, source + ": trailing bytes: the file is larger than the " + std::to_string(declared) +
                                      " bytes its header declares");
     if (!bytes)
         return fail(bytes.error());
-    auto mesh = parseMeshLut(*bytes, source);
-    if (!mesh)
-        return fail(mesh.error());
-    return decodeMeshLut(*mesh);
+    if (bytes->size() != declared)
+        return fail(Errc::parse, source + ": truncated: " + std::to_string(bytes->size()) + " bytes, expected " +
+                                     std::to_string(declared));
+    if (!std::equal(head.begin(), head.begin() + std::ptrdiff_t(*headerBytes), bytes->begin()))
+        return fail(Errc::parse, source + ": the file changed while it was read");
+    // The body in place (no second copy).
+    bytes->erase(bytes->begin(), bytes->begin() + std::ptrdiff_t(*headerBytes));
+    mesh.body = std::move(*bytes);
+    if (auto checked = checkMeshBody(mesh, storedCrc, source); !checked)
+        return fail(checked.error());
+    return decodeMeshLut(mesh);
 }
 
 } // namespace camhead::lut

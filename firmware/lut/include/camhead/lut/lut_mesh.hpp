@@ -32,6 +32,13 @@ struct MeshFormat {
     static constexpr int kCoefficientFracBits = 14;       // interpolation coefficients: s1.14
     static constexpr std::int16_t kInvalidConfidence = -32768; // node that does not project
     static constexpr std::int32_t kPositionLimit = (1 << 23) - 1;
+    // Source sizes the decoded v1 record can address: its u12.4 positions wrap at 4096 px
+    // (buildLut's limit), so a camera is at most 4096 x 4096.
+    static constexpr int kMaxSourceSize = 4096;
+    // A v2 LUT is one stitcher's: at most the panohead design's max_out_width x max_out_height
+    // (design.json; test_lut_format checks the two agree), which bounds what a decode allocates
+    // (4096 x 2048 x K x 8 bytes: 256 MiB at K = 4) however small the file.
+    static constexpr int kMaxWidth = 4096, kMaxHeight = 2048;
 };
 
 // One mesh node as stored (12 bytes): source position, correction gain, raw blending
@@ -121,7 +128,8 @@ Lut decodeMeshLut(const MeshLut& mesh);
 
 Result<std::vector<std::uint8_t>> serializeMeshLut(const MeshLut& mesh);
 // Verifies the header, both CRCs, the directory and every record (kinds, slot counts,
-// cameras, node positions within a sensor size of their camera); `source` names the data.
+// cameras, node positions within a sensor size of their camera, unused nodes canonical);
+// `source` names the data. Camera pixels are recounted from the decoded records.
 Result<MeshLut> parseMeshLut(std::span<const std::uint8_t> bytes, const std::string& source);
 
 // The format version of LUT bytes (0: not a LUT / too short to tell).
