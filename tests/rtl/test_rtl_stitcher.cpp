@@ -633,6 +633,54 @@ TEST_CASE("RTL stitcher: the unchanged driver on LUTs of the ring8 rig, K = 1..4
     }
 }
 
+TEST_CASE("RTL stitcher: a frame of LUT jobs through the driver (the panorama, then a view), byte for byte as the model",
+          "[rtl][stitcher][view]")
+{
+    // ip/stitcher-jobs.md: the driver programs LUT_*, OUT_* again before each START; the core
+    // needs no change. A 48x24 rectilinear view after the 64x32 panorama, two frames (both
+    // framebuffers of each job); the whole DDR and the registers compared after each.
+    Ring8 ring(kBusy);
+    ring.load(2);
+    lut::GridParams params;
+    params.type = lut::GridType::rectilinear;
+    params.width = 48;
+    params.height = 24;
+    params.yaw = 0.3;
+    params.pitch = 0.1;
+    params.hfov = 1.0;
+    auto grid = lut::PanoramaGrid::create(params);
+    REQUIRE(grid);
+    lut::BuildOptions options;
+    options.k = 2;
+    options.blend = lut::BlendMode::feather;
+    auto built = lut::buildLut(ring.rig8, *grid, options);
+    REQUIRE(built);
+    auto bytes = lut::serializeLut(built->lut);
+    REQUIRE(bytes);
+    drivers::StitcherViewOutput rtlView, modelView;
+    const std::uint32_t stride = drivers::StitcherDriver::framebufferStride(48);
+    for (std::size_t i = 0; i < 2; ++i) {
+        auto a = ring.rtlDma.allocate(stride * 24, "view fb"), b = ring.modelDma.allocate(stride * 24, "view fb");
+        REQUIRE((a && b));
+        REQUIRE((*a)->busAddress() == (*b)->busAddress());
+        rtlView.framebuffers[i] = a->get();
+        modelView.framebuffers[i] = b->get();
+        ring.buffers.push_back(std::move(*a));
+        ring.buffers.push_back(std::move(*b));
+    }
+    REQUIRE(ring.rtlDriver.addView(*bytes, 4, rtlView));
+    REQUIRE(ring.modelDriver.addView(*bytes, 4, modelView));
+    for (int frame = 0; frame < 2; ++frame) {
+        INFO("frame " << frame);
+        ring.driverFrame();
+        REQUIRE(ring.rtlDriver.lastJobs().size() == 2);
+        CHECK(ring.rtlDriver.viewLastFramebuffer(0) == unsigned(frame));
+        CHECK(ring.rtlDriver.lastJobs()[1].perf.ddrWriteBytes == ring.modelDriver.lastJobs()[1].perf.ddrWriteBytes);
+        const auto* fb = modelView.framebuffers[std::size_t(frame)];
+        CHECK(std::count(fb->cpu(), fb->cpu() + stride * 24, std::uint8_t(0)) < std::ptrdiff_t(stride * 24 / 2));
+    }
+}
+
 namespace {
 
 // What one driver frame of the throughput table measured.
