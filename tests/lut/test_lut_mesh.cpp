@@ -570,3 +570,34 @@ TEST_CASE("the decoder is lut-format.md's arithmetic, written again from the pag
         CHECK(differ == 0);
     }
 }
+
+TEST_CASE("the interpolation's widths are lut-format.md's: r_a s25, q s26, neither saturated", "[lut][mesh]")
+{
+    // Over every leaf edge 1..64 px: the coefficient range and the largest sum of |c|.
+    std::int64_t lo = 0, hi = 0, growth = 0;
+    for (int n = 0; n < 64; ++n)
+        for (int i = 0; i <= n; ++i) {
+            const auto c = PageDecoder::coefficients(i, n);
+            std::int64_t sum = 0;
+            for (const auto v : c) {
+                lo = std::min(lo, v);
+                hi = std::max(hi, v);
+                sum += std::abs(v);
+            }
+            growth = std::max(growth, sum);
+        }
+    CHECK(lo == -5170);
+    CHECK(hi == 17307);
+    CHECK(growth == 26724);
+    // Node channels are below 2^23 in magnitude; each pass grows them by growth / 2^14 at most.
+    const std::int64_t node = (std::int64_t(1) << 23) - 1;
+    const std::int64_t sum1 = growth * node + 8192, r = PageDecoder::floorShift14(sum1);
+    const std::int64_t sum2 = growth * r + 8192, q = PageDecoder::floorShift14(sum2);
+    CHECK(sum1 < (std::int64_t(1) << 38)); // 39 bits signed
+    CHECK(r <= 13682688);
+    CHECK(r < (std::int64_t(1) << 24)); // s25
+    CHECK(r >= (std::int64_t(1) << 23)); // beyond s24: saturating there would change outputs
+    CHECK(sum2 < (std::int64_t(1) << 39)); // 40 bits signed
+    CHECK(q <= 22317881);
+    CHECK(q < (std::int64_t(1) << 25)); // s26
+}
