@@ -403,7 +403,7 @@ Status Streamer::frame(image::Image8& out)
     if (!irq)
         return fail(irq.error());
     // A view moved (set view) whose LUT is ready: in from this frame on.
-    if (auto s = swapPendingViews(false); !s)
+    if (auto s = swapPendingViews(); !s)
         return s;
     // A camera up whose receiver holds no frame yet (its first frame lost) is waited for, a
     // frame period at a time: its health check restarts the receive path and, after a few

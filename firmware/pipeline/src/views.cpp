@@ -200,15 +200,15 @@ Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
     return ok();
 }
 
-Status Streamer::swapPendingViews(bool wait)
+Status Streamer::swapPendingViews()
 {
     for (std::size_t v = 0; v < views_.size(); ++v) {
         View& view = views_[v];
         if (!view.pending)
             continue;
         PendingView& p = *view.pending;
-        // A build in progress is left for a later frame (unless asked to wait).
-        if (!wait && !p.done.load())
+        // A build in progress is left for a later frame.
+        if (!p.done.load())
             continue;
         if (p.thread.joinable())
             p.thread.join();

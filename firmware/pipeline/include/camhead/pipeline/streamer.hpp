@@ -211,7 +211,7 @@ private:
         std::array<const hal::DmaBuffer*, 2> framebuffers{};
         std::shared_ptr<PendingView> pending;
     };
-    Status swapPendingViews(bool wait);
+    Status swapPendingViews(); // at a frame's start: the moves whose LUT is built
     std::vector<View> views_;
     std::vector<std::pair<std::string, std::string>> events_;
 };
