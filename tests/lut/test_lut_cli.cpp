@@ -157,6 +157,11 @@ TEST_CASE("camhead-lut build --lut-format v2: info, verify against the rig and a
     CHECK(lutTool(smallBuild(s, "x.lut") + " --lut-format v3").status == 2);
     CHECK(lutTool(smallBuild(s, "x.lut") + " --lut-format v2 --tile 24").status == 2);
     CHECK(lutTool(smallBuild(s, "x.lut") + " --tile 32").status == 2);
+    const auto tooWide = lutTool("build --rig " + ring8 + " --projection equirect --width 4104 --height 32 --out " +
+                                 s.q("x.lut") + " --lut-format v2");
+    CHECK(tooWide.status == 2);
+    CHECK(contains(tooWide, "4096x2048 maximum"));
+    CHECK_FALSE(std::filesystem::exists(s.dir / "x.lut"));
     CHECK(lutTool("verify " + s.q("v1.lut") + " --rig " + ring8 + " --against " + s.q("v1.lut")).status == 2);
     // Another rig's v2 LUT does not verify.
     const auto other = lutTool("verify " + s.q("v2.lut") + " --rig " + quote((rigs / "ring4-mixed-320.json").string()));

@@ -61,7 +61,8 @@ const char* const kUsage = R"(usage:
   camhead-lut verify --partition DIR [--lut FILE.lut] [--rig FILE [--format F]] [--json]
       (the source LUT defaults to the one the manifest names)
   camhead-lut --version
-a LUT holds at most 1 GiB of entries (W x H x K x 8 bytes: 8192x4096 with K=4)
+a LUT holds at most 1 GiB of entries (W x H x K x 8 bytes: 8192x4096 with K=4); a v2 LUT is
+at most 4096x2048 (one stitcher's max_out_width x max_out_height), its cameras at most 4096 px
 exit status: 0 ok, 1 failure (including a verify mismatch), 2 usage
 )";
 
@@ -342,6 +343,13 @@ int runBuild(int argc, char** argv)
                          " needs " + std::to_string(entryBytes >> 20) +
                          " MiB of LUT entries, more than the " +
                          std::to_string(lut::kMaxLutEntryBytes >> 20) + " MiB maximum"};
+    // A v2 LUT is one stitcher's output at most (its reader refuses more), refused before the
+    // v1 reference is built.
+    if (lutFormat == "v2" && (params.width > lut::MeshFormat::kMaxWidth || params.height > lut::MeshFormat::kMaxHeight))
+        throw UsageError{"--width/--height: " + std::to_string(params.width) + "x" + std::to_string(params.height) +
+                         " is larger than a v2 LUT's " + std::to_string(lut::MeshFormat::kMaxWidth) + "x" +
+                         std::to_string(lut::MeshFormat::kMaxHeight) +
+                         " maximum (the stitcher's max_out_width x max_out_height)"};
     // The cameras the target design has receivers for: a bigger rig still
     // builds (the LUT may be meant for another design), with a warning.
     std::optional<int> maxDesignCameras;
