@@ -213,6 +213,21 @@ TEST_CASE("camheadd: the faults camhead-diag knows play in the daemon too; old n
     CHECK(old.out.find("0 of 8 sensors up") != std::string::npos);
 }
 
+TEST_CASE("camheadd: a LUT CRC error with views streaming reloads every LUT and goes on")
+{
+    const auto dir = scratch("crc-views");
+    const auto stats = (dir / "s.json").string();
+    auto r = run(quick + " --frames 3 --view v:10,0,60,32x16 --inject lut-crc --stats-json " + stats + " --output png:" +
+                 (dir / "png").string());
+    INFO(r.out);
+    CHECK(r.code == 0);
+    const auto s = readJson(stats);
+    CHECK(s["frames"] == 3);
+    CHECK(s["health"]["lut_crc_errors"] == 1);
+    CHECK(s["health"]["lut_reloads"] == 1);
+    CHECK(fs::exists(dir / "png" / "view-v-0003.png"));
+}
+
 TEST_CASE("camheadd: mid-stream faults are handled, counted and logged once")
 {
     const auto dir = scratch("faults");

@@ -443,8 +443,11 @@ Status Streamer::frame(image::Image8& out)
         // Errc::mismatch is the stitcher's LUT CRC check: reload and stitch again.
         if (s.error().code() != Errc::mismatch)
             return s;
-        event("lut_crc_errors", s.error().message() + "; reloading the LUT");
+        event("lut_crc_errors", s.error().message() + "; reloading the LUTs");
+        // The failing job may be the panorama's or a view's: reload every one.
         if (auto r = uploadLut(); !r)
+            return fail(Error(r.error()).context("LUT reload"));
+        if (auto r = reloadViewLuts(); !r)
             return fail(Error(r.error()).context("LUT reload"));
         count("lut_reloads");
         if (auto again = stitcher_->stitch(sources, framePeriod_); !again)

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <numbers>
 #include <thread>
 
@@ -152,19 +153,6 @@ Status Streamer::buildViews()
     return ok();
 }
 
-Status Streamer::rebuildViews()
-{
-    const calib::Rig working = workingRig();
-    for (std::size_t v = 0; v < views_.size(); ++v) {
-        View& view = views_[v];
-        if (auto s = view.luts.buildGrid(working, view.config.grid(), viewKey(view.config), config_, maxK()); !s)
-            return fail(Error(s.error()).context("view " + view.config.name));
-        if (auto s = stitcher_->replaceViewLut(v, view.luts.file(), unsigned(maxK())); !s)
-            return fail(Error(s.error()).context("view " + view.config.name));
-    }
-    return ok();
-}
-
 // A move's LUT, built on its own thread from copies of everything it reads; its warnings are
 // kept and replayed as events on the frame loop's thread when it is swapped in.
 struct Streamer::PendingView {
@@ -181,6 +169,34 @@ struct Streamer::PendingView {
     }
 };
 
+Status Streamer::rebuildViews()
+{
+    const calib::Rig working = workingRig();
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+        View& view = views_[v];
+        if (auto s = view.luts.buildGrid(working, view.config.grid(), viewKey(view.config), config_, maxK()); !s)
+            return fail(Error(s.error()).context("view " + view.config.name));
+        if (auto s = stitcher_->replaceViewLut(v, view.luts.file(), unsigned(maxK())); !s)
+            return fail(Error(s.error()).context("view " + view.config.name));
+        // A move still building read the old rig and settings: start it again from these (its
+        // LUT would otherwise come in later with the old blend or camera set).
+        if (view.pending) {
+            const ViewConfig target = view.pending->target;
+            if (auto s = moveView(view.config.name, target); !s)
+                return s;
+        }
+    }
+    return ok();
+}
+
+Status Streamer::reloadViewLuts()
+{
+    for (std::size_t v = 0; v < views_.size(); ++v)
+        if (auto s = stitcher_->replaceViewLut(v, views_[v].luts.file(), unsigned(maxK())); !s)
+            return fail(Error(s.error()).context("view " + views_[v].config.name));
+    return ok();
+}
+
 Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
 {
     auto found = std::find_if(views_.begin(), views_.end(), [&](const View& v) { return v.config.name == name; });
@@ -193,7 +209,13 @@ Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
     pending->target.hfov = moved.hfov;
     // Everything the build reads, copied: the frame loop goes on meanwhile.
     pending->thread = std::thread([p = pending.get(), working = workingRig(), config = config_, k = maxK()] {
-        p->built = p->luts.buildGrid(working, p->target.grid(), viewKey(p->target), config, k);
+        // Nothing may leave the thread (an escaping exception is std::terminate, the daemon
+        // gone without standby): a failed allocation is a failed move.
+        try {
+            p->built = p->luts.buildGrid(working, p->target.grid(), viewKey(p->target), config, k);
+        } catch (const std::exception& e) {
+            p->built = fail(Errc::no_memory, std::string("building the view's LUT: ") + e.what());
+        }
         p->done.store(true);
     });
     found->pending = std::move(pending); // a previous pending move is joined and dropped

@@ -167,6 +167,7 @@ private:
     calib::Rig workingRig() const; // the rig's cameras that are up, slot order
     Status buildViews();          // every view's LUT and framebuffers, added to the stitcher
     Status rebuildViews();        // every view's LUT again (a camera dropped, the blend changed)
+    Status reloadViewLuts();      // every view's LUT uploaded again as it is (after a LUT CRC error)
     Status rebuildLut(const std::string& why);
     int maxK() const;
     void event(const std::string& name, const std::string& message);
