@@ -83,6 +83,10 @@ TEST_CASE("board files: frame_sync ptp and its ptp keys", "[cluster][ptp]")
         {[](json& d) { d["frame_sync"] = "local"; }, "$.ptp: only with \"frame_sync\": \"ptp\""},
         {[](json& d) { d["ptp"]["interface"] = "eth0]\n[global"; }, "$.ptp.interface"},
         {[](json& d) { d["ptp"]["interface"] = "averyveryverylongname0"; }, "$.ptp.interface"},
+        {[](json& d) { d["ptp"]["interface"] = "global"; }, "$.ptp.interface: \"global\" is a ptp4l section name"},
+        {[](json& d) { d["ptp"]["interface"] = "unicast_master_table"; }, "$.ptp.interface"},
+        {[](json& d) { d["ptp"]["config_dir"] = "ptp conf"; }, "$.ptp.config_dir: a path without blanks"},
+        {[](json& d) { d["ptp"]["config_dir"] = "ptp\nrm -rf /"; }, "$.ptp.config_dir"},
         {[](json& d) { d["ptp"].erase("interface"); }, "$.ptp.interface"},
         {[](json& d) { d["ptp"]["domain"] = 128; }, "$.ptp.domain"},
         {[](json& d) { d["ptp"]["clock"] = "boss"; }, "$.ptp.clock: \"boss\" is not one of auto, master, slave"},
@@ -112,6 +116,12 @@ TEST_CASE("ptp4l and phc2sys config files the firmware writes", "[cluster][ptp]"
     REQUIRE(board);
     const auto& ptp = *board->ptp;
     const auto conf = cluster::ptp4lConfig(ptp, "conc");
+    // A board name is not checked by the board reader: a newline in it must not end the
+    // header's comment and add options.
+    const auto injected = cluster::ptp4lConfig(ptp, "x\n[global]\nfree_running 1\n#");
+    CHECK(injected.find("\nfree_running") == std::string::npos);
+    CHECK(injected.find("\n[global]") == injected.rfind("\n[global]")); // the file's own section only
+    CHECK(cluster::phc2sysConfig(ptp, "a\rb\nc").find("\nc") == std::string::npos);
     CHECK_THAT(conf, Catch::Contains("[global]\ndomainNumber 24\npriority1 128\nslaveOnly 0\n"));
     CHECK_THAT(conf, Catch::Contains("time_stamping hardware\nnetwork_transport UDPv4\ndelay_mechanism E2E\n"));
     CHECK_THAT(conf, Catch::Contains("logSyncInterval -3\n[eth0]\nmasterOnly 1\n"));

@@ -431,6 +431,9 @@ void readPtp(Reader& r, const json& root, Board& board)
                         });
     if (!r.failed() && !nameOk)
         r.problem("$.ptp.interface", "\"" + desc.interface + "\" is not an interface name (1..15 of A-Z a-z 0-9 . _ -)");
+    // ptp4l's section names: [IFACE] with one of these would merge into or open the wrong section.
+    if (!r.failed() && (desc.interface == "global" || desc.interface == "unicast_master_table"))
+        r.problem("$.ptp.interface", "\"" + desc.interface + "\" is a ptp4l section name, not an interface");
     desc.domain = static_cast<int>(r.integer(*ptp, "$.ptp", "domain", false, 0, 127));
     desc.priority1 = static_cast<int>(r.integer(*ptp, "$.ptp", "priority1", false, 128, 255));
     const auto pick = [&](const char* key, const std::vector<std::string>& names, const std::string& fallback) {
@@ -460,6 +463,12 @@ void readPtp(Reader& r, const json& root, Board& board)
     const std::string dir = r.string(*ptp, "$.ptp", "config_dir", false, desc.configDir.string());
     if (!r.failed() && dir.empty())
         r.problem("$.ptp.config_dir", "an empty path");
+    // The directory lands in the commands file's lines and ptp4l's: no blank or control character
+    // may split or end one.
+    if (!r.failed() && std::any_of(dir.begin(), dir.end(), [](char c) {
+            return static_cast<unsigned char>(c) <= 0x20 || c == 0x7f;
+        }))
+        r.problem("$.ptp.config_dir", "a path without blanks or control characters");
     if (r.failed())
         return;
     desc.configDir = board.file.parent_path() / dir; // an absolute dir stays as it is

@@ -31,7 +31,12 @@ const char* transportName(board::PtpDesc::Transport t)
 
 std::string header(const std::string& boardName, const char* program)
 {
-    return "# " + std::string(program) + " for camhead board " + boardName +
+    // The board's name is not checked by the board file's reader: a newline in it would end
+    // this comment and let the rest be read as options. Only printable ASCII goes in.
+    std::string name;
+    for (char c : boardName)
+        name += static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f ? c : '?';
+    return "# " + std::string(program) + " for camhead board " + name +
            " (frame_sync \"ptp\"): written by camheadd from the board file's \"ptp\"; edits are overwritten\n";
 }
 
