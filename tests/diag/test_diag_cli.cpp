@@ -809,6 +809,7 @@ TEST_CASE("budget: DDR traffic and DMA memory from the board file, exit 1 when t
         CHECK(diag(std::string("--board zed-ring8 budget ") + bad).status == 2);
     // --lut FILE that is missing or not a LUT: usage errors.
     CHECK(diag("--board zed-ring8 budget --lut /nonexistent.lut").status == 2);
+    CHECK(diag("--board zed-ring8 budget --lut /dev/zero").status == 2); // refused, not read
     CHECK(diag("--board zed-ring8 budget --lut " + std::string(CAMHEAD_SOURCE_DIR) + "/README.md").status == 2);
     auto unknown = diag("--board zed-ring8 budget --ddr lpddr5");
     CHECK(unknown.status == 2);

@@ -86,7 +86,8 @@ json reportJson(const budget::Report& r)
                 {"lut_v1_bytes_per_output_pixel", r.lutV1BytesPerOutputPixel},
                 {"ddr_bytes_per_output_pixel", r.ddrBytesPerOutputPixel},
                 {"memory", memory},
-                {"dma_pool_bytes", r.poolBytes}};
+                {"dma_pool_bytes", r.poolBytes},
+                {"what_if", bool(r.mode.ringBytesPerPixel || (r.mode.lutFileBytes && r.mode.lutFormat != 1))}};
     if (r.ddr) {
         doc["ddr"] = {{"name", r.ddr->name},
                       {"description", r.ddr->description},
@@ -118,12 +119,16 @@ void printReport(const budget::Report& r)
     if (r.mode.lutFileBytes && r.mode.lutFormat != 1)
         std::printf("  LUT format v%d: %.3f B per output pixel against %.2f B in v1 (%.1fx less)\n", r.mode.lutFormat,
                     r.lutBytesPerOutputPixel, r.lutV1BytesPerOutputPixel, r.lutV1BytesPerOutputPixel / r.lutBytesPerOutputPixel);
+    // A what-if (--ring-bytes, a v2 --lut) judges a design that does not exist yet: say so on
+    // the verdict and the pool, not only on the traffic lines.
+    const bool whatIf = r.mode.ringBytesPerPixel || (r.mode.lutFileBytes && r.mode.lutFormat != 1);
+    const char* whatIfNote = whatIf ? " (what-if)" : "";
     if (r.ddr)
         std::printf("  %s: peak %s GB/s, usable %s GB/s at %.0f %% efficiency: %.0f %% used, %s; up to %.1f fps "
-                    "fit\n",
+                    "fit%s\n",
                     std::string(r.ddr->name).c_str(), gb(r.ddr->peakBytesPerSecond()).c_str(),
                     gb(r.usableBytesPerSecond).c_str(), r.mode.ddrEfficiency * 100, r.utilisation * 100,
-                    r.fits ? "fits" : "DOES NOT FIT", r.maxFps);
+                    r.fits ? "fits" : "DOES NOT FIT", r.maxFps, whatIfNote);
     else
         std::printf("  no DDR named by the board: give --ddr %s to check a limit\n",
                     board::ddrPresetNames().c_str());
@@ -131,8 +136,8 @@ void printReport(const budget::Report& r)
     for (const auto& m : r.memory)
         std::printf("  %-25s %5llu %14s %7s\n", m.name.c_str(), static_cast<unsigned long long>(m.count),
                     mib(m.bytes).c_str(), mib(m.total()).c_str());
-    std::printf("  u-dma-buf pool (1 MiB aligned)          %10s MiB (%llu bytes)\n", mib(r.poolBytes).c_str(),
-                static_cast<unsigned long long>(r.poolBytes));
+    std::printf("  u-dma-buf pool (1 MiB aligned)          %10s MiB (%llu bytes)%s\n", mib(r.poolBytes).c_str(),
+                static_cast<unsigned long long>(r.poolBytes), whatIfNote);
 }
 
 } // namespace
@@ -200,7 +205,12 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
     }
     if (const auto* file = option("--lut")) {
         // The LUT's own panorama size and K; --size and --k, when given, must agree with it.
-        auto bytes = readFileLimited(*file, std::size_t(1) << 31);
+        // 512 MiB: twice the largest LUT one stitcher holds (4096 x 2048 x 4 contributions x 8 B).
+        if (auto regular = requireRegularFile(*file); !regular) {
+            failWith(regular.error());
+            return exitUsage;
+        }
+        auto bytes = readFileLimited(*file, std::size_t(1) << 29);
         if (!bytes) {
             failWith(bytes.error());
             return exitUsage;
