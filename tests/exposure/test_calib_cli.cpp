@@ -180,6 +180,7 @@ TEST_CASE("camhead-calib intrinsics: the shared chessboard photos, and what it r
              {"intrinsics --rig " + shellQuote(rig.string()) + " --board 9by6 --out x.json --images a.png", "COLSxROWS"},
              {base + " --images a.png a.png", "given twice"},
              {base + " --images a.png --camera nobody", "no camera nobody"},
+             {base + " --images a.png --report " + shellQuote(rig.string()), "--report names the --out or --rig"},
          }) {
         INFO(args);
         r = calibTool(args);
@@ -202,7 +203,7 @@ TEST_CASE("camhead-calib intrinsics: the shared chessboard photos, and what it r
     REQUIRE(image::writePng(small, image::Image8{64, 48, 1, std::vector<std::uint8_t>(64 * 48, 128)}));
     r = calibTool(base + " --images " + shellQuote(small.string()));
     if (r.output.find("without OpenCV") == std::string::npos) {
-        CHECK(r.status == 2);
+        CHECK(r.status == 2); // checked as the photo is read
         CHECK(r.output.find("64x48") != std::string::npos);
     }
     CHECK_FALSE(fs::exists(out));

@@ -119,8 +119,8 @@ int intrinsicsCommand(int argc, char** argv)
     if (!cameraId.empty() && images.empty())
         throw UsageError{"--camera goes with --images (--frames holds every camera)"};
     const calib::ChessboardSpec board = boardSpec(boardText);
-    if (!reportFile.empty() && samePath(reportFile, out))
-        throw UsageError{"--report and --out name the same file"};
+    if (!reportFile.empty() && (samePath(reportFile, out) || samePath(reportFile, rigFile)))
+        throw UsageError{"--report names the --out or --rig file"};
     for (const auto& list : {images, framesDirs})
         for (std::size_t i = 0; i < list.size(); ++i) {
             for (std::size_t j = 0; j < i; ++j)
@@ -151,6 +151,10 @@ int intrinsicsCommand(int argc, char** argv)
                 return failWith("--camera: the rig has no camera " + cameraId, kExitUsage);
         }
     }
+    if (!images.empty() && rig->cameras[only].model == calib::LensModel::ftheta)
+        return failWith("camera " + rig->cameras[only].id +
+                            ": the ftheta lens has no OpenCV calibration model (pinhole or fisheye)",
+                        kExitUsage);
     if (!calib::haveTargetCalibration())
         return failWith("intrinsics: this camhead-calib was built without OpenCV (calib3d); calibrate on a host build",
                         kExitFailure);
@@ -164,6 +168,13 @@ int intrinsicsCommand(int argc, char** argv)
             if (!grey)
                 return failWith(file + ": " + grey.error().describe(),
                                 grey.error().code() == Errc::not_found ? kExitUsage : kExitFailure);
+            // Checked as each photo is read, not after all of them are held.
+            const calib::Camera& camera = rig->cameras[only];
+            if (grey->width != camera.width || grey->height != camera.height)
+                return failWith(file + " is " + std::to_string(grey->width) + "x" + std::to_string(grey->height) +
+                                    ", the rig's camera " + camera.id + " " + std::to_string(camera.width) + "x" +
+                                    std::to_string(camera.height),
+                                kExitUsage);
             views[only].push_back(std::move(*grey));
         }
         viewNames = images;
@@ -191,6 +202,13 @@ int intrinsicsCommand(int argc, char** argv)
         if (views[c].empty())
             continue;
         const calib::Camera& before = rig->cameras[c];
+        if (before.model == calib::LensModel::ftheta) { // a capture's ftheta camera: kept, the others go on
+            cameras.push_back({{"slot", c}, {"id", before.id}, {"views", views[c].size()}, {"calibrated", false},
+                               {"reason", "the ftheta lens has no OpenCV calibration model"}});
+            if (!jsonOutput)
+                std::printf("  %-8s kept: the ftheta lens has no OpenCV calibration model\n", before.id.c_str());
+            continue;
+        }
         std::vector<calib::TargetCorners> found;
         for (const auto& v : views[c]) {
             if (v.width != before.width || v.height != before.height)
