@@ -176,6 +176,8 @@ TEST_CASE("pmc's TIME_STATUS_NP: the offset, and hostile output refused", "[clus
     auto alone = *status;
     alone.gmPresent = false;
     CHECK(!cluster::checkOffset(alone, ptp)); // a slave with no master
+    ptp.clock = board::PtpDesc::Clock::automatic;
+    CHECK(!cluster::checkOffset(alone, ptp)); // an auto clock that became its own grandmaster runs free
     ptp.clock = board::PtpDesc::Clock::master;
     CHECK(cluster::checkOffset(alone, ptp)); // the grandmaster itself
 

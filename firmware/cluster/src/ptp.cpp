@@ -209,8 +209,12 @@ Result<PtpTimeStatus> parseTimeStatus(std::string_view text)
 
 Status checkOffset(const PtpTimeStatus& status, const board::PtpDesc& ptp)
 {
-    if (!status.gmPresent && ptp.clock == board::PtpDesc::Clock::slave)
-        return fail(Errc::not_found, "PTP: no grandmaster present (a slave clock follows none)");
+    // Only a clock told to be the master may be its own: an "auto" clock that lost its
+    // grandmaster and took the role runs free, and its offset 0 says nothing.
+    if (!status.gmPresent && ptp.clock != board::PtpDesc::Clock::master)
+        return fail(Errc::not_found, std::string("PTP: no grandmaster present (a") +
+                                         (ptp.clock == board::PtpDesc::Clock::slave ? " slave" : "n auto") +
+                                         " clock follows none)");
     const double offset = std::fabs(double(status.masterOffsetNs));
     if (offset > ptp.maxOffsetNs)
         return fail(Errc::mismatch, "PTP offset " + std::to_string(status.masterOffsetNs) + " ns beyond the bound of " +
