@@ -270,6 +270,10 @@ Result<PtpTimeStatus> readTimeStatus(const board::PtpDesc& ptp, int timeoutMs)
     ::waitpid(pid, &wstatus, 0);
     if (timedOut)
         return fail(Errc::timeout, "pmc: no answer within " + std::to_string(timeoutMs) + " ms");
+    // Where the spawn cannot report a failed exec (posix_spawnp under qemu-user, some libcs),
+    // the child exits 127, the shell's "command not found".
+    if (WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 127 && out.empty())
+        return fail(Errc::not_found, "pmc: cannot run it (exit status 127: not found)");
     return parseTimeStatus(out);
 }
 
