@@ -87,7 +87,7 @@ json reportJson(const budget::Report& r)
                 {"ddr_bytes_per_output_pixel", r.ddrBytesPerOutputPixel},
                 {"memory", memory},
                 {"dma_pool_bytes", r.poolBytes},
-                {"what_if", bool(r.mode.ringBytesPerPixel || (r.mode.lutFileBytes && r.mode.lutFormat != 1))}};
+                {"what_if", r.mode.whatIf()}};
     if (r.ddr) {
         doc["ddr"] = {{"name", r.ddr->name},
                       {"description", r.ddr->description},
@@ -116,13 +116,12 @@ void printReport(const budget::Report& r)
     std::printf("  %-27s %7s\n", "total", gb(r.totalBytesPerSecond).c_str());
     std::printf("  per output pixel and frame: %.2f B of LUT, %.2f B over all masters but the scan-out\n", r.lutBytesPerOutputPixel,
                 r.ddrBytesPerOutputPixel);
-    if (r.mode.lutFileBytes && r.mode.lutFormat != 1)
+    if (r.mode.lutWhatIf())
         std::printf("  LUT format v%d: %.3f B per output pixel against %.2f B in v1 (%.1fx less)\n", r.mode.lutFormat,
                     r.lutBytesPerOutputPixel, r.lutV1BytesPerOutputPixel, r.lutV1BytesPerOutputPixel / r.lutBytesPerOutputPixel);
     // A what-if (--ring-bytes, a v2 --lut) judges a design that does not exist yet: say so on
     // the verdict and the pool, not only on the traffic lines.
-    const bool whatIf = r.mode.ringBytesPerPixel || (r.mode.lutFileBytes && r.mode.lutFormat != 1);
-    const char* whatIfNote = whatIf ? " (what-if)" : "";
+    const char* whatIfNote = r.mode.whatIf() ? " (what-if)" : "";
     if (r.ddr)
         std::printf("  %s: peak %s GB/s, usable %s GB/s at %.0f %% efficiency: %.0f %% used, %s; up to %.1f fps "
                     "fit%s\n",

@@ -140,7 +140,7 @@ Result<Report> compute(const board::Board& board, const calib::Rig& rig, const r
     const std::uint64_t lutV1Bytes =
         lut::LutFormat::headerBytes(cameras.size()) + pixels * std::uint64_t(mode.k) * lut::LutFormat::kEntryBytes;
     const std::uint64_t lutBytes = mode.lutFileBytes ? mode.lutFileBytes : lutV1Bytes;
-    const bool lutWhatIf = mode.lutFileBytes && mode.lutFormat != 1;
+    const bool lutWhatIf = mode.lutWhatIf();
     // Two LUTs: a rebuilt one is loaded while the old one is still the stitcher's.
     report.memory.push_back({lutWhatIf ? "LUTs (v" + std::to_string(mode.lutFormat) + ", what-if)" : std::string("LUTs"), 2,
                              alignUp(lutBytes, kPageBytes)});

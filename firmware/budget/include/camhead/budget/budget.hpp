@@ -48,6 +48,11 @@ struct Mode {
     // on the CPU, so today's stitcher still reads and holds the v1 size.
     std::uint64_t lutFileBytes = 0;
     int lutFormat = 1;
+
+    // The mode names a design that does not exist yet: the LUT of a format the stitcher does
+    // not read, or rings of another pixel size.
+    bool lutWhatIf() const { return lutFileBytes && lutFormat != 1; }
+    bool whatIf() const { return ringBytesPerPixel || lutWhatIf(); }
 };
 
 struct Traffic {
