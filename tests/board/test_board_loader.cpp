@@ -89,6 +89,36 @@ TEST_CASE("a sensor address above 0x7f names the JSON path", "[board]")
     CHECK(errorOf(doc) == prefix + "$.sensors[2].address: 0x90 is above the maximum 0x7f");
 }
 
+TEST_CASE("a misspelt key inside memory, hdmi or an IP window is refused, not ignored", "[board]")
+{
+    auto doc = emuRing8();
+    doc["memory"]["emu_szie"] = "0x1000000";
+    CHECK(errorOf(doc) == prefix + "$.memory.emu_szie: unknown key");
+    doc = emuRing8();
+    doc["memory"]["udmabuf"] = "udmabuf0"; // a real board's key on an emulated one
+    CHECK(errorOf(doc) == prefix + "$.memory.udmabuf: unknown key");
+    doc = emuRing8();
+    doc["hdmi"]["hpd_gipo"] = "HDMI_HPD";
+    CHECK(errorOf(doc) == prefix + "$.hdmi.hpd_gipo: unknown key");
+    doc = emuRing8();
+    doc["ip"] = {{"stitcher", {{"uoi", "uio3"}}}};
+    CHECK(errorOf(doc) == prefix + "$.ip.stitcher.uoi: unknown key");
+    doc = emuRing8();
+    doc["memory"]["description"] = "512 MiB of emulated DDR";
+    CHECK(parseVariant(doc));
+}
+
+TEST_CASE("a board file with a key twice in one object is refused", "[board][json]")
+{
+    std::string text = emuRing8().dump(2);
+    const auto at = text.find("\"emu_size\"");
+    REQUIRE(at != std::string::npos);
+    text.insert(at, "\"emu_size\": \"0x100000\",\n    ");
+    auto board = parseBoard(text, bspDir / "emu-ring8" / "variant.json");
+    REQUIRE_FALSE(board);
+    CHECK(board.error().message() == prefix + "$.memory.emu_size: the key appears twice in its object");
+}
+
 TEST_CASE("two sensors at one address on one mux channel are refused", "[board]")
 {
     auto doc = emuRing8();
@@ -239,6 +269,18 @@ TEST_CASE("a document nested deeper than the limit is refused before parsing", "
     auto nul = parseJsonDocument(std::string("{\"cmd\":\"status\"}\0garbage", 24), "n.json");
     REQUIRE_FALSE(nul);
     CHECK(nul.error().message() == "n.json: not valid JSON: a NUL byte at offset 16");
+    // Two equal keys in one object: nlohmann keeps the last; the document is refused instead,
+    // naming the key's path (array indices count values, nested objects and arrays too).
+    auto twice = parseJsonDocument(R"({"a": [1, {"b": 2}, {"c": [0], "d": 1, "d": 2}]})", "t.json");
+    REQUIRE_FALSE(twice);
+    CHECK(twice.error().code() == Errc::parse);
+    CHECK(twice.error().message() == "t.json: $.a[2].d: the key appears twice in its object");
+    auto top = parseJsonDocument(R"({"x": {"y": 1}, "x": 3})", "x.json");
+    REQUIRE_FALSE(top);
+    CHECK(top.error().message() == "x.json: $.x: the key appears twice in its object");
+    // Equal keys in different objects, and a scalar document, are fine.
+    CHECK(parseJsonDocument(R"([{"k": 1}, {"k": 2}, {"o": {"k": 3}}])", "k.json"));
+    CHECK(parseJsonDocument("5", "five.json"));
 
     // Through a board file: the value of clock_hz nested 100000 deep.
     auto doc = emuRing8();

@@ -287,6 +287,7 @@ void readIpWindows(Reader& r, const json& root, Board& board, const regs::Design
         }
         IpWindowDesc window;
         window.instance = instance;
+        r.onlyKeys(desc, path, {"uio", "phys", "description"});
         window.uio = r.string(desc, path, "uio", false);
         if (r.member(desc, path, "phys", false))
             window.phys = r.integer(desc, path, "phys", true, 0, ~0ull);
@@ -313,6 +314,11 @@ void readMemory(Reader& r, const json& root, Board& board)
     const json* memory = r.member(root, "$", "memory", true);
     if (!memory)
         return;
+    // The keys of the other kind of board are refused, not ignored: a udmabuf on an emulated
+    // board (or emu_size on a real one) would otherwise read as configured.
+    r.onlyKeys(*memory, "$.memory",
+               board.emulated ? std::set<std::string>{"emu_base", "emu_size", "ddr", "description"}
+                              : std::set<std::string>{"udmabuf", "ddr", "description"});
     if (board.emulated) {
         board.memory.emuBase = r.integer(*memory, "$.memory", "emu_base", true, 0, ~0ull);
         board.memory.emuSize = r.integer(*memory, "$.memory", "emu_size", true, 0, 1ull << 34);
@@ -336,6 +342,8 @@ void readHdmi(Reader& r, const json& root, Board& board)
     if (!desc)
         return;
     HdmiDesc hdmi;
+    r.onlyKeys(*desc, "$.hdmi",
+               {"transmitter", "bus", "address", "edid_address", "hpd_gpio", "emu_monitor_edid", "description"});
     hdmi.transmitter = r.string(*desc, "$.hdmi", "transmitter", true);
     hdmi.bus = r.string(*desc, "$.hdmi", "bus", true);
     hdmi.address = static_cast<std::uint8_t>(r.integer(*desc, "$.hdmi", "address", false, 0x39, 0x7f));

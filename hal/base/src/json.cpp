@@ -2,6 +2,9 @@
 #include "camhead/base/json.hpp"
 
 #include <cmath>
+#include <set>
+#include <string>
+#include <vector>
 
 namespace camhead {
 
@@ -74,6 +77,24 @@ std::size_t tooDeepLine(const std::string& text)
     return 0;
 }
 
+// One open object or array of the document being parsed: its keys so far (objects), the key
+// or index being read, and how many values it holds so far (arrays).
+struct Scope {
+    bool isObject = false;
+    std::set<std::string> keys;
+    std::string key;
+    std::size_t index = 0;
+};
+
+// "$.sensors[2]" for the scopes enclosing the key being read.
+std::string scopePath(const std::vector<Scope>& scopes)
+{
+    std::string path = "$";
+    for (std::size_t i = 0; i + 1 < scopes.size(); ++i)
+        path += scopes[i].key;
+    return path;
+}
+
 } // namespace
 
 Result<json> parseJsonDocument(const std::string& text, const std::string& source)
@@ -85,8 +106,41 @@ Result<json> parseJsonDocument(const std::string& text, const std::string& sourc
     // nlohmann's lexer ends the input at a NUL byte: "{...}\0anything" would parse as "{...}".
     if (const auto nul = text.find('\0'); nul != std::string::npos)
         return fail(Errc::parse, source + ": not valid JSON: a NUL byte at offset " + std::to_string(nul));
+    // nlohmann keeps the last of two equal keys: {"gain": 1, "gain": 8} would silently read 8.
+    // A parse callback sees every key; the first duplicate is reported with its path.
+    std::vector<Scope> scopes;
+    std::string duplicate;
+    const auto noteKeys = [&](int, json::parse_event_t event, json& parsed) {
+        switch (event) {
+        case json::parse_event_t::object_start:
+        case json::parse_event_t::array_start:
+            if (!scopes.empty() && !scopes.back().isObject)
+                scopes.back().key = "[" + std::to_string(scopes.back().index) + "]";
+            scopes.push_back({event == json::parse_event_t::object_start, {}, {}, 0});
+            break;
+        case json::parse_event_t::key:
+            if (!scopes.back().keys.insert(parsed.get<std::string>()).second && duplicate.empty())
+                duplicate = scopePath(scopes) + "." + parsed.get<std::string>();
+            scopes.back().key = "." + parsed.get<std::string>();
+            break;
+        case json::parse_event_t::object_end:
+        case json::parse_event_t::array_end:
+            scopes.pop_back();
+            if (!scopes.empty())
+                ++scopes.back().index;
+            break;
+        case json::parse_event_t::value:
+            if (!scopes.empty())
+                ++scopes.back().index;
+            break;
+        }
+        return true;
+    };
     try {
-        return json::parse(text);
+        json document = json::parse(text, noteKeys);
+        if (!duplicate.empty())
+            return fail(Errc::parse, source + ": " + duplicate + ": the key appears twice in its object");
+        return document;
     } catch (const json::exception& e) {
         // what() is "[json.exception.parse_error.101] parse error at line L, column C: ...",
         // or out_of_range.406 for a number that overflows a double (1e999): every nlohmann
