@@ -96,6 +96,22 @@ TEST_CASE("y4m header: the frame rate is the exact fraction, not a millihertz ro
     CHECK(probe == "r_frame_rate=12500000/416711\n");
 }
 
+TEST_CASE("y4m: a frame that does not reach the file fails its own write, not the close")
+{
+    // /dev/full takes nothing (ENOSPC). A 16x8 frame (198 bytes) fits stdio's buffer: before
+    // each frame was flushed, write() succeeded and the frame was counted as written.
+    if (!std::filesystem::exists("/dev/full"))
+        return;
+    auto sink = makeSink("y4m:/dev/full", {});
+    REQUIRE(sink);
+    auto opened = (*sink)->open(16, 8, 30.0);
+    REQUIRE_FALSE(opened);
+    CHECK(opened.error().message().find("y4m:/dev/full: writing /dev/full: No space left on device") == 0);
+    auto written = (*sink)->write(pattern(16, 8), 1);
+    REQUIRE_FALSE(written);
+    CHECK(written.error().message().find("y4m:/dev/full: writing /dev/full") != std::string::npos);
+}
+
 TEST_CASE("png snapshots go through a unique temporary: a stale or foreign FILE.tmp does not stop them")
 {
     const auto dir = scratch("png-atomic");

@@ -386,9 +386,12 @@ public:
     bool usesStdout() const override { return path_ == "-"; }
 
 private:
+    // Written through and flushed: a frame counted as written has reached the file or pipe (a
+    // small frame left in stdio's buffer failed only at close, after it was counted: y4m:/dev/full),
+    // and a reader on a pipe gets every frame whole as it is made.
     Status put(const void* data, std::size_t size)
     {
-        if (std::fwrite(data, 1, size, file_) != size)
+        if (std::fwrite(data, 1, size, file_) != size || std::fflush(file_) != 0)
             return fail(Errc::io, spec_ + ": writing " + (path_ == "-" ? "standard output" : path_) + ": " +
                                       std::strerror(errno));
         return ok();
