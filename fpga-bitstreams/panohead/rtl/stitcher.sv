@@ -78,10 +78,19 @@
 //     nearest contribution, saturating), not the bus traffic (the CRC pass and the cache
 //     change that); PERF_DDR_WR_BYTES = W*H*bpp.
 //
+// Read master: up to 8 bursts in flight (one ID, answered in order), fed by three requesters
+// in priority order: the pixel loop's cache miss, the LUT ring (32 words, refilled in bursts
+// of <= 16 while there is room, so the LUT entries and the CRC pass stream ahead of their
+// use) and the prefetcher, which decodes the LUT entries up to 8 words ahead of the pixel
+// loop and requests the source lines their taps will read (only those: a tap of weight 0 is
+// not prefetched either).
 // Source cache: direct-mapped, 2^CACHE_INDEX_BITS lines of 64 bytes (one 8-beat burst,
-// 64-byte aligned), tagged by bus address, invalidated at every start (the sources change
-// every frame). Hits and misses (one per 8-byte word looked up) on dbg_cache_hits/misses:
-// the register map has no counters for them.
+// 64-byte aligned), tagged by bus address, a line valid or pending (requested, in flight),
+// invalidated at every start (the sources change every frame). Hits and misses (one per
+// 8-byte word looked up by the pixel loop: a word whose line is still in flight is a miss)
+// on dbg_cache_hits/misses: the register map has no counters for them. A line the prefetcher
+// replaces while the pixel loop still wants it is fetched again (the source ratio of the
+// throughput table counts it).
 //
 // OUT_INDEX and RESPONSE_INDEX are written by the core too (the flip, the auto-increment)
 // and the generated bank has no hardware write for rw registers: the core keeps both and
@@ -232,70 +241,89 @@ module stitcher #(
     end
 
     // ---------------------------------------------------------------- AXI4 read engine
-    // One burst at a time; beats are routed by rd_dest (0: LUT word buffer, 1: cache line).
-    typedef enum logic [1:0] {RD_IDLE, RD_ADDR, RD_DATA} rd_state_t;
-    rd_state_t   rd_state;
-    logic        rd_req, rd_dest_req, rd_dest;
-    logic [31:0] rd_req_addr;
-    logic [4:0]  rd_req_beats;
-    logic [3:0]  rd_beat;
-    logic        rd_err;       // sticky within a frame
-    logic        rd_err_clear;
-    logic        beat_in;
-    assign beat_in = rd_state == RD_DATA && m_axi_rvalid;
+    // Up to RD_SLOTS bursts in flight, answered in order (one ID): a FIFO keeps each accepted
+    // burst's destination (0: the LUT ring, 1: cache line rf_idx) and its last beat. At most
+    // one request a cycle, by priority: the pixel loop's cache miss (dm_go), the LUT ring's
+    // next burst (lut_go), the prefetcher's source line (pf_go). The read port answers
+    // whatever it was asked for; the bus never waits on the datapath (RREADY is high while a
+    // burst is in flight: the ring and the cache always have the room requested).
+    localparam int unsigned RD_SLOTS = 8;
+    localparam int unsigned TAGW = 26 - CIB;
+    logic [3:0]     rf_wr, rf_rd;          // FIFO pointers, count rf_wr - rf_rd
+    logic           rf_dest [RD_SLOTS];
+    logic [CIB-1:0] rf_idx [RD_SLOTS];
+    logic [3:0]     rf_last [RD_SLOTS];    // beats - 1
+    logic [3:0]     rd_beat;
+    logic           rd_err;                // sticky within a frame
+    logic           rd_err_clear;
+    logic           rd_quiet, beat_in, beat_last, head_dest, fill_done;
+    logic [CIB-1:0] head_idx;
+    assign rd_quiet = rf_wr == rf_rd;
+    assign head_dest = rf_dest[rf_rd[2:0]];
+    assign head_idx = rf_idx[rf_rd[2:0]];
+    assign beat_in = m_axi_rvalid && !rd_quiet;
+    assign beat_last = beat_in && (m_axi_rlast || rd_beat == rf_last[rf_rd[2:0]]);
+    assign fill_done = beat_last && head_dest;
     assign m_axi_arsize = 3'd3;
     assign m_axi_awsize = 3'd3;
     assign m_axi_awburst = 2'b01;
     assign m_axi_bready = 1'b1;
     assign m_axi_arburst = 2'b01;
-    assign m_axi_rready = rd_state == RD_DATA;
-    assign m_axi_arvalid = rd_state == RD_ADDR;
+    assign m_axi_rready = !rd_quiet;
+    // the requests of this cycle (set below) and the one granted
+    logic           req_free, dm_req, pf_req, lut_req, dm_go, pf_go, lut_go;
+    logic [31:0]    req_addr;
+    logic [4:0]     req_beats;
+    logic [CIB-1:0] req_idx;
+    assign req_free = !m_axi_arvalid && 4'(rf_wr - rf_rd) < 4'(RD_SLOTS);
+    assign dm_go = req_free && dm_req;
+    assign lut_go = req_free && !dm_req && lut_req;
+    assign pf_go = req_free && !dm_req && !lut_req && pf_req;
     always_ff @(posedge aclk) begin
         if (!aresetn) begin
-            rd_state <= RD_IDLE;
+            m_axi_arvalid <= 1'b0;
             m_axi_araddr <= 32'd0;
             m_axi_arlen <= 8'd0;
-            rd_dest <= 1'b0;
+            rf_wr <= 4'd0;
+            rf_rd <= 4'd0;
             rd_beat <= 4'd0;
             rd_err <= 1'b0;
         end else begin
             if (rd_err_clear) rd_err <= 1'b0;
-            case (rd_state)
-                RD_IDLE: if (rd_req) begin
-                    m_axi_araddr <= rd_req_addr;
-                    m_axi_arlen <= {4'd0, 4'(rd_req_beats - 5'd1)};
-                    rd_dest <= rd_dest_req;
-                    rd_beat <= 4'd0;
-                    rd_state <= RD_ADDR;
-                end
-                RD_ADDR: if (m_axi_arready) rd_state <= RD_DATA;
-                default: if (m_axi_rvalid) begin
-                    if (m_axi_rresp != 2'b00) rd_err <= 1'b1;
-                    rd_beat <= rd_beat + 4'd1;
-                    if (m_axi_rlast || rd_beat == m_axi_arlen[3:0]) rd_state <= RD_IDLE;
-                end
-            endcase
+            if (m_axi_arvalid && m_axi_arready) m_axi_arvalid <= 1'b0;
+            if (dm_go || lut_go || pf_go) begin
+                m_axi_arvalid <= 1'b1;
+                m_axi_araddr <= req_addr;
+                m_axi_arlen <= {4'd0, 4'(req_beats - 5'd1)};
+                rf_dest[rf_wr[2:0]] <= !lut_go;
+                rf_idx[rf_wr[2:0]] <= req_idx;
+                rf_last[rf_wr[2:0]] <= 4'(req_beats - 5'd1);
+                rf_wr <= rf_wr + 4'd1;
+            end
+            if (beat_in) begin
+                if (m_axi_rresp != 2'b00) rd_err <= 1'b1;
+                rd_beat <= beat_last ? 4'd0 : rd_beat + 4'd1;
+                if (beat_last) rf_rd <= rf_rd + 4'd1;
+            end
         end
     end
-    logic rd_idle;
-    assign rd_idle = rd_state == RD_IDLE && !rd_req;
 
-    // LUT word buffer: the last LUT burst, consumed in order.
-    logic [63:0] lbuf [16];
-    logic [4:0]  lfill, lrd;
+    // LUT ring: 32 words, written in order by the LUT bursts (lwr), consumed in order (lrd);
+    // a burst is requested while the words buffered, in flight and asked for fit.
+    logic [63:0] lbuf [32];
+    logic [5:0]  lwr, lrd, lut_flight;
     always_ff @(posedge aclk)
-        if (beat_in && !rd_dest) lbuf[rd_beat] <= m_axi_rdata;
+        if (beat_in && !head_dest) lbuf[lwr[4:0]] <= m_axi_rdata;
 
     // Source cache
     localparam int unsigned CLINES = 1 << CIB;
     logic [63:0] cache_mem [CLINES * 8];
     logic [63:0] cache_q;
     logic [CIB+2:0] cache_raddr;
-    logic [CIB-1:0] fill_index;
-    logic [31-6-CIB:0] tags [CLINES];
-    logic [CLINES-1:0] valid;
+    logic [TAGW-1:0] tags [CLINES];
+    logic [CLINES-1:0] valid, pending;     // pending: requested, its fill in flight
     always_ff @(posedge aclk) begin
-        if (beat_in && rd_dest) cache_mem[{fill_index, rd_beat[2:0]}] <= m_axi_rdata;
+        if (beat_in && head_dest) cache_mem[{head_idx, rd_beat[2:0]}] <= m_axi_rdata;
         cache_q <= cache_mem[cache_raddr];
     end
 
@@ -326,6 +354,31 @@ module stitcher #(
         crc_word = r;
     endfunction
 
+    // A LUT entry's source position: {fx, fy, tx0, tx1, ty0, ty1}, the texel of tap 0 and the
+    // clamped neighbour (min(x0 + 1, W - 1), min(x0, W - 1), widths of the source up to 2^13).
+    function automatic logic [59:0] tap_origin(input logic [31:0] xy, input logic bil, input logic [31:0] size);
+        logic [12:0] x0, y0, wm1, hm1, x1c, y1c, x0c, y0c;
+        logic [3:0] fxo, fyo;
+        wm1 = 13'(size[15:0] - 16'd1);
+        hm1 = 13'(size[31:16] - 16'd1);
+        if (bil) begin
+            x0 = {1'b0, xy[15:4]};
+            y0 = {1'b0, xy[31:20]};
+            fxo = xy[3:0];
+            fyo = xy[19:16];
+        end else begin
+            x0 = 13'((17'(xy[15:0]) + 17'd8) >> 4);
+            y0 = 13'((17'(xy[31:16]) + 17'd8) >> 4);
+            fxo = 4'd0;
+            fyo = 4'd0;
+        end
+        x1c = ({3'd0, x0} + 16'd1 < size[15:0]) ? x0 + 13'd1 : wm1;
+        y1c = ({3'd0, y0} + 16'd1 < size[31:16]) ? y0 + 13'd1 : hm1;
+        x0c = ({3'd0, x0} < size[15:0]) ? x0 : wm1;
+        y0c = ({3'd0, y0} < size[31:16]) ? y0 : hm1;
+        tap_origin = {fxo, fyo, x0c, x1c, y0c, y1c};
+    endfunction
+
     // One step of a restoring division: {quotient bit, remainder} of a partial remainder r
     // against the divisor d (both up to 50 bits; the dividers below zero-extend theirs).
     function automatic logic [50:0] div_step(input logic [49:0] r, input logic [49:0] d);
@@ -337,7 +390,7 @@ module stitcher #(
         S_IDLE, S_HDR, S_HCHK, S_HSIZE, S_CRC, S_CRCDONE, S_CHECK, S_RECIP,
         S_PIX, S_ENT, S_DEC, S_TEX, S_W0, S_W1, S_TACC, S_NORM1, S_NORM2, S_RAD, S_SLOT,
         S_VAL, S_TM, S_DIV, S_GAM, S_PACK, S_FLUSH, S_WL_AW, S_WL_RD, S_WL_W, S_LINE,
-        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_CWF, S_WL_RD2, S_HA, S_HB, S_HDIV, S_RDIV,
+        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_WL_RD2, S_HA, S_HB, S_HDIV, S_RDIV,
         S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF, S_LOG
     } state_t;
     state_t state, lw_ret, cw_ret;
@@ -447,17 +500,74 @@ module stitcher #(
 
     assign dbg_cache_hits = hits;
     assign dbg_cache_misses = misses;
-    assign dbg_state = {b_out[3:0], m_axi_awvalid, m_axi_wvalid, rd_state, 2'd0, state};
+    assign dbg_state = {b_out[3:0], m_axi_awvalid, m_axi_wvalid, m_axi_arvalid, rd_quiet, 2'd0, state};
     assign irq = |(irq_status_q[1:0] & irq_enable_q[1:0]);
 
     // cache address split of the requested word
     logic [CIB-1:0] cw_index;
-    logic [31-6-CIB:0] cw_tag;
+    logic [TAGW-1:0] cw_tag;
     logic cw_hit;
     assign cw_index = cw_addr[6 +: CIB];
     assign cw_tag = cw_addr[31:6+CIB];
     assign cw_hit = valid[cw_index] && tags[cw_index] == cw_tag;
     assign cache_raddr = {cw_index, cw_addr[5:3]};
+
+    // Prefetcher: walks the LUT ring ahead of the pixel loop (pf_ptr, from lrd up to lwr) and
+    // requests each entry's source lines early, the ones the taps will look up: rows ty0 and
+    // (fy != 0) ty1, bytes x0 * 6 .. x0 * 6 + 5 (+ 6 with fx != 0), so nothing the pixel loop
+    // would not fetch. Phase 0 decodes an entry (camera 63 or out of range: none), phases 1-4
+    // take one candidate line a cycle: present (valid or in flight with its tag) or a line in
+    // flight at its index: skipped; else requested (waits for the grant). A line it replaces
+    // that the pixel loop still wants is fetched again on demand (the loop checks every word).
+    // At most PF_AHEAD words ahead: further, its lines replace more of those still wanted
+    localparam int unsigned PF_AHEAD = 8;
+    logic        pf_en;
+    logic [5:0]  pf_ptr;
+    logic [2:0]  pf_ph;
+    logic [31:0] pf_a0, pf_a1;             // first byte of the taps of rows ty0, ty1
+    logic [3:0]  pf_span;                  // last byte needed - first: 5 or 11
+    logic        pf_row1;
+    logic [31:0] pf_cand;
+    logic        pf_skip, pf_present;
+    logic [CIB-1:0] pf_idx;
+    logic [TAGW-1:0] pf_tag;
+    always_comb begin
+        case (pf_ph)
+            3'd1: pf_cand = pf_a0;
+            3'd3: pf_cand = pf_a1;
+            default: pf_cand = (pf_ph == 3'd2 ? pf_a0 : pf_a1) + {28'd0, pf_span};
+        endcase
+        pf_skip = (pf_ph >= 3'd3 && !pf_row1) ||
+                  (pf_ph == 3'd2 && pf_cand[31:6] == pf_a0[31:6]) || (pf_ph == 3'd4 && pf_cand[31:6] == pf_a1[31:6]);
+        pf_idx = pf_cand[6 +: CIB];
+        pf_tag = pf_cand[31:6+CIB];
+        pf_present = tags[pf_idx] == pf_tag && (valid[pf_idx] || pending[pf_idx]);
+        pf_req = pf_en && pf_ph != 3'd0 && !pf_skip && !pf_present && !pending[pf_idx];
+    end
+    always_ff @(posedge aclk) begin
+        if (!pf_en || (pf_ph == 3'd0 && 6'(pf_ptr - lrd) > 6'(lwr - lrd))) begin
+            pf_ptr <= lrd;  // idle, or the pixel loop passed it
+            pf_ph <= 3'd0;
+        end else if (pf_ph == 3'd0) begin
+            if (pf_ptr != lwr && 6'(pf_ptr - lrd) < 6'(PF_AHEAD)) begin
+                begin : pf_decode
+                    logic [37:0] e;
+                    logic [3:0] pfx, pfy;
+                    logic [12:0] x0, x1, y0, y1;
+                    e = lbuf[pf_ptr[4:0]][37:0];
+                    {pfx, pfy, x0, x1, y0, y1} = tap_origin(e[31:0], bilinear, cam_size_q);
+                    pf_a0 <= cam_base_q[e[34:32]] + {19'd0, y0} * cam_stride_q + {19'd0, x0} * 32'd6;
+                    pf_a1 <= cam_base_q[e[34:32]] + {19'd0, y1} * cam_stride_q + {19'd0, x0} * 32'd6;
+                    pf_span <= pfx != 4'd0 && x1 != x0 ? 4'd11 : 4'd5;
+                    pf_row1 <= pfy != 4'd0;
+                    pf_ph <= e[37:32] != 6'd63 && {2'd0, e[37:32]} < lut_cams && e[37:35] == 3'd0 ? 3'd1 : 3'd0;
+                end
+                pf_ptr <= pf_ptr + 6'd1;
+            end
+        end else if (pf_skip || pf_present || pending[pf_idx] || pf_go) begin
+            pf_ph <= pf_ph == 3'd4 ? 3'd0 : pf_ph + 3'd1;
+        end
+    end
 
     // contribution arithmetic (combinational helpers)
     logic [8:0] tap_w;
@@ -534,7 +644,7 @@ module stitcher #(
     assign unused_ok = &{1'b0, irq_status_q[31:2], irq_enable_q[31:2], lut_k_q[31:3], levels_q[31:20],
                          levels_q[15:12], out_index_q[31:2], out_format_q[31:3], hdr_clip_q[31:28],
                          hdr_clip_q[15:12], resp_index_q[31:12], cw_addr[2:0], div_rem[49],
-                         rad_prod[15:0], white_sq[15:0], luma_sum[1:0]};
+                         rad_prod[15:0], white_sq[15:0], luma_sum[1:0], pf_cand[5:0]};
     assign rad = rad_prod[67:64] != 4'd0 ? 48'hffff_ffff_ffff : rad_prod[63:16];
 
     // HDR merge of channel hch: code weight h(z) (u1.8; HAT, SAT or FLAT, 0 at or above
@@ -651,6 +761,29 @@ module stitcher #(
         if (lut_left < 32'd16) lut_beats = lut_left[4:0];
         if ({22'd0, to4k} < {27'd0, lut_beats}) lut_beats = to4k[4:0];
     end
+    // the request of each source: the demand miss (a line not in flight), the LUT ring's
+    // next burst (while the frame runs), the prefetcher's line
+    logic lut_fetch;
+    assign lut_fetch = state != S_IDLE && state != S_FAIL;
+    assign dm_req = state == S_CW && !cw_hit && !pending[cw_index];
+    assign lut_req = lut_fetch && lut_left != 32'd0 &&
+                     7'({1'b0, 6'(lwr - lrd)} + {1'b0, lut_flight} + {2'd0, lut_beats}) <= 7'd32;
+    always_comb begin
+        if (dm_req) begin
+            req_addr = {cw_addr[31:6], 6'd0};
+            req_beats = 5'd8;
+            req_idx = cw_index;
+        end else if (lut_req) begin
+            req_addr = lut_ptr;
+            req_beats = lut_beats;
+            req_idx = cw_index;
+        end else begin
+            req_addr = {pf_cand[31:6], 6'd0};
+            req_beats = 5'd8;
+            req_idx = pf_idx;
+        end
+    end
+
     logic [9:0] wto4k;
     assign wto4k = 10'((13'h1000 - {1'b0, wl_addr[11:0]}) >> 3);
 
@@ -659,7 +792,6 @@ module stitcher #(
 
     always_ff @(posedge aclk) begin
         irq_set <= 32'd0;
-        rd_req <= 1'b0;
         rd_err_clear <= 1'b0;
         line_we <= 1'b0;
         if (state != S_IDLE) cycles <= cycles + 32'd1;
@@ -668,7 +800,22 @@ module stitcher #(
             if (!(m_axi_bvalid && m_axi_bready)) b_out <= b_out + 16'd1;
         end else if (m_axi_bvalid && m_axi_bready) b_out <= b_out - 16'd1;
         if (m_axi_bvalid && m_axi_bready && m_axi_bresp != 2'b00) wr_err <= 1'b1;
-        if (beat_in && !rd_dest) lfill <= lfill + 5'd1;
+        // the read engine's bookkeeping: LUT ring fill, words in flight, cache line states
+        if (beat_in && !head_dest) lwr <= lwr + 6'd1;
+        lut_flight <= 6'(lut_flight + (lut_go ? {1'b0, lut_beats} : 6'd0) - ((beat_in && !head_dest) ? 6'd1 : 6'd0));
+        if (lut_go) begin
+            lut_ptr <= lut_ptr + {24'd0, lut_beats, 3'd0};
+            lut_left <= lut_left - {27'd0, lut_beats};
+        end
+        if (dm_go || pf_go) begin
+            tags[req_idx] <= dm_go ? cw_tag : pf_tag;
+            valid[req_idx] <= 1'b0;
+            pending[req_idx] <= 1'b1;
+        end
+        if (fill_done) begin
+            valid[head_idx] <= 1'b1;
+            pending[head_idx] <= 1'b0;
+        end
         if (macc_en)
             for (int c = 0; c < 3; c++)
                 acc[c] <= acc[c] + 64'(macc_a[c]) * 64'(macc_b);
@@ -702,19 +849,24 @@ module stitcher #(
             hits <= 32'd0;
             misses <= 32'd0;
             valid <= '0;
-            lfill <= 5'd0;
-            lrd <= 5'd0;
+            pending <= '0;
+            pf_en <= 1'b0;
+            lwr <= 6'd0;
+            lrd <= 6'd0;
+            if (!aresetn) lut_flight <= 6'd0;
         end else begin
             if (out_index_wr) out_index_r <= out_index_q[1:0];
             if (resp_index_wr) resp_index_r <= resp_index_q[11:0];
             else if (resp_data_wr) resp_index_r <= resp_index_r + 12'd1;
             case (state)
-                S_IDLE: if (start && rd_state == RD_IDLE && b_out == 16'd0 && !m_axi_awvalid) begin
+                S_IDLE: if (start && rd_quiet && b_out == 16'd0 && !m_axi_awvalid) begin
                     status_r <= {28'd0, status_r[STATUS_LUT_VALID_LSB], 2'b00, 1'b1};
                     cycles <= 32'd0;
                     hits <= 32'd0;
                     misses <= 32'd0;
                     valid <= '0;
+                    pending <= '0;
+                    pf_en <= 1'b0;
                     rd_err_clear <= 1'b1;
                     wr_err <= 1'b0;
                     bad_index <= 1'b0;
@@ -723,29 +875,18 @@ module stitcher #(
                     end else begin
                         lut_ptr <= lut_lo_q;
                         lut_left <= 32'd6;
-                        lfill <= 5'd0;
-                        lrd <= 5'd0;
+                        lwr <= 6'd0;
+                        lrd <= 6'd0;
                         hcount <= 3'd0;
                         lw_ret <= S_HDR;
                         state <= S_LW;
                     end
                 end
                 // ---- LUT word subroutine: lw_word <= next LUT word, then lw_ret
-                S_LW: begin
-                    if (lrd != lfill) begin
-                        lw_word <= lbuf[lrd[3:0]];
-                        lrd <= lrd + 5'd1;
-                        state <= lw_ret;
-                    end else if (rd_idle && lut_left != 32'd0) begin
-                        rd_req <= 1'b1;
-                        rd_req_addr <= lut_ptr;
-                        rd_req_beats <= lut_beats;
-                        rd_dest_req <= 1'b0;
-                        lut_ptr <= lut_ptr + {24'd0, lut_beats, 3'd0};
-                        lut_left <= lut_left - {27'd0, lut_beats};
-                        lfill <= 5'd0;
-                        lrd <= 5'd0;
-                    end
+                S_LW: if (lrd != lwr) begin
+                    lw_word <= lbuf[lrd[4:0]];
+                    lrd <= lrd + 6'd1;
+                    state <= lw_ret;
                 end
                 S_HDR: begin
                     hw[hcount] <= lw_word;
@@ -773,20 +914,20 @@ module stitcher #(
                     end else begin
                         lut_ptr <= lut_lo_q + {16'd0, header_bytes};
                         lut_left <= {3'd0, entry_bytes[31:3]};
-                        lfill <= 5'd0;
-                        lrd <= 5'd0;
+                        lwr <= 6'd0;
+                        lrd <= 6'd0;
                         crc <= 32'hffff_ffff;
                         crc_left <= {3'd0, entry_bytes[31:3]};
-                        state <= entry_bytes == 32'd0 ? S_CRCDONE : S_LW;
-                        lw_ret <= S_CRC;
+                        state <= entry_bytes == 32'd0 ? S_CRCDONE : S_CRC;
                     end
                 end
-                S_CRC: begin
-                    crc <= crc_word(crc, lw_word);
+                S_CRC: if (lrd != lwr) begin  // a word a cycle from the LUT ring
+                    crc <= crc_word(crc, lbuf[lrd[4:0]]);
+                    lrd <= lrd + 6'd1;
                     crc_left <= crc_left - 32'd1;
-                    state <= crc_left == 32'd1 ? S_CRCDONE : S_LW;
+                    if (crc_left == 32'd1) state <= S_CRCDONE;
                 end
-                S_CRCDONE: if (rd_state == RD_IDLE) begin
+                S_CRCDONE: if (rd_quiet) begin
                     crc_computed_r <= ~crc;
                     if (rd_err) `STITCHER_FAIL(ERR_CODE_CODE_DDR_READ)
                     else if (~crc != lut_crc_q) begin
@@ -848,8 +989,9 @@ module stitcher #(
                         rad_max <= 48'd0;
                         lut_ptr <= lut_lo_q + {16'd0, header_bytes};
                         lut_left <= {3'd0, entry_bytes[31:3]};
-                        lfill <= 5'd0;
-                        lrd <= 5'd0;
+                        lwr <= 6'd0;
+                        lrd <= 6'd0;
+                        pf_en <= 1'b1;
                         state <= S_RECIP;
                     end
                 end
@@ -908,27 +1050,7 @@ module stitcher #(
                     weight <= lw_word[53:39];
                     if (slot == 3'd0) ranged <= adaptive && lw_word[38];
                     gain <= lw_word[63:54];
-                    begin : decode
-                        logic [12:0] x0, y0, wm1, hm1;
-                        wm1 = 13'(cam_size_q[15:0] - 16'd1);
-                        hm1 = 13'(cam_size_q[31:16] - 16'd1);
-                        if (bilinear) begin
-                            x0 = {1'b0, lw_word[15:4]};
-                            y0 = {1'b0, lw_word[31:20]};
-                            fx <= lw_word[3:0];
-                            fy <= lw_word[19:16];
-                        end else begin
-                            x0 = 13'((17'(lw_word[15:0]) + 17'd8) >> 4);
-                            y0 = 13'((17'(lw_word[31:16]) + 17'd8) >> 4);
-                            fx <= 4'd0;
-                            fy <= 4'd0;
-                        end
-                        // min(x0 + 1, W - 1) and min(x0, W - 1), widths of the source up to 2^13
-                        tx1 <= ({3'd0, x0} + 16'd1 < cam_size_q[15:0]) ? x0 + 13'd1 : wm1;
-                        ty1 <= ({3'd0, y0} + 16'd1 < cam_size_q[31:16]) ? y0 + 13'd1 : hm1;
-                        tx0 <= ({3'd0, x0} < cam_size_q[15:0]) ? x0 : wm1;
-                        ty0 <= ({3'd0, y0} < cam_size_q[31:16]) ? y0 : hm1;
-                    end
+                    {fx, fy, tx0, tx1, ty0, ty1} <= tap_origin(lw_word[31:0], bilinear, cam_size_q);
                     tex <= 2'd0;
                     tsum[0] <= 27'd0;
                     tsum[1] <= 27'd0;
@@ -964,25 +1086,16 @@ module stitcher #(
                     end else state <= S_TACC;
                 end
                 // ---- cache word subroutine: cw_word <= word at cw_addr, then cw_ret
+                // a word not present is a miss (counted once); the line is requested (dm_req)
+                // unless in flight, and the word taken when its line is valid
                 S_CW: begin
                     if (cw_hit) begin
                         if (!cw_filled) hits <= hits + 32'd1;
                         state <= S_CWD;
-                    end else if (rd_idle) begin
-                        misses <= misses + 32'd1;
+                    end else begin
+                        if (!cw_filled) misses <= misses + 32'd1;
                         cw_filled <= 1'b1;
-                        rd_req <= 1'b1;
-                        rd_req_addr <= {cw_addr[31:6], 6'd0};
-                        rd_req_beats <= 5'd8;
-                        rd_dest_req <= 1'b1;
-                        fill_index <= cw_index;
-                        tags[cw_index] <= cw_tag;
-                        state <= S_CWF;
                     end
-                end
-                S_CWF: if (rd_state == RD_IDLE && !rd_req) begin
-                    valid[fill_index] <= 1'b1;
-                    state <= S_CW;
                 end
                 S_CWD: begin
                     cw_word <= cache_q;
@@ -1345,8 +1458,10 @@ module stitcher #(
                     pack_word <= '0;
                     state <= pv + 32'd1 == lut_h ? S_DRAIN : S_PIX;
                 end
-                S_DRAIN: if (b_out == 16'd0 && rd_state == RD_IDLE && !m_axi_awvalid && !m_axi_wvalid)
+                S_DRAIN: if (b_out == 16'd0 && rd_quiet && !m_axi_awvalid && !m_axi_wvalid) begin
+                    pf_en <= 1'b0;
                     state <= S_FIN;
+                end
                 S_FIN: begin
                     if (rd_err) `STITCHER_FAIL(ERR_CODE_CODE_DDR_READ)
                     else if (wr_err) `STITCHER_FAIL(ERR_CODE_CODE_DDR_WRITE)
