@@ -18,6 +18,9 @@
 #include "camhead/pipeline/exposure_modes.hpp"
 #include "camhead/platform/emu_head.hpp"
 #include "camhead/version.hpp"
+#include "camhead/base/file_io.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -132,6 +135,23 @@ int checkLatitudes(const app::Options& options, const calib::Rig& rig, app::Log&
     return app::exitOk;
 }
 
+// A run that ends before its Daemon exists (the platform or the bring-up refused) still writes
+// --stats-json, so a script reads exit_code and error there after every run that got past the
+// configuration checks. Returns `code`.
+int endBeforeDaemon(const app::Options& options, const board::Board& desc, app::Log& log, int code)
+{
+    if (options.statsJson.empty())
+        return code;
+    const nlohmann::json stats = {{"board", desc.name},
+                                  {"frames", 0},
+                                  {"exit_code", code},
+                                  {"error", log.firstError().empty() ? nlohmann::json() : nlohmann::json(log.firstError())}};
+    if (auto s = writeFileAtomic(options.statsJson, stats.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+        !s)
+        log.error("stats", "--stats-json " + s.error().message());
+    return code;
+}
+
 // The board, its platform and the bring-up, each step's refusal logged; then the inventory
 // and the Daemon's run. Returns the exit code.
 int run(const app::Options& options, FILE* out, app::Log& log)
@@ -205,14 +225,18 @@ int run(const app::Options& options, FILE* out, app::Log& log)
         if (const int code = checkLatitudes(options, *rig, log); code != app::exitOk)
             return code;
     }
+    // The paths last, after every check of the board and rig: they make the output
+    // directories, which a refused board must not leave behind.
+    if (const int code = app::checkBeforeBringup(options, log); code != app::exitOk)
+        return code;
     auto platform = platform::openPlatform(desc, emu);
     if (!platform) {
         log.error("platform", platform.error().describe());
-        return app::exitFailed;
+        return endBeforeDaemon(options, desc, log, app::exitFailed);
     }
     if (auto s = output::registerOutputSinks(**platform); !s) { // --output hdmi, --output uvc
         log.error("output", s.error().message());
-        return app::exitFailed;
+        return endBeforeDaemon(options, desc, log, app::exitFailed);
     }
     log.setClock(&(*platform)->clock());
     for (const auto& fault : emu.faults)
@@ -220,7 +244,8 @@ int run(const app::Options& options, FILE* out, app::Log& log)
     auto report = pipeline::bringUp(**platform);
     if (!report) {
         log.error("bringup", "bring-up refused: " + report.error().describe());
-        return report.error().code() == Errc::mismatch ? app::exitDesignMismatch : app::exitFailed;
+        return endBeforeDaemon(options, desc, log,
+                               report.error().code() == Errc::mismatch ? app::exitDesignMismatch : app::exitFailed);
     }
     app::printInventory(out, **platform, *report);
     for (const auto& s : report->sensors)
@@ -264,8 +289,6 @@ int main(int argc, char** argv)
         if (spec == "y4m:-" || spec == "y4m444:-")
             out = stderr;
     app::Log log(options.logJson, out);
-    if (const int code = app::checkBeforeBringup(options, log); code != app::exitOk)
-        return code;
     app::catchStopSignals();
     return run(options, out, log);
 }

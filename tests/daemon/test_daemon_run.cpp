@@ -164,10 +164,22 @@ TEST_CASE("camheadd: a rig whose cameras do not match the board's slots is refus
 
 TEST_CASE("camheadd: design-mismatch is refused with both ids, exit 5")
 {
-    auto r = run("--board emu-ring8 --inject design-mismatch");
+    // The stats file is written also when bring-up refuses: exit_code and error, no frames.
+    const auto dir = scratch("mismatch");
+    auto r = run("--board emu-ring8 --inject design-mismatch --stats-json " + (dir / "s.json").string());
     CHECK(r.code == 5);
     CHECK(r.out.find("0x50414e01") != std::string::npos);
     CHECK(r.out.find("0x50414efe") != std::string::npos);
+    const auto stats = readJson(dir / "s.json");
+    CHECK(stats["exit_code"] == 5);
+    CHECK(stats["frames"] == 0);
+    CHECK(stats["board"] == "emu-ring8");
+    CHECK(stats["error"].get<std::string>().find("bringup: bring-up refused") == 0);
+    // A board that does not load is a configuration error: no output directory is left behind.
+    const auto unmade = dir / "never";
+    r = run("--board emu-nope --output png:" + unmade.string());
+    CHECK(r.code == 2);
+    CHECK_FALSE(std::filesystem::exists(unmade));
     r = run("--board emu-ring8 --inject sensor-explode:1");
     CHECK(r.code == 2);
     CHECK(r.out.find("sensor-explode:1") != std::string::npos);
