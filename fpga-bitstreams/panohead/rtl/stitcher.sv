@@ -7,7 +7,9 @@
 // bit-exact with the golden model hal/emu/src/stitcher_model.cpp (tests/rtl checks frames
 // byte for byte). One clock (aclk) for registers and DDR.
 //
-// Frame sequence on CTRL.START (a sequential FSM, one contribution at a time):
+// Frame sequence on CTRL.START (the main FSM takes one contribution at a time; a second FSM,
+// the output stage of 5., tone-maps, codes and packs each pixel while the main FSM fetches and
+// accumulates the next one, S_VAL handing over when it is free):
 //  1. LUT header: the first 48 bytes at LUT_ADDR (a 6-beat burst). LUT_SIZE < 128, or a
 //     LUT address the 32-bit read master cannot reach (LUT_ADDR_HI != 0, LUT_ADDR_LO not
 //     8-byte aligned) or a read answered with an error: DDR_READ. Magic/version: LUT_FORMAT.
@@ -389,10 +391,13 @@ module stitcher #(
     typedef enum logic [5:0] {
         S_IDLE, S_HDR, S_HCHK, S_HSIZE, S_CRC, S_CRCDONE, S_CHECK, S_RECIP,
         S_PIX, S_ENT, S_DEC, S_TEX, S_W0, S_W1, S_TACC, S_NORM1, S_NORM2, S_RAD, S_SLOT,
-        S_VAL, S_TM, S_DIV, S_GAM, S_PACK, S_FLUSH, S_WL_AW, S_WL_RD, S_WL_W, S_LINE,
-        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_WL_RD2, S_HA, S_HB, S_HDIV, S_RDIV,
-        S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF, S_LOG
+        S_VAL, S_FLUSH, S_WL_AW, S_WL_RD, S_WL_W, S_LINE,
+        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_WL_RD2, S_HA, S_HB, S_HDIV,
+        S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF
     } state_t;
+    // the output stage, one pixel behind the main FSM (O_IDLE: free for the next)
+    typedef enum logic [2:0] {O_IDLE, O_TM, O_DIV, O_GAM, O_PACK, O_RDIV, O_LOG} ostate_t;
+    ostate_t ostate;
     state_t state, lw_ret, cw_ret;
 
     // LUT stream: next word address, words left
@@ -682,7 +687,7 @@ module stitcher #(
     assign white_sq = {32'd0, white} * {32'd0, white};
     assign white2 = white_sq[63:16] == 48'd0 ? 48'd1 : white_sq[63:16];
 
-    // LOG: v = 2^16 + r (r <= 2^40, at most 41 bits) in S_LOG, 2^16 + TONEMAP_WHITE while the
+    // LOG: v = 2^16 + r (r <= 2^40, at most 41 bits) in O_LOG, 2^16 + TONEMAP_WHITE while the
     // frame's reciprocal is computed (S_RECIP). Leading one at bit msb (16 .. 40); v shifted up
     // so that it sits at bit 40: the model's 26 fraction bits are vn[39:14], i = vn[39:30],
     // f = vn[29:14]. m = (ROM[i] (2^16 - f) + ROM[i+1] f) >> 16 of the model is computed as
@@ -697,7 +702,7 @@ module stitcher #(
     logic [16:0] log_rom;
     logic [6:0]  log_delta;
     logic [20:0] log_val;              // (exponent << 16) + m, u5.16 (below 25 * 2^16)
-    assign log_in = state == S_LOG ? 41'h1_0000 + vscaled[lch][40:0] : 41'h1_0000 + {9'd0, white};
+    assign log_in = ostate == O_LOG ? 41'h1_0000 + vscaled[lch][40:0] : 41'h1_0000 + {9'd0, white};
     always_comb begin
         log_msb = 6'd16;
         for (int b = 17; b < 41; b++)
@@ -714,7 +719,7 @@ module stitcher #(
     // phases while log_run: 0 normalize (li, lf, lexp), 1 ROM[i], 2 ROM[i+1] and log_val valid;
     // back to 0 in any other cycle, so every run starts at phase 0
     logic log_run;
-    assign log_run = state == S_LOG || (state == S_RECIP && div_n <= 6'd2);
+    assign log_run = ostate == O_LOG || (state == S_RECIP && div_n <= 6'd2);
     always_ff @(posedge aclk) begin
         if (!log_run || lph == 2'd2) lph <= 2'd0;
         else lph <= lph + 2'd1;
@@ -726,7 +731,7 @@ module stitcher #(
         if (log_run && lph == 2'd1) lt0 <= log_rom;
     end
 
-    // S_DIV's divisor: TONEMAP_WHITE (CLIP) or log_white (LOG)
+    // O_DIV's divisor: TONEMAP_WHITE (CLIP) or log_white (LOG)
     logic [31:0] div_white;
     assign div_white = tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG ? {11'd0, log_white} : white;
 
@@ -835,6 +840,7 @@ module stitcher #(
             stat_rmax_r <= 32'd0;
             out_index_r <= 2'd0;
             resp_index_r <= 12'd0;
+            ostate <= O_IDLE;
             m_axi_awvalid <= 1'b0;
             m_axi_wvalid <= 1'b0;
             m_axi_awaddr <= 32'd0;
@@ -1255,7 +1261,7 @@ module stitcher #(
                     end
                     hstep <= hstep + 7'd1;
                 end
-                S_VAL: begin
+                S_VAL: if (ostate == O_IDLE) begin  // hand the pixel to the output stage
                     for (int c = 0; c < 3; c++) begin
                         begin : scale
                             /* verilator lint_off UNUSEDSIGNAL */
@@ -1272,128 +1278,11 @@ module stitcher #(
                         if (all_sat) high_n <= high_n + 32'd1;
                         if (all_low) low_n <= low_n + 32'd1;
                     end
-                    state <= S_TM;
-                end
-                S_TM: begin
-                    for (int c = 0; c < 3; c++) begin
-                        drem[c] <= {1'b0, vscaled[c][31:0]};
-                        dq[c] <= 16'd0;
-                        if (!tonemap) tval[c] <= vscaled[c] > 64'd65535 ? 16'hffff : vscaled[c][15:0];
-                        else if ({vscaled[c][47:0], 16'd0} >= 64'(white) * 64'd65535) tval[c] <= 16'hffff;
-                        else tval[c] <= 16'd0;
-                    end
-                    dstep <= 5'd0;
-                    // REINHARD: x = min(r, 2^24); (x << 16) / W^2 first
-                    for (int c = 0; c < 3; c++) begin
-                        rx[c] <= vscaled[c] > 64'h100_0000 ? 25'h100_0000 : vscaled[c][24:0];
-                        rnum[c] <= (vscaled[c] > 64'h100_0000 ? 64'h100_0000 : {39'd0, vscaled[c][24:0]}) << 16;
-                        rden[c] <= {16'd0, white2};
-                        rq[c] <= 64'd0;
-                        rrem[c] <= 65'd0;
-                    end
-                    rstep <= 7'd0;
-                    rphase <= 1'b0;
-                    lch <= 2'd0;
-                    state <= !tonemap ? S_GAM : tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_REINHARD ? S_RDIV :
-                             tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG ? S_LOG : S_DIV;
-                end
-                S_LOG: begin  // L = log2(2^16 + r) per channel, 3 cycles each; then S_DIV's L / log_white
-                    if (lph == 2'd2) begin
-                        // min((L << 16) / log_white, 65535): saturation first, else L < log_white
-                        // and the 16 steps of S_DIV give the quotient
-                        drem[lch] <= {12'd0, log_val};
-                        tval[lch] <= {log_val, 16'd0} >= log_white_sat ? 16'hffff : 16'd0;
-                        lch <= lch + 2'd1;
-                        if (lch == 2'd2) state <= S_DIV;
-                    end
-                end
-                S_RDIV: begin  // REINHARD's two divisions, 64 steps each, three channels at once
-                    if (rstep == 7'd64) begin
-                        for (int c = 0; c < 3; c++) begin
-                            begin : reinhard
-                                logic [63:0] q1, num;
-                                q1 = rq[c] > 64'h100_0000 ? 64'h100_0000 : rq[c];
-                                num = ({39'd0, rx[c]} * (64'd65536 + q1)) >> 16;
-                                if (!rphase) begin
-                                    rnum[c] <= num << 16;
-                                    rden[c] <= 64'd65536 + {39'd0, rx[c]};
-                                end else begin
-                                    tval[c] <= rq[c] > 64'd65535 ? 16'hffff : rq[c][15:0];
-                                end
-                            end
-                            rq[c] <= 64'd0;
-                            rrem[c] <= 65'd0;
-                        end
-                        rstep <= 7'd0;
-                        rphase <= 1'b1;
-                        if (rphase) state <= S_GAM;
-                    end else begin
-                        for (int c = 0; c < 3; c++) begin
-                            if ({rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]} >= {1'b0, rden[c]}) begin
-                                rrem[c] <= {rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]} - {1'b0, rden[c]};
-                                rq[c] <= {rq[c][62:0], 1'b1};
-                            end else begin
-                                rrem[c] <= {rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]};
-                                rq[c] <= {rq[c][62:0], 1'b0};
-                            end
-                        end
-                        rstep <= rstep + 7'd1;
-                    end
-                end
-                S_DIV: begin  // (r << 16) / white (CLIP) or (L << 16) / log_white (LOG), below saturation, 16 steps
-                    if (dstep == 5'd16) begin
-                        for (int c = 0; c < 3; c++)
-                            if (tval[c] != 16'hffff) tval[c] <= dq[c];
-                        state <= S_GAM;
-                    end else begin
-                        for (int c = 0; c < 3; c++) begin
-                            if ({drem[c][31:0], 1'b0} >= {1'b0, div_white}) begin
-                                drem[c] <= {drem[c][31:0], 1'b0} - {1'b0, div_white};
-                                dq[c] <= {dq[c][14:0], 1'b1};
-                            end else begin
-                                drem[c] <= {drem[c][31:0], 1'b0};
-                                dq[c] <= {dq[c][14:0], 1'b0};
-                            end
-                        end
-                    end
-                    dstep <= dstep + 5'd1;
-                end
-                S_GAM: begin
-                    for (int c = 0; c < 3; c++) begin
-                        begin : code_c
-                            logic [23:0] m;
-                            /* verilator lint_off UNUSEDSIGNAL */
-                            logic [47:0] q;
-                            /* verilator lint_on UNUSEDSIGNAL */
-                            m = 24'({8'd0, tval[c]} * 24'd255 + 24'd32767);
-                            q = ({24'd0, m} + 48'd1) * 48'd65537;
-                            rgb[c] <= gamma ? gcode[c] : q[39:32];
-                        end
-                    end
-                    state <= S_PACK;
-                end
-                S_PACK: begin
-                    begin : packing
-                        logic [95:0] p;
-                        logic [3:0] n;
-                        p = pack | ({64'd0, pix} << {pack_n, 3'b000});
-                        n = pack_n + {1'b0, bpp};
-                        if (n >= 4'd8) begin
-                            line_we <= 1'b1;
-                            line_waddr <= pack_word;
-                            line_wdata <= p[63:0];
-                            pack_word <= pack_word + 1'b1;
-                            pack <= p >> 64;
-                            pack_n <= n - 4'd8;
-                        end else begin
-                            pack <= p;
-                            pack_n <= n;
-                        end
-                    end
+                    ostate <= O_TM;
                     pu <= pu + 32'd1;
                     state <= pu + 32'd1 == lut_w ? S_FLUSH : S_PIX;
                 end
-                S_FLUSH: begin
+                S_FLUSH: if (ostate == O_IDLE) begin  // the line's last pixel packed
                     if (pack_n != 4'd0) begin
                         line_we <= 1'b1;
                         line_waddr <= pack_word;
@@ -1490,6 +1379,129 @@ module stitcher #(
                     state <= S_IDLE;
                 end
                 default: state <= S_IDLE;
+            endcase
+            // ---- output stage: tone map, code, packing of the pixel S_VAL handed over
+            // (vscaled), while the main FSM fetches the next pixel's contributions
+            case (ostate)
+                O_TM: begin
+                    for (int c = 0; c < 3; c++) begin
+                        drem[c] <= {1'b0, vscaled[c][31:0]};
+                        dq[c] <= 16'd0;
+                        if (!tonemap) tval[c] <= vscaled[c] > 64'd65535 ? 16'hffff : vscaled[c][15:0];
+                        else if ({vscaled[c][47:0], 16'd0} >= 64'(white) * 64'd65535) tval[c] <= 16'hffff;
+                        else tval[c] <= 16'd0;
+                    end
+                    dstep <= 5'd0;
+                    // REINHARD: x = min(r, 2^24); (x << 16) / W^2 first
+                    for (int c = 0; c < 3; c++) begin
+                        rx[c] <= vscaled[c] > 64'h100_0000 ? 25'h100_0000 : vscaled[c][24:0];
+                        rnum[c] <= (vscaled[c] > 64'h100_0000 ? 64'h100_0000 : {39'd0, vscaled[c][24:0]}) << 16;
+                        rden[c] <= {16'd0, white2};
+                        rq[c] <= 64'd0;
+                        rrem[c] <= 65'd0;
+                    end
+                    rstep <= 7'd0;
+                    rphase <= 1'b0;
+                    lch <= 2'd0;
+                    ostate <= !tonemap ? O_GAM : tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_REINHARD ? O_RDIV :
+                              tm_ctrl_q[1:0] == TONEMAP_CTRL_OPERATOR_LOG ? O_LOG : O_DIV;
+                end
+                O_LOG: begin  // L = log2(2^16 + r) per channel, 3 cycles each; then O_DIV's L / log_white
+                    if (lph == 2'd2) begin
+                        // min((L << 16) / log_white, 65535): saturation first, else L < log_white
+                        // and the 16 steps of O_DIV give the quotient
+                        drem[lch] <= {12'd0, log_val};
+                        tval[lch] <= {log_val, 16'd0} >= log_white_sat ? 16'hffff : 16'd0;
+                        lch <= lch + 2'd1;
+                        if (lch == 2'd2) ostate <= O_DIV;
+                    end
+                end
+                O_RDIV: begin  // REINHARD's two divisions, 64 steps each, three channels at once
+                    if (rstep == 7'd64) begin
+                        for (int c = 0; c < 3; c++) begin
+                            begin : reinhard
+                                logic [63:0] q1, num;
+                                q1 = rq[c] > 64'h100_0000 ? 64'h100_0000 : rq[c];
+                                num = ({39'd0, rx[c]} * (64'd65536 + q1)) >> 16;
+                                if (!rphase) begin
+                                    rnum[c] <= num << 16;
+                                    rden[c] <= 64'd65536 + {39'd0, rx[c]};
+                                end else begin
+                                    tval[c] <= rq[c] > 64'd65535 ? 16'hffff : rq[c][15:0];
+                                end
+                            end
+                            rq[c] <= 64'd0;
+                            rrem[c] <= 65'd0;
+                        end
+                        rstep <= 7'd0;
+                        rphase <= 1'b1;
+                        if (rphase) ostate <= O_GAM;
+                    end else begin
+                        for (int c = 0; c < 3; c++) begin
+                            if ({rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]} >= {1'b0, rden[c]}) begin
+                                rrem[c] <= {rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]} - {1'b0, rden[c]};
+                                rq[c] <= {rq[c][62:0], 1'b1};
+                            end else begin
+                                rrem[c] <= {rrem[c][63:0], rnum[c][6'(7'd63 - rstep)]};
+                                rq[c] <= {rq[c][62:0], 1'b0};
+                            end
+                        end
+                        rstep <= rstep + 7'd1;
+                    end
+                end
+                O_DIV: begin  // (r << 16) / white (CLIP) or (L << 16) / log_white (LOG), below saturation, 16 steps
+                    if (dstep == 5'd16) begin
+                        for (int c = 0; c < 3; c++)
+                            if (tval[c] != 16'hffff) tval[c] <= dq[c];
+                        ostate <= O_GAM;
+                    end else begin
+                        for (int c = 0; c < 3; c++) begin
+                            if ({drem[c][31:0], 1'b0} >= {1'b0, div_white}) begin
+                                drem[c] <= {drem[c][31:0], 1'b0} - {1'b0, div_white};
+                                dq[c] <= {dq[c][14:0], 1'b1};
+                            end else begin
+                                drem[c] <= {drem[c][31:0], 1'b0};
+                                dq[c] <= {dq[c][14:0], 1'b0};
+                            end
+                        end
+                    end
+                    dstep <= dstep + 5'd1;
+                end
+                O_GAM: begin
+                    for (int c = 0; c < 3; c++) begin
+                        begin : code_c
+                            logic [23:0] m;
+                            /* verilator lint_off UNUSEDSIGNAL */
+                            logic [47:0] q;
+                            /* verilator lint_on UNUSEDSIGNAL */
+                            m = 24'({8'd0, tval[c]} * 24'd255 + 24'd32767);
+                            q = ({24'd0, m} + 48'd1) * 48'd65537;
+                            rgb[c] <= gamma ? gcode[c] : q[39:32];
+                        end
+                    end
+                    ostate <= O_PACK;
+                end
+                O_PACK: begin
+                    begin : packing
+                        logic [95:0] p;
+                        logic [3:0] n;
+                        p = pack | ({64'd0, pix} << {pack_n, 3'b000});
+                        n = pack_n + {1'b0, bpp};
+                        if (n >= 4'd8) begin
+                            line_we <= 1'b1;
+                            line_waddr <= pack_word;
+                            line_wdata <= p[63:0];
+                            pack_word <= pack_word + 1'b1;
+                            pack <= p >> 64;
+                            pack_n <= n - 4'd8;
+                        end else begin
+                            pack <= p;
+                            pack_n <= n;
+                        end
+                    end
+                    ostate <= O_IDLE;
+                end
+                default: ;
             endcase
         end
     end
