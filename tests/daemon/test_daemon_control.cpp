@@ -454,7 +454,20 @@ TEST_CASE("camheadd --view: each view in its own PNG; set view moves one live, a
         CHECK(errorOf(reply).find(std::string(bad).find("blend") != std::string::npos ? "blend" : "view") != std::string::npos);
     }
     CHECK(daemon.ask(R"({"cmd": "status"})")["views"][0] == "front:0,0,60,64x36");
-    const Json set = daemon.ask(R"({"cmd": "set", "view": "front 30,0,60"})");
+    // Moves in quick succession: each supersedes the one before (whose build ends on its own
+    // thread, unused) or is refused busy while two superseded builds still run; only the last
+    // accepted one may land, whatever order the builds finish in.
+    for (const char* quick : {R"({"cmd": "set", "view": "front 10,0,60"})", R"({"cmd": "set", "view": "front 20,0,50"})",
+                              R"({"cmd": "set", "view": "front -40,5,70"})", R"({"cmd": "set", "view": "front 25,0,60"})"}) {
+        const Json reply = daemon.ask(quick);
+        INFO(reply.dump());
+        CHECK((reply["ok"] == true || errorOf(reply).find("superseded moves are still building") != std::string::npos));
+    }
+    Json set = daemon.ask(R"({"cmd": "set", "view": "front 30,0,60"})");
+    for (int i = 0; i < 2400 && set["ok"] != true; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        set = daemon.ask(R"({"cmd": "set", "view": "front 30,0,60"})");
+    }
     CHECK(set["ok"] == true);
     CHECK(set["view"] == "front:30,0,60,64x36");
     // Built in the background, in at a frame's start: status says it then; two frames more.

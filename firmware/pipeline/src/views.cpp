@@ -182,7 +182,7 @@ Status Streamer::rebuildViews()
         // LUT would otherwise come in later with the old blend or camera set).
         if (view.pending) {
             const ViewConfig target = view.pending->target;
-            if (auto s = moveView(view.config.name, target); !s)
+            if (auto s = startMove(view, target); !s)
                 return s;
         }
     }
@@ -202,11 +202,23 @@ Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
     auto found = std::find_if(views_.begin(), views_.end(), [&](const View& v) { return v.config.name == name; });
     if (found == views_.end())
         return fail(Errc::not_found, "no view '" + name + "'");
+    std::erase_if(superseded_, [](const auto& p) { return p->done.load(); }); // joined as they go
+    if (found->pending && !found->pending->done.load() && superseded_.size() >= kMaxSupersededMoves)
+        return fail(Errc::busy, "view " + name + ": " + std::to_string(superseded_.size()) +
+                                    " superseded moves are still building; try again when they are done");
+    ViewConfig target = found->config;
+    target.yaw = moved.yaw;
+    target.pitch = moved.pitch;
+    target.hfov = moved.hfov;
+    return startMove(*found, target);
+}
+
+// A build of `target` for `view` on its own thread; a build still running for the view is
+// superseded: kept until its thread ends (it reads its PendingView), never waited for here.
+Status Streamer::startMove(View& view, const ViewConfig& target)
+{
     auto pending = std::make_shared<PendingView>();
-    pending->target = found->config;
-    pending->target.yaw = moved.yaw;
-    pending->target.pitch = moved.pitch;
-    pending->target.hfov = moved.hfov;
+    pending->target = target;
     // Everything the build reads, copied: the frame loop goes on meanwhile.
     pending->thread = std::thread([p = pending.get(), working = workingRig(), config = config_, k = maxK()] {
         // Nothing may leave the thread (an escaping exception is std::terminate, the daemon
@@ -218,12 +230,15 @@ Status Streamer::moveView(const std::string& name, const ViewConfig& moved)
         }
         p->done.store(true);
     });
-    found->pending = std::move(pending); // a previous pending move is joined and dropped
+    if (view.pending && !view.pending->done.load())
+        superseded_.push_back(std::move(view.pending));
+    view.pending = std::move(pending); // a finished one is joined as it is dropped
     return ok();
 }
 
 Status Streamer::swapPendingViews()
 {
+    std::erase_if(superseded_, [](const auto& p) { return p->done.load(); });
     for (std::size_t v = 0; v < views_.size(); ++v) {
         View& view = views_[v];
         if (!view.pending)

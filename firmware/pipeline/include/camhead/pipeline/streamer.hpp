@@ -123,9 +123,12 @@ public:
     // Moves view `name` to the pose of `moved` (same size): its LUT is built on a thread of
     // its own while frames go on and swapped in at the start of the first frame() after it is
     // done (a frame never mixes two LUTs of a view); a later move of the same view replaces a
-    // pending one. Refused (nothing changes) for an unknown name; a build that fails is a
+    // pending one (the superseded build finishes on its thread and is dropped: the frame loop
+    // never waits for it). Refused (nothing changes) for an unknown name, and with Errc::busy
+    // while kMaxSupersededMoves superseded builds are still running; a build that fails is a
     // "view_errors" event and the view keeps its pose and LUT.
     Status moveView(const std::string& name, const ViewConfig& moved);
+    static constexpr std::size_t kMaxSupersededMoves = 2;
     // Per LUT job of the last frame (the panorama, then each view): size and PERF_*.
     const std::vector<drivers::StitcherJobPerf>& lastJobs() const;
     const StreamConfig& config() const { return config_; }
@@ -213,7 +216,9 @@ private:
         std::shared_ptr<PendingView> pending;
     };
     Status swapPendingViews(); // at a frame's start: the moves whose LUT is built
+    Status startMove(View& view, const ViewConfig& target);
     std::vector<View> views_;
+    std::vector<std::shared_ptr<PendingView>> superseded_; // builds still running, result unused
     std::vector<std::pair<std::string, std::string>> events_;
 };
 
