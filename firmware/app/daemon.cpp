@@ -167,6 +167,22 @@ void Daemon::warnOverBudget(const calib::Rig& rig)
 // (`hdrConfig`), started once the LUT is in.
 int Daemon::startExposure(exposure::ControllerConfig& hdrConfig)
 {
+    if (options_.ae == "cluster") { // exposure control across boards (daemon_cluster.cpp)
+        if (platform_.board().role != board::Role::cluster) {
+            log_.error("ae", "--ae cluster: only a cluster board's (role cluster); this board's role is " +
+                                 std::string(board::roleName(platform_.board().role)));
+            return exitUsage;
+        }
+        if (options_.stream.hdr) {
+            log_.error("hdr", "--hdr pairs with --ae cluster: HDR classes across boards are not supported yet");
+            return exitUsage;
+        }
+        auto remote = std::make_unique<RemoteExposure>(log_);
+        remoteAe_ = remote.get();
+        aeSpec_ = hdrAe_ = options_.ae;
+        streamer_->setExposureController(std::move(remote));
+        return exitOk;
+    }
     auto controller = pipeline::makeExposureController(options_.ae);
     if (!controller) {
         log_.error("ae", "--ae: " + controller.error().message());

@@ -146,6 +146,7 @@ private:
     service::Notifier notifier_ = service::Notifier::fromEnvironment();
     std::chrono::steady_clock::time_point lastStatus_{};
     std::unique_ptr<ClusterRun> cluster_; // a cluster or a concentrator board
+    RemoteExposure* remoteAe_ = nullptr;  // --ae cluster: the streamer's controller, attached to the link
 };
 
 } // namespace camhead::app

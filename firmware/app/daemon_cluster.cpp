@@ -135,6 +135,63 @@ private:
     bool camerasWarned_ = false, downWarned_ = false;
 };
 
+std::string exposureText(const cluster::ExposureCommand& e)
+{
+    char text[64];
+    std::snprintf(text, sizeof text, "%.1f us, gain %.3f", e.exposureUs, e.gain);
+    return text;
+}
+
+// The concentrator's decision over every board's cameras (its own --ae, e.g. global): the
+// cameras in board order (board 0's, then board 1's ...: the partitioned rig's order), a board
+// that did not report with its cameras down (skipped, as a single board skips a camera
+// without statistics); the sensors' control delay the longest any board reported.
+std::vector<std::vector<cluster::ExposureCommand>> decideExposure(ClusterRun& run, std::uint64_t frame,
+                                                                  const std::vector<std::optional<cluster::StatsReport>>& boards)
+{
+    std::vector<pipeline::CameraFrameStats> all;
+    int delay = 0;
+    for (std::size_t b = 0; b < run.partition.boards.size(); ++b) {
+        for (std::size_t c = 0; c < run.partition.boards[b].cameras; ++c) {
+            pipeline::CameraFrameStats st;
+            st.slot = int(all.size());
+            if (boards[b]) {
+                const auto& r = boards[b]->cameras[c];
+                st.up = r.up;
+                st.statsValid = r.valid;
+                st.mean = r.mean;
+                st.clipHigh = r.clipHigh;
+                st.clipLow = r.clipLow;
+                st.histogram = r.histogram;
+                st.exposureUs = r.exposureUs;
+                st.gain = r.gain;
+            }
+            all.push_back(st);
+        }
+        if (boards[b])
+            delay = std::max(delay, int(boards[b]->controlDelay));
+    }
+    if (delay != run.exposureDelay) { // as a streamer says it before its first update
+        run.exposure->setControlDelay(delay);
+        if (run.exposureDelay < 0) {
+            std::vector<pipeline::CameraFrameStats> none(all.size());
+            for (std::size_t i = 0; i < none.size(); ++i)
+                none[i].slot = int(i);
+            (void)run.exposure->update(0, none); // the first frame's exposure, as a single board
+        }
+        run.exposureDelay = delay;
+    }
+    const auto requests = run.exposure->update(frame, all);
+    std::vector<std::vector<cluster::ExposureCommand>> out(run.partition.boards.size());
+    std::size_t i = 0;
+    for (std::size_t b = 0; b < out.size(); ++b)
+        for (std::size_t c = 0; c < run.partition.boards[b].cameras && i < requests.size(); ++c, ++i)
+            out[b].push_back({requests[i].exposureUs, requests[i].gain});
+    run.exposureFrame = frame + 1;
+    run.exposureLast = out;
+    return out;
+}
+
 std::string mbps(double bytesPerS)
 {
     char text[32];
@@ -143,6 +200,61 @@ std::string mbps(double bytesPerS)
 }
 
 } // namespace
+
+RemoteExposure::RemoteExposure(Log& log) : log_(log)
+{
+    if (auto made = pipeline::makeExposureController("global"))
+        initial_ = std::move(*made);
+}
+
+std::vector<pipeline::ExposureRequest> RemoteExposure::update(std::uint64_t frame,
+                                                              std::span<const pipeline::CameraFrameStats> cameras)
+{
+    if (last_.size() != cameras.size()) {
+        if (initial_) {
+            initial_->setControlDelay(delay_);
+            last_ = initial_->update(0, cameras);
+        }
+        last_.resize(cameras.size(), pipeline::ExposureRequest{10000, 1});
+    }
+    if (frame == 0 || !link_)
+        return last_;
+    cluster::StatsReport report;
+    report.controlDelay = std::uint32_t(std::clamp(delay_, 0, int(cluster::kMaxControlDelay)));
+    for (const auto& c : cameras) {
+        cluster::CameraStats st;
+        st.up = c.up;
+        st.valid = c.up && c.statsValid;
+        if (c.up) {
+            st.mean = std::clamp(c.mean, 0.0, 1023.0);
+            st.clipHigh = c.clipHigh;
+            st.clipLow = c.clipLow;
+            st.histogram = c.histogram;
+            st.exposureUs = c.exposureUs;
+            st.gain = c.gain;
+        }
+        report.cameras.push_back(st);
+    }
+    auto answer = link_->exchangeStats(frame, report, kAnswerTimeoutMs);
+    if (!answer) {
+        ++kept_;
+        if (!keepingSaid_)
+            log_.warn("exposure", "frame " + std::to_string(frame) + ": no exposure from the concentrator (" +
+                                      answer.error().message() + "): keeping the last one (" +
+                                      exposureText({last_.empty() ? 0 : last_[0].exposureUs,
+                                                    last_.empty() ? 1 : last_[0].gain}) +
+                                      (last_.size() > 1 ? " on camera 0" : "") + "); said once until it answers");
+        keepingSaid_ = true;
+        return last_;
+    }
+    if (keepingSaid_)
+        log_.info("exposure", "frame " + std::to_string(frame) + ": exposure from the concentrator again");
+    keepingSaid_ = false;
+    ++answers_;
+    for (std::size_t c = 0; c < last_.size() && c < answer->size(); ++c)
+        last_[c] = {(*answer)[c].exposureUs, (*answer)[c].gain};
+    return last_;
+}
 
 // The link's endpoint (--tile-link or the board file's) and the partition (a cluster keeps its
 // board LUT); nothing when either is refused (logged: a usage error).
@@ -228,9 +340,14 @@ int Daemon::startCluster()
         return exitFailed;
     cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc,
                          run->ptp && run->ptpChecks > run->ptpUnread ? cluster::encodePtpOffset(run->ptpOffsetNs) : 0,
-                         std::uint64_t(period > 0 ? period : 1e9 / 30)};
+                         std::uint64_t(period > 0 ? period : 1e9 / 30), remoteAe_ ? cluster::kHelloSendsStats : 0u};
     run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
                                                        std::uint16_t(run->partition.boards.size()), hello);
+    if (remoteAe_) {
+        remoteAe_->attach(run->link.get());
+        log_.info("exposure", "--ae cluster: the concentrator decides this board's exposure from every board's "
+                              "statistics, a frame at a time");
+    }
     cluster_ = std::move(run);
     return exitOk;
 }
@@ -269,6 +386,23 @@ int Daemon::runConcentrator(FILE* out)
         return exitFailed;
     }
     run->concentrator = std::move(*conc);
+    // Exposure control across boards: the clusters with --ae cluster send their statistics;
+    // this board's --ae decides over all of them (default fixed:10000).
+    if (options_.ae == "cluster") {
+        log_.error("ae", "--ae cluster is a cluster board's; a concentrator's --ae (e.g. global) is the decision "
+                         "it runs over every board's cameras");
+        return exitUsage;
+    }
+    auto decision = pipeline::makeExposureController(options_.ae);
+    if (!decision) {
+        log_.error("ae", "--ae: " + decision.error().message());
+        return exitUsage;
+    }
+    run->exposure = std::move(*decision);
+    run->concentrator->setExposureDecider(
+        [r = run.get()](std::uint64_t frame, const std::vector<std::optional<cluster::StatsReport>>& boards) {
+            return decideExposure(*r, frame, boards);
+        });
     cluster_ = std::move(run);
     auto& concentrator = *cluster_->concentrator;
     std::fprintf(out, "\nConcentrator: %zu clusters, %dx%d panoramas, listening on %s, links of %s\n",
@@ -363,8 +497,18 @@ int Daemon::runConcentrator(FILE* out)
                  static_cast<unsigned long long>(st.latencyFramesMax),
                  st.assembled ? double(st.latencyFramesSum) / double(st.assembled) : 0.0, wallSeconds());
     for (std::size_t b = 0; b < cluster_->partition.boards.size(); ++b)
-        std::fprintf(out, "  cluster %zu: link needs %s, %llu frames without it\n", b,
-                     mbps(concentrator.linkNeed()[b]).c_str(), static_cast<unsigned long long>(st.lostFrames[b]));
+        std::fprintf(out, "  cluster %zu: link needs %s, %llu frames without it%s\n", b,
+                     mbps(concentrator.linkNeed()[b]).c_str(), static_cast<unsigned long long>(st.lostFrames[b]),
+                     b < cluster_->exposureLast.size() && !cluster_->exposureLast[b].empty()
+                         ? (", exposure from frame " + std::to_string(cluster_->exposureFrame) + ": " +
+                            exposureText(cluster_->exposureLast[b][0]) +
+                            (cluster_->exposureLast[b].size() > 1 ? " (camera 0)" : ""))
+                               .c_str()
+                         : "");
+    if (concentrator.exposureDecisions() > 0)
+        std::fprintf(out, "Exposure across boards (--ae %s): %llu decisions (%llu without some board's statistics)\n",
+                     options_.ae.c_str(), static_cast<unsigned long long>(concentrator.exposureDecisions()),
+                     static_cast<unsigned long long>(concentrator.exposureDecisionsPartial()));
     if (code == exitOk && (st.degraded > 0 || st.losses > 0))
         code = exitDegraded;
     return code;
@@ -402,6 +546,8 @@ nlohmann::json Daemon::tileLinkStats() const
         out["link_downs"] = cluster_->linkDowns;
         out["bytes_sent"] = cluster_->link->bytesSent();
         out["last_link_frame"] = cluster_->link->lastFrame();
+        if (remoteAe_)
+            out["exposure"] = {{"mode", "cluster"}, {"answers", remoteAe_->answers()}, {"kept", remoteAe_->kept()}};
     }
     if (cluster_->concentrator) {
         const auto& c = *cluster_->concentrator;
@@ -433,6 +579,19 @@ nlohmann::json Daemon::tileLinkStats() const
         out["join_wait_ms"] = cluster_->joinWaitMs;
         out["output_bytes_per_frame"] = std::uint64_t(cluster_->partition.width) * std::uint64_t(cluster_->partition.height) * 3;
         out["links"] = links;
+        Json boards = Json::array();
+        for (const auto& b : cluster_->exposureLast) {
+            Json cams = Json::array();
+            for (const auto& e : b)
+                cams.push_back({{"exposure_us", e.exposureUs}, {"gain", e.gain}});
+            boards.push_back(cams);
+        }
+        out["exposure"] = {{"mode", options_.ae},
+                           {"decisions", c.exposureDecisions()},
+                           {"decisions_without_some_board", c.exposureDecisionsPartial()},
+                           {"last_frame", c.lastExposureFrame()},
+                           {"applies_from", cluster_->exposureFrame},
+                           {"boards", boards}};
     }
     return out;
 }

@@ -6,12 +6,42 @@
 #include "camhead/cluster/assembly.hpp"
 #include "camhead/cluster/link.hpp"
 #include "camhead/cluster/ptp.hpp"
+#include "camhead/pipeline/exposure.hpp"
+#include "log.hpp"
 
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace camhead::app {
+
+// --ae cluster (a cluster board): exposure control across boards. After each frame its
+// cameras' statistics go to the concentrator, whose controller (its own --ae, e.g. global)
+// decides over every board's cameras; the answer is this board's cameras' exposure for the
+// next frame, as a single board's controller answers for all of them. Before the link is up
+// (frame 0) the first exposure is --ae global's; without an answer (the link down, none in
+// kAnswerTimeoutMs) the last exposure is kept (said once until answers come again).
+class RemoteExposure final : public pipeline::ExposureController {
+public:
+    explicit RemoteExposure(Log& log);
+    void attach(cluster::ClusterLink* link) { link_ = link; }
+    std::vector<pipeline::ExposureRequest> update(std::uint64_t frame,
+                                                  std::span<const pipeline::CameraFrameStats> cameras) override;
+    std::string spec() const override { return "cluster"; }
+    void setControlDelay(int frames) override { delay_ = frames; }
+    std::uint64_t answers() const { return answers_; }
+    std::uint64_t kept() const { return kept_; }
+    static constexpr int kAnswerTimeoutMs = 30000;
+
+private:
+    Log& log_;
+    cluster::ClusterLink* link_ = nullptr;
+    std::unique_ptr<pipeline::ExposureController> initial_; // --ae global's first exposure
+    std::vector<pipeline::ExposureRequest> last_;
+    int delay_ = 2;
+    std::uint64_t answers_ = 0, kept_ = 0;
+    bool keepingSaid_ = false;
+};
 
 struct ClusterRun {
     cluster::PartitionInfo partition;
@@ -34,6 +64,11 @@ struct ClusterRun {
     // A concentrator:
     std::unique_ptr<cluster::Concentrator> concentrator;
     std::uint64_t joinWaitMs = 0;
+    // Exposure control across boards (its --ae over every board's cameras): the last decision.
+    std::unique_ptr<pipeline::ExposureController> exposure;
+    int exposureDelay = -1;
+    std::uint64_t exposureFrame = 0; // the frame the last decision applies from
+    std::vector<std::vector<cluster::ExposureCommand>> exposureLast;
 };
 
 } // namespace camhead::app

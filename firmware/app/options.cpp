@@ -141,6 +141,10 @@ Status setKey(Options& o, const std::string& key, const std::string& value)
             return bad("a whole number");
         o.snapshotEvery = int(n);
     } else if (key == "ae") {
+        if (value == "cluster") { // a cluster board's exposure control across boards (daemon_cluster.cpp)
+            o.ae = value;
+            return ok();
+        }
         if (auto c = pipeline::makeExposureController(value); !c)
             return fail(c.error());
         o.ae = value;
@@ -415,6 +419,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
     std::fprintf(out, "Exposure modes (--ae):\n");
     for (const auto& line : pipeline::exposureUsage())
         std::fprintf(out, "  %s\n", line.c_str());
+    std::fprintf(out, "  cluster    a cluster board: the concentrator's --ae decides over every board's cameras\n");
     std::fprintf(out,
                  "Faults (--inject, emulated boards only; CAM is a sensor slot, FRAME counts from 1;\n"
                  "camhead-diag --emu-fault takes the same):\n"

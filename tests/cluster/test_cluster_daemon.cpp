@@ -11,6 +11,7 @@
 #include "camhead/lut/panorama_grid.hpp"
 #include "camhead/lut/partition.hpp"
 
+#include <cmath>
 #include <fstream>
 
 using namespace camhead;
@@ -80,9 +81,9 @@ struct Head {
                              {"late_min_s", 60}}},
                    {"memory", {{"emu_base", "0x10000000"}, {"emu_size", "0x1000000"}}}});
     }
-    std::string concentrator(const std::string& frames) const
+    std::string concentrator(const std::string& frames, const std::string& more = "") const
     {
-        return test::camheadd + " --board " + (dir / "concentrator").string() + " --frames " + frames +
+        return test::camheadd + " --board " + (dir / "concentrator").string() + " --frames " + frames + " " + more +
                " --output png:" + (dir / "pano").string() + " --snapshot-every 1 --stats-json " +
                (dir / "concentrator.json").string() + " > " + (dir / "concentrator.log").string() + " 2>&1";
     }
@@ -118,22 +119,45 @@ std::string text(const fs::path& file)
 
 } // namespace
 
+// Per camera (slot order), the exposure (us) of each frame in a --stats-json's series.
+static std::vector<std::vector<double>> exposureSeries(const fs::path& stats)
+{
+    const auto doc = test::readJson(stats);
+    std::vector<std::vector<double>> out;
+    for (const auto& cam : doc["series"]["cameras"])
+        out.push_back(cam["exposure_us"].get<std::vector<double>>());
+    return out;
+}
+
 TEST_CASE("two cluster boards and a concentrator make the panorama a single board makes", "[cluster][daemon][run]")
 {
     const Head head("cluster-head");
     fs::create_directories(head.dir / "pano");
     // Beside the head, the single virtual board of the same eight cameras (emu-ring8-small, the
-    // rig the partition was cut from) writes the camera frames of its frame 1 (raw:DIR). Noise off
+    // rig the partition was cut from) writes the camera frames of its frame 3 (raw:DIR). Noise off
     // on every board: the emulated sensor's noise stream is seeded by its board slot, so cluster
     // 1's slots 0..3 would draw other noise than the single board's slots 4..7 (real sensors have
-    // their own noise anyway). Exposure: every board at the default fixed 10 ms.
+    // their own noise anyway). Exposure: --ae global on the single board; the clusters --ae
+    // cluster, the concentrator's --ae global deciding over all eight cameras (exposure control
+    // across boards), so every frame's exposure is the single board's. Cluster 0 once more
+    // alone, with its own --ae global (no concentrator: its link stays down): it meters its four
+    // cameras only and chooses another exposure (the seam the head would show without it).
     const auto single = head.dir / "single";
     const std::string singleRun = test::camheadd + " --board emu-ring8-small --scene " + scene +
-                                  " --frames 1 --size 32x16 --no-lut-cache --no-noise --output raw:" +
-                                  single.string() + " > " + (head.dir / "single.log").string() + " 2>&1";
-    const auto r = test::runCommand("(" + head.concentrator("3") + "; echo concentrator=$? > " +
-                                    (head.dir / "code").string() + ") & " + head.cluster(0, "3", "c0.log", "--no-noise") +
-                                    " & " + head.cluster(1, "3", "c1.log", "--no-noise") + " & " + singleRun + " & wait");
+                                  " --frames 3 --size 32x16 --no-lut-cache --no-noise --ae global --snapshot-every 3"
+                                  " --output raw:" + single.string() + " --stats-json " +
+                                  (head.dir / "single.json").string() + " > " + (head.dir / "single.log").string() +
+                                  " 2>&1";
+    const auto statsOf = [&](const std::string& name) { return (head.dir / (name + ".json")).string(); };
+    const std::string alone = test::camheadd + " --board " + (head.dir / "cluster0").string() + " --scene " + scene +
+                              " --frames 1 --size 32x16 --no-lut-cache --no-noise --ae global --tile-link unix:" +
+                              (head.dir / "nobody.sock").string() + " --stats-json " + statsOf("alone") + " > " +
+                              (head.dir / "alone.log").string() + " 2>&1";
+    const auto r = test::runCommand(
+        "(" + head.concentrator("3", "--ae global") + "; echo concentrator=$? > " + (head.dir / "code").string() +
+        ") & " + head.cluster(0, "3", "c0.log", "--no-noise --ae cluster --stats-json " + statsOf("c0")) + " & " +
+        head.cluster(1, "3", "c1.log", "--no-noise --ae cluster --stats-json " + statsOf("c1")) + " & " + singleRun +
+        " & " + alone + " & wait");
     INFO(text(head.dir / "concentrator.log") + text(head.dir / "c0.log") + text(head.dir / "single.log"));
     CHECK(text(head.dir / "code") == "concentrator=0\n");
     const auto stats = test::readJson(head.dir / "concentrator.json");
@@ -144,19 +168,36 @@ TEST_CASE("two cluster boards and a concentrator make the panorama a single boar
     CHECK(link["rejected_messages"] == 0);
     CHECK(link["output_bytes_per_frame"] == 64 * 32 * 3);
     CHECK(link["links"][0]["need_bytes_per_s"].get<double>() > 0);
+    CHECK(link["exposure"]["decisions"].get<int>() >= 2);
+    CHECK(link["exposure"]["decisions_without_some_board"] == 0);
     CHECK(fs::exists(head.png(3)));
     CHECK_THAT(text(head.dir / "c0.log"), Catch::Contains("cluster board 0 of 2"));
-    // Panorama 1 (both clusters started at link frame 1: their frame 1) is, byte for byte, what the single
+    // Every frame's exposure, camera by camera, is the single board's global AE over all eight.
+    const auto want = exposureSeries(statsOf("single"));
+    REQUIRE(want.size() == 8);
+    REQUIRE(want[0].size() == 3);
+    CHECK(want[0].back() != 10000.0); // the AE moved from the first exposure
+    for (int c = 0; c < 2; ++c) {
+        const auto got = exposureSeries(statsOf("c" + std::to_string(c)));
+        REQUIRE(got.size() == 4);
+        for (std::size_t i = 0; i < 4; ++i)
+            CHECK(got[i] == want[4 * std::size_t(c) + i]);
+        CHECK(test::readJson(statsOf("c" + std::to_string(c)))["tile_link"]["exposure"]["kept"] == 0);
+    }
+    const auto own = exposureSeries(statsOf("alone"));
+    REQUIRE(own.size() == 4);
+    CHECK(std::abs(own[0][0] / want[0][0] - 1) > 0.03); // its four cameras alone: another exposure
+    // Panorama 3 (both clusters started at link frame 1: their frame 3) is, byte for byte, what the single
     // board's frames make through the unpartitioned LUT (the golden stitch: stitchPartitioned of
     // one board, equal to StitcherModel), every pixel: owned, border band and uncovered.
     test::RawFrames raw;
-    REQUIRE(test::appendRawFrames(single / "frame-000001", raw));
+    REQUIRE(test::appendRawFrames(single / "frame-000003", raw));
     REQUIRE(raw.rgb48.size() == 8);
     for (const double us : raw.exposureUs)
-        CHECK(us == raw.exposureUs[0]); // fixed exposure: one for all
+        CHECK(us == raw.exposureUs[0]); // global: one exposure for all
     auto golden = test::goldenSingleBoard(head.whole, raw);
     REQUIRE(golden);
-    auto assembled = image::readPng8(head.png(1));
+    auto assembled = image::readPng8(head.png(3));
     REQUIRE(assembled);
     REQUIRE(assembled->samples.size() == golden->size());
     std::size_t differ = 0, lit = 0;

@@ -83,7 +83,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             // The fields as decoded (or as read raw when the header check failed), re-framed.
             cluster::Header h = header ? *header : cluster::Header{};
             if (!header) {
-                h.kind = cluster::Kind(std::uint16_t(head[6] | head[7] << 8) % 7);
+                h.kind = cluster::Kind(std::uint16_t(head[6] | head[7] << 8) % 9);
                 h.board = std::uint16_t(head[8] | head[9] << 8);
                 h.frame = head[12];
             }
@@ -96,9 +96,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             continue;
         if (!cluster::checkPayload(*header, payload))
             continue;
-        if (header->kind == cluster::Kind::hello && payload.size() == cluster::kHelloBytes)
-            (void)cluster::checkHello(info, *header,
-                                      cluster::decodeHello(std::span<const std::uint8_t, cluster::kHelloBytes>(payload.data(), cluster::kHelloBytes)));
+        if (header->kind == cluster::Kind::hello &&
+            (payload.size() == cluster::kHelloBytes || payload.size() == cluster::kHelloFlagsBytes))
+            (void)cluster::checkHello(info, *header, cluster::decodeHello(payload));
+        // Version 2's exposure control across boards: both payloads decoded as either end would.
+        if (header->kind == cluster::Kind::stats)
+            (void)cluster::decodeStats(payload, info.boards[board].cameras);
+        if (header->kind == cluster::Kind::exposure)
+            (void)cluster::decodeExposure(payload, info.boards[board].cameras);
         if (header->kind == cluster::Kind::owned || header->kind == cluster::Kind::partials)
             (void)assembler.accept(board, *header, payload);
         while (assembler.next()) {

@@ -76,7 +76,8 @@ void Concentrator::drop(Connection& c, const std::string& why)
 std::size_t Concentrator::expectedPayload(const Connection& c, const Header& header) const
 {
     if (header.kind == Kind::hello)
-        return kHelloBytes; // a second one on a connection is refused by handle()
+        // A second one on a connection is refused by handle(); version 2 may carry flags.
+        return header.version >= 2 && header.payloadBytes == kHelloFlagsBytes ? kHelloFlagsBytes : kHelloBytes;
     if (c.board < 0)
         return 0;
     const auto& layout = partition_.boards[std::size_t(c.board)].layout;
@@ -84,6 +85,8 @@ std::size_t Concentrator::expectedPayload(const Connection& c, const Header& hea
         return layout.owned.size() * 3;
     if (header.kind == Kind::partials)
         return layout.border.size() * lut::kPartialRecordBytes;
+    if (header.kind == Kind::stats)
+        return kStatsHeadBytes + kCameraStatsBytes * partition_.boards[std::size_t(c.board)].cameras;
     return 0;
 }
 
@@ -92,7 +95,10 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
     if (header.kind == Kind::hello) {
         if (c.board >= 0)
             return fail(Errc::invalid_argument, "hello: this connection is already board " + std::to_string(c.board));
-        const Hello hello = decodeHello(std::span<const std::uint8_t, kHelloBytes>(payload.data(), kHelloBytes));
+        const Hello hello = decodeHello(payload);
+        if ((hello.flags & ~kHelloSendsStats) != 0 || (payload.size() == kHelloFlagsBytes && hello.flags == 0) ||
+            (payload.size() == kHelloFlagsBytes && (payload[28] | payload[29] | payload[30] | payload[31]) != 0))
+            return fail(Errc::invalid_argument, "hello: unknown flags or non-zero reserved bytes");
         if (auto s = checkHello(partition_, header, hello); !s)
             return s;
         const auto now = std::chrono::steady_clock::now();
@@ -124,6 +130,8 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
                                             " ns: its timestamps are not to be trusted (the link is kept)");
         }
         c.board = header.board;
+        c.version = header.version;
+        c.sendsStats = (hello.flags & kHelloSendsStats) != 0;
         need_[header.board] = need;
         const bool starting = !assembler_.everyoneJoined();
         c.syncFrame = assembler_.join(header.board);
@@ -158,6 +166,8 @@ Status Concentrator::handle(Connection& c, const Header& header, std::span<const
         return fail(Errc::invalid_argument, "a message of board " + std::to_string(header.board) + " of " +
                                                 std::to_string(header.boards) + " on cluster " +
                                                 std::to_string(c.board) + "'s link");
+    if (header.kind == Kind::stats)
+        return acceptStats(c, header, payload);
     if (header.kind == Kind::owned)
         ++received_[std::size_t(c.board)];
     return assembler_.accept(std::size_t(c.board), header, payload);
@@ -170,6 +180,7 @@ Status Concentrator::sendSync(Connection& c)
     sync.board = kConcentratorId;
     sync.boards = std::uint16_t(partition_.boards.size());
     sync.frame = c.syncFrame;
+    sync.version = c.version;
     c.syncFrame = 0;
     c.synced = true;
     c.lastAck = std::chrono::steady_clock::now();
@@ -267,15 +278,120 @@ void Concentrator::poll(int timeoutMs)
             drop(*c, "no hello within " + std::to_string(config_.helloDeadlineMs) + " ms");
         }
     std::erase_if(connections_, [](const auto& c) { return !c->socket.open(); });
+    decideExposures(now);
+}
+
+double Concentrator::lateness() const { return std::max(double(config_.lateFrames) * frameWallS_, config_.lateMinS); }
+
+Status Concentrator::acceptStats(Connection& c, const Header& header, std::span<const std::uint8_t> payload)
+{
+    const std::size_t b = std::size_t(c.board);
+    if (!decider_)
+        return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
+                                                ": this concentrator runs no exposure control across boards");
+    auto report = decodeStats(payload, partition_.boards[b].cameras);
+    if (!report)
+        return fail(Error(report.error()).context("frame " + std::to_string(header.frame) + ": "));
+    if (header.frame == 0)
+        return fail(Errc::invalid_argument, "stats of frame 0");
+    if (!c.sendsStats)
+        return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
+                                                " from a cluster whose hello did not announce them");
+    if (header.frame <= lastDecided_) { // decided without it (it was late): the decision made
+        auto found = decided_.find(header.frame);
+        if (found == decided_.end())
+            found = std::prev(decided_.end());
+        sendExposure(c, found->first + 1, found->second[b]);
+        return ok();
+    }
+    const std::uint64_t anchor = std::max(lastDecided_, assembler_.doneThrough());
+    if (header.frame > anchor + 2 * config_.lateFrames + 2)
+        return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
+                                                ": beyond the credit (exposure decided through frame " +
+                                                std::to_string(lastDecided_) + ")");
+    auto& pending = stats_[header.frame];
+    if (pending.boards.empty()) {
+        pending.boards.resize(partition_.boards.size());
+        pending.first = std::chrono::steady_clock::now();
+    }
+    if (pending.boards[b])
+        return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) + " sent twice");
+    pending.boards[b] = std::move(*report);
+    if (statsMissingSaid_.size() > b && statsMissingSaid_[b]) {
+        statsMissingSaid_[b] = false;
+        events_.emplace_back("exposure", "cluster " + std::to_string(b) + ": statistics again from frame " +
+                                             std::to_string(header.frame));
+    }
+    decideExposures(std::chrono::steady_clock::now());
+    return ok();
+}
+
+// In frame order: a frame is decided when every board whose link sends statistics has
+// reported it, or when it has waited lateness() since its first report (from who reported).
+void Concentrator::decideExposures(std::chrono::steady_clock::time_point now)
+{
+    statsMissingSaid_.resize(partition_.boards.size(), false);
+    while (!stats_.empty()) {
+        auto it = stats_.begin();
+        auto& pending = it->second;
+        std::vector<std::size_t> missing;
+        for (const auto& c : connections_)
+            if (c->socket.open() && c->board >= 0 && c->sendsStats && !pending.boards[std::size_t(c->board)])
+                missing.push_back(std::size_t(c->board));
+        if (!missing.empty() && std::chrono::duration<double>(now - pending.first).count() < lateness())
+            return;
+        const std::uint64_t frame = it->first;
+        if (!missing.empty()) {
+            ++partialDecisions_;
+            for (const auto b : missing)
+                if (!statsMissingSaid_[b]) {
+                    statsMissingSaid_[b] = true;
+                    events_.emplace_back("exposure", "cluster " + std::to_string(b) + ": no statistics for frame " +
+                                                         std::to_string(frame) + " within " +
+                                                         std::to_string(lateness()).substr(0, 5) +
+                                                         " s: exposure decided from the boards that reported "
+                                                         "(said once until it reports again)");
+                }
+        }
+        auto commands = decider_(frame, pending.boards);
+        bool fits = commands.size() == partition_.boards.size();
+        for (std::size_t b = 0; fits && b < commands.size(); ++b)
+            fits = commands[b].size() == partition_.boards[b].cameras;
+        if (!fits) {
+            events_.emplace_back("exposure", "frame " + std::to_string(frame) +
+                                                 ": the exposure decision does not name every board's cameras: not sent");
+            stats_.erase(it);
+            continue;
+        }
+        ++decisions_;
+        lastDecided_ = frame;
+        for (auto& c : connections_)
+            if (c->socket.open() && c->board >= 0 && pending.boards[std::size_t(c->board)])
+                sendExposure(*c, frame + 1, commands[std::size_t(c->board)]);
+        decided_[frame] = std::move(commands);
+        while (decided_.size() > 64)
+            decided_.erase(decided_.begin());
+        stats_.erase(it);
+    }
+}
+
+void Concentrator::sendExposure(Connection& c, std::uint64_t frame, const std::vector<ExposureCommand>& cameras)
+{
+    Header h;
+    h.kind = Kind::exposure;
+    h.board = kConcentratorId;
+    h.boards = std::uint16_t(partition_.boards.size());
+    h.frame = frame;
+    h.version = c.version;
+    if (auto s = c.socket.sendAll(encodeMessage(h, encodeExposure(cameras))); !s)
+        drop(c, "exposure for frame " + std::to_string(frame) + ": " + s.error().message());
 }
 
 std::optional<Assembler::Frame> Concentrator::nextFrame()
 {
     const auto now = std::chrono::steady_clock::now();
     auto frame = assembler_.next();
-    if (!frame && out_ >= 2 &&
-        std::chrono::duration<double>(now - lastOut_).count() >
-            std::max(double(config_.lateFrames) * frameWallS_, config_.lateMinS))
+    if (!frame && out_ >= 2 && std::chrono::duration<double>(now - lastOut_).count() > lateness())
         frame = assembler_.expire();
     if (frame) {
         if (out_ >= 1) {
@@ -304,6 +420,7 @@ void Concentrator::sendAcks()
         ack.board = kConcentratorId;
         ack.boards = std::uint16_t(partition_.boards.size());
         ack.frame = std::max(done, c->acked);
+        ack.version = c->version;
         // A cluster that closed its end may have tiles and its bye still unread: a failed ack
         // stops the acks, the reads go on to the end of its stream.
         if (auto s = c->socket.sendAll(encodeMessage(ack, {})); !s)
@@ -365,16 +482,67 @@ void ClusterLink::close()
 Status ClusterLink::readAcks(int timeoutMs)
 {
     while (socket_.readable(timeoutMs)) {
-        auto m = socket_.receiveMessage(1000, 0);
+        auto m = socket_.receiveMessage(1000, cameras_ ? std::uint32_t(kExposureHeadBytes + kExposureCameraBytes * cameras_) : 0);
         if (!m)
-            return fail(m.error());
-        if (m->first.kind != Kind::ack)
+            return fail(Error(m.error()).context("from the concentrator: "));
+        if (m->first.kind == Kind::exposure && cameras_) {
+            auto commands = decodeExposure(m->second, cameras_);
+            if (!commands)
+                return fail(Errc::invalid_argument, "protocol error: exposure of frame " +
+                                                        std::to_string(m->first.frame) + " from the concentrator: " +
+                                                        commands.error().message());
+            if (!exposure_ || m->first.frame > exposure_->first)
+                exposure_.emplace(m->first.frame, std::move(*commands));
+        } else if (m->first.kind == Kind::ack)
+            acked_ = std::max(acked_, m->first.frame);
+        else
             return fail(Errc::invalid_argument, std::string("a ") + kindName(m->first.kind) + " from the concentrator");
-        acked_ = std::max(acked_, m->first.frame);
         heard_ = std::chrono::steady_clock::now();
         timeoutMs = 0;
     }
     return ok();
+}
+
+Status ClusterLink::sendMessage(Kind kind, std::uint64_t frame, std::span<const std::uint8_t> payload)
+{
+    Header h;
+    h.kind = kind;
+    h.board = board_;
+    h.boards = boards_;
+    h.frame = frame;
+    const auto bytes = encodeMessage(h, payload);
+    auto s = socket_.sendAll(bytes);
+    if (s)
+        bytesSent_ += bytes.size();
+    return s;
+}
+
+Result<std::vector<ExposureCommand>> ClusterLink::exchangeStats(std::uint64_t localFrame, const StatsReport& report,
+                                                                int timeoutMs)
+{
+    cameras_ = report.cameras.size();
+    if (!socket_.open())
+        if (auto s = connect(localFrame); !s)
+            return fail(s.error());
+    const std::uint64_t frame = localFrame + offset_;
+    Status s = sendMessage(Kind::stats, frame, encodeStats(report));
+    const auto start = std::chrono::steady_clock::now();
+    while (s) {
+        if (exposure_ && exposure_->first > frame)
+            return exposure_->second;
+        const auto now = std::chrono::steady_clock::now();
+        if (now - std::max(heard_, start) > std::chrono::milliseconds(creditTimeoutMs)) {
+            s = fail(Errc::timeout, "no exposure for frame " + std::to_string(frame + 1) + ": no word from the "
+                                    "concentrator in " + std::to_string(creditTimeoutMs) + " ms");
+            break;
+        }
+        if (now - start > std::chrono::milliseconds(timeoutMs))
+            return fail(Errc::timeout, "no exposure for frame " + std::to_string(frame + 1) +
+                                           " from the concentrator within " + std::to_string(timeoutMs) + " ms");
+        s = readAcks(50);
+    }
+    socket_.close();
+    return fail(s.error());
 }
 
 Status ClusterLink::sendTile(std::uint64_t localFrame, std::uint64_t timestampNs, const lut::BoardTile& tile)

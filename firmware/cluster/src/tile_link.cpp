@@ -13,6 +13,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
+#include <cmath>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -51,6 +53,8 @@ const char* kindName(Kind kind)
     case Kind::partials: return "partials";
     case Kind::ack: return "ack";
     case Kind::bye: return "bye";
+    case Kind::stats: return "stats";
+    case Kind::exposure: return "exposure";
     }
     return "unknown";
 }
@@ -83,7 +87,9 @@ std::uint32_t encodePtpOffset(std::int64_t offsetNs)
 
 std::vector<std::uint8_t> encodeHello(const Hello& hello)
 {
-    std::vector<std::uint8_t> out(kHelloBytes);
+    std::vector<std::uint8_t> out(hello.flags ? kHelloFlagsBytes : kHelloBytes, 0);
+    if (hello.flags)
+        put(out.data() + 24, hello.flags);
     put(out.data(), hello.calibrationHash);
     put(out.data() + 8, hello.lutEntriesCrc);
     put(out.data() + 12, hello.ptpOffset);
@@ -91,9 +97,13 @@ std::vector<std::uint8_t> encodeHello(const Hello& hello)
     return out;
 }
 
-Hello decodeHello(std::span<const std::uint8_t, kHelloBytes> bytes)
+Hello decodeHello(std::span<const std::uint8_t> bytes)
 {
     Hello hello;
+    if (bytes.size() < kHelloBytes)
+        return hello;
+    if (bytes.size() >= kHelloFlagsBytes)
+        hello.flags = get<std::uint32_t>(bytes.data() + 24);
     hello.calibrationHash = get<std::uint64_t>(bytes.data());
     hello.lutEntriesCrc = get<std::uint32_t>(bytes.data() + 8);
     hello.ptpOffset = get<std::uint32_t>(bytes.data() + 12);
@@ -113,13 +123,16 @@ Result<Header> decodeHeader(std::span<const std::uint8_t, kHeaderBytes> bytes)
         return fail(Errc::invalid_argument, "header CRC mismatch");
     Header header;
     header.version = get<std::uint16_t>(in + 4);
-    if (header.version != kVersion)
+    if (header.version < kMinVersion || header.version > kVersion)
         return fail(Errc::invalid_argument, "protocol version " + std::to_string(header.version) + ", this end speaks " +
-                                                std::to_string(kVersion));
+                                                std::to_string(kMinVersion) + ".." + std::to_string(kVersion));
     const auto kind = get<std::uint16_t>(in + 6);
-    if (kind < std::uint16_t(Kind::hello) || kind > std::uint16_t(Kind::bye))
+    if (kind < std::uint16_t(Kind::hello) || kind > std::uint16_t(Kind::exposure))
         return fail(Errc::invalid_argument, "unknown message kind " + std::to_string(kind));
     header.kind = Kind(kind);
+    if (header.version < 2 && (header.kind == Kind::stats || header.kind == Kind::exposure))
+        return fail(Errc::invalid_argument, std::string("a ") + kindName(header.kind) +
+                                                " message in protocol version 1 (it came with version 2)");
     header.board = get<std::uint16_t>(in + 8);
     header.boards = get<std::uint16_t>(in + 10);
     header.frame = get<std::uint64_t>(in + 12);
@@ -138,6 +151,117 @@ Status checkPayload(const Header& header, std::span<const std::uint8_t> payload)
         return fail(Errc::invalid_argument, std::string(kindName(header.kind)) + " payload CRC mismatch (frame " +
                                                 std::to_string(header.frame) + ")");
     return ok();
+}
+
+namespace {
+
+void putDouble(std::uint8_t* out, double value) { put(out, std::bit_cast<std::uint64_t>(value)); }
+double getDouble(const std::uint8_t* in) { return std::bit_cast<double>(get<std::uint64_t>(in)); }
+
+bool inRange(double value, double low, double high) { return std::isfinite(value) && value >= low && value <= high; }
+
+Status sizeFor(const char* kind, std::size_t got, std::size_t head, std::size_t each, std::size_t cameras)
+{
+    if (got == head + each * cameras)
+        return ok();
+    return fail(Errc::invalid_argument, std::string(kind) + " payload of " + std::to_string(got) + " bytes, expected " +
+                                            std::to_string(head + each * cameras) + " for " +
+                                            std::to_string(cameras) + " cameras");
+}
+
+} // namespace
+
+std::vector<std::uint8_t> encodeStats(const StatsReport& report)
+{
+    std::vector<std::uint8_t> out(kStatsHeadBytes + kCameraStatsBytes * report.cameras.size(), 0);
+    put(out.data(), report.controlDelay);
+    put(out.data() + 4, std::uint32_t(report.cameras.size()));
+    std::uint8_t* p = out.data() + kStatsHeadBytes;
+    for (const auto& c : report.cameras) {
+        p[0] = std::uint8_t((c.up ? 1 : 0) | (c.valid ? 2 : 0));
+        putDouble(p + 4, c.mean);
+        put(p + 12, c.clipHigh);
+        put(p + 16, c.clipLow);
+        for (std::size_t b = 0; b < c.histogram.size(); ++b)
+            put(p + 20 + 4 * b, c.histogram[b]);
+        putDouble(p + 276, c.exposureUs);
+        putDouble(p + 284, c.gain);
+        p += kCameraStatsBytes;
+    }
+    return out;
+}
+
+Result<StatsReport> decodeStats(std::span<const std::uint8_t> payload, std::size_t cameras)
+{
+    if (auto s = sizeFor("stats", payload.size(), kStatsHeadBytes, kCameraStatsBytes, cameras); !s)
+        return fail(s.error());
+    StatsReport report;
+    report.controlDelay = get<std::uint32_t>(payload.data());
+    if (report.controlDelay > kMaxControlDelay)
+        return fail(Errc::invalid_argument, "stats: control delay " + std::to_string(report.controlDelay) +
+                                                " frames, at most " + std::to_string(kMaxControlDelay));
+    if (const auto n = get<std::uint32_t>(payload.data() + 4); n != cameras)
+        return fail(Errc::invalid_argument, "stats of " + std::to_string(n) + " cameras, the board has " +
+                                                std::to_string(cameras));
+    const std::uint8_t* p = payload.data() + kStatsHeadBytes;
+    for (std::size_t i = 0; i < cameras; ++i, p += kCameraStatsBytes) {
+        const std::string which = "stats: camera " + std::to_string(i) + ": ";
+        if (p[0] > 3 || p[1] || p[2] || p[3])
+            return fail(Errc::invalid_argument, which + "bad flags");
+        CameraStats c;
+        c.up = p[0] & 1;
+        c.valid = (p[0] & 2) != 0;
+        if (c.valid && !c.up)
+            return fail(Errc::invalid_argument, which + "statistics of a camera that is down");
+        c.mean = getDouble(p + 4);
+        c.clipHigh = get<std::uint32_t>(p + 12);
+        c.clipLow = get<std::uint32_t>(p + 16);
+        for (std::size_t b = 0; b < c.histogram.size(); ++b)
+            c.histogram[b] = get<std::uint32_t>(p + 20 + 4 * b);
+        c.exposureUs = getDouble(p + 276);
+        c.gain = getDouble(p + 284);
+        if (!inRange(c.mean, 0, 1023))
+            return fail(Errc::invalid_argument, which + "mean code " + std::to_string(c.mean) + " is not in 0..1023");
+        if (!inRange(c.exposureUs, 0, kMaxCommandExposureUs) || !inRange(c.gain, 0, kMaxCommandGain))
+            return fail(Errc::invalid_argument, which + "exposure " + std::to_string(c.exposureUs) + " us, gain " +
+                                                    std::to_string(c.gain) + ": out of range");
+        report.cameras.push_back(c);
+    }
+    return report;
+}
+
+std::vector<std::uint8_t> encodeExposure(std::span<const ExposureCommand> cameras)
+{
+    std::vector<std::uint8_t> out(kExposureHeadBytes + kExposureCameraBytes * cameras.size(), 0);
+    put(out.data(), std::uint32_t(cameras.size()));
+    for (std::size_t i = 0; i < cameras.size(); ++i) {
+        putDouble(out.data() + kExposureHeadBytes + kExposureCameraBytes * i, cameras[i].exposureUs);
+        putDouble(out.data() + kExposureHeadBytes + kExposureCameraBytes * i + 8, cameras[i].gain);
+    }
+    return out;
+}
+
+Result<std::vector<ExposureCommand>> decodeExposure(std::span<const std::uint8_t> payload, std::size_t cameras)
+{
+    if (auto s = sizeFor("exposure", payload.size(), kExposureHeadBytes, kExposureCameraBytes, cameras); !s)
+        return fail(s.error());
+    if (const auto n = get<std::uint32_t>(payload.data()); n != cameras)
+        return fail(Errc::invalid_argument, "exposure for " + std::to_string(n) + " cameras, the board has " +
+                                                std::to_string(cameras));
+    if (get<std::uint32_t>(payload.data() + 4) != 0)
+        return fail(Errc::invalid_argument, "exposure: reserved bytes not zero");
+    std::vector<ExposureCommand> out;
+    for (std::size_t i = 0; i < cameras; ++i) {
+        const std::uint8_t* p = payload.data() + kExposureHeadBytes + kExposureCameraBytes * i;
+        ExposureCommand c{getDouble(p), getDouble(p + 8)};
+        if (!inRange(c.exposureUs, 0, kMaxCommandExposureUs) || c.exposureUs <= 0 ||
+            !inRange(c.gain, 0, kMaxCommandGain) || c.gain <= 0)
+            return fail(Errc::invalid_argument, "exposure: camera " + std::to_string(i) + ": " +
+                                                    std::to_string(c.exposureUs) + " us, gain " +
+                                                    std::to_string(c.gain) + ": out of range");
+        out.push_back(c);
+    }
+    return out;
 }
 
 std::string Endpoint::text() const { return isUnix ? "unix:" + path : "tcp:" + host + ":" + std::to_string(port); }

@@ -7,6 +7,8 @@
 #include "camhead/cluster/tile_link.hpp"
 
 #include <chrono>
+#include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -35,6 +37,12 @@ struct ConcentratorConfig {
     double ptpMaxOffsetNs = 0;
 };
 
+// Exposure control across boards (docs/tile-link.md): the statistics of one frame from every
+// board that reported (empty: it did not, or its cameras are down) in, each board's cameras'
+// commands out (one vector per board of the partition, its cameras in its order).
+using ExposureDecider = std::function<std::vector<std::vector<ExposureCommand>>(
+    std::uint64_t frame, const std::vector<std::optional<StatsReport>>& boards)>;
+
 class Concentrator {
 public:
     static Result<std::unique_ptr<Concentrator>> start(const PartitionInfo& partition, lut::StitchParams params,
@@ -61,6 +69,16 @@ public:
     const std::vector<double>& linkNeed() const { return need_; }
     std::vector<std::uint64_t> framesReceived() const { return received_; }
 
+    // Exposure control across boards: stats messages are pooled per frame; once every board
+    // whose link sends them has reported frame N (or the lateness of nextFrame() has passed
+    // since the first report: decided from who reported, the others said once), `decider` is
+    // called for N and every such board is sent its exposure for frame N + 1. Without a
+    // decider a stats message is refused.
+    void setExposureDecider(ExposureDecider decider) { decider_ = std::move(decider); }
+    std::uint64_t exposureDecisions() const { return decisions_; }
+    std::uint64_t exposureDecisionsPartial() const { return partialDecisions_; } // without some board
+    std::uint64_t lastExposureFrame() const { return lastDecided_; }
+
 private:
     Concentrator(const PartitionInfo& partition, lut::StitchParams params, ConcentratorConfig config, Socket listener);
     struct Connection {
@@ -70,6 +88,8 @@ private:
         std::uint64_t acked = 0;
         std::uint64_t syncFrame = 0; // its sync, held until every cluster has said hello
         bool synced = false;         // its sync was sent (acks may follow)
+        std::uint16_t version = kVersion; // the hello's: every message to it carries it
+        bool sendsStats = false;          // its hello said kHelloSendsStats (exposure control across boards)
         std::chrono::steady_clock::time_point opened, lastHeard, lastAck;
     };
     Status sendSync(Connection& c);
@@ -77,6 +97,10 @@ private:
     void readFrom(Connection& c);
     Status handle(Connection& c, const Header& header, std::span<const std::uint8_t> payload);
     std::size_t expectedPayload(const Connection& c, const Header& header) const;
+    Status acceptStats(Connection& c, const Header& header, std::span<const std::uint8_t> payload);
+    void decideExposures(std::chrono::steady_clock::time_point now);
+    void sendExposure(Connection& c, std::uint64_t frame, const std::vector<ExposureCommand>& cameras);
+    double lateness() const; // seconds a frame may wait: max(lateFrames x the mean frame wall time, lateMinS)
 
     const PartitionInfo& partition_;
     ConcentratorConfig config_;
@@ -91,6 +115,16 @@ private:
     std::chrono::steady_clock::time_point lastOut_{};
     double frameWallS_ = 0; // mean wall time between frames out (after the first)
     std::uint64_t out_ = 0;
+    // Exposure control across boards.
+    struct PendingStats {
+        std::vector<std::optional<StatsReport>> boards;
+        std::chrono::steady_clock::time_point first;
+    };
+    ExposureDecider decider_;
+    std::map<std::uint64_t, PendingStats> stats_;                                // by frame, undecided
+    std::map<std::uint64_t, std::vector<std::vector<ExposureCommand>>> decided_; // the last 64 decisions
+    std::uint64_t lastDecided_ = 0, decisions_ = 0, partialDecisions_ = 0;
+    std::vector<bool> statsMissingSaid_;
 };
 
 // A cluster's end. connect() says hello and waits for the sync (at the start, the concentrator
@@ -104,6 +138,13 @@ public:
     // Connects now (sendTile connects when it is not): localFrame is the next frame it sends.
     Status open(std::uint64_t localFrame) { return connect(localFrame); }
     bool connected() const { return socket_.open(); }
+    // Exposure control across boards: the statistics of local frame `localFrame` (connecting
+    // first when the link is down) to the concentrator, then its answer for the next frame
+    // waited for (acks handled meanwhile) while it talks, at most timeoutMs. An error means the
+    // link is down (closed; a malformed answer is a protocol error) or no answer came in time
+    // (the link is kept): the caller keeps its last exposure.
+    Result<std::vector<ExposureCommand>> exchangeStats(std::uint64_t localFrame, const StatsReport& report,
+                                                       int timeoutMs);
     // The end of the stream: a bye after the last frame sent, then the link closed.
     void close();
     std::uint64_t lastFrame() const { return lastFrame_; } // the link's number of the last frame sent
@@ -114,6 +155,7 @@ public:
 private:
     Status connect(std::uint64_t localFrame);
     Status readAcks(int timeoutMs);
+    Status sendMessage(Kind kind, std::uint64_t frame, std::span<const std::uint8_t> payload);
 
     Endpoint endpoint_;
     std::uint16_t board_, boards_;
@@ -125,6 +167,8 @@ private:
     std::chrono::steady_clock::time_point heard_{}; // the last ack
     std::uint64_t lastFrame_ = 0;
     std::uint64_t bytesSent_ = 0;
+    std::size_t cameras_ = 0; // set by exchangeStats: exposure messages of this size are read
+    std::optional<std::pair<std::uint64_t, std::vector<ExposureCommand>>> exposure_; // the newest
 };
 
 } // namespace camhead::cluster
