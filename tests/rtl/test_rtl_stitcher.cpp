@@ -688,10 +688,10 @@ namespace {
 
 // stitcher.sv's state_t in order (dbg_state[5:0]), for the throughput table's breakdown.
 constexpr const char* kStateNames[64] = {
-    "IDLE", "HDR", "HCHK", "HSIZE", "CRC", "CRCDONE", "CHECK", "RECIP", "PIX", "ENT", "DEC", "TEX", "W0", "W1",
-    "TACC", "NORM1", "NORM2", "RAD", "SLOT", "VAL", "FLUSH", "WL_AW", "WL_RD", "WL_W", "LINE", "DRAIN", "FIN",
-    "FAIL", "LW", "CW", "CWD", "WL_RD2", "HA", "HB", "HDIV", "SRECIP", "RG", "RG2", "RGD", "RGQ", "RGA", "RGF", "?",
-    "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?"};
+    "IDLE", "HDR", "HCHK", "HSIZE", "CRC", "CRCDONE", "CHECK", "RECIP", "PIX", "ENT", "DEC", "TEX", "W1", "TACC",
+    "NORM1", "NORM2", "RAD", "SLOT", "VAL", "FLUSH", "WL_AW", "WL_RD", "WL_W", "LINE", "DRAIN", "FIN", "FAIL", "LW",
+    "CW", "WL_RD2", "HA", "HB", "HDIV", "SRECIP", "RG", "RG2", "RGD", "RGQ", "RGA", "RGF", "?", "?", "?", "?", "?",
+    "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?", "?"};
 
 // What one driver frame of the throughput table measured.
 struct Throughput {

@@ -390,9 +390,9 @@ module stitcher #(
     // ---------------------------------------------------------------- main FSM
     typedef enum logic [5:0] {
         S_IDLE, S_HDR, S_HCHK, S_HSIZE, S_CRC, S_CRCDONE, S_CHECK, S_RECIP,
-        S_PIX, S_ENT, S_DEC, S_TEX, S_W0, S_W1, S_TACC, S_NORM1, S_NORM2, S_RAD, S_SLOT,
+        S_PIX, S_ENT, S_DEC, S_TEX, S_W1, S_TACC, S_NORM1, S_NORM2, S_RAD, S_SLOT,
         S_VAL, S_FLUSH, S_WL_AW, S_WL_RD, S_WL_W, S_LINE,
-        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_CWD, S_WL_RD2, S_HA, S_HB, S_HDIV,
+        S_DRAIN, S_FIN, S_FAIL, S_LW, S_CW, S_WL_RD2, S_HA, S_HB, S_HDIV,
         S_SRECIP, S_RG, S_RG2, S_RGD, S_RGQ, S_RGA, S_RGF
     } state_t;
     // the output stage, one pixel behind the main FSM (O_IDLE: free for the next)
@@ -405,7 +405,6 @@ module stitcher #(
     logic [63:0] lw_word;
     // cache word request
     logic [31:0] cw_addr;
-    logic [63:0] cw_word;
     logic        cw_filled;
     // header
     logic [63:0] hw [6];
@@ -585,8 +584,10 @@ module stitcher #(
         endcase
     end
     logic [12:0] tap_x, tap_y;
+    logic [31:0] tap_addr;
     assign tap_x = tex[0] ? tx1 : tx0;
     assign tap_y = tex[1] ? ty1 : ty0;
+    assign tap_addr = cam_base_q[camc] + {19'd0, tap_y} * cam_stride_q + {19'd0, tap_x} * 32'd6;
 
     // normalisation: q = floor(n / FS), n = max(s - black, 0) << 16, from the reciprocal
     logic [31:0] nnum [3];
@@ -1071,19 +1072,16 @@ module stitcher #(
                     if (tap_w == 9'd0) begin
                         tex <= tex + 2'd1;
                         state <= tex == 2'd3 ? S_NORM1 : S_TEX;
-                    end else begin
-                        tex_addr <= cam_base_q[camc] + {19'd0, tap_y} * cam_stride_q + {19'd0, tap_x} * 32'd6;
-                        state <= S_W0;
+                    end else begin  // the tap's address and the lookup of its first word
+                        tex_addr <= tap_addr;
+                        cw_addr <= {tap_addr[31:3], 3'd0};
+                        cw_ret <= S_W1;
+                        cw_filled <= 1'b0;
+                        state <= S_CW;
                     end
                 end
-                S_W0: begin
-                    cw_addr <= {tex_addr[31:3], 3'd0};
-                    cw_ret <= S_W1;
-                    cw_filled <= 1'b0;
-                    state <= S_CW;
-                end
-                S_W1: begin
-                    w0 <= cw_word;
+                S_W1: begin  // cache_q: the word S_CW found
+                    w0 <= cache_q;
                     if (tex_addr[2:0] > 3'd2) begin
                         cw_addr <= {tex_addr[31:3], 3'd0} + 32'd8;
                         cw_ret <= S_TACC;
@@ -1091,26 +1089,22 @@ module stitcher #(
                         state <= S_CW;
                     end else state <= S_TACC;
                 end
-                // ---- cache word subroutine: cw_word <= word at cw_addr, then cw_ret
-                // a word not present is a miss (counted once); the line is requested (dm_req)
-                // unless in flight, and the word taken when its line is valid
+                // ---- cache word subroutine: the word at cw_addr in cache_q in state cw_ret (read
+                // at the edge that found it valid). A word not present is a miss (counted once);
+                // the line is requested (dm_req) unless in flight.
                 S_CW: begin
                     if (cw_hit) begin
                         if (!cw_filled) hits <= hits + 32'd1;
-                        state <= S_CWD;
+                        state <= cw_ret;
                     end else begin
                         if (!cw_filled) misses <= misses + 32'd1;
                         cw_filled <= 1'b1;
                     end
                 end
-                S_CWD: begin
-                    cw_word <= cache_q;
-                    state <= cw_ret;
-                end
                 S_TACC: begin
                     begin : tacc
                         logic [47:0] t;
-                        t = tex_addr[2:0] > 3'd2 ? 48'({cw_word, w0} >> {tex_addr[2:0], 3'b000})
+                        t = tex_addr[2:0] > 3'd2 ? 48'({cache_q, w0} >> {tex_addr[2:0], 3'b000})
                                                  : 48'(w0 >> {tex_addr[2:0], 3'b000});
                         tsum[0] <= tsum[0] + {11'd0, t[15:0]} * {18'd0, tap_w};
                         tsum[1] <= tsum[1] + {11'd0, t[31:16]} * {18'd0, tap_w};
