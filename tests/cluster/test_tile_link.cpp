@@ -13,7 +13,10 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <cstring>
 #include <fstream>
+#include <map>
 
 #include <sys/socket.h>
 #include <unistd.h>
@@ -144,13 +147,35 @@ cluster::Endpoint endpointFor(const fs::path& path)
     return *endpoint;
 }
 
+// Sends `bytes` on a new connection and polls the concentrator until the peer sees its link
+// closed (a sync may come first after a valid hello): true when it did within 2 s.
+bool droppedAfter(cluster::Concentrator& conc, const cluster::Endpoint& endpoint, const std::vector<std::uint8_t>& bytes)
+{
+    auto s = cluster::connectTo(endpoint);
+    REQUIRE(s);
+    REQUIRE(s->sendAll(bytes));
+    for (int i = 0; i < 100; ++i) {
+        conc.poll(20);
+        std::uint8_t byte = 0;
+        while (s->readable(0)) {
+            const ssize_t n = ::recv(s->fd(), &byte, 1, MSG_DONTWAIT);
+            if (n == 0)
+                return true;
+            if (n < 0)
+                break;
+        }
+    }
+    return false;
+}
+
 // A ClusterLink per board of the fixture's partition, each with its right hello.
-std::vector<std::unique_ptr<cluster::ClusterLink>> clusterLinks(const cluster::Endpoint& endpoint)
+std::vector<std::unique_ptr<cluster::ClusterLink>> clusterLinks(const cluster::Endpoint& endpoint,
+                                                                std::uint32_t flags = 0)
 {
     auto& f = fixture();
     std::vector<std::unique_ptr<cluster::ClusterLink>> links;
     for (std::size_t b = 0; b < kBoards; ++b) {
-        cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333};
+        cluster::Hello hello{f.info.calibrationHash, f.info.boards[b].lutEntriesCrc, 0, 33'333'333, flags};
         links.push_back(std::make_unique<cluster::ClusterLink>(endpoint, std::uint16_t(b), kBoards, hello));
     }
     return links;
@@ -439,25 +464,7 @@ TEST_CASE("hostile peers are dropped and counted; the concentrator goes on", "[c
     };
     std::uint64_t rejected = 0;
     for (const auto& [bytes, words] : peers) {
-        auto s = cluster::connectTo(*endpoint);
-        REQUIRE(s);
-        REQUIRE(s->sendAll(bytes));
-        bool closed = false;
-        for (int i = 0; i < 100 && !closed; ++i) {
-            (*conc)->poll(20);
-            std::uint8_t byte = 0;
-            // The peer sees its link closed (a sync may come first after a valid hello).
-            while (s->readable(0)) {
-                const ssize_t n = ::recv(s->fd(), &byte, 1, MSG_DONTWAIT);
-                if (n == 0) {
-                    closed = true;
-                    break;
-                }
-                if (n < 0)
-                    break;
-            }
-        }
-        CHECK(closed);
+        CHECK(droppedAfter(**conc, *endpoint, bytes));
         CHECK((*conc)->rejected() == ++rejected);
         bool said = false;
         for (const auto& e : (*conc)->takeEvents())
@@ -662,4 +669,243 @@ TEST_CASE("a board LUT file changed after the partition is refused (the hello's 
     CHECK_THAT(loaded.error().message(), Catch::Contains("is not the manifest's"));
     CHECK_THAT(loaded.error().message(), Catch::Contains(lut::boardLutName(3)));
     fs::remove_all(dir);
+}
+
+namespace {
+
+// Board b's statistics of a frame: every camera up, its mean `mean`.
+cluster::StatsReport statsOf(std::size_t board, double mean)
+{
+    cluster::StatsReport r;
+    r.controlDelay = 2;
+    for (std::size_t c = 0; c < fixture().info.boards[board].cameras; ++c) {
+        cluster::CameraStats st;
+        st.up = st.valid = true;
+        st.mean = mean;
+        st.histogram[std::size_t(mean) / 16] = 1000;
+        st.exposureUs = 10000;
+        st.gain = 1;
+        r.cameras.push_back(st);
+    }
+    return r;
+}
+
+cluster::Header v2(cluster::Kind kind, std::size_t board, std::uint64_t frame)
+{
+    cluster::Header h = tileHeader(kind, board, frame);
+    h.version = cluster::kVersion;
+    return h;
+}
+
+} // namespace
+
+TEST_CASE("exposure across boards: every board's statistics pooled into one decision; faults", "[cluster][link][ae]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("ae");
+    const auto endpoint = endpointFor(path);
+    auto conc = cluster::Concentrator::start(f.info, {}, {endpoint, 1e9, 2, 0.2});
+    REQUIRE(conc);
+    // A "global" decision: one exposure for every camera from the mean over every camera that
+    // reported (the daemon's is its --ae controller); which boards reported, per frame.
+    std::map<std::uint64_t, std::vector<bool>> reported;
+    (*conc)->setExposureDecider([&](std::uint64_t frame, const std::vector<std::optional<cluster::StatsReport>>& boards) {
+        double sum = 0, n = 0;
+        for (std::size_t b = 0; b < boards.size(); ++b) {
+            reported[frame].push_back(boards[b].has_value());
+            if (boards[b])
+                for (const auto& c : boards[b]->cameras) {
+                    sum += c.mean;
+                    ++n;
+                }
+        }
+        std::vector<std::vector<cluster::ExposureCommand>> out(boards.size());
+        for (std::size_t b = 0; b < boards.size(); ++b)
+            out[b].assign(f.info.boards[b].cameras, cluster::ExposureCommand{100.0 * sum / n, 1.5});
+        return out;
+    });
+    auto links = clusterLinks(endpoint, cluster::kHelloSendsStats);
+    std::vector<std::optional<std::vector<cluster::ExposureCommand>>> answers(kBoards);
+    std::vector<std::string> errors(kBoards);
+    std::atomic<int> done{0};
+    // Frame 1 from every board (mean 100 + 10 b: pooled 130); frame 2 from all but board 6.
+    const auto exchange = [&](std::uint64_t frame, std::size_t skip) {
+        std::vector<std::thread> threads;
+        done = 0;
+        for (std::size_t b = 0; b < kBoards; ++b) {
+            answers[b].reset();
+            if (b == skip)
+                continue;
+            threads.emplace_back([&, b] {
+                auto a = links[b]->exchangeStats(frame, statsOf(b, 100.0 + 10.0 * double(b)), 20000);
+                if (a)
+                    answers[b] = *a;
+                else
+                    errors[b] = a.error().message();
+                ++done;
+            });
+        }
+        const int want = int(threads.size());
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20); // a hang guard only
+        while (done < want && std::chrono::steady_clock::now() < deadline) {
+            (*conc)->poll(20);
+            (*conc)->sendAcks();
+        }
+        for (auto& t : threads)
+            t.join();
+    };
+    exchange(1, kBoards);
+    for (std::size_t b = 0; b < kBoards; ++b) {
+        INFO(b << ": " << errors[b]);
+        REQUIRE(answers[b]);
+        REQUIRE(answers[b]->size() == f.info.boards[b].cameras);
+        CHECK((*answers[b])[0] == cluster::ExposureCommand{13000.0, 1.5}); // pooled over all seven
+    }
+    CHECK(reported[1] == std::vector<bool>(kBoards, true));
+    CHECK((*conc)->exposureDecisions() == 1);
+    // Board 6 says nothing for frame 2: after the lateness (0.2 s) the others are answered
+    // from the six that reported (pooled mean 125), and it is said once.
+    exchange(2, 6);
+    for (std::size_t b = 0; b < 6; ++b) {
+        REQUIRE(answers[b]);
+        CHECK((*answers[b])[0].exposureUs == Approx(12500.0));
+    }
+    CHECK(reported[2] == std::vector<bool>{true, true, true, true, true, true, false});
+    CHECK((*conc)->exposureDecisionsPartial() == 1);
+    bool said = false;
+    for (const auto& e : (*conc)->takeEvents())
+        said = said || e.second.find("cluster 6: no statistics for frame 2") != std::string::npos;
+    CHECK(said);
+    // Its late statistics of frame 2 get the decision made without them.
+    std::thread late([&] { answers[6] = links[6]->exchangeStats(2, statsOf(6, 160), 20000).value_or(std::vector<cluster::ExposureCommand>{}); });
+    for (int i = 0; i < 100 && !answers[6]; ++i)
+        (*conc)->poll(20);
+    late.join();
+    REQUIRE(answers[6]);
+    REQUIRE_FALSE(answers[6]->empty());
+    CHECK((*answers[6])[0].exposureUs == Approx(12500.0));
+    CHECK((*conc)->rejected() == 0);
+    for (auto& l : links)
+        l->close();
+    for (int i = 0; i < 10; ++i)
+        (*conc)->poll(10);
+    (void)(*conc)->takeEvents();
+
+    // Malformed or unannounced statistics: a protocol error on that link (dropped, counted,
+    // logged with the reason); the concentrator goes on.
+    const auto hello = [&](std::uint32_t flags) {
+        cluster::Header h = v2(cluster::Kind::hello, 0, 0);
+        return cluster::encodeMessage(
+            h, cluster::encodeHello({f.info.calibrationHash, f.info.boards[0].lutEntriesCrc, 0, 33'333'333, flags}));
+    };
+    const auto then = [](std::vector<std::uint8_t> first, const std::vector<std::uint8_t>& second) {
+        first.insert(first.end(), second.begin(), second.end());
+        return first;
+    };
+    const auto stats = [&](std::uint64_t frame, std::vector<std::uint8_t> payload, std::uint16_t version = 2) {
+        auto h = v2(cluster::Kind::stats, 0, frame);
+        h.version = version;
+        return cluster::encodeMessage(h, payload);
+    };
+    const auto good = cluster::encodeStats(statsOf(0, 100));
+    auto nan = good, flags = good, count = good, oversize = good;
+    const double notANumber = std::nan("");
+    std::memcpy(nan.data() + cluster::kStatsHeadBytes + 4, &notANumber, 8);
+    flags[cluster::kStatsHeadBytes] = 0x04;
+    count[4] ^= 1;
+    oversize.push_back(0);
+    const std::size_t size = cluster::kStatsHeadBytes + cluster::kCameraStatsBytes * f.info.boards[0].cameras;
+    const std::vector<std::pair<std::vector<std::uint8_t>, std::string>> peers{
+        {then(hello(cluster::kHelloSendsStats), stats(3, oversize)), "expected " + std::to_string(size)},
+        {then(hello(cluster::kHelloSendsStats), stats(3, nan)), "mean code nan is not in 0..1023"},
+        {then(hello(cluster::kHelloSendsStats), stats(3, flags)), "bad flags"},
+        {then(hello(cluster::kHelloSendsStats), stats(3, count)), "the board has"},
+        {then(hello(cluster::kHelloSendsStats), stats(3, good, 1)), "in protocol version 1"},
+        {then(hello(cluster::kHelloSendsStats), stats(500, good)), "beyond the credit"},
+        {then(hello(0), stats(3, good)), "did not announce them"},
+        {then(hello(0x80), {}), "unknown flags"},
+    };
+    std::uint64_t rejected = 0;
+    for (const auto& [bytes, words] : peers) {
+        INFO(words);
+        CHECK(droppedAfter(**conc, endpoint, bytes));
+        CHECK((*conc)->rejected() == ++rejected);
+        bool found = false;
+        for (const auto& e : (*conc)->takeEvents())
+            found = found || e.second.find(words) != std::string::npos;
+        CHECK(found);
+    }
+    fs::remove(path);
+}
+
+TEST_CASE("exposure across boards, the cluster's end: a malformed answer is a protocol error, the link reopens",
+          "[cluster][link][ae]")
+{
+    auto& f = fixture();
+    const auto path = socketPath("ae-cluster");
+    const auto endpoint = endpointFor(path);
+    auto listener = cluster::listenOn(endpoint);
+    REQUIRE(listener);
+    const std::size_t cameras = f.info.boards[0].cameras;
+    // A concentrator of one board: sync at frame 1, then one answer per connection.
+    std::vector<std::vector<std::uint8_t>> answers{
+        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras + 1, {5000, 1})), // another count
+        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {-1, 1})),       // out of range
+        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {5000, 2})),     // good
+    };
+    std::atomic<bool> served{true};
+    std::thread concentrator([&] {
+        for (const auto& answer : answers) {
+            auto peer = cluster::acceptFrom(*listener);
+            for (int i = 0; i < 200 && !peer; ++i) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(10));
+                peer = cluster::acceptFrom(*listener);
+            }
+            if (!peer) {
+                served = false;
+                return;
+            }
+            auto hello = peer->receiveMessage(5000, 64);
+            cluster::Header sync;
+            sync.kind = cluster::Kind::sync;
+            sync.board = 0xffff;
+            sync.boards = kBoards;
+            sync.frame = 1;
+            std::vector<std::uint8_t> window(cluster::kSyncBytes, 0);
+            window[0] = 2;
+            auto stats = hello && peer->sendAll(cluster::encodeMessage(sync, window))
+                             ? peer->receiveMessage(5000, 1 << 20)
+                             : decltype(peer->receiveMessage(0, 0))(fail(Errc::io, "no hello"));
+            if (!stats || stats->first.kind != cluster::Kind::stats) {
+                served = false;
+                return;
+            }
+            cluster::Header e;
+            e.kind = cluster::Kind::exposure;
+            e.board = 0xffff;
+            e.boards = kBoards;
+            e.frame = stats->first.frame + 1;
+            (void)peer->sendAll(cluster::encodeMessage(e, answer));
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+    });
+    cluster::ClusterLink link(endpoint, 0, kBoards,
+                              {f.info.calibrationHash, f.info.boards[0].lutEntriesCrc, 0, 33'333'333,
+                               cluster::kHelloSendsStats});
+    auto first = link.exchangeStats(1, statsOf(0, 100), 5000);
+    REQUIRE_FALSE(first);
+    CHECK_THAT(first.error().message(), Catch::Contains("exposure payload of " + std::to_string(8 + 16 * (cameras + 1)) + " bytes"));
+    CHECK_FALSE(link.connected());
+    auto second = link.exchangeStats(2, statsOf(0, 100), 5000);
+    REQUIRE_FALSE(second);
+    CHECK_THAT(second.error().message(), Catch::Contains("out of range"));
+    auto third = link.exchangeStats(3, statsOf(0, 100), 5000);
+    REQUIRE(third);
+    CHECK(*third == std::vector<cluster::ExposureCommand>(cameras, {5000, 2}));
+    concentrator.join();
+    CHECK(served);
+    // The concentrator gone: an error at once (the caller keeps its last exposure).
+    auto gone = link.exchangeStats(4, statsOf(0, 100), 5000);
+    CHECK_FALSE(gone);
+    fs::remove(path);
 }

@@ -484,7 +484,7 @@ Status ClusterLink::readAcks(int timeoutMs)
     while (socket_.readable(timeoutMs)) {
         auto m = socket_.receiveMessage(1000, cameras_ ? std::uint32_t(kExposureHeadBytes + kExposureCameraBytes * cameras_) : 0);
         if (!m)
-            return fail(Error(m.error()).context("from the concentrator: "));
+            return fail(Error(m.error()).context("from the concentrator"));
         if (m->first.kind == Kind::exposure && cameras_) {
             auto commands = decodeExposure(m->second, cameras_);
             if (!commands)
