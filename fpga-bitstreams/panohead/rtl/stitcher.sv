@@ -88,9 +88,10 @@
 // not prefetched either).
 // Source cache: direct-mapped, 2^CACHE_INDEX_BITS lines of 64 bytes (one 8-beat burst,
 // 64-byte aligned), tagged by bus address, a line valid or pending (requested, in flight),
-// invalidated at every start (the sources change every frame). Hits and misses (one per
-// 8-byte word looked up by the pixel loop: a word whose line is still in flight is a miss)
-// on dbg_cache_hits/misses: the register map has no counters for them. A line the prefetcher
+// invalidated at every start (the sources change every frame), in two banks by word parity
+// so that one lookup reads a tap's two words (a second lookup when they span two lines).
+// Hits and misses (one per lookup of the pixel loop: a line still in flight is a miss) on
+// dbg_cache_hits/misses: the register map has no counters for them. A line the prefetcher
 // replaces while the pixel loop still wants it is fetched again (the source ratio of the
 // throughput table counts it).
 //
@@ -319,14 +320,18 @@ module stitcher #(
 
     // Source cache
     localparam int unsigned CLINES = 1 << CIB;
-    logic [63:0] cache_mem [CLINES * 8];
-    logic [63:0] cache_q;
-    logic [CIB+2:0] cache_raddr;
+    // two banks by word parity (word j of a line in bank j[0], row j >> 1), so a lookup reads
+    // words j and j + 1 of a line at once (j = 7: only j, j + 1 is in the next line)
+    logic [63:0] cache_b0 [CLINES * 4], cache_b1 [CLINES * 4];
+    logic [63:0] cb0_q, cb1_q, clo, chi;
+    logic [CIB+1:0] cb0_raddr, cb1_raddr;
     logic [TAGW-1:0] tags [CLINES];
     logic [CLINES-1:0] valid, pending;     // pending: requested, its fill in flight
     always_ff @(posedge aclk) begin
-        if (beat_in && head_dest) cache_mem[{head_idx, rd_beat[2:0]}] <= m_axi_rdata;
-        cache_q <= cache_mem[cache_raddr];
+        if (beat_in && head_dest && !rd_beat[0]) cache_b0[{head_idx, rd_beat[2:1]}] <= m_axi_rdata;
+        if (beat_in && head_dest && rd_beat[0]) cache_b1[{head_idx, rd_beat[2:1]}] <= m_axi_rdata;
+        cb0_q <= cache_b0[cb0_raddr];
+        cb1_q <= cache_b1[cb1_raddr];
     end
 
     // Line buffer of the output line
@@ -398,11 +403,14 @@ module stitcher #(
     // the output stage, one pixel behind the main FSM (O_IDLE: free for the next)
     typedef enum logic [2:0] {O_IDLE, O_TM, O_DIV, O_GAM, O_PACK, O_RDIV, O_LOG} ostate_t;
     ostate_t ostate;
-    state_t state, lw_ret, cw_ret;
+    state_t state, lw_ret;
+    logic        tw2;                  // the tap's second word in the next line (a second lookup)
 
     // LUT stream: next word address, words left
     logic [31:0] lut_ptr, lut_left;
     logic [63:0] lw_word;
+    logic [63:0] ent;                  // the LUT ring's next word
+    assign ent = lbuf[lrd[4:0]];
     // cache word request
     logic [31:0] cw_addr;
     logic        cw_filled;
@@ -436,7 +444,7 @@ module stitcher #(
     logic [12:0] tx0, ty0, tx1, ty1;
     logic [3:0]  fx, fy;
     logic [1:0]  tex;
-    logic [31:0] tex_addr;
+    logic [2:0]  tex_off;            // the tap's byte offset in its first word
     logic [63:0] w0;
     logic [26:0] tsum [3];
     logic [16:0] sval [3];            // s (unclamped, up to 65535)
@@ -514,7 +522,10 @@ module stitcher #(
     assign cw_index = cw_addr[6 +: CIB];
     assign cw_tag = cw_addr[31:6+CIB];
     assign cw_hit = valid[cw_index] && tags[cw_index] == cw_tag;
-    assign cache_raddr = {cw_index, cw_addr[5:3]};
+    assign cb0_raddr = {cw_index, 2'(cw_addr[5:4] + {1'b0, cw_addr[3]})};
+    assign cb1_raddr = {cw_index, cw_addr[5:4]};
+    assign clo = cw_addr[3] ? cb1_q : cb0_q;  // word j, and j + 1, of the last lookup
+    assign chi = cw_addr[3] ? cb0_q : cb1_q;
 
     // Prefetcher: walks the LUT ring ahead of the pixel loop (pf_ptr, from lrd up to lwr) and
     // requests each entry's source lines early, the ones the taps will look up: rows ty0 and
@@ -1049,21 +1060,21 @@ module stitcher #(
                     any <= 1'b0;
                     all_sat <= 1'b1;
                     all_low <= 1'b1;
-                    lw_ret <= S_DEC;
-                    state <= S_LW;
+                    state <= S_DEC;
                 end
-                S_DEC: begin
-                    camc <= lw_word[34:32];
-                    weight <= lw_word[53:39];
-                    if (slot == 3'd0) ranged <= adaptive && lw_word[38];
-                    gain <= lw_word[63:54];
-                    {fx, fy, tx0, tx1, ty0, ty1} <= tap_origin(lw_word[31:0], bilinear, cam_size_q);
+                S_DEC: if (lrd != lwr) begin  // the slot's entry, straight from the LUT ring
+                    lrd <= lrd + 6'd1;
+                    camc <= ent[34:32];
+                    weight <= ent[53:39];
+                    if (slot == 3'd0) ranged <= adaptive && ent[38];
+                    gain <= ent[63:54];
+                    {fx, fy, tx0, tx1, ty0, ty1} <= tap_origin(ent[31:0], bilinear, cam_size_q);
                     tex <= 2'd0;
                     tsum[0] <= 27'd0;
                     tsum[1] <= 27'd0;
                     tsum[2] <= 27'd0;
-                    if (lw_word[37:32] == 6'd63) state <= S_SLOT;
-                    else if ({2'd0, lw_word[37:32]} >= lut_cams || lw_word[37:35] != 3'd0) begin
+                    if (ent[37:32] == 6'd63) state <= S_SLOT;
+                    else if ({2'd0, ent[37:32]} >= lut_cams || ent[37:35] != 3'd0) begin
                         bad_index <= 1'b1;
                         state <= S_SLOT;
                     end else state <= S_TEX;
@@ -1073,29 +1084,28 @@ module stitcher #(
                         tex <= tex + 2'd1;
                         state <= tex == 2'd3 ? S_NORM1 : S_TEX;
                     end else begin  // the tap's address and the lookup of its first word
-                        tex_addr <= tap_addr;
+                        tex_off <= tap_addr[2:0];
                         cw_addr <= {tap_addr[31:3], 3'd0};
-                        cw_ret <= S_W1;
+                        tw2 <= 1'b0;
                         cw_filled <= 1'b0;
                         state <= S_CW;
                     end
                 end
-                S_W1: begin  // cache_q: the word S_CW found
-                    w0 <= cache_q;
-                    if (tex_addr[2:0] > 3'd2) begin
-                        cw_addr <= {tex_addr[31:3], 3'd0} + 32'd8;
-                        cw_ret <= S_TACC;
-                        cw_filled <= 1'b0;
-                        state <= S_CW;
-                    end else state <= S_TACC;
+                S_W1: begin  // the tap's first word (the line's last), then its second's lookup
+                    w0 <= clo;
+                    cw_addr <= cw_addr + 32'd8;
+                    tw2 <= 1'b1;
+                    cw_filled <= 1'b0;
+                    state <= S_CW;
                 end
-                // ---- cache word subroutine: the word at cw_addr in cache_q in state cw_ret (read
-                // at the edge that found it valid). A word not present is a miss (counted once);
-                // the line is requested (dm_req) unless in flight.
+                // ---- cache lookup: words j and j + 1 of the line at cw_addr in clo/chi in the
+                // next state (read at the edge that found the line valid). A lookup that does not
+                // find its line is a miss (counted once); the line is requested (dm_req) unless
+                // in flight. A tap whose 6 bytes continue into the next line takes two lookups.
                 S_CW: begin
                     if (cw_hit) begin
                         if (!cw_filled) hits <= hits + 32'd1;
-                        state <= cw_ret;
+                        state <= !tw2 && tex_off > 3'd2 && cw_addr[5:3] == 3'd7 ? S_W1 : S_TACC;
                     end else begin
                         if (!cw_filled) misses <= misses + 32'd1;
                         cw_filled <= 1'b1;
@@ -1104,8 +1114,8 @@ module stitcher #(
                 S_TACC: begin
                     begin : tacc
                         logic [47:0] t;
-                        t = tex_addr[2:0] > 3'd2 ? 48'({cache_q, w0} >> {tex_addr[2:0], 3'b000})
-                                                 : 48'(w0 >> {tex_addr[2:0], 3'b000});
+                        t = tex_off <= 3'd2 ? 48'(clo >> {tex_off, 3'b000})
+                          : tw2 ? 48'({clo, w0} >> {tex_off, 3'b000}) : 48'({chi, clo} >> {tex_off, 3'b000});
                         tsum[0] <= tsum[0] + {11'd0, t[15:0]} * {18'd0, tap_w};
                         tsum[1] <= tsum[1] + {11'd0, t[31:16]} * {18'd0, tap_w};
                         tsum[2] <= tsum[2] + {11'd0, t[47:32]} * {18'd0, tap_w};
@@ -1191,10 +1201,7 @@ module stitcher #(
                         rothers <= 16'd0;
                         state <= hdr_on ? S_HDIV : ranged && rcount != 3'd0 ? S_RG : S_VAL;
                     end
-                    else begin
-                        lw_ret <= S_DEC;
-                        state <= S_LW;
-                    end
+                    else state <= S_DEC;
                 end
                 // ---- range term: c_k = weight_k * RANGE[i_k], N = sum c_k
                 S_RG: begin
