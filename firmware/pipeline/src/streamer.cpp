@@ -238,13 +238,7 @@ Status Streamer::setInverseExposures()
 
 Status Streamer::rebuildLut(const std::string& why)
 {
-    return time("LUT rebuild (" + why + ")", [&]() -> Status {
-        if (auto s = buildLut(config_); !s)
-            return s;
-        if (auto s = uploadLut(); !s)
-            return s;
-        return rebuildViews();
-    });
+    return time("LUT rebuild (" + why + ")", [&]() -> Status { return rebuildAllLuts(); });
 }
 
 Status Streamer::setBlend(lut::BlendMode blend)

@@ -169,13 +169,27 @@ struct Streamer::PendingView {
     }
 };
 
-Status Streamer::rebuildViews()
+Status Streamer::rebuildAllLuts()
 {
     const calib::Rig working = workingRig();
+    const auto toEvents = [this](const std::string& name, const std::string& message) { event(name, message); };
+    LutManager panorama{toEvents};
+    if (auto s = panorama.build(working, config_, maxK()); !s)
+        return s;
+    std::vector<LutManager> views;
+    for (const View& view : views_) {
+        views.emplace_back(toEvents);
+        if (auto s = views.back().buildGrid(working, view.config.grid(), viewKey(view.config), config_, maxK()); !s)
+            return fail(Error(s.error()).context("view " + view.config.name));
+    }
+    // Every LUT is built: now they replace the old ones. (An upload that fails here is the
+    // stitcher's or the DMA's error, which ends the stream.)
+    luts_ = std::move(panorama);
+    if (auto s = uploadLut(); !s)
+        return s;
     for (std::size_t v = 0; v < views_.size(); ++v) {
         View& view = views_[v];
-        if (auto s = view.luts.buildGrid(working, view.config.grid(), viewKey(view.config), config_, maxK()); !s)
-            return fail(Error(s.error()).context("view " + view.config.name));
+        view.luts = std::move(views[v]);
         if (auto s = stitcher_->replaceViewLut(v, view.luts.file(), unsigned(maxK())); !s)
             return fail(Error(s.error()).context("view " + view.config.name));
         // A move still building read the old rig and settings: start it again from these (its

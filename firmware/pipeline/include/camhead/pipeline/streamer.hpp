@@ -169,7 +169,9 @@ private:
     Status uploadLut();
     calib::Rig workingRig() const; // the rig's cameras that are up, slot order
     Status buildViews();          // every view's LUT and framebuffers, added to the stitcher
-    Status rebuildViews();        // every view's LUT again (a camera dropped, the blend changed)
+    // The panorama's and every view's LUT again (a camera dropped, the blend changed): all
+    // built before any is uploaded, so a build that fails leaves every LUT as it was.
+    Status rebuildAllLuts();
     Status reloadViewLuts();      // every view's LUT uploaded again as it is (after a LUT CRC error)
     Status rebuildLut(const std::string& why);
     int maxK() const;
