@@ -6,6 +6,10 @@
 #
 #   bsp/emu-gigaeye/run.sh [WIDTHxHEIGHT [FRAMES]]      (default 256x128, 10 frames)
 #   SNAPSHOT=N: a PNG every N panoramas (and the last) instead of every one
+#   AE=cluster: exposure control across boards (docs/tile-link.md): the clusters --ae cluster,
+#             the concentrator --ae global over all 49 cameras; AE=global: each cluster's own
+#             --ae global over its 7 cameras (the seams of one exposure per board); default: every
+#             board at the fixed 10 ms. With AE set, each board's exposure per frame is printed.
 #   GOLDEN=1: emulated sensor noise off on every cluster (its stream is seeded by the board slot,
 #             so it is not the one a single board would draw), each cluster writes the camera
 #             frames of the last frame (OUT/raw<c>, raw:DIR), and build/tests/cluster/gigaeye_golden
@@ -47,7 +51,15 @@ board["link"]["late_min_s"] = 120
 json.dump(board, open(sys.argv[2], "w"), indent=2)
 PY
 fi
-"$BUILD/firmware/app/camheadd" --board "$CONC_BOARD" --tile-link "$LINK" \
+CONC_AE=()
+CLUSTER_AE=()
+case "${AE:-}" in
+    "") ;;
+    cluster) CONC_AE=(--ae global); CLUSTER_AE=(--ae cluster) ;;
+    global) CLUSTER_AE=(--ae global) ;;
+    *) echo "AE=$AE: cluster or global" >&2; exit 2 ;;
+esac
+"$BUILD/firmware/app/camheadd" --board "$CONC_BOARD" --tile-link "$LINK" "${CONC_AE[@]}" \
     --frames "$FRAMES" --output "png:$OUT/pano" --snapshot-every "${SNAPSHOT:-1}" --stats-json "$OUT/concentrator.json" \
     > "$OUT/concentrator.log" 2>&1 &
 CONC=$!
@@ -62,7 +74,7 @@ for c in 0 1 2 3 4 5 6; do
     fi
     # The clusters' own panoramas are not used: the smallest the streamer makes.
     "$BUILD/firmware/app/camheadd" --board "$ROOT/bsp/emu-gigaeye/cluster$c" --tile-link "$LINK" \
-        --scene "$SCENE" --frames "$FRAMES" --size 32x16 --stats-json "$OUT/cluster$c.json" "${EXTRA[@]}" \
+        --scene "$SCENE" --frames "$FRAMES" --size 32x16 --stats-json "$OUT/cluster$c.json" "${CLUSTER_AE[@]}" "${EXTRA[@]}" \
         > "$OUT/cluster$c.log" 2>&1 &
     PIDS+=($!)
 done
@@ -71,6 +83,23 @@ wait "$CONC" || status=$?
 for p in "${PIDS[@]}"; do wait "$p" || true; done
 sed -n '/^Assembled/,$p' "$OUT/concentrator.log"
 echo "panoramas in $OUT/pano (concentrator exit $status)"
+if [ -n "${AE:-}" ]; then
+    python3 - "$OUT" <<'PY'
+import json, sys
+out = sys.argv[1]
+for c in range(7):
+    try:
+        doc = json.load(open(f"{out}/cluster{c}.json"))
+    except (OSError, ValueError):
+        print(f"  cluster {c}: no statistics")
+        continue
+    cams = doc["series"]["cameras"]
+    series = cams[0]["exposure_us"]
+    agree = all(cam["exposure_us"] == series for cam in cams)
+    print(f"  cluster {c}: exposure (us) of camera 0 after each frame: " + " ".join(f"{e:.1f}" for e in series) +
+          ("" if agree else " (its cameras differ)"))
+PY
+fi
 if [ "${GOLDEN:-0}" = 1 ] && [ "$status" = 0 ]; then
     "$BUILD/tests/cluster/gigaeye_golden" --lut "$OUT/hemi.lut" \
         --panorama "$OUT/pano/$(printf panorama-%04d.png "$FRAMES")" "${GOLDEN_DIRS[@]}" || status=$?

@@ -784,6 +784,13 @@ TEST_CASE("exposure across boards: every board's statistics pooled into one deci
     REQUIRE(answers[6]);
     REQUIRE_FALSE(answers[6]->empty());
     CHECK((*answers[6])[0].exposureUs == Approx(12500.0));
+    // Still silent for frame 3: not waited for again (it missed a decision), not said again.
+    exchange(3, 6);
+    REQUIRE(answers[0]);
+    CHECK((*answers[0])[0].exposureUs == Approx(12500.0));
+    CHECK((*conc)->exposureDecisionsPartial() == 2);
+    for (const auto& e : (*conc)->takeEvents())
+        CHECK(e.second.find("no statistics") == std::string::npos);
     CHECK((*conc)->rejected() == 0);
     for (auto& l : links)
         l->close();

@@ -335,14 +335,22 @@ void Concentrator::decideExposures(std::chrono::steady_clock::time_point now)
         auto it = stats_.begin();
         auto& pending = it->second;
         std::vector<std::size_t> missing;
+        bool partial = false; // some board that sends statistics did not report this frame
+        // Waited for: every board whose link is up and sends statistics, unless the assembly
+        // counts it lost or it already missed a frame's decision (until it reports again): a
+        // hung board costs the others one lateness, not one per frame.
         for (const auto& c : connections_)
-            if (c->socket.open() && c->board >= 0 && c->sendsStats && !pending.boards[std::size_t(c->board)])
-                missing.push_back(std::size_t(c->board));
+            if (c->socket.open() && c->board >= 0 && c->sendsStats && !pending.boards[std::size_t(c->board)]) {
+                partial = true;
+                if (assembler_.up(std::size_t(c->board)) && !statsMissingSaid_[std::size_t(c->board)])
+                    missing.push_back(std::size_t(c->board));
+            }
         if (!missing.empty() && std::chrono::duration<double>(now - pending.first).count() < lateness())
             return;
         const std::uint64_t frame = it->first;
-        if (!missing.empty()) {
+        if (partial)
             ++partialDecisions_;
+        if (!missing.empty()) {
             for (const auto b : missing)
                 if (!statsMissingSaid_[b]) {
                     statsMissingSaid_[b] = true;
