@@ -177,6 +177,8 @@ public:
     // Source frame of camera c (RGB48, stride sourceStride()) and its size.
     const std::uint8_t* source(int c) const { return static_cast<const std::uint8_t*>(frames_[std::size_t(c)]->cpu()); }
     std::uint32_t sourceStride() const { return camStride_; }
+    int cameraWidth() const { return camW_; }
+    int cameraHeight() const { return camH_; }
 
     const std::uint8_t* framebuffer() const
     {

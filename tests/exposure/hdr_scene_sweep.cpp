@@ -1,7 +1,10 @@
 // HDR exposure placement over generated scenes (issue 21 item 3): not a ctest (CPU budget), run by hand:
 //
-//   build/tests/exposure/hdr_scene_sweep [--frames N] [--width W] [--scenes N] [--modes a,b,...]
+//   build/tests/exposure/hdr_scene_sweep [--frames N] [--width W] [--scenes N] [--seed-base B]
+//                                        [--modes a,b,...]
 //
+// --seed-base B takes the scenes B .. B+N-1 (default 0): other procedural seeds and other turns and
+// scales of the shared maps, to check a placement on scenes it was not developed on.
 // Scenes: procedural equirect HDR maps, deterministic from a seed (sky gradient, sun disc, deep
 // shadows, an interior with bright windows; 10-20 stops), and the shared maps in
 // ../shared/data/hdr turned in yaw and scaled in radiance. Each mode runs `frames` frames on the
@@ -13,6 +16,7 @@
 #include "hdr_head.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -149,6 +153,43 @@ std::vector<Mode> modes(const std::string& list)
     return out;
 }
 
+// Diagnostics (HDR_SWEEP_REGIONS): the last stitched frame's clipped pixels by the classes that see
+// them, as fractions of the covered pixels, from the source frames at the LUT's contributions
+// (nearest sample; the stitcher's thresholds 80 / 1015): long-only hi/lo, short-only hi/lo, both hi/lo.
+std::array<double, 6> regionClipping(const test::HdrHead& head, const std::vector<ExposureClass>& cls)
+{
+    const auto& lut = head.lut();
+    std::array<double, 6> out{};
+    double covered = 0;
+    const int camW = head.cameraWidth(), camH = head.cameraHeight();
+    for (int v = 0; v < lut.grid.height; ++v)
+        for (int u = 0; u < lut.grid.width; ++u) {
+            bool has[2] = {false, false}, sat = true, low = true, any = false;
+            for (int slot = 0; slot < lut.k; ++slot) {
+                const auto c = lut.at(u, v, slot);
+                if (c.empty() || c.weight == 0)
+                    continue;
+                any = true;
+                has[int(cls[c.camera])] = true;
+                const int x = std::clamp(int(std::lround(c.sourceX())), 0, camW - 1);
+                const int y = std::clamp(int(std::lround(c.sourceY())), 0, camH - 1);
+                const std::uint8_t* px = head.source(c.camera) + std::size_t(y) * head.sourceStride() + std::size_t(x) * 6;
+                const unsigned code = unsigned(px[0]) | unsigned(px[1]) << 8;
+                sat = sat && code >= 1015;
+                low = low && code <= 80;
+            }
+            if (!any)
+                continue;
+            covered += 1;
+            const int region = has[0] && has[1] ? 2 : has[1] ? 1 : 0;
+            out[std::size_t(2 * region)] += sat ? 1 : 0;
+            out[std::size_t(2 * region + 1)] += low ? 1 : 0;
+        }
+    for (auto& x : out)
+        x /= std::max(covered, 1.0);
+    return out;
+}
+
 double percentile(std::vector<double> v, double q)
 {
     std::sort(v.begin(), v.end());
@@ -159,7 +200,7 @@ double percentile(std::vector<double> v, double q)
 
 int main(int argc, char** argv)
 {
-    int frames = 20, width = 512, nScenes = 24;
+    int frames = 20, width = 512, nScenes = 24, seedBase = 0;
     std::string modeList;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (!std::strcmp(argv[i], "--frames"))
@@ -168,10 +209,12 @@ int main(int argc, char** argv)
             width = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--scenes"))
             nScenes = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--seed-base"))
+            seedBase = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--modes"))
             modeList = argv[i + 1];
         else {
-            std::fprintf(stderr, "usage: %s [--frames N] [--width W] [--scenes N] [--modes ratio4,adaptive,coverage]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--frames N] [--width W] [--scenes N] [--seed-base B] [--modes ratio4,adaptive,coverage]\n", argv[0]);
             return 2;
         }
     }
@@ -216,7 +259,7 @@ int main(int argc, char** argv)
     }
     std::vector<Scene> scenes; // alive together: the renderers key on the map's address
     scenes.reserve(std::size_t(nScenes));
-    for (int s = 0; s < nScenes; ++s) {
+    for (int s = seedBase; s < seedBase + nScenes; ++s) {
         const Scene& scene = scenes.emplace_back(
             s % 2 == 0 ? procedural(std::uint32_t(s / 2 + 1), 1024)
                        : shared(files[(s / 2) % 6], 37.0 + 71.0 * s, double((s / 2 * 5) % 7) - 3));
@@ -242,10 +285,15 @@ int main(int argc, char** argv)
                 std::printf("    exposures (us at unit gain): global %.0f, short %.0f, long %.0f\n",
                             g.exposures[0].setting.total(), ts, tl);
             }
+            if (std::getenv("HDR_SWEEP_REGIONS")) {
+                const auto r = regionClipping(head, assignClasses(buildOverlapGraph(head.lut())).classes);
+                std::printf("    clipped hi/lo by region: long-only %.4f/%.4f, short-only %.4f/%.4f, both %.4f/%.4f\n",
+                            r[0], r[1], r[2], r[3], r[4], r[5]);
+            }
             std::fflush(stdout);
         }
     }
-    std::printf("\n%d scenes, %d frames, %dx%d panorama\n", nScenes, frames, width, width / 2);
+    std::printf("\n%d scenes from %d, %d frames, %dx%d panorama\n", nScenes, seedBase, frames, width, width / 2);
     for (std::size_t m = 0; m < ms.size(); ++m)
         std::printf("%-9s clipped reduction min/median/max %6.1f / %6.1f / %6.1f %%  stop gain %+5.2f / %+5.2f / "
                     "%+5.2f  meeting both: %d/%d (%.0f %%)\n",

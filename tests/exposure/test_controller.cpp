@@ -266,3 +266,35 @@ TEST_CASE("coverage placement: both ends of a scene wider than one exposure, not
     CHECK(tl / ts >= 16);
     CHECK(inWindow(1024 * median * ts));
 }
+
+TEST_CASE("coverage placement: highlights the short class saturates are scene range to reveal", "[exposure]")
+{
+    // 80 % of the scene around a median, 5 % of shadows 5 stops under it and 15 % of
+    // highlights 7 stops over it (sky): 12 stops and the spread, more than a pair holds without a
+    // gap between its windows (~11.8). At the start (10 ms) the highlights saturate the short
+    // class: the pair must reveal them (15 % of the pixels) and give up the shadows (5 %), not
+    // hold the shadows' range it sees and leave the saturated highlights it cannot see.
+    const double median = 1.0 / 40000.0;
+    auto scene = test::logNormalScene(2000, median, 0.3, 5);
+    for (std::size_t i = 0; i < 100; ++i)
+        scene[i] /= 32;
+    for (std::size_t i = 100; i < 400; ++i)
+        scene[i] *= 128;
+    ControllerConfig c;
+    c.hdr = HdrMode::pairs;
+    c.coverage = true;
+    c.classPixels = {0, 0, 1};
+    const auto ctl = settledPair(c, scene, 30);
+    const double tl = ctl.inEffect(30)[0].setting.total(), ts = ctl.inEffect(30)[1].setting.total();
+    INFO("long " << tl << " us, short " << ts << " us");
+    auto held = [&](std::size_t from, std::size_t to) {
+        std::size_t n = 0;
+        for (std::size_t i = from; i < to; ++i) {
+            const double l = scene[i] * tl, s = scene[i] * ts;
+            n += (l > 0.02 && l < 0.98) || (s > 0.02 && s < 0.98) ? 1 : 0;
+        }
+        return double(n) / double(to - from);
+    };
+    CHECK(held(100, 400) > 0.95); // the highlights
+    CHECK(held(400, scene.size()) > 0.99); // the median's pixels
+}

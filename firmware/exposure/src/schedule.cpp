@@ -178,8 +178,36 @@ CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTake
     // What no window saw: below the lowest window, above the highest, between disjoint ones.
     const Class& low = cl.a <= cs.a ? cl : cs;
     const Class& high = cl.a <= cs.a ? cs : cl;
-    spread(pooled, low.a - span, low.a, low.w->below);
-    spread(pooled, high.b, high.b + span, high.w->above);
+    // How far the mass beyond an outer window reaches: as far as it would at the density the
+    // window saw in its stop next to that edge (the histogram's bottom bin is one stop wide,
+    // so a stop is the finest span both edges resolve), at least one cell and at most one
+    // window's span (the furthest one exposure step can reveal); a window that saw nothing
+    // next to the edge says nothing about the slope: one span.
+    auto edgeMass = [&](double xa, double xb) {
+        double m = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double x = x0 + (double(i) + 0.5) * kStep;
+            m += x >= xa && x < xb ? pooled[i] : 0;
+        }
+        return m;
+    };
+    auto extent = [&](double mass, double perStop) {
+        return perStop > 0 ? std::clamp(mass / perStop, kStep, span) : span;
+    };
+    const double belowExtent = extent(low.w->below, edgeMass(low.a, low.a + 1));
+    const double aboveExtent = extent(high.w->above, edgeMass(high.b - 1, high.b));
+    spread(pooled, low.a - belowExtent, low.a, low.w->below);
+    spread(pooled, high.b, high.b + aboveExtent, high.w->above);
+    // The highlights the shortest exposure saturates are scene range as surely as what a window
+    // saw: they count as occupied over their extent, so a pair that reveals them gains range
+    // (counting only what windows saw held the short class above saturated windows: a pair
+    // moving towards them lost seen shadow range and gained nothing). Not so below the lowest
+    // window: under the noise floor radiance has no bottom, the extent there is no range.
+    std::vector<bool> saturatedRange(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = x0 + (double(i) + 0.5) * kStep;
+        saturatedRange[i] = x >= high.b && x < high.b + aboveExtent;
+    }
     if (high.a > low.b)
         spread(pooled, low.b, high.a, std::max(0.0, low.w->above + high.w->below - 1));
     double sum = 0;
@@ -187,14 +215,15 @@ CoveragePlacement placeByCoverage(const FrameStats& shortStats, double shortTake
         sum += v;
     if (!(sum > 0))
         return out;
-    // Occupied cells: a window saw at least one pixel's worth of mass there (the range the
-    // scene is known to span; what lies beyond every window counts in pixels only).
+    // Occupied cells: a window saw at least one pixel's worth of mass there, or the highest
+    // window's saturated mass reaches there (the range the scene is known to span; what lies
+    // below the lowest window or in a gap counts in pixels only).
     const double onePixel = 1.0 / double(shortStats.pixels() + longStats.pixels());
     std::vector<double> cum(n + 1), occupied(n + 1);
     std::size_t first = n, last = 0;
     for (std::size_t i = 0; i < n; ++i) {
         cum[i + 1] = cum[i] + pooled[i] / sum;
-        occupied[i + 1] = occupied[i] + (seen[i] && pooled[i] / sum >= onePixel ? 1 : 0);
+        occupied[i + 1] = occupied[i] + ((seen[i] || saturatedRange[i]) && pooled[i] / sum >= onePixel ? 1 : 0);
         if (pooled[i] > 0) {
             first = std::min(first, i);
             last = i;

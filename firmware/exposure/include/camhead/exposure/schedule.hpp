@@ -48,14 +48,17 @@ struct ControllerConfig {
 // distribution of radiance (per unit exposure, on a log2 axis): where both classes'
 // windows (the codes between the bin above black and the top bin) see a radiance
 // the two densities are averaged, where one does its density is used, and the mass a
-// class reports beyond every window (below the long window, above the short one, in a
-// gap between them) is spread over the next sensor window's worth of stops (one
-// window's span: the furthest one exposure step can reveal). Every candidate pair
+// class reports beyond every window (below the long window, above the short one) is
+// spread over the stops it would fill at the density the window saw in its stop next to
+// that edge (at least an eighth stop, at most one window's span: the furthest one exposure
+// step can reveal; one span where the window saw nothing there); the mass in a gap between
+// disjoint windows over the gap. Every candidate pair
 // (short, long) on a quarter-stop grid within the sensor's limits (ratio 1..256) is
 // scored by the predicted fraction of output pixels not correctly exposed (long-only
 // pixels outside the long window, short-only outside the short window, pixels of both
-// outside the union) plus the fraction of the radiance range a window saw occupied (at
-// least one pixel per eighth stop) that the pair's windows do not hold. Among the candidates within one pixel of the best (one part in
+// outside the union) plus the fraction of the occupied radiance range (at least one pixel
+// per eighth stop, seen by a window or within the extent of the short window's saturated
+// mass) that the pair's windows do not hold. Among the candidates within one pixel of the best (one part in
 // the statistics' pixel count), the one with the widest margin between the pooled
 // distribution's extremes and the union's edges is taken. No scene constants: the
 // window comes from the histogram's bins, the search range from the limits.
