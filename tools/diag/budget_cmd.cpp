@@ -9,6 +9,7 @@
 #include "camhead/lut/lut_mesh.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <cstdio>
 #include <cstdlib>
 
@@ -209,34 +210,39 @@ int cmdBudget(const GlobalOptions& options, const Args& args)
             failWith(regular.error());
             return exitUsage;
         }
-        auto bytes = readFileLimited(*file, std::size_t(1) << 29);
-        if (!bytes) {
-            failWith(bytes.error());
-            return exitUsage;
-        }
+        // A v2 mesh is small and checked whole; of a v1 file (up to 256 MiB, about what the
+        // board running this has) only the header and the size are checked.
+        std::vector<std::uint8_t> magic(8);
+        std::ifstream(*file, std::ios::binary).read(reinterpret_cast<char*>(magic.data()), std::streamsize(magic.size()));
         int width = 0, height = 0, k = 0;
-        mode.lutFormat = lut::lutFileVersion(*bytes);
+        mode.lutFormat = lut::lutFileVersion(magic);
         if (mode.lutFormat == 2) {
+            auto bytes = readFileLimited(*file, std::size_t(1) << 29);
+            if (!bytes) {
+                failWith(bytes.error());
+                return exitUsage;
+            }
             auto mesh = lut::parseMeshLut(*bytes, *file);
             if (!mesh) {
                 failWith(mesh.error());
                 return exitUsage;
             }
             width = mesh->grid.width, height = mesh->grid.height, k = mesh->k;
+            mode.lutFileBytes = bytes->size();
         } else {
-            auto v1 = lut::parseLut(*bytes, *file);
+            auto v1 = lut::readLutHeaderFile(*file);
             if (!v1) {
                 failWith(v1.error());
                 return exitUsage;
             }
             width = v1->grid.width, height = v1->grid.height, k = v1->k;
             mode.lutFormat = 1;
+            mode.lutFileBytes = std::filesystem::file_size(*file);
         }
         if ((option("--size") && (width != mode.width || height != mode.height)) || (option("--k") && k != mode.k))
             return usageError("budget", "--lut " + *file + " is a " + std::to_string(width) + "x" + std::to_string(height) +
                                             " K=" + std::to_string(k) + " LUT, not the --size/--k given");
         mode.width = width, mode.height = height, mode.k = k;
-        mode.lutFileBytes = bytes->size();
     }
     auto board = board::loadBoard(options.board, options.bspDir.empty() ? board::defaultBspDir() : std::filesystem::path(options.bspDir));
     if (!board) {

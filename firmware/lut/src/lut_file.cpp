@@ -118,7 +118,12 @@ Result<std::vector<std::uint8_t>> serializeLut(const Lut& lut)
     return bytes;
 }
 
-Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& source)
+namespace {
+
+// The header of a v1 file: every field checked, its CRC, the camera records; `bytes` holds at
+// least the header (the entries may be absent). Returns the header's size; the entries'
+// size is in the header (ENTRY_BYTES), checked against W x H x K.
+Result<std::size_t> parseLutHeader(std::span<const std::uint8_t> bytes, const std::string& source, Lut& lut)
 {
     auto bad = [&](const std::string& what) { return fail(Errc::parse, source + ": " + what); };
     if (bytes.size() < LutFormat::kFixedHeaderBytes)
@@ -130,7 +135,6 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
     if (hdr::VERSION::read(bytes) != LutFormat::kVersion)
         return bad("format version " + std::to_string(hdr::VERSION::read(bytes)) +
                    " is not the supported version 1");
-    Lut lut;
     const auto headerBytes = static_cast<std::size_t>(hdr::HEADER_BYTES::read(bytes));
     const auto cameraCount = static_cast<std::size_t>(hdr::CAMERA_COUNT::read(bytes));
     if (cameraCount < 1 || cameraCount > LutFormat::kMaxCameras)
@@ -176,15 +180,6 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
         return bad("entry size " + std::to_string(entryBytes) + " does not match " +
                    std::to_string(lut.grid.width) + "x" + std::to_string(lut.grid.height) +
                    "x K=" + std::to_string(lut.k) + " (" + std::to_string(expected) + ")");
-    if (bytes.size() != headerBytes + entryBytes)
-        return bad((bytes.size() < headerBytes + entryBytes ? "truncated: " : "trailing bytes: ") +
-                   std::to_string(bytes.size()) + " bytes, expected " +
-                   std::to_string(headerBytes + entryBytes));
-    const auto storedCrc = hdr::ENTRIES_CRC::read(bytes);
-    const auto computedCrc = crc32(bytes.subspan(headerBytes));
-    if (storedCrc != computedCrc)
-        return bad("entries CRC32 mismatch (stored " + hex(storedCrc, 8) + ", computed " +
-                   hex(computedCrc, 8) + "): the entries are corrupted");
     lut.calibrationHash = hdr::CALIBRATION_HASH::read(bytes);
     lut.sigmaD = fromFixed(hdr::SIGMA_D::read(bytes), hdr::SIGMA_D::fracBits);
     lut.sigmaR = fromFixed(hdr::SIGMA_R::read(bytes), hdr::SIGMA_R::fracBits);
@@ -200,6 +195,30 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
         camera.pixels = cam::PIXELS::read(bytes, i);
         lut.cameras.push_back(camera);
     }
+    return headerBytes;
+}
+
+} // namespace
+
+Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& source)
+{
+    auto bad = [&](const std::string& what) { return fail(Errc::parse, source + ": " + what); };
+    Lut lut;
+    const auto parsedHeader = parseLutHeader(bytes, source, lut);
+    if (!parsedHeader)
+        return fail(parsedHeader.error());
+    const std::size_t headerBytes = *parsedHeader;
+    const std::size_t entryBytes = static_cast<std::size_t>(hdr::ENTRY_BYTES::read(bytes));
+    const std::size_t cameraCount = lut.cameras.size();
+    if (bytes.size() != headerBytes + entryBytes)
+        return bad((bytes.size() < headerBytes + entryBytes ? "truncated: " : "trailing bytes: ") +
+                   std::to_string(bytes.size()) + " bytes, expected " +
+                   std::to_string(headerBytes + entryBytes));
+    const auto storedCrc = hdr::ENTRIES_CRC::read(bytes);
+    const auto computedCrc = crc32(bytes.subspan(headerBytes));
+    if (storedCrc != computedCrc)
+        return bad("entries CRC32 mismatch (stored " + hex(storedCrc, 8) + ", computed " +
+                   hex(computedCrc, 8) + "): the entries are corrupted");
     lut.entries.resize(lut.pixelCount() * std::size_t(lut.k));
     for (std::size_t i = 0; i < lut.entries.size(); ++i)
         lut.entries[i] = lutfmt::loadLe<std::uint64_t>(bytes.data() + headerBytes + LutFormat::kEntryBytes * i);
@@ -266,6 +285,32 @@ Result<Lut> readLutFile(const std::filesystem::path& file)
     if (!bytes)
         return fail(bytes.error());
     return parseLut(*bytes, source);
+}
+
+Result<Lut> readLutHeaderFile(const std::filesystem::path& file)
+{
+    const std::string source = file.string();
+    if (auto regular = requireRegularFile(source); !regular)
+        return fail(regular.error());
+    std::ifstream in(file, std::ios::binary);
+    if (!in)
+        return fail(Errc::not_found, source + ": cannot open the LUT file");
+    std::vector<std::uint8_t> head(LutFormat::headerBytes(LutFormat::kMaxCameras));
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    Lut lut;
+    const auto headerBytes = parseLutHeader(head, source, lut);
+    if (!headerBytes)
+        return fail(headerBytes.error());
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(file, ec);
+    const std::uint64_t declared = *headerBytes + hdr::ENTRY_BYTES::read(head);
+    if (ec)
+        return fail(Errc::io, source + ": " + ec.message());
+    if (size != declared)
+        return fail(Errc::parse, source + ": " + (size < declared ? "truncated: " : "trailing bytes: ") +
+                                     std::to_string(size) + " bytes, expected " + std::to_string(declared));
+    return lut;
 }
 
 } // namespace camhead::lut

@@ -37,4 +37,9 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
 
 Result<Lut> readLutFile(const std::filesystem::path& file);
 
+// A v1 file's header only (every header field, its CRC, the camera records) and the file's
+// size against the size it declares; the entries are neither read nor checked (their CRC
+// neither): the grid, K and cameras without reading 16 B per output pixel.
+Result<Lut> readLutHeaderFile(const std::filesystem::path& file);
+
 } // namespace camhead::lut
