@@ -386,6 +386,17 @@ module stitcher #(
         tap_origin = {fxo, fyo, x0c, x1c, y0c, y1c};
     endfunction
 
+    // One step of the tone map's division: {remainder, quotient} with the next quotient bit
+    // shifted in (the remainder doubled, less the divisor d where it fits; the remainder's
+    // bit 32 and the quotient's top bit shift out).
+    /* verilator lint_off UNUSEDSIGNAL */
+    function automatic logic [48:0] clip_step(input logic [48:0] rq, input logic [31:0] d);
+        logic [32:0] r2;
+        r2 = {rq[47:16], 1'b0};
+        clip_step = r2 >= {1'b0, d} ? {r2 - {1'b0, d}, rq[14:0], 1'b1} : {r2, rq[14:0], 1'b0};
+    endfunction
+    /* verilator lint_on UNUSEDSIGNAL */
+
     // One step of a restoring division: {quotient bit, remainder} of a partial remainder r
     // against the divisor d (both up to 50 bits; the dividers below zero-extend theirs).
     function automatic logic [50:0] div_step(input logic [49:0] r, input logic [49:0] d);
@@ -594,10 +605,26 @@ module stitcher #(
             default: tap_w = {5'd0, fx} * {5'd0, fy};
         endcase
     end
+    // the next tap of weight > 0 after tex (tap 0 always has one; 1 needs fx, 2 fy, 3 both):
+    // S_TACC addresses its lookup while it accumulates tex
+    logic [1:0]  ntex;
+    logic        ntex_none;
+    always_comb begin
+        ntex = 2'd0;
+        ntex_none = 1'b1;
+        case (tex)
+            2'd0: if (fx != 4'd0) {ntex_none, ntex} = 3'd1; else if (fy != 4'd0) {ntex_none, ntex} = 3'd2;
+            2'd1: if (fy != 4'd0) {ntex_none, ntex} = 3'd2;
+            2'd2: if (fx != 4'd0) {ntex_none, ntex} = 3'd3;
+            default: ;
+        endcase
+    end
+    logic [1:0]  atex;                 // the tap addressed: tex, in S_TACC the next one
     logic [12:0] tap_x, tap_y;
     logic [31:0] tap_addr;
-    assign tap_x = tex[0] ? tx1 : tx0;
-    assign tap_y = tex[1] ? ty1 : ty0;
+    assign atex = state == S_TACC ? ntex : tex;
+    assign tap_x = atex[0] ? tx1 : tx0;
+    assign tap_y = atex[1] ? ty1 : ty0;
     assign tap_addr = cam_base_q[camc] + {19'd0, tap_y} * cam_stride_q + {19'd0, tap_x} * 32'd6;
 
     // normalisation: q = floor(n / FS), n = max(s - black, 0) << 16, from the reciprocal
@@ -1120,8 +1147,15 @@ module stitcher #(
                         tsum[1] <= tsum[1] + {11'd0, t[31:16]} * {18'd0, tap_w};
                         tsum[2] <= tsum[2] + {11'd0, t[47:32]} * {18'd0, tap_w};
                     end
-                    tex <= tex + 2'd1;
-                    state <= tex == 2'd3 ? S_NORM1 : S_TEX;
+                    if (ntex_none) state <= S_NORM1;
+                    else begin  // the next tap's lookup
+                        tex <= ntex;
+                        tex_off <= tap_addr[2:0];
+                        cw_addr <= {tap_addr[31:3], 3'd0};
+                        tw2 <= 1'b0;
+                        cw_filled <= 1'b0;
+                        state <= S_CW;
+                    end
                 end
                 S_NORM1: begin
                     begin : norm1
@@ -1450,23 +1484,16 @@ module stitcher #(
                         rstep <= rstep + 7'd1;
                     end
                 end
-                O_DIV: begin  // (r << 16) / white (CLIP) or (L << 16) / log_white (LOG), below saturation, 16 steps
+                O_DIV: begin  // (r << 16) / white (CLIP) or (L << 16) / log_white (LOG), below saturation, 16 steps in 8 cycles
                     if (dstep == 5'd16) begin
                         for (int c = 0; c < 3; c++)
                             if (tval[c] != 16'hffff) tval[c] <= dq[c];
                         ostate <= O_GAM;
-                    end else begin
-                        for (int c = 0; c < 3; c++) begin
-                            if ({drem[c][31:0], 1'b0} >= {1'b0, div_white}) begin
-                                drem[c] <= {drem[c][31:0], 1'b0} - {1'b0, div_white};
-                                dq[c] <= {dq[c][14:0], 1'b1};
-                            end else begin
-                                drem[c] <= {drem[c][31:0], 1'b0};
-                                dq[c] <= {dq[c][14:0], 1'b0};
-                            end
-                        end
+                    end else begin  // two quotient bits a cycle
+                        for (int c = 0; c < 3; c++)
+                            {drem[c], dq[c]} <= clip_step(clip_step({drem[c], dq[c]}, div_white), div_white);
                     end
-                    dstep <= dstep + 5'd1;
+                    dstep <= dstep + 5'd2;
                 end
                 O_GAM: begin
                     for (int c = 0; c < 3; c++) begin
