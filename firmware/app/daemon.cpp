@@ -178,7 +178,6 @@ int Daemon::startExposure(exposure::ControllerConfig& hdrConfig)
             return exitUsage;
         }
         auto remote = std::make_unique<RemoteExposure>(log_);
-        remoteAe_ = remote.get();
         aeSpec_ = hdrAe_ = options_.ae;
         streamer_->setExposureController(std::move(remote));
         return exitOk;

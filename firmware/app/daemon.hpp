@@ -146,7 +146,8 @@ private:
     service::Notifier notifier_ = service::Notifier::fromEnvironment();
     std::chrono::steady_clock::time_point lastStatus_{};
     std::unique_ptr<ClusterRun> cluster_; // a cluster or a concentrator board
-    RemoteExposure* remoteAe_ = nullptr;  // --ae cluster: the streamer's controller, attached to the link
+    // --ae cluster: the streamer's controller while it is the one (a control "set ae" replaces it).
+    RemoteExposure* remoteExposure() const;
 };
 
 } // namespace camhead::app

@@ -256,6 +256,11 @@ std::vector<pipeline::ExposureRequest> RemoteExposure::update(std::uint64_t fram
     return last_;
 }
 
+RemoteExposure* Daemon::remoteExposure() const
+{
+    return streamer_ ? dynamic_cast<RemoteExposure*>(streamer_->exposureController()) : nullptr;
+}
+
 // The link's endpoint (--tile-link or the board file's) and the partition (a cluster keeps its
 // board LUT); nothing when either is refused (logged: a usage error).
 std::optional<cluster::Endpoint> Daemon::openLink(ClusterRun& run, const std::string& endpointKey)
@@ -340,11 +345,11 @@ int Daemon::startCluster()
         return exitFailed;
     cluster::Hello hello{run->partition.calibrationHash, mine.lutEntriesCrc,
                          run->ptp && run->ptpChecks > run->ptpUnread ? cluster::encodePtpOffset(run->ptpOffsetNs) : 0,
-                         std::uint64_t(period > 0 ? period : 1e9 / 30), remoteAe_ ? cluster::kHelloSendsStats : 0u};
+                         std::uint64_t(period > 0 ? period : 1e9 / 30), remoteExposure() ? cluster::kHelloSendsStats : 0u};
     run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
                                                        std::uint16_t(run->partition.boards.size()), hello);
-    if (remoteAe_) {
-        remoteAe_->attach(run->link.get());
+    if (auto* remote = remoteExposure()) {
+        remote->attach(run->link.get());
         log_.info("exposure", "--ae cluster: the concentrator decides this board's exposure from every board's "
                               "statistics, a frame at a time");
     }
@@ -546,8 +551,8 @@ nlohmann::json Daemon::tileLinkStats() const
         out["link_downs"] = cluster_->linkDowns;
         out["bytes_sent"] = cluster_->link->bytesSent();
         out["last_link_frame"] = cluster_->link->lastFrame();
-        if (remoteAe_)
-            out["exposure"] = {{"mode", "cluster"}, {"answers", remoteAe_->answers()}, {"kept", remoteAe_->kept()}};
+        if (const auto* remote = remoteExposure())
+            out["exposure"] = {{"mode", "cluster"}, {"answers", remote->answers()}, {"kept", remote->kept()}};
     }
     if (cluster_->concentrator) {
         const auto& c = *cluster_->concentrator;

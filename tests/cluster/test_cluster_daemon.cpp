@@ -291,6 +291,21 @@ TEST_CASE("board files and modes a head refuses before streaming", "[cluster][da
             CHECK_THAT(r.out, Catch::Contains(words));
         }
     }
+    SECTION("--ae cluster anywhere but on a cluster board, or with --hdr pairs")
+    {
+        const Head head("cluster-ae-refused");
+        for (const auto& [args, words] : std::vector<std::pair<std::string, std::string>>{
+                 {"--board emu-ring8-small --frames 1 --ae cluster", "only a cluster board's"},
+                 {"--board " + (head.dir / "concentrator").string() + " --frames 1 --ae cluster",
+                  "--ae cluster is a cluster board's"},
+                 {"--board " + (head.dir / "cluster0").string() + " --frames 1 --ae cluster --hdr pairs",
+                  "HDR classes across boards are not supported yet"}}) {
+            const auto r = test::run(args);
+            INFO(args << "\n" << r.out);
+            CHECK(r.code == 2);
+            CHECK_THAT(r.out, Catch::Contains(words));
+        }
+    }
     SECTION("--tile-link on a single board")
     {
         const auto r = test::run("--board emu-ring8-small --frames 1 --tile-link unix:/nonexistent/x.sock");
