@@ -253,24 +253,37 @@ Result<Lut> parseLut(std::span<const std::uint8_t> bytes, const std::string& sou
     return lut;
 }
 
+namespace {
+
+// The first `bytes` bytes of a LUT file (fewer if it is shorter).
+Result<std::vector<std::uint8_t>> readHead(const std::filesystem::path& file, std::size_t bytes)
+{
+    // A FIFO would block the open below forever, a device is no LUT file.
+    if (auto regular = requireRegularFile(file.string()); !regular)
+        return fail(regular.error());
+    std::ifstream in(file, std::ios::binary);
+    if (!in)
+        return fail(Errc::not_found, file.string() + ": cannot open the LUT file");
+    std::vector<std::uint8_t> head(bytes);
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    return head;
+}
+
+} // namespace
+
 Result<Lut> readLutFile(const std::filesystem::path& file)
 {
     // The fixed header declares the file's size (header + entry bytes): read no more than
     // that, so /dev/zero or a file with trailing data is refused instead of read whole.
     const std::string source = file.string();
-    // A FIFO would block the open below forever, a device is no LUT file.
-    if (auto regular = requireRegularFile(source); !regular)
-        return fail(regular.error());
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, source + ": cannot open the LUT file");
-    std::vector<std::uint8_t> head(LutFormat::kFixedHeaderBytes);
-    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
-    head.resize(static_cast<std::size_t>(in.gcount()));
+    auto read = readHead(file, LutFormat::kFixedHeaderBytes);
+    if (!read)
+        return fail(read.error());
+    const std::vector<std::uint8_t>& head = *read;
     if (head.size() < LutFormat::kFixedHeaderBytes || hdr::MAGIC::read(head) != LutFormat::kMagic ||
         hdr::VERSION::read(head) != LutFormat::kVersion)
         return parseLut(head, source); // names what is wrong with the header
-    in.close();
     const auto cameraCount = static_cast<std::size_t>(hdr::CAMERA_COUNT::read(head));
     const std::uint64_t declared =
         std::uint64_t(LutFormat::headerBytes(std::min(cameraCount, LutFormat::kMaxCameras))) +
@@ -290,14 +303,10 @@ Result<Lut> readLutFile(const std::filesystem::path& file)
 Result<Lut> readLutHeaderFile(const std::filesystem::path& file)
 {
     const std::string source = file.string();
-    if (auto regular = requireRegularFile(source); !regular)
-        return fail(regular.error());
-    std::ifstream in(file, std::ios::binary);
-    if (!in)
-        return fail(Errc::not_found, source + ": cannot open the LUT file");
-    std::vector<std::uint8_t> head(LutFormat::headerBytes(LutFormat::kMaxCameras));
-    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
-    head.resize(static_cast<std::size_t>(in.gcount()));
+    auto read = readHead(file, LutFormat::headerBytes(LutFormat::kMaxCameras));
+    if (!read)
+        return fail(read.error());
+    const std::vector<std::uint8_t>& head = *read;
     Lut lut;
     const auto headerBytes = parseLutHeader(head, source, lut);
     if (!headerBytes)
