@@ -1,7 +1,9 @@
 // The tile link's concentrator end (firmware/cluster, docs/tile-link.md) fed by hostile
 // cluster boards: every message a peer can send goes through decodeHeader, checkPayload and,
 // for tiles, the Assembler of a small real partition (the 49-camera hemisphere at 64x32 over
-// 7 boards, built and written once), which then assembles, expires and flushes frames.
+// 7 boards, built and written once), which then assembles, expires and flushes frames; version
+// 2's stats and exposure payloads (exposure control across boards) through decodeStats and
+// decodeExposure for the board's cameras, and hellos of 24 or 32 bytes (with flags).
 //
 // Input: records [board u8][40 header bytes][payload length LE16][payload bytes]. With
 // board & 0x80 the header is re-encoded from its decoded fields around the payload (right
