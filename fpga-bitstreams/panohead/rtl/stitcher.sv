@@ -623,6 +623,9 @@ module stitcher #(
     logic [12:0] tap_x, tap_y;
     logic [31:0] tap_addr;
     assign atex = state == S_TACC ? ntex : tex;
+    // S_TEX (tap 0) and S_TACC with a next tap start a tap's lookup
+    logic        tap_look;
+    assign tap_look = state == S_TEX || (state == S_TACC && !ntex_none);
     assign tap_x = atex[0] ? tx1 : tx0;
     assign tap_y = atex[1] ? ty1 : ty0;
     assign tap_addr = cam_base_q[camc] + {19'd0, tap_y} * cam_stride_q + {19'd0, tap_x} * 32'd6;
@@ -863,6 +866,12 @@ module stitcher #(
         if (macc_en)
             for (int c = 0; c < 3; c++)
                 acc[c] <= acc[c] + 64'(macc_a[c]) * 64'(macc_b);
+        if (tap_look) begin  // a tap's address and the lookup of its first word
+            tex_off <= tap_addr[2:0];
+            cw_addr <= {tap_addr[31:3], 3'd0};
+            tw2 <= 1'b0;
+            cw_filled <= 1'b0;
+        end
         if (!aresetn || soft_reset) begin
             state <= S_IDLE;
             status_r <= 32'd0;
@@ -1106,18 +1115,7 @@ module stitcher #(
                         state <= S_SLOT;
                     end else state <= S_TEX;
                 end
-                S_TEX: begin
-                    if (tap_w == 9'd0) begin
-                        tex <= tex + 2'd1;
-                        state <= tex == 2'd3 ? S_NORM1 : S_TEX;
-                    end else begin  // the tap's address and the lookup of its first word
-                        tex_off <= tap_addr[2:0];
-                        cw_addr <= {tap_addr[31:3], 3'd0};
-                        tw2 <= 1'b0;
-                        cw_filled <= 1'b0;
-                        state <= S_CW;
-                    end
-                end
+                S_TEX: state <= S_CW;  // tap 0 (its weight (16 - fx)(16 - fy) > 0): tap_look
                 S_W1: begin  // the tap's first word (the line's last), then its second's lookup
                     w0 <= clo;
                     cw_addr <= cw_addr + 32'd8;
@@ -1147,15 +1145,8 @@ module stitcher #(
                         tsum[1] <= tsum[1] + {11'd0, t[31:16]} * {18'd0, tap_w};
                         tsum[2] <= tsum[2] + {11'd0, t[47:32]} * {18'd0, tap_w};
                     end
-                    if (ntex_none) state <= S_NORM1;
-                    else begin  // the next tap's lookup
-                        tex <= ntex;
-                        tex_off <= tap_addr[2:0];
-                        cw_addr <= {tap_addr[31:3], 3'd0};
-                        tw2 <= 1'b0;
-                        cw_filled <= 1'b0;
-                        state <= S_CW;
-                    end
+                    if (!ntex_none) tex <= ntex;
+                    state <= ntex_none ? S_NORM1 : S_CW;  // the next tap's lookup: tap_look
                 end
                 S_NORM1: begin
                     begin : norm1
