@@ -196,6 +196,39 @@ TEST_CASE("Row threads give the same flow as one thread", "[flow]")
     CHECK(one->flowV().data == three->flowV().data);
 }
 
+// The float update and its box passes run as one row pipeline whose slices
+// recompute 2 rows per later pass beyond their own: any smoothing count (0:
+// the update alone) gives the same flow on 1, 2 and 3 threads, also on an
+// odd-sized image whose slices are uneven, and it smooths more with more passes.
+TEST_CASE("Row threads give the same flow for every smoothing count", "[flow]")
+{
+    const Texture tex(11);
+    const int w = 97, h = 61;
+    std::vector<std::vector<float>> byCount;
+    for (int iterations : {0, 1, 2, 5}) {
+        Params p = Params::forMaxflow(2, 2);
+        for (auto& level : p.levels)
+            level.smoothIterations = iterations;
+        std::vector<float> first;
+        for (int threads : {1, 2, 3}) {
+            p.threads = threads;
+            auto f = FlowFilter::create(w, h, p);
+            REQUIRE(f);
+            runTranslation(*f, tex, 0.6, -0.9, 4);
+            std::vector<float> uv = f->flowU().data;
+            uv.insert(uv.end(), f->flowV().data.begin(), f->flowV().data.end());
+            INFO("smoothIterations " << iterations << ", threads " << threads);
+            if (threads == 1)
+                first = uv;
+            else
+                CHECK(uv == first);
+        }
+        byCount.push_back(first);
+    }
+    for (std::size_t i = 1; i < byCount.size(); ++i)
+        CHECK(byCount[i] != byCount[i - 1]);
+}
+
 TEST_CASE("The fixed-point datapath agrees with the float reference", "[flow]")
 {
     const Params p = Params::forMaxflow(4, 2);

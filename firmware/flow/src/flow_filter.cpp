@@ -20,16 +20,16 @@ using kernels::detail::RowPool;
 // kernels::FixedFlowArith): how a sum of integer filter taps is normalised,
 // how flow is stored and how the update divides.
 struct FloatArith {
-    // Its own fused row kernels for the image model, update and smoothing
-    // (defined below); the generic separable passes are the IP's.
+    // Its own fused row kernels for the image model and for update + smoothing
+    // (+ the total flow on finer levels), defined below; the generic separable
+    // passes are the IP's.
     static constexpr bool fusedPasses = true;
     static void imageModel(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Plane<float>& ax,
                            Plane<float>& ay);
-    static void updateRows(const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
-                           const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
-                           Plane<float>& u, Plane<float>& v, float gamma, float max, int y0, int y1);
-    static void smooth(RowPool& pool, Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
-                       int iterations);
+    static void updateSmooth(RowPool& pool, const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
+                             const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
+                             Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
+                             int iterations, float gamma, float max, Plane<float>* flowU, Plane<float>* flowV);
 
     using Acc = float;
     static constexpr float one = 1.0f; // intensity 1.0 in the image model
@@ -82,72 +82,89 @@ struct FloatArith {
 };
 
 // ---------------------------------------------------------------------------
-// The float row kernels.
+// The float row kernels. With GCC on x86-64 each also has an AVX2 clone,
+// chosen once at load time (function multiversioning, target_clones): the same
+// element-wise operations eight lanes wide instead of SSE2's four and no FMA
+// (avx2 does not enable it), so both clones give the same bits. Elsewhere
+// (aarch64: NEON; Clang) the portable loops only.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define CAMHEAD_FLOW_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define CAMHEAD_FLOW_CLONES
+#endif
 
-// Scratch of updateRowFloat, one row long.
+// Scratch of the float update, one row long, structure of arrays so every
+// sweep but the gather vectorises.
 struct GatherRows {
     explicit GatherRows(int w)
-        : ix(std::size_t(w)), iy(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)), pu(std::size_t(w)),
-          pv(std::size_t(w)), q(4 * std::size_t(w))
+        : offset(std::size_t(w)), inside(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)),
+          pu(std::size_t(w)), pv(std::size_t(w)), q00(std::size_t(w)), q01(std::size_t(w)), q10(std::size_t(w)),
+          q11(std::size_t(w))
     {
     }
-    std::vector<int> ix, iy;
-    std::vector<float> fx, fy, pu, pv, q;
+    std::vector<int> offset, inside;
+    std::vector<float> fx, fy, pu, pv, q00, q01, q10, q11;
 };
 
-// The float update of one row in three sweeps, two of them vectorised: the
-// prior (base + delta on finer levels) with the fetch positions and bilinear
-// weights; the scalar gather of the four neighbours of A0_old (edges clamp);
-// the blend, the closed form and the delta (or flow) written back. Without
-// Delta, (u, v) is the flow itself and the base is not read.
+// The float update of one row in three sweeps: (1, vectorised) the prior
+// (base + delta on finer levels), the fetch position's integer offset into
+// A0_old, its bilinear fractions and whether its 2x2 neighbourhood is inside;
+// (2, scalar) the gather of the four neighbours into four rows (edges clamp);
+// (3, vectorised) the blend, the closed form and the posterior delta (or flow)
+// written to (u, v). (uIn, vIn) is the delta (or flow) before the update;
+// without Delta it is the flow itself and the base is not read.
 template <bool Delta>
-void updateRowFloat(const Plane<float>& old, int y, const float* __restrict a0, const float* __restrict gx,
-                    const float* __restrict gy, const float* __restrict baseU, const float* __restrict baseV,
-                    float* __restrict u, float* __restrict v, float gamma, float max, GatherRows& g)
+CAMHEAD_FLOW_CLONES void updateRowFloat(const float* __restrict old, int w, int h, int y, const float* __restrict a0,
+                                        const float* __restrict gx, const float* __restrict gy,
+                                        const float* __restrict baseU, const float* __restrict baseV,
+                                        const float* __restrict uIn, const float* __restrict vIn,
+                                        float* __restrict u, float* __restrict v, float gamma, float max,
+                                        GatherRows& g)
 {
-    const int w = old.width, h = old.height;
-    int* __restrict index = g.ix.data();
-    int* __restrict iys = g.iy.data();
+    int* __restrict offset = g.offset.data();
+    int* __restrict inside = g.inside.data();
     float* __restrict fx = g.fx.data();
     float* __restrict fy = g.fy.data();
     float* __restrict pu = g.pu.data();
     float* __restrict pv = g.pv.data();
-    float* __restrict q = g.q.data();
+    float* __restrict q00 = g.q00.data();
+    float* __restrict q01 = g.q01.data();
+    float* __restrict q10 = g.q10.data();
+    float* __restrict q11 = g.q11.data();
     const float fy0 = float(y);
-    for (int x = 0; x < w; ++x) {
-        pu[x] = Delta ? baseU[x] + u[x] : u[x];
-        pv[x] = Delta ? baseV[x] + v[x] : v[x];
+    for (int x = 0; x < w; ++x) { // apart from the loop below: together they do not vectorise in the clones
+        pu[x] = Delta ? baseU[x] + uIn[x] : uIn[x];
+        pv[x] = Delta ? baseV[x] + vIn[x] : vIn[x];
     }
     for (int x = 0; x < w; ++x) {
         const float sx = float(x) - pu[x], sy = fy0 - pv[x];
         const int ix = int(sx + 256.0f) - 256, iy = int(sy + 256.0f) - 256; // floor: |flow| < 256
         fx[x] = sx - float(ix);
         fy[x] = sy - float(iy);
-        index[x] = ix;
-        iys[x] = iy;
+        offset[x] = iy * w + ix;
+        inside[x] = (ix >= 0) & (iy >= 0) & (ix < w - 1) & (iy < h - 1);
     }
-    const float* base = old.data.data();
     for (int x = 0; x < w; ++x) {
-        const int ix = index[x], iy = iys[x];
-        float* d = q + 4 * std::size_t(x);
-        if (ix >= 0 && iy >= 0 && ix < w - 1 && iy < h - 1) [[likely]] {
-            const float* p = base + std::size_t(iy) * w + ix;
-            d[0] = p[0];
-            d[1] = p[1];
-            d[2] = p[w];
-            d[3] = p[w + 1];
+        if (inside[x]) [[likely]] {
+            const float* p = old + offset[x];
+            q00[x] = p[0];
+            q01[x] = p[1];
+            q10[x] = p[w];
+            q11[x] = p[w + 1];
         } else {
+            // the same fetch position as sweep 1, recomputed on this rare path
+            const float sx = float(x) - pu[x], sy = fy0 - pv[x];
+            const int ix = int(sx + 256.0f) - 256, iy = int(sy + 256.0f) - 256;
             const int x0 = std::clamp(ix, 0, w - 1), x1 = std::clamp(ix + 1, 0, w - 1);
             const int y0 = std::clamp(iy, 0, h - 1), y1 = std::clamp(iy + 1, 0, h - 1);
-            d[0] = old.at(x0, y0);
-            d[1] = old.at(x1, y0);
-            d[2] = old.at(x0, y1);
-            d[3] = old.at(x1, y1);
+            q00[x] = old[std::size_t(y0) * w + x0];
+            q01[x] = old[std::size_t(y0) * w + x1];
+            q10[x] = old[std::size_t(y1) * w + x0];
+            q11[x] = old[std::size_t(y1) * w + x1];
         }
     }
     for (int x = 0; x < w; ++x) {
-        const float* d = q + 4 * std::size_t(x);
-        const float top = d[0] + fx[x] * (d[1] - d[0]), bottom = d[2] + fx[x] * (d[3] - d[2]);
+        const float top = q00[x] + fx[x] * (q01[x] - q00[x]), bottom = q10[x] + fx[x] * (q11[x] - q10[x]);
         const float r = top + fy[x] * (bottom - top) - a0[x];
         float nu = pu[x], nv = pv[x];
         FloatArith::update(gx[x], gy[x], r, gamma, max, nu, nv);
@@ -156,75 +173,129 @@ void updateRowFloat(const Plane<float>& old, int y, const float* __restrict a0, 
     }
 }
 
-// One pass of the separable 5x5 box filter of the float variant over both
-// flow components in one sweep per output row: the vertical sum of five rows
-// into a padded line (edges clamp), then the horizontal sum along it. The
-// fixed-point variant keeps the two rounded passes of the IP datapath.
-void boxSmoothFloat(RowPool& pool, const Plane<float>& inU, const Plane<float>& inV, Plane<float>& outU,
-                    Plane<float>& outV)
+// One output row of the separable 5x5 box filter: the vertical sum of five
+// rows (the caller clamps them to the edges) into a padded line, then the
+// horizontal sum along it (edges clamp).
+CAMHEAD_FLOW_CLONES void boxRow(const float* __restrict r0, const float* __restrict r1, const float* __restrict r2,
+            const float* __restrict r3, const float* __restrict r4, float* line, float* __restrict dst, int w)
 {
-    const int w = inU.width, h = inU.height;
+    float* __restrict l = line + 2;
+    for (int x = 0; x < w; ++x)
+        l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
+    l[-2] = l[-1] = l[0];
+    l[w] = l[w + 1] = l[w - 1];
+    const float* b = line; // the line l wrote: not restrict
+    for (int x = 0; x < w; ++x)
+        dst[x] = (b[x] + b[x + 1] + b[x + 2] + b[x + 3] + b[x + 4]) * (1.0f / 25.0f);
+}
+
+// The total flow of a finer level's row: base + delta, clamped to +-max.
+CAMHEAD_FLOW_CLONES void totalFlowRow(const float* __restrict bu, const float* __restrict bv, const float* __restrict du,
+                  const float* __restrict dv, float* __restrict fu, float* __restrict fv, float max, int w)
+{
+    for (int x = 0; x < w; ++x) {
+        fu[x] = FloatArith::clampFlow(bu[x] + du[x], max);
+        fv[x] = FloatArith::clampFlow(bv[x] + dv[x], max);
+    }
+}
+
+// The update of a level and `n` passes of the 5x5 box filter over both flow
+// components, streamed row by row: stage 0 updates row y, stage k (box pass k)
+// makes its row y as soon as stage k-1 has made row y + 2, so the stages in
+// between live in rings of eight rows (five are read) and only the last one
+// writes planes: the smoothed (u, v) into (outU, outV), and on finer levels the
+// total flow clamp(base + delta). Each thread's slice of output rows makes
+// the rows of the earlier stages it reads itself (2 more rows each side per
+// later stage), so every row is computed the same way whatever the slicing,
+// and the same as the update and n box passes over whole planes. (u, v) are
+// only read (the update's prior), so no slice writes what another reads.
+void updateSmoothFloat(RowPool& pool, const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
+                       const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
+                       const Plane<float>& u, const Plane<float>& v, Plane<float>& outU, Plane<float>& outV, int n,
+                       float gamma, float max, Plane<float>* flowU, Plane<float>* flowV)
+{
+    const int w = u.width, h = u.height;
+    constexpr int kRing = 8;
     pool.run(h, [&](int y0, int y1) {
-        std::vector<float> buffer(std::size_t(w) + 4);
-        for (int y = y0; y < y1; ++y) {
-            const int ya = std::max(y - 2, 0), yb = std::max(y - 1, 0), yc = std::min(y + 1, h - 1),
-                      yd = std::min(y + 2, h - 1);
-            for (int c = 0; c < 2; ++c) {
-                const Plane<float>& in = c ? inV : inU;
-                const float* __restrict r0 = in.row(ya);
-                const float* __restrict r1 = in.row(yb);
-                const float* __restrict r2 = in.row(y);
-                const float* __restrict r3 = in.row(yc);
-                const float* __restrict r4 = in.row(yd);
-                float* l = buffer.data() + 2;
-                for (int x = 0; x < w; ++x)
-                    l[x] = r0[x] + r1[x] + r2[x] + r3[x] + r4[x];
-                l[-2] = l[-1] = l[0];
-                l[w] = l[w + 1] = l[w - 1];
-                float* __restrict dst = (c ? outV : outU).row(y);
-                const float* b = buffer.data(); // the line l wrote: not restrict
-                for (int x = 0; x < w; ++x)
-                    dst[x] = (b[x] + b[x + 1] + b[x + 2] + b[x + 3] + b[x + 4]) * (1.0f / 25.0f);
+        GatherRows scratch(w);
+        std::vector<float> line(std::size_t(w) + 4);
+        std::vector<float> ring(std::size_t(n) * 2 * kRing * std::size_t(w));
+        std::vector<int> next(std::size_t(n) + 1), end(std::size_t(n) + 1);
+        for (int k = 0; k <= n; ++k) {
+            next[std::size_t(k)] = std::max(0, y0 - 2 * (n - k));
+            end[std::size_t(k)] = std::min(h, y1 + 2 * (n - k));
+        }
+        auto ringRow = [&](int k, int c, int y) {
+            return ring.data() + ((std::size_t(k) * 2 + std::size_t(c)) * kRing + std::size_t(y % kRing)) * w;
+        };
+        auto target = [&](int k, int c, int y) { return k == n ? (c ? outV : outU).row(y) : ringRow(k, c, y); };
+        for (bool progress = true; progress;) {
+            progress = false;
+            for (int k = 0; k <= n; ++k) {
+                const int y = next[std::size_t(k)];
+                if (y >= end[std::size_t(k)] || (k > 0 && next[std::size_t(k - 1)] <= std::min(y + 2, h - 1)))
+                    continue;
+                float* du = target(k, 0, y);
+                float* dv = target(k, 1, y);
+                if (k == 0) {
+                    if (baseU)
+                        updateRowFloat<true>(old.data.data(), w, h, y, a0.row(y), ax.row(y), ay.row(y), baseU->row(y),
+                                             baseV->row(y), u.row(y), v.row(y), du, dv, gamma, max, scratch);
+                    else
+                        updateRowFloat<false>(old.data.data(), w, h, y, a0.row(y), ax.row(y), ay.row(y), nullptr,
+                                              nullptr, u.row(y), v.row(y), du, dv, gamma, max, scratch);
+                } else {
+                    const int rows[5] = {std::max(y - 2, 0), std::max(y - 1, 0), y, std::min(y + 1, h - 1),
+                                         std::min(y + 2, h - 1)};
+                    for (int c = 0; c < 2; ++c)
+                        boxRow(ringRow(k - 1, c, rows[0]), ringRow(k - 1, c, rows[1]), ringRow(k - 1, c, rows[2]),
+                               ringRow(k - 1, c, rows[3]), ringRow(k - 1, c, rows[4]), line.data(),
+                               c ? dv : du, w);
+                }
+                if (k == n && flowU)
+                    totalFlowRow(baseU->row(y), baseV->row(y), du, dv, flowU->row(y), flowV->row(y), max, w);
+                next[std::size_t(k)] = y + 1;
+                progress = true;
             }
         }
     });
 }
 
-// The float image model in one sweep per output row: the vertical smoothing
-// and derivative of five input rows into two padded lines (edges clamp), then
-// the horizontal filters along them: A0 = Sx(Sy I), Ax = Dx(Sy I), Ay = Sx(Dy I).
+// One row of the float image model: the vertical smoothing and derivative of
+// five input rows (the caller clamps them) into two padded lines, then the
+// horizontal filters along them: A0 = Sx(Sy I), Ax = Dx(Sy I), Ay = Sx(Dy I).
+CAMHEAD_FLOW_CLONES void imageModelRow(const float* __restrict r0, const float* __restrict r1, const float* __restrict r2,
+                   const float* __restrict r3, const float* __restrict r4, float* smoothLine, float* derivLine,
+                   float* __restrict o0, float* __restrict ox, float* __restrict oy, int w)
+{
+    float* __restrict sl = smoothLine + 2;
+    float* __restrict dl = derivLine + 2;
+    for (int x = 0; x < w; ++x) {
+        sl[x] = (r0[x] + r4[x]) + 4.0f * (r1[x] + r3[x]) + 6.0f * r2[x];
+        dl[x] = (r4[x] - r0[x]) + 2.0f * (r3[x] - r1[x]);
+    }
+    sl[-2] = sl[-1] = sl[0];
+    sl[w] = sl[w + 1] = sl[w - 1];
+    dl[-2] = dl[-1] = dl[0];
+    dl[w] = dl[w + 1] = dl[w - 1];
+    const float* s = smoothLine;
+    const float* d = derivLine;
+    for (int x = 0; x < w; ++x) {
+        o0[x] = ((s[x] + s[x + 4]) + 4.0f * (s[x + 1] + s[x + 3]) + 6.0f * s[x + 2]) * (1.0f / 256.0f);
+        ox[x] = ((s[x + 4] - s[x]) + 2.0f * (s[x + 3] - s[x + 1])) * (1.0f / 128.0f);
+        oy[x] = ((d[x] + d[x + 4]) + 4.0f * (d[x + 1] + d[x + 3]) + 6.0f * d[x + 2]) * (1.0f / 128.0f);
+    }
+}
+
 void imageModelFloat(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Plane<float>& ax, Plane<float>& ay)
 {
     const int w = in.width, h = in.height;
     pool.run(h, [&](int y0, int y1) {
         std::vector<float> smoothLine(std::size_t(w) + 4), derivLine(std::size_t(w) + 4);
-        for (int y = y0; y < y1; ++y) {
-            const float* __restrict r0 = in.row(std::clamp(y - 2, 0, h - 1));
-            const float* __restrict r1 = in.row(std::clamp(y - 1, 0, h - 1));
-            const float* __restrict r2 = in.row(y);
-            const float* __restrict r3 = in.row(std::min(y + 1, h - 1));
-            const float* __restrict r4 = in.row(std::min(y + 2, h - 1));
-            float* __restrict sl = smoothLine.data() + 2;
-            float* __restrict dl = derivLine.data() + 2;
-            for (int x = 0; x < w; ++x) {
-                sl[x] = (r0[x] + r4[x]) + 4.0f * (r1[x] + r3[x]) + 6.0f * r2[x];
-                dl[x] = (r4[x] - r0[x]) + 2.0f * (r3[x] - r1[x]);
-            }
-            sl[-2] = sl[-1] = sl[0];
-            sl[w] = sl[w + 1] = sl[w - 1];
-            dl[-2] = dl[-1] = dl[0];
-            dl[w] = dl[w + 1] = dl[w - 1];
-            const float* s = smoothLine.data();
-            const float* d = derivLine.data();
-            float* __restrict o0 = a0.row(y);
-            float* __restrict ox = ax.row(y);
-            float* __restrict oy = ay.row(y);
-            for (int x = 0; x < w; ++x) {
-                o0[x] = ((s[x] + s[x + 4]) + 4.0f * (s[x + 1] + s[x + 3]) + 6.0f * s[x + 2]) * (1.0f / 256.0f);
-                ox[x] = ((s[x + 4] - s[x]) + 2.0f * (s[x + 3] - s[x + 1])) * (1.0f / 128.0f);
-                oy[x] = ((d[x] + d[x + 4]) + 4.0f * (d[x + 1] + d[x + 3]) + 6.0f * d[x + 2]) * (1.0f / 128.0f);
-            }
-        }
+        for (int y = y0; y < y1; ++y)
+            imageModelRow(in.row(std::max(y - 2, 0)), in.row(std::max(y - 1, 0)), in.row(y),
+                          in.row(std::min(y + 1, h - 1)), in.row(std::min(y + 2, h - 1)), smoothLine.data(),
+                          derivLine.data(), a0.row(y), ax.row(y), ay.row(y), w);
     });
 }
 
@@ -234,28 +305,14 @@ void FloatArith::imageModel(RowPool& pool, const Plane<float>& in, Plane<float>&
     imageModelFloat(pool, in, a0, ax, ay);
 }
 
-void FloatArith::updateRows(const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
-                            const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
-                            Plane<float>& u, Plane<float>& v, float gamma, float max, int y0, int y1)
+void FloatArith::updateSmooth(RowPool& pool, const Plane<float>& old, const Plane<float>& a0, const Plane<float>& ax,
+                              const Plane<float>& ay, const Plane<float>* baseU, const Plane<float>* baseV,
+                              Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
+                              int iterations, float gamma, float max, Plane<float>* flowU, Plane<float>* flowV)
 {
-    GatherRows rows(old.width);
-    for (int y = y0; y < y1; ++y)
-        if (baseU)
-            updateRowFloat<true>(old, y, a0.row(y), ax.row(y), ay.row(y), baseU->row(y), baseV->row(y), u.row(y),
-                                 v.row(y), gamma, max, rows);
-        else
-            updateRowFloat<false>(old, y, a0.row(y), ax.row(y), ay.row(y), nullptr, nullptr, u.row(y), v.row(y),
-                                  gamma, max, rows);
-}
-
-void FloatArith::smooth(RowPool& pool, Plane<float>& u, Plane<float>& v, Plane<float>& tmpU, Plane<float>& tmpV,
-                        int iterations)
-{
-    for (int i = 0; i < iterations; ++i) {
-        boxSmoothFloat(pool, u, v, tmpU, tmpV);
-        std::swap(u.data, tmpU.data);
-        std::swap(v.data, tmpV.data);
-    }
+    updateSmoothFloat(pool, old, a0, ax, ay, baseU, baseV, u, v, tmpU, tmpV, iterations, gamma, max, flowU, flowV);
+    std::swap(u.data, tmpU.data);
+    std::swap(v.data, tmpV.data);
 }
 
 } // namespace

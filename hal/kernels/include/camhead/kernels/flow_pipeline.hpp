@@ -4,8 +4,9 @@
 // with its float reference policy. A policy A gives the types Acc and Flux, the
 // normalisations (fromU8, smoothFirst, smoothSecond, derivative, down, box,
 // upFinish), pixels, gamma, Step, update, clampFlow and bilinear; with
-// A::fusedPasses it also gives its own row kernels imageModel, updateRows and
-// smooth in place of the generic separable passes below.
+// A::fusedPasses it also gives its own row kernels in place of the generic
+// separable passes below: imageModel, and updateSmooth, which runs a level's
+// update, its smoothing and (finer levels) its total flow in one pass.
 #pragma once
 
 #include "camhead/kernels/flow_fixed.hpp"
@@ -407,9 +408,6 @@ template <typename T, typename A> struct FlowPipeline {
         // per row: the prior, the residuals by bilinear fetch (a gather), then
         // the closed form over the row (vectorised)
         pool.run(L.h, [&](int y0, int y1) {
-            if constexpr (A::fusedPasses) {
-                A::updateRows(L.a0Old, L.a0, L.ax, L.ay, baseU, baseV, u, v, L.gamma, L.maxflow, y0, y1);
-            } else {
             std::vector<T> residual(std::size_t(L.w)), rowU(std::size_t(L.w)), rowV(std::size_t(L.w));
             for (int y = y0; y < y1; ++y) {
                 T* du = u.row(y);
@@ -432,16 +430,11 @@ template <typename T, typename A> struct FlowPipeline {
                     detail::subtractRow(pv, baseV->row(y), dv, L.w);
                 }
             }
-            }
         });
     }
 
     void smooth(Level& L, Plane<T>& u, Plane<T>& v)
     {
-        if constexpr (A::fusedPasses) {
-            A::smooth(pool, u, v, L.tA, L.tB, L.params.smoothIterations);
-            return;
-        }
         for (Plane<T>* p : {&u, &v})
             for (int i = 0; i < L.params.smoothIterations; ++i) {
                 detail::horizontal<A>(pool, *p, L.tA, detail::boxTaps, [](auto s) { return A::box(T(s)); });
@@ -449,12 +442,39 @@ template <typename T, typename A> struct FlowPipeline {
             }
     }
 
+    // The update, then the smoothing of (u, v); on finer levels (a base) also
+    // the level's total flow, base + delta clamped to +-maxflow.
+    void updateAndSmooth(Level& L, Plane<T>& u, Plane<T>& v, const Plane<T>* baseU, const Plane<T>* baseV)
+    {
+        if constexpr (A::fusedPasses) {
+            A::updateSmooth(pool, L.a0Old, L.a0, L.ax, L.ay, baseU, baseV, u, v, L.tA, L.tB,
+                            L.params.smoothIterations, L.gamma, L.maxflow, baseU ? &L.flowU : nullptr,
+                            baseU ? &L.flowV : nullptr);
+            return;
+        }
+        update(L, u, v, baseU, baseV);
+        smooth(L, u, v);
+        if (!baseU)
+            return;
+        const std::size_t n = baseU->data.size();
+        const T* __restrict bu = baseU->data.data();
+        const T* __restrict bv = baseV->data.data();
+        const T* __restrict du = u.data.data();
+        const T* __restrict dv = v.data.data();
+        T* __restrict fu = L.flowU.data.data();
+        T* __restrict fv = L.flowV.data.data();
+        const T max = L.maxflow;
+        for (std::size_t i = 0; i < n; ++i) {
+            fu[i] = A::clampFlow(bu[i] + du[i], max);
+            fv[i] = A::clampFlow(bv[i] + dv[i], max);
+        }
+    }
+
     void runCoarsest(Level& L, bool newFrame)
     {
         if (newFrame)
             propagate(L, L.flowU, L.flowV, nullptr, nullptr);
-        update(L, L.flowU, L.flowV, nullptr, nullptr);
-        smooth(L, L.flowU, L.flowV);
+        updateAndSmooth(L, L.flowU, L.flowV, nullptr, nullptr);
     }
 
     void runFiner(Level& L, const Level& coarse, bool newFrame)
@@ -463,19 +483,7 @@ template <typename T, typename A> struct FlowPipeline {
         detail::upsampleFlow<A>(pool, coarse.flowV, L.baseV, L.maxflow);
         if (newFrame && params.propagateDeltas)
             propagate(L, L.du, L.dv, &L.baseU, &L.baseV);
-        update(L, L.du, L.dv, &L.baseU, &L.baseV);
-        smooth(L, L.du, L.dv);
-        const std::size_t n = L.baseU.data.size();
-        const T* bu = L.baseU.data.data();
-        const T* bv = L.baseV.data.data();
-        const T* du = L.du.data.data();
-        const T* dv = L.dv.data.data();
-        T* fu = L.flowU.data.data();
-        T* fv = L.flowV.data.data();
-        for (std::size_t i = 0; i < n; ++i) {
-            fu[i] = A::clampFlow(bu[i] + du[i], L.maxflow);
-            fv[i] = A::clampFlow(bv[i] + dv[i], L.maxflow);
-        }
+        updateAndSmooth(L, L.du, L.dv, &L.baseU, &L.baseV);
     }
 
     // Feeds the next frame; the stride and size are checked.
