@@ -219,21 +219,22 @@ std::vector<pipeline::ExposureRequest> RemoteExposure::update(std::uint64_t fram
     }
     if (frame == 0 || !link_)
         return last_;
+    // The board's cameras by rig slot (a camera the streamer does not have: down).
     cluster::StatsReport report;
     report.controlDelay = std::uint32_t(std::clamp(delay_, 0, int(cluster::kMaxControlDelay)));
+    report.cameras.resize(cameras_);
     for (const auto& c : cameras) {
-        cluster::CameraStats st;
-        st.up = c.up;
-        st.valid = c.up && c.statsValid;
-        if (c.up) {
-            st.mean = std::clamp(c.mean, 0.0, 1023.0);
-            st.clipHigh = c.clipHigh;
-            st.clipLow = c.clipLow;
-            st.histogram = c.histogram;
-            st.exposureUs = c.exposureUs;
-            st.gain = c.gain;
-        }
-        report.cameras.push_back(st);
+        if (c.slot < 0 || std::size_t(c.slot) >= cameras_ || !c.up)
+            continue;
+        auto& st = report.cameras[std::size_t(c.slot)];
+        st.up = true;
+        st.valid = c.statsValid;
+        st.mean = std::clamp(c.mean, 0.0, 1023.0);
+        st.clipHigh = c.clipHigh;
+        st.clipLow = c.clipLow;
+        st.histogram = c.histogram;
+        st.exposureUs = std::clamp(c.exposureUs, 0.0, cluster::kMaxCommandExposureUs);
+        st.gain = std::clamp(c.gain, 0.0, cluster::kMaxCommandGain);
     }
     auto answer = link_->exchangeStats(frame, report, kAnswerTimeoutMs);
     if (!answer) {
@@ -251,8 +252,9 @@ std::vector<pipeline::ExposureRequest> RemoteExposure::update(std::uint64_t fram
         log_.info("exposure", "frame " + std::to_string(frame) + ": exposure from the concentrator again");
     keepingSaid_ = false;
     ++answers_;
-    for (std::size_t c = 0; c < last_.size() && c < answer->size(); ++c)
-        last_[c] = {(*answer)[c].exposureUs, (*answer)[c].gain};
+    for (std::size_t c = 0; c < last_.size(); ++c)
+        if (cameras[c].slot >= 0 && std::size_t(cameras[c].slot) < answer->size())
+            last_[c] = {(*answer)[std::size_t(cameras[c].slot)].exposureUs, (*answer)[std::size_t(cameras[c].slot)].gain};
     return last_;
 }
 
@@ -349,7 +351,7 @@ int Daemon::startCluster()
     run->link = std::make_unique<cluster::ClusterLink>(*endpoint, std::uint16_t(run->board),
                                                        std::uint16_t(run->partition.boards.size()), hello);
     if (auto* remote = remoteExposure()) {
-        remote->attach(run->link.get());
+        remote->attach(run->link.get(), mine.cameras);
         log_.info("exposure", "--ae cluster: the concentrator decides this board's exposure from every board's "
                               "statistics, a frame at a time");
     }

@@ -24,7 +24,13 @@ namespace camhead::app {
 class RemoteExposure final : public pipeline::ExposureController {
 public:
     explicit RemoteExposure(Log& log);
-    void attach(cluster::ClusterLink* link) { link_ = link; }
+    // `cameras`: the board's in the partition (its rig's slots 0..cameras-1); a camera the
+    // streamer lacks (absent at bring-up) is reported down.
+    void attach(cluster::ClusterLink* link, std::size_t cameras)
+    {
+        link_ = link;
+        cameras_ = cameras;
+    }
     std::vector<pipeline::ExposureRequest> update(std::uint64_t frame,
                                                   std::span<const pipeline::CameraFrameStats> cameras) override;
     std::string spec() const override { return "cluster"; }
@@ -36,6 +42,7 @@ public:
 private:
     Log& log_;
     cluster::ClusterLink* link_ = nullptr;
+    std::size_t cameras_ = 0;
     std::unique_ptr<pipeline::ExposureController> initial_; // --ae global's first exposure
     std::vector<pipeline::ExposureRequest> last_;
     int delay_ = 2;
