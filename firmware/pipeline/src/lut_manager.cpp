@@ -6,6 +6,8 @@
 #include "camhead/lut/lut_file.hpp"
 #include "camhead/pipeline/streamer.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <numbers>
@@ -44,6 +46,44 @@ std::string lutMismatch(const lut::Lut& lut, const calib::Rig& rig, const lut::G
     return out;
 }
 
+
+// A cache file's name: 16 hex digits of the calibration hash, '-', the grid key, ".lut".
+bool isCacheName(const std::string& name)
+{
+    if (name.size() < 21 || name.substr(name.size() - 4) != ".lut" || name[16] != '-')
+        return false;
+    return std::all_of(name.begin(), name.begin() + 16, [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
+}
+
+} // namespace
+
+// Every view pose and blend makes a cache file (a panorama LUT is 16 B a pixel): beyond
+// kMaxCachedLuts the oldest (by modification time) are removed with their .stats, never
+// `keep` (the one just written) and never a file the cache did not name. Best effort: a
+// file another daemon removed first, or one that cannot be removed, is left.
+void pruneLutCache(const std::filesystem::path& dir, const std::filesystem::path& keep)
+{
+    std::error_code ec;
+    std::vector<std::pair<std::filesystem::file_time_type, std::filesystem::path>> files;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+        std::error_code e;
+        if (!entry.is_regular_file(e) || !isCacheName(entry.path().filename().string()) || entry.path() == keep)
+            continue;
+        const auto when = entry.last_write_time(e);
+        if (!e)
+            files.emplace_back(when, entry.path());
+    }
+    if (files.size() + 1 <= kMaxCachedLuts)
+        return;
+    std::sort(files.begin(), files.end());
+    for (std::size_t i = 0; i + kMaxCachedLuts < files.size() + 1; ++i) {
+        std::error_code e;
+        std::filesystem::remove(files[i].second, e);
+        std::filesystem::remove(files[i].second.string() + ".stats", e);
+    }
+}
+
+namespace {
 } // namespace
 
 Status LutManager::build(const calib::Rig& working, const StreamConfig& config, int maxK)
@@ -112,6 +152,7 @@ Status LutManager::buildGrid(const calib::Rig& working, const lut::GridParams& p
             event_("lut_cache_errors", "LUT cache: " + st.error().message() + " (streaming without caching)");
         else
             source_ = "built, cached in " + cached.string();
+        pruneLutCache(config.lutCache, cached);
     }
     return ok();
 }

@@ -16,6 +16,11 @@ namespace camhead::pipeline {
 
 struct StreamConfig;
 
+// How many LUT files a cache directory keeps (the newest, by modification time).
+inline constexpr std::size_t kMaxCachedLuts = 16;
+// Removes the oldest LUT files of `dir` beyond kMaxCachedLuts, never `keep` (lut_manager.cpp).
+void pruneLutCache(const std::filesystem::path& dir, const std::filesystem::path& keep);
+
 class LutManager {
 public:
     // Warnings (name, message): a cache file that is corrupt, another LUT, or not writable.
