@@ -83,7 +83,7 @@
 // Read master: up to 8 bursts in flight (one ID, answered in order), fed by three requesters
 // in priority order: the pixel loop's cache miss, the LUT ring (32 words, refilled in bursts
 // of <= 16 while there is room, so the LUT entries and the CRC pass stream ahead of their
-// use) and the prefetcher, which decodes the LUT entries up to 8 words ahead of the pixel
+// use) and the prefetcher, which decodes the LUT entries up to 4 words ahead of the pixel
 // loop and requests the source lines their taps will read (only those: a tap of weight 0 is
 // not prefetched either).
 // Source cache: direct-mapped, 2^CACHE_INDEX_BITS lines of 64 bytes (one 8-beat burst,
@@ -546,7 +546,8 @@ module stitcher #(
     // flight at its index: skipped; else requested (waits for the grant). A line it replaces
     // that the pixel loop still wants is fetched again on demand (the loop checks every word).
     // At most PF_AHEAD words ahead: further, its lines replace more of those still wanted
-    localparam int unsigned PF_AHEAD = 8;
+    // (measured, ZCU104 64x32: 8 words gave K=2 37.4, K=4 50.2 cycles/px; 4: 32.8, 46.6; 2: 32.3, 54.3)
+    localparam int unsigned PF_AHEAD = 4;
     logic        pf_en;
     logic [5:0]  pf_ptr;
     logic [2:0]  pf_ph;
