@@ -95,6 +95,13 @@
 // replaces while the pixel loop still wants it is fetched again (the source ratio of the
 // throughput table counts it).
 //
+// Throughput (build/tests/rtl/test_rtl_stitcher "RTL stitcher: throughput*", ring8 LUTs, 64x32,
+// ZCU104 DDR preset; README "Stitcher throughput per DDR preset"): 21.2 / 32.8 / 46.6 cycles
+// per output pixel at K = 1 / 2 / 4 (the sequential FSM with one burst in flight took 90.9 /
+// 153.6 / 224.1), source ratio <= 1.04. Per fetched contribution ~14 cycles of states (DEC,
+// TEX, a tap in S_CW + S_TACC, NORM1, NORM2, HA, HB, RAD, SLOT); the 64-bit read port then
+// runs at 59-79 % of its 8 B a cycle, the next bound.
+//
 // OUT_INDEX and RESPONSE_INDEX are written by the core too (the flip, the auto-increment)
 // and the generated bank has no hardware write for rw registers: the core keeps both and
 // substitutes them in the AXI4-Lite read data of their offsets (from stitcher_defs.svh).
