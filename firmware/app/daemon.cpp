@@ -469,7 +469,7 @@ int Daemon::finish(Sinks& sinks, int code)
         web_->finish(); // streams end, waiting requests are told
     if (const int signo = stopSignal()) {
         notifier_.stopping();
-        log_.info("signal", std::string("stopping on ") + (signo == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " +
+        log_.info("signal", std::string("stopping on ") + stopSignalName(signo) + " after frame " +
                                 std::to_string(frame_));
         code = exitStopped;
     }

@@ -483,7 +483,7 @@ int Daemon::runConcentrator(FILE* out)
     }
     state_ = "stopping";
     if (const int signo = stopSignal()) {
-        log_.info("signal", std::string("stopping on ") + (signo == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " +
+        log_.info("signal", std::string("stopping on ") + stopSignalName(signo) + " after frame " +
                                 std::to_string(frame_));
         code = exitStopped;
     }

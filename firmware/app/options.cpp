@@ -318,7 +318,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  "  Loads the board, opens its platform (Linux devices, or the emulated head\n"
                  "  for emu-* boards, whose sensors view --scene), checks the PL design\n"
                  "  identity, powers and probes every sensor and prints the inventory. With\n"
-                 "  --frames N it then streams N panoramas (inf: until SIGINT/SIGTERM) to every\n"
+                 "  --frames N it then streams N panoramas (inf: until SIGINT/SIGTERM/SIGHUP) to every\n"
                  "  --output and prints a summary.\n"
                  "  --config FILE    JSON object with the flags' names as keys (\"frames\": 90,\n"
                  "                   \"output\": [\"png:out\"], \"log-json\": true); flags given on\n"
@@ -427,7 +427,7 @@ void printUsage(FILE* out, const std::vector<std::string>& platformOutputs)
                  platform::faultHelp().c_str());
     std::fprintf(out,
                  "Exit codes: 0 ok, 1 refused or failed, 2 usage or config error, 3 some sensors down\n"
-                 "(at probe or mid-stream), 4 stopped by SIGINT/SIGTERM (sensors in standby),\n"
+                 "(at probe or mid-stream), 4 stopped by SIGINT/SIGTERM/SIGHUP (sensors in standby),\n"
                  "5 the PL design does not match the board.\n");
 }
 

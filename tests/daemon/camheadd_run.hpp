@@ -126,12 +126,12 @@ public:
             pending_.append(buf, std::size_t(n));
         }
     }
-    // SIGTERM, wait: the exit code (-1 when killed by a signal).
-    int stop()
+    // SIGTERM (or `signo`), wait: the exit code (-1 when killed by a signal).
+    int stop(int signo = SIGTERM)
     {
         if (pid_ <= 0)
             return code_;
-        ::kill(pid_, SIGTERM);
+        ::kill(pid_, signo);
         int status = 0;
         ::waitpid(pid_, &status, 0);
         pid_ = -1;

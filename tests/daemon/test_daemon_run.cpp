@@ -458,6 +458,22 @@ TEST_CASE("camheadd: control socket while streaming, then SIGTERM stops cleanly 
     CHECK(s["cameras"][0]["exposure_us"].get<double>() < 5100);
 }
 
+TEST_CASE("camheadd: SIGHUP (the terminal gone) stops cleanly like SIGTERM: exit 4, standby, stats")
+{
+    const auto dir = scratch("sighup");
+    const std::string sock = (fs::temp_directory_path() / ("camheadd-hup-" + std::to_string(getpid()))).string();
+    const std::string stats = (dir / "s.json").string();
+    Background daemon("--board emu-ring8 --size 64x32 --no-noise --frames inf --control '" + sock + "' --stats-json '" +
+                          stats + "'",
+                      dir / "log.txt", sock);
+    REQUIRE(daemon.connect());
+    CHECK(daemon.stop(SIGHUP) == 4);
+    const std::string log = daemon.log();
+    CHECK(log.find("stopping on SIGHUP") != std::string::npos);
+    CHECK(log.find("sensors in standby") != std::string::npos);
+    CHECK(readJson(stats)["exit_code"] == 4);
+}
+
 TEST_CASE("camheadd: LUT cache keyed by calibration and grid; a corrupt file is rebuilt with a warning")
 {
     const auto dir = scratch("lutcache");
