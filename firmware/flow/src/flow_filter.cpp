@@ -94,17 +94,43 @@ struct FloatArith {
 #endif
 
 // Scratch of the float update, one row long, structure of arrays so every
-// sweep but the gather vectorises.
+// sweep but the gather vectorises. Grown on demand and kept per thread (the
+// calling thread and the RowPool's workers), so after the first frame a
+// frame allocates nothing (and touches no fresh pages).
 struct GatherRows {
-    explicit GatherRows(int w)
-        : offset(std::size_t(w)), inside(std::size_t(w)), fx(std::size_t(w)), fy(std::size_t(w)),
-          pu(std::size_t(w)), pv(std::size_t(w)), q00(std::size_t(w)), q01(std::size_t(w)), q10(std::size_t(w)),
-          q11(std::size_t(w))
+    void reserve(int w)
     {
+        for (std::vector<int>* r : {&offset, &inside})
+            if (r->size() < std::size_t(w))
+                r->resize(std::size_t(w));
+        for (std::vector<float>* r : {&fx, &fy, &pu, &pv, &q00, &q01, &q10, &q11})
+            if (r->size() < std::size_t(w))
+                r->resize(std::size_t(w));
     }
     std::vector<int> offset, inside;
     std::vector<float> fx, fy, pu, pv, q00, q01, q10, q11;
 };
+
+struct RowScratch {
+    GatherRows gather;
+    std::vector<float> line, line2, ring;
+    // the rows of `n` box stages' rings (and two padded lines) for width w
+    void reserve(int w, std::size_t ringFloats)
+    {
+        gather.reserve(w);
+        for (std::vector<float>* r : {&line, &line2})
+            if (r->size() < std::size_t(w) + 4)
+                r->resize(std::size_t(w) + 4);
+        if (ring.size() < ringFloats)
+            ring.resize(ringFloats);
+    }
+};
+
+RowScratch& rowScratch()
+{
+    thread_local RowScratch scratch;
+    return scratch;
+}
 
 // The float update of one row in three sweeps: (1, vectorised) the prior
 // (base + delta on finer levels), the fetch position's integer offset into
@@ -217,9 +243,11 @@ void updateSmoothFloat(RowPool& pool, const Plane<float>& old, const Plane<float
     const int w = u.width, h = u.height;
     constexpr int kRing = 8;
     pool.run(h, [&](int y0, int y1) {
-        GatherRows scratch(w);
-        std::vector<float> line(std::size_t(w) + 4);
-        std::vector<float> ring(std::size_t(n) * 2 * kRing * std::size_t(w));
+        RowScratch& rs = rowScratch();
+        rs.reserve(w, std::size_t(n) * 2 * kRing * std::size_t(w));
+        GatherRows& scratch = rs.gather;
+        std::vector<float>& line = rs.line;
+        std::vector<float>& ring = rs.ring;
         std::vector<int> next(std::size_t(n) + 1), end(std::size_t(n) + 1);
         for (int k = 0; k <= n; ++k) {
             next[std::size_t(k)] = std::max(0, y0 - 2 * (n - k));
@@ -291,7 +319,10 @@ void imageModelFloat(RowPool& pool, const Plane<float>& in, Plane<float>& a0, Pl
 {
     const int w = in.width, h = in.height;
     pool.run(h, [&](int y0, int y1) {
-        std::vector<float> smoothLine(std::size_t(w) + 4), derivLine(std::size_t(w) + 4);
+        RowScratch& rs = rowScratch();
+        rs.reserve(w, 0);
+        std::vector<float>& smoothLine = rs.line;
+        std::vector<float>& derivLine = rs.line2;
         for (int y = y0; y < y1; ++y)
             imageModelRow(in.row(std::max(y - 2, 0)), in.row(std::max(y - 1, 0)), in.row(y),
                           in.row(std::min(y + 1, h - 1)), in.row(std::min(y + 2, h - 1)), smoothLine.data(),
