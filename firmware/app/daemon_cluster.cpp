@@ -171,6 +171,9 @@ std::vector<std::vector<cluster::ExposureCommand>> decideExposure(ClusterRun& ru
         if (boards[b])
             delay = std::max(delay, int(boards[b]->controlDelay));
     }
+    // Only ever raised: a board that misses a frame (or reports every camera down) must not
+    // lower it for a frame, since each change restarts the controller's loop for all cameras.
+    delay = std::max(delay, run.exposureDelay);
     if (delay != run.exposureDelay) { // as a streamer says it before its first update
         run.exposure->setControlDelay(delay);
         if (run.exposureDelay < 0) {

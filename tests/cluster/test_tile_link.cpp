@@ -855,14 +855,16 @@ TEST_CASE("exposure across boards, the cluster's end: a malformed answer is a pr
     REQUIRE(listener);
     const std::size_t cameras = f.info.boards[0].cameras;
     // A concentrator of one board: sync at frame 1, then one answer per connection.
-    std::vector<std::vector<std::uint8_t>> answers{
-        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras + 1, {5000, 1})), // another count
-        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {-1, 1})),       // out of range
-        cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {5000, 2})),     // good
+    // (payload, frames beyond the one answered)
+    std::vector<std::pair<std::vector<std::uint8_t>, std::uint64_t>> answers{
+        {cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras + 1, {5000, 1})), 0}, // another count
+        {cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {-1, 1})), 0},       // out of range
+        {cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {5000, 2})), 5},     // a frame not reported
+        {cluster::encodeExposure(std::vector<cluster::ExposureCommand>(cameras, {5000, 2})), 0},     // good
     };
     std::atomic<bool> served{true};
     std::thread concentrator([&] {
-        for (const auto& answer : answers) {
+        for (const auto& [answer, ahead] : answers) {
             auto peer = cluster::acceptFrom(*listener);
             for (int i = 0; i < 200 && !peer; ++i) {
                 std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -891,7 +893,7 @@ TEST_CASE("exposure across boards, the cluster's end: a malformed answer is a pr
             e.kind = cluster::Kind::exposure;
             e.board = 0xffff;
             e.boards = kBoards;
-            e.frame = stats->first.frame + 1;
+            e.frame = stats->first.frame + 1 + ahead;
             (void)peer->sendAll(cluster::encodeMessage(e, answer));
             std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
@@ -906,13 +908,17 @@ TEST_CASE("exposure across boards, the cluster's end: a malformed answer is a pr
     auto second = link.exchangeStats(2, statsOf(0, 100), 5000);
     REQUIRE_FALSE(second);
     CHECK_THAT(second.error().message(), Catch::Contains("out of range"));
-    auto third = link.exchangeStats(3, statsOf(0, 100), 5000);
+    // An answer for a frame whose statistics were not sent would outrank every later one.
+    auto ahead = link.exchangeStats(3, statsOf(0, 100), 5000);
+    REQUIRE_FALSE(ahead);
+    CHECK_THAT(ahead.error().message(), Catch::Contains("statistics were sent through frame"));
+    auto third = link.exchangeStats(4, statsOf(0, 100), 5000);
     REQUIRE(third);
     CHECK(*third == std::vector<cluster::ExposureCommand>(cameras, {5000, 2}));
     concentrator.join();
     CHECK(served);
     // The concentrator gone: an error at once (the caller keeps its last exposure).
-    auto gone = link.exchangeStats(4, statsOf(0, 100), 5000);
+    auto gone = link.exchangeStats(5, statsOf(0, 100), 5000);
     CHECK_FALSE(gone);
     fs::remove(path);
 }

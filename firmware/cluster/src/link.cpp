@@ -297,15 +297,23 @@ Status Concentrator::acceptStats(Connection& c, const Header& header, std::span<
     if (!c.sendsStats)
         return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
                                                 " from a cluster whose hello did not announce them");
-    if (header.frame <= lastDecided_) { // decided without it (it was late): the decision made
+    // The window is the assembly's, not the decisions': a peer reporting frames ahead must not
+    // move it (each decision it forced would push honest boards' statistics into "late").
+    const std::uint64_t done = assembler_.doneThrough(), reach = 2 * config_.lateFrames + 2;
+    if (header.frame <= lastDecided_ || header.frame + reach < done) { // late: the decision made
+        if (decided_.empty())
+            return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
+                                                    ": older than the assembly (done through frame " +
+                                                    std::to_string(done) + ") and nothing decided yet");
         auto found = decided_.find(header.frame);
         if (found == decided_.end())
             found = std::prev(decided_.end());
-        sendExposure(c, found->first + 1, found->second[b]);
+        // Labelled as the answer to the statistics it sent (frame + 1) whichever decision it
+        // carries: the cluster takes no answer for a frame it has not reported.
+        sendExposure(c, header.frame + 1, found->second[b]);
         return ok();
     }
-    const std::uint64_t anchor = std::max(lastDecided_, assembler_.doneThrough());
-    if (header.frame > anchor + 2 * config_.lateFrames + 2)
+    if (header.frame > done + reach)
         return fail(Errc::invalid_argument, "stats of frame " + std::to_string(header.frame) +
                                                 ": beyond the credit (exposure decided through frame " +
                                                 std::to_string(lastDecided_) + ")");
@@ -471,6 +479,10 @@ Status ClusterLink::connect(std::uint64_t localFrame)
     window_ = std::clamp<std::uint64_t>(window, 1, 64);
     offset_ = sync->first.frame - localFrame;
     acked_ = sync->first.frame - 1;
+    // A new concentrator (restarted) numbers frames afresh: an answer of the old one must not
+    // stand for, nor outrank, the new one's.
+    exposure_.reset();
+    statsSent_ = 0;
     return ok();
 }
 
@@ -499,6 +511,12 @@ Status ClusterLink::readAcks(int timeoutMs)
                 return fail(Errc::invalid_argument, "protocol error: exposure of frame " +
                                                         std::to_string(m->first.frame) + " from the concentrator: " +
                                                         commands.error().message());
+            // Only the answer to statistics sent (frame + 1 at most): one for a frame not yet
+            // reported would outrank every later answer.
+            if (m->first.frame > statsSent_ + 1)
+                return fail(Errc::invalid_argument, "protocol error: exposure for frame " +
+                                                        std::to_string(m->first.frame) + " from the concentrator, " +
+                                                        "statistics were sent through frame " + std::to_string(statsSent_));
             if (!exposure_ || m->first.frame > exposure_->first)
                 exposure_.emplace(m->first.frame, std::move(*commands));
         } else if (m->first.kind == Kind::ack)
@@ -534,6 +552,8 @@ Result<std::vector<ExposureCommand>> ClusterLink::exchangeStats(std::uint64_t lo
             return fail(s.error());
     const std::uint64_t frame = localFrame + offset_;
     Status s = sendMessage(Kind::stats, frame, encodeStats(report));
+    if (s)
+        statsSent_ = std::max(statsSent_, frame);
     const auto start = std::chrono::steady_clock::now();
     while (s) {
         if (exposure_ && exposure_->first > frame)

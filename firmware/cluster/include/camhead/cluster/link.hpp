@@ -169,6 +169,7 @@ private:
     std::uint64_t bytesSent_ = 0;
     std::size_t cameras_ = 0; // set by exchangeStats: exposure messages of this size are read
     std::optional<std::pair<std::uint64_t, std::vector<ExposureCommand>>> exposure_; // the newest
+    std::uint64_t statsSent_ = 0; // the newest frame whose statistics went to this concentrator
 };
 
 } // namespace camhead::cluster
