@@ -113,7 +113,8 @@
 module stitcher #(
     parameter int unsigned MAX_K = 4,               // capability max_contributions
     parameter int unsigned MAX_OUT_WIDTH = 4096,    // capability max_out_width (line buffer)
-    parameter int unsigned CACHE_INDEX_BITS = 8     // source cache lines: 2^bits x 64 bytes
+    parameter int unsigned CACHE_INDEX_BITS = 8,    // source cache lines: 2^bits x 64 bytes
+    parameter bit          PREFETCH = 1'b1          // 0: no source-line prefetcher (fewer LUTs, slower)
 ) (
     input  logic        aclk,
     input  logic        aresetn,
@@ -576,10 +577,10 @@ module stitcher #(
         pf_idx = pf_cand[6 +: CIB];
         pf_tag = pf_cand[31:6+CIB];
         pf_present = tags[pf_idx] == pf_tag && (valid[pf_idx] || pending[pf_idx]);
-        pf_req = pf_en && pf_ph != 3'd0 && !pf_skip && !pf_present && !pending[pf_idx];
+        pf_req = PREFETCH && pf_en && pf_ph != 3'd0 && !pf_skip && !pf_present && !pending[pf_idx];
     end
     always_ff @(posedge aclk) begin
-        if (!pf_en || (pf_ph == 3'd0 && 6'(pf_ptr - lrd) > 6'(lwr - lrd))) begin
+        if (!PREFETCH || !pf_en || (pf_ph == 3'd0 && 6'(pf_ptr - lrd) > 6'(lwr - lrd))) begin
             pf_ptr <= lrd;  // idle, or the pixel loop passed it
             pf_ph <= 3'd0;
         end else if (pf_ph == 3'd0) begin
