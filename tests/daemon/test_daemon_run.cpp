@@ -482,9 +482,15 @@ TEST_CASE("camheadd: LUT cache keyed by calibration and grid; a corrupt file is 
     auto first = run(args);
     REQUIRE(first.code == 0);
     CHECK(first.out.find("LUT built, cached in") != std::string::npos);
+    // A hit makes the file the newest (the cache is pruned by modification time).
+    const auto aged = fs::file_time_type::clock::now() - std::chrono::hours(24);
+    for (const auto& e : fs::directory_iterator(cache))
+        fs::last_write_time(e.path(), aged);
     auto second = run(args);
     REQUIRE(second.code == 0);
     CHECK(second.out.find("LUT cache " + cache) != std::string::npos);
+    for (const auto& e : fs::directory_iterator(cache))
+        CHECK(fs::last_write_time(e.path()) > aged + std::chrono::hours(1));
     // Another grid is another key.
     auto other = run(quick + " --frames 1 --blend nearest --lut-cache " + cache);
     CHECK(other.out.find("LUT built, cached in") != std::string::npos);

@@ -201,6 +201,12 @@ bool LutManager::loadCached(const std::filesystem::path& file, const calib::Rig&
     file_ = std::move(*bytes);
     bytes_ = file_.size();
     source_ = "cache " + file.string();
+    // Used now: the newest for pruneLutCache, which goes by modification time (the panorama's
+    // LUT, read at every start, would otherwise be the first one pruned). Best effort.
+    std::error_code touched;
+    const auto now = std::filesystem::file_time_type::clock::now();
+    std::filesystem::last_write_time(file, now, touched);
+    std::filesystem::last_write_time(file.string() + ".stats", now, touched);
     return true;
 }
 

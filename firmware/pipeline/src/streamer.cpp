@@ -129,7 +129,8 @@ void Streamer::dropCamera(CameraPort& camera, const std::string& why, std::strin
 Status Streamer::rebuildWithout(const std::string& lost)
 {
     const double before = coverage();
-    if (auto s = rebuildLut("without camera " + lost); !s)
+    bool committed = false;
+    if (auto s = rebuildLut("without camera " + lost, committed); !s)
         return s;
     char text[160];
     std::snprintf(text, sizeof text, "LUT rebuilt without camera %s: coverage %.4f -> %.4f", lost.c_str(), before,
@@ -236,9 +237,9 @@ Status Streamer::setInverseExposures()
     return stitcher_->setInverseExposures(inverse);
 }
 
-Status Streamer::rebuildLut(const std::string& why)
+Status Streamer::rebuildLut(const std::string& why, bool& committed)
 {
-    return time("LUT rebuild (" + why + ")", [&]() -> Status { return rebuildAllLuts(); });
+    return time("LUT rebuild (" + why + ")", [&]() -> Status { return rebuildAllLuts(committed); });
 }
 
 Status Streamer::setBlend(lut::BlendMode blend)
@@ -247,8 +248,10 @@ Status Streamer::setBlend(lut::BlendMode blend)
         return ok();
     const auto previous = config_.blend;
     config_.blend = blend;
-    if (auto s = rebuildLut(std::string("blend ") + std::string(lut::blendModeName(blend))); !s) {
-        config_.blend = previous;
+    bool committed = false;
+    if (auto s = rebuildLut(std::string("blend ") + std::string(lut::blendModeName(blend)), committed); !s) {
+        if (!committed) // nothing uploaded: the old blend is still the stitcher's
+            config_.blend = previous;
         return s;
     }
     return ok();

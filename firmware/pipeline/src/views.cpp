@@ -161,6 +161,7 @@ struct Streamer::PendingView {
     LutManager luts{[this](const std::string& name, const std::string& message) { events.emplace_back(name, message); }};
     Status built = ok();
     std::atomic<bool> done{false};
+    bool restart = false; // the frame loop's: a rebuild came while it built
     std::thread thread;
     ~PendingView()
     {
@@ -169,8 +170,9 @@ struct Streamer::PendingView {
     }
 };
 
-Status Streamer::rebuildAllLuts()
+Status Streamer::rebuildAllLuts(bool& committed)
 {
+    committed = false;
     const calib::Rig working = workingRig();
     const auto toEvents = [this](const std::string& name, const std::string& message) { event(name, message); };
     LutManager panorama{toEvents};
@@ -182,8 +184,10 @@ Status Streamer::rebuildAllLuts()
         if (auto s = views.back().buildGrid(working, view.config.grid(), viewKey(view.config), config_, maxK()); !s)
             return fail(Error(s.error()).context("view " + view.config.name));
     }
-    // Every LUT is built: now they replace the old ones. (An upload that fails here is the
-    // stitcher's or the DMA's error, which ends the stream.)
+    // Every LUT is built: now they replace the old ones. An upload that fails from here on is
+    // the stitcher's or the DMA's error and leaves the LUTs part new, part old: `committed`
+    // tells the caller not to put its settings back.
+    committed = true;
     luts_ = std::move(panorama);
     if (auto s = uploadLut(); !s)
         return s;
@@ -194,7 +198,11 @@ Status Streamer::rebuildAllLuts()
             return fail(Error(s.error()).context("view " + view.config.name));
         // A move still building read the old rig and settings: start it again from these (its
         // LUT would otherwise come in later with the old blend or camera set).
-        if (view.pending) {
+        // One still running is restarted when it ends (swapPendingViews), so a rebuild never
+        // adds a build beside it.
+        if (view.pending && !view.pending->done.load()) {
+            view.pending->restart = true;
+        } else if (view.pending) {
             const ViewConfig target = view.pending->target;
             if (auto s = startMove(view, target); !s)
                 return s;
@@ -263,6 +271,12 @@ Status Streamer::swapPendingViews()
             continue;
         if (p.thread.joinable())
             p.thread.join();
+        if (p.restart) { // built from the rig and settings before a rebuild: again from these
+            const ViewConfig target = p.target;
+            if (auto s = startMove(view, target); !s)
+                return s;
+            continue;
+        }
         for (auto& [name, message] : p.events)
             event(name, message);
         Status s = p.built;

@@ -170,10 +170,11 @@ private:
     calib::Rig workingRig() const; // the rig's cameras that are up, slot order
     Status buildViews();          // every view's LUT and framebuffers, added to the stitcher
     // The panorama's and every view's LUT again (a camera dropped, the blend changed): all
-    // built before any is uploaded, so a build that fails leaves every LUT as it was.
-    Status rebuildAllLuts();
+    // built before any is uploaded, so a build that fails leaves every LUT as it was;
+    // `committed` says the upload began (a failure then leaves them part new).
+    Status rebuildAllLuts(bool& committed);
     Status reloadViewLuts();      // every view's LUT uploaded again as it is (after a LUT CRC error)
-    Status rebuildLut(const std::string& why);
+    Status rebuildLut(const std::string& why, bool& committed); // rebuildAllLuts, timed as a step
     int maxK() const;
     void event(const std::string& name, const std::string& message);
     Status startFrameSync();
