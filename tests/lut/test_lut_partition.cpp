@@ -696,7 +696,7 @@ TEST_CASE("camhead-lut partition and verify --partition", "[lut][partition][cli]
         std::ofstream(odd / "partition.json", std::ios::trunc) << "{\"source\": ";
         run = lutTool("verify --partition " + odd.string());
         CHECK(run.status == 1);
-        CHECK(run.output.find("partition.json: not JSON") != std::string::npos);
+        CHECK(run.output.find("partition.json: not valid JSON") != std::string::npos);
         writeBytes(odd / "partition.json", manifestText);
         fs::remove(odd / "board0.lut");
         run = lutTool("partition --rig " + rigFile + " --lut " + lutFile + " --boards 2 --out " + dir + "5");

@@ -2,6 +2,7 @@
 
 #include "cli.hpp"
 
+#include "camhead/base/json.hpp"
 #include "camhead/base/file_io.hpp"
 #include "camhead/image/image.hpp"
 
@@ -55,9 +56,12 @@ Result<RawFrames> loadRawFrames(const std::string& dir, std::size_t rigCameras)
     auto text = readTextFileLimited(manifest);
     if (!text)
         return fail(text.error());
-    const auto doc = nlohmann::json::parse(*text, nullptr, false);
+    auto parsed = parseJsonDocument(*text, manifest);
+    if (!parsed)
+        return fail(Errc::invalid_argument, parsed.error().message());
+    const auto& doc = *parsed;
     auto bad = [&](const std::string& why) { return fail(Errc::invalid_argument, manifest + ": " + why); };
-    if (doc.is_discarded() || !doc.is_object() || !doc.contains("format") || !doc["format"].is_string() ||
+    if (!doc.is_object() || !doc.contains("format") || !doc["format"].is_string() ||
         doc["format"].get<std::string>() != "camhead-raw-frames" || !doc.contains("version") ||
         !doc["version"].is_number_unsigned() || doc["version"].get<std::uint64_t>() != 1 ||
         !doc.contains("cameras") || !doc["cameras"].is_array())

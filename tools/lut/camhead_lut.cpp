@@ -1,4 +1,5 @@
 // camhead-lut: build, inspect and verify stitcher LUTs from a rig calibration.
+#include "camhead/base/json.hpp"
 #include "camhead/calib/rig_import.hpp"
 #include "camhead/lut/lut_builder.hpp"
 #include "camhead/lut/lut_file.hpp"
@@ -555,8 +556,11 @@ Result<std::vector<std::vector<int>>> readAssignment(const std::string& file, co
     auto text = readTextFileLimited(file);
     if (!text)
         return fail(text.error());
-    const json document = json::parse(*text, nullptr, false);
-    if (document.is_discarded() || !document.is_object() || !document.contains("boards") ||
+    auto parsed = parseJsonDocument(*text, file);
+    if (!parsed)
+        return fail(parsed.error());
+    const json& document = *parsed;
+    if (!document.is_object() || !document.contains("boards") ||
         !document["boards"].is_array())
         return fail(Errc::parse, file + ": not a JSON object with a \"boards\" array of camera lists");
     for (const auto& [key, value] : document.items())
@@ -682,12 +686,10 @@ int runVerifyPartition(int argc, char** argv)
         auto text = readTextFileLimited(manifestFile);
         if (!text)
             return failWith(text.error());
-        json manifest;
-        try {
-            manifest = json::parse(*text);
-        } catch (const json::exception& e) { // syntax, UTF-8, depth: say which, not "no source"
-            return failWith(manifestFile + ": not JSON: " + e.what(), kExitFailure);
-        }
+        auto parsed = parseJsonDocument(*text, manifestFile); // syntax, UTF-8, depth, a key twice: which
+        if (!parsed)
+            return failWith(parsed.error().message(), kExitFailure);
+        const json& manifest = *parsed;
         if (!manifest.is_object() || !manifest.contains("source") || !manifest["source"].is_object() ||
             !manifest["source"].contains("lut_file") || !manifest["source"]["lut_file"].is_string())
             return failWith(manifestFile + ": names no source LUT (no string source.lut_file; give --lut)",

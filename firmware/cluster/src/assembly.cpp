@@ -1,6 +1,7 @@
 // The partition folder as the tile link reads it, and the concentrator's per-frame assembly.
 #include "camhead/cluster/assembly.hpp"
 
+#include "camhead/base/json.hpp"
 #include "camhead/base/file_io.hpp"
 #include "camhead/lut/lut_file.hpp"
 
@@ -36,7 +37,10 @@ Result<PartitionInfo> loadPartitionInfo(const std::filesystem::path& dir, int ke
     PartitionInfo info;
     info.dir = dir;
     try {
-        const auto m = nlohmann::json::parse(*text);
+        auto parsed = parseJsonDocument(*text, manifestFile.string());
+        if (!parsed)
+            return fail(parsed.error());
+        const auto& m = *parsed;
         if (m.value("format", "") != "camhead-lut-partition" || m.value("version", 0) != 1)
             return fail(Errc::invalid_argument, manifestFile.string() + ": not a camhead-lut partition manifest v1");
         info.width = m.at("source").at("width").get<int>();

@@ -1,6 +1,7 @@
 // The signed manifest of a firmware bundle: version, board, design and every payload's size and hash.
 #include "camhead/update/bundle_manifest.hpp"
 
+#include "camhead/base/json.hpp"
 #include <nlohmann/json.hpp>
 
 #include <set>
@@ -34,9 +35,12 @@ bool isSafeSlotPath(const std::string& path)
 
 Result<BundleManifest> BundleManifest::parse(const std::string& text, const std::string& what)
 {
-    const json doc = json::parse(text, nullptr, false);
     auto bad = [&](const std::string& problem) { return fail(Errc::parse, what + ": " + problem); };
-    if (doc.is_discarded() || !doc.is_object())
+    auto document = parseJsonDocument(text, what); // a key twice is refused: no parser may read another value
+    if (!document)
+        return fail(document.error());
+    const json& doc = *document;
+    if (!doc.is_object())
         return bad("not a JSON object");
     auto str = [&](const json& o, const char* key, std::string& out) {
         auto it = o.find(key);
