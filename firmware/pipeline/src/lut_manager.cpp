@@ -65,7 +65,10 @@ void pruneLutCache(const std::filesystem::path& dir, const std::filesystem::path
 {
     std::error_code ec;
     std::vector<std::pair<std::filesystem::file_time_type, std::filesystem::path>> files;
-    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    // Increments without exceptions: another daemon or a view's build thread may remove
+    // files while this one lists them.
+    for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        const auto& entry = *it;
         std::error_code e;
         if (!entry.is_regular_file(e) || !isCacheName(entry.path().filename().string()) || entry.path() == keep)
             continue;
