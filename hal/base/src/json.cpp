@@ -118,11 +118,13 @@ Result<json> parseJsonDocument(const std::string& text, const std::string& sourc
                 scopes.back().key = "[" + std::to_string(scopes.back().index) + "]";
             scopes.push_back({event == json::parse_event_t::object_start, {}, {}, 0});
             break;
-        case json::parse_event_t::key:
-            if (!scopes.back().keys.insert(parsed.get<std::string>()).second && duplicate.empty())
-                duplicate = scopePath(scopes) + "." + parsed.get<std::string>();
-            scopes.back().key = "." + parsed.get<std::string>();
+        case json::parse_event_t::key: {
+            const auto& key = parsed.get_ref<const std::string&>();
+            if (!scopes.back().keys.insert(key).second && duplicate.empty())
+                duplicate = scopePath(scopes) + "." + key;
+            scopes.back().key = "." + key;
             break;
+        }
         case json::parse_event_t::object_end:
         case json::parse_event_t::array_end:
             scopes.pop_back();
